@@ -1,0 +1,38 @@
+// A surface signal: n channels evaluated at points (face, barycentric) of the target mesh.
+// Implementations are immutable after construction and safe to evaluate from many threads.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace sigparam {
+
+// A point on face `face` with barycentric coordinates (b0, b1, b2), b0+b1+b2 = 1, weights of the
+// face's corners 0, 1, 2. Coordinates slightly outside the triangle (extrapolation) are allowed.
+struct SurfacePoint {
+  int face = 0;
+  Eigen::Vector3d bary = Eigen::Vector3d(1.0 / 3, 1.0 / 3, 1.0 / 3);
+};
+
+// How a signal is encoded into texture channels (shared/FORMAT.md §4).
+struct SignalEncoding {
+  std::string kind;       // "normal", "color" or "attribute:NAME"
+  std::vector<double> lo;  // per channel
+  std::vector<double> hi;  // per channel, hi != lo
+};
+
+class Signal {
+ public:
+  virtual ~Signal() = default;
+  // Number of channels n (>= 1).
+  virtual int channels() const = 0;
+  // Writes channels() values for point p into out.
+  virtual void evaluate(SurfacePoint const& p, double* out) const = 0;
+  // Evaluates many points: out is points.size() by channels(). Default loops over evaluate().
+  virtual void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const;
+  // Default encoding of this signal (kind and lo/hi per shared/FORMAT.md §4).
+  virtual SignalEncoding encoding() const = 0;
+};
+
+}  // namespace sigparam

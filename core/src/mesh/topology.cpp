@@ -1,0 +1,129 @@
+#include "sigparam/mesh/topology.h"
+
+#include <algorithm>
+#include <cstring>
+#include <unordered_map>
+
+namespace sigparam {
+namespace {
+
+struct PosKey {
+  uint64_t x, y, z;
+  bool operator==(PosKey const& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct PosKeyHash {
+  size_t operator()(PosKey const& k) const {
+    uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
+    h ^= k.y + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2);
+    h ^= k.z + 0x94D049BB133111EBull + (h << 6) + (h >> 2);
+    return static_cast<size_t>(h);
+  }
+};
+uint64_t bits(double v) {
+  if (v == 0.0) v = 0.0;  // -0.0 == +0.0
+  uint64_t b;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+
+}  // namespace
+
+std::vector<int> weldByPosition(Mesh const& mesh) {
+  int const n = mesh.numVertices();
+  std::vector<int> rep(n);
+  std::unordered_map<PosKey, int, PosKeyHash> first;
+  first.reserve(static_cast<size_t>(n) * 2);
+  for (int v = 0; v < n; ++v) {
+    PosKey k{bits(mesh.V(v, 0)), bits(mesh.V(v, 1)), bits(mesh.V(v, 2))};
+    auto [it, inserted] = first.emplace(k, v);
+    rep[v] = it->second;
+  }
+  return rep;
+}
+
+FaceAdjacency faceAdjacency(Mesh const& mesh, std::vector<int> const& weld_in, bool uv_seams) {
+  std::vector<int> const weld = weld_in.empty() ? weldByPosition(mesh) : weld_in;
+  int const nf = mesh.numFaces();
+  FaceAdjacency adj;
+  adj.neighbour.assign(nf, {-1, -1, -1});
+  adj.neighbour_edge.assign(nf, {-1, -1, -1});
+
+  // Half-edges keyed by the welded (min, max) vertex pair.
+  struct HalfEdge {
+    uint64_t key;
+    int face;
+    int corner;
+  };
+  std::vector<HalfEdge> he;
+  he.reserve(static_cast<size_t>(nf) * 3);
+  for (int f = 0; f < nf; ++f) {
+    for (int i = 0; i < 3; ++i) {
+      uint32_t a = static_cast<uint32_t>(weld[mesh.F(f, (i + 1) % 3)]);
+      uint32_t b = static_cast<uint32_t>(weld[mesh.F(f, (i + 2) % 3)]);
+      if (a > b) std::swap(a, b);
+      he.push_back({(static_cast<uint64_t>(a) << 32) | b, f, i});
+    }
+  }
+  std::sort(he.begin(), he.end(), [](HalfEdge const& l, HalfEdge const& r) {
+    return l.key != r.key ? l.key < r.key : (l.face != r.face ? l.face < r.face : l.corner < r.corner);
+  });
+  bool const use_uv = uv_seams && mesh.hasUV();
+  auto sameUv = [&](int fa, int ca, int fb, int cb) {
+    // Edge of fa opposite corner ca versus edge of fb opposite cb, matched by welded position.
+    int a1 = mesh.F(fa, (ca + 1) % 3), a2 = mesh.F(fa, (ca + 2) % 3);
+    int b1 = mesh.F(fb, (cb + 1) % 3), b2 = mesh.F(fb, (cb + 2) % 3);
+    if (weld[a1] != weld[b1]) std::swap(b1, b2);
+    return mesh.UV.row(a1) == mesh.UV.row(b1) && mesh.UV.row(a2) == mesh.UV.row(b2);
+  };
+  size_t i = 0;
+  while (i < he.size()) {
+    size_t j = i;
+    while (j < he.size() && he[j].key == he[i].key) ++j;
+    size_t const count = j - i;
+    if (count == 1) {
+      ++adj.boundary_edges;
+    } else if (count == 2) {
+      HalfEdge const& p = he[i];
+      HalfEdge const& q = he[i + 1];
+      if (p.face != q.face && (!use_uv || sameUv(p.face, p.corner, q.face, q.corner))) {
+        adj.neighbour[p.face][p.corner] = q.face;
+        adj.neighbour_edge[p.face][p.corner] = q.corner;
+        adj.neighbour[q.face][q.corner] = p.face;
+        adj.neighbour_edge[q.face][q.corner] = p.corner;
+      } else if (use_uv) {
+        adj.boundary_edges += 2;
+      }
+    } else {
+      ++adj.non_manifold_edges;
+    }
+    i = j;
+  }
+  return adj;
+}
+
+std::vector<int> faceComponents(FaceAdjacency const& adj, int* count) {
+  int const nf = static_cast<int>(adj.neighbour.size());
+  std::vector<int> label(nf, -1);
+  std::vector<int> stack;
+  int next = 0;
+  for (int s = 0; s < nf; ++s) {
+    if (label[s] >= 0) continue;
+    label[s] = next;
+    stack.push_back(s);
+    while (!stack.empty()) {
+      int f = stack.back();
+      stack.pop_back();
+      for (int n : adj.neighbour[f]) {
+        if (n >= 0 && label[n] < 0) {
+          label[n] = next;
+          stack.push_back(n);
+        }
+      }
+    }
+    ++next;
+  }
+  if (count) *count = next;
+  return label;
+}
+
+}  // namespace sigparam

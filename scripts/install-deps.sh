@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs every Debian package sigparam needs to build, test and run.
+# Usage: sudo scripts/install-deps.sh [--runtime]   (idempotent; as root or via sudo)
+set -euo pipefail
+
+build_pkgs=(
+  build-essential cmake ninja-build pkg-config git ca-certificates
+  libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
+  libtinygltf-dev libstb-dev nlohmann-json3-dev libpng-dev
+  libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev
+  libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libgtest-dev libgmock-dev libbenchmark-dev
+  clang-14 libclang-rt-14-dev
+  python3 python3-grpcio python3-protobuf python3-matplotlib
+
+)
+
+SUDO=""
+if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+export DEBIAN_FRONTEND=noninteractive
+
+missing=()
+for p in "${build_pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+  $SUDO apt-get update -q
+  $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  echo "install-deps: all Debian packages present"
+fi
+
+# Node.js/npm: machines of this kind ship them; fall back to Debian's packages otherwise.
+if ! command -v npm >/dev/null 2>&1; then
+  $SUDO apt-get install -y -q --no-install-recommends nodejs npm
+fi
