@@ -9,7 +9,8 @@ build_pkgs=(
   libtinygltf-dev libstb-dev nlohmann-json3-dev libpng-dev
   libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev
   libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev prometheus-cpp-dev
+  yamllint python3-yaml
   clang-14 libclang-rt-14-dev
   python3 python3-grpcio python3-protobuf python3-matplotlib
 
