@@ -1,0 +1,51 @@
+// Atlas packing: places parameterized charts into a W×H texture with a gutter, each chart scaled to its
+// allocated share of the texture area and rotated by a multiple of 90° (which leaves the three metrics'
+// energies unchanged: DESIGN.md, "Orientation matters for the linear metric").
+//
+// Algorithm ("horizon" packing, in the spirit of Tetris-like rasterized packers): every chart is
+// conservatively rasterized at texel resolution (a texel belongs to the chart's footprint if its
+// square meets a triangle), its footprint dilated by the gutter; charts are dropped in decreasing
+// order of size, each at the column offset and rotation that leaves the least wasted space under it
+// against the current horizon (per column, the lowest occupied row so far). The global scale is the
+// largest one (binary search) at which every chart fits into W×H.
+#pragma once
+
+#include <vector>
+
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+struct PackChart {
+  MatrixX2d uv;  // #Vc by 2 chart-local UVs (any scale, any position)
+  MatrixX3i F;   // #Fc by 3 chart-local triangles
+  double weight = 1;  // share of the texture area this chart should get (any positive scale)
+};
+
+struct PackOptions {
+  int width = 512;            // texture width in texels
+  int height = 512;           // texture height in texels
+  int gutter = 2;             // minimum number of empty texels between two charts' footprints
+  bool allow_rotation = true; // try rotations by 90°, 180°, 270°
+  int search_steps = 18;      // binary-search steps on the global scale
+};
+
+struct PackPlacement {
+  double scale = 1;   // texel units per chart-local UV unit
+  int rotation = 0;   // multiples of 90°, counter-clockwise in (u, v)
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();  // texel offset after scaling and rotation
+};
+
+struct PackResult {
+  std::vector<MatrixX2d> uv;             // per chart: atlas UVs in [0,1]², same rows as the input
+  std::vector<PackPlacement> placement;  // per chart
+  double utilization = 0;  // Σ chart UV area / texture area (in texel units)
+  int used_height = 0;     // rows of the texture the horizon reached
+};
+
+// Precondition: every chart has at least one triangle with positive UV area; weights > 0.
+// Fails (RESOURCE_EXHAUSTED) only if not even a tiny scale fits (more charts than texels).
+Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions const& options);
+
+}  // namespace sigparam

@@ -1,0 +1,118 @@
+#include "sigparam/atlas/pack.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace sigparam {
+namespace {
+
+PackChart square(double size, double weight) {
+  PackChart c;
+  c.uv.resize(4, 2);
+  c.uv << 0, 0, size, 0, size, size, 0, size;
+  c.F.resize(2, 3);
+  c.F << 0, 1, 2, 0, 2, 3;
+  c.weight = weight;
+  return c;
+}
+
+PackChart lShape(double weight) {
+  PackChart c;
+  c.uv.resize(8, 2);
+  c.uv << 0, 0, 2, 0, 2, 1, 1, 1, 1, 2, 0, 2, 1, 0, 0, 1;
+  c.F.resize(4, 3);
+  c.F << 0, 6, 7, 6, 2, 3, 7, 3, 5, 3, 4, 5;  // a rough L of four triangles
+  c.weight = weight;
+  return c;
+}
+
+// Texels whose centre lies inside some triangle of each chart; checks in-range UVs and returns the
+// minimum Chebyshev texel distance between texels of different charts (by brute force).
+int minTexelGap(PackResult const& r, std::vector<PackChart> const& charts, int W, int H) {
+  std::vector<int> owner(W * H, -1);
+  auto inside = [](Eigen::Vector2d p, Eigen::Vector2d a, Eigen::Vector2d b, Eigen::Vector2d c) {
+    auto cross = [](Eigen::Vector2d u, Eigen::Vector2d v) { return u.x() * v.y() - u.y() * v.x(); };
+    double d1 = cross(b - a, p - a), d2 = cross(c - b, p - b), d3 = cross(a - c, p - c);
+    return (d1 >= 0 && d2 >= 0 && d3 >= 0) || (d1 <= 0 && d2 <= 0 && d3 <= 0);
+  };
+  for (size_t c = 0; c < charts.size(); ++c) {
+    for (int v = 0; v < r.uv[c].rows(); ++v) {
+      EXPECT_GE(r.uv[c](v, 0), 0.0);
+      EXPECT_LE(r.uv[c](v, 0), 1.0);
+      EXPECT_GE(r.uv[c](v, 1), 0.0);
+      EXPECT_LE(r.uv[c](v, 1), 1.0);
+    }
+    for (int f = 0; f < charts[c].F.rows(); ++f) {
+      Eigen::Vector2d a = r.uv[c].row(charts[c].F(f, 0)).transpose().cwiseProduct(Eigen::Vector2d(W, H));
+      Eigen::Vector2d b = r.uv[c].row(charts[c].F(f, 1)).transpose().cwiseProduct(Eigen::Vector2d(W, H));
+      Eigen::Vector2d cc = r.uv[c].row(charts[c].F(f, 2)).transpose().cwiseProduct(Eigen::Vector2d(W, H));
+      for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+          if (inside({x + 0.5, y + 0.5}, a, b, cc)) {
+            EXPECT_TRUE(owner[y * W + x] == -1 || owner[y * W + x] == int(c)) << "overlap at " << x << "," << y;
+            owner[y * W + x] = int(c);
+          }
+    }
+  }
+  int gap = 1 << 30;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      int o = owner[y * W + x];
+      if (o < 0) continue;
+      for (int yy = std::max(0, y - 4); yy < std::min(H, y + 5); ++yy)
+        for (int xx = std::max(0, x - 4); xx < std::min(W, x + 5); ++xx) {
+          int p = owner[yy * W + xx];
+          if (p >= 0 && p != o) gap = std::min(gap, std::max(std::abs(xx - x), std::abs(yy - y)) - 1);
+        }
+    }
+  return gap;
+}
+
+TEST(Pack, SingleChartFillsTheTextureUpToTheGutter) {
+  std::vector<PackChart> charts{square(3.0, 1.0)};
+  PackOptions o;
+  o.width = o.height = 64;
+  o.gutter = 2;
+  Result<PackResult> r = packCharts(charts, o);
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  // The square's texel footprint is at most 62x62 (gutter margin only matters between charts, but the
+  // conservative raster needs its texel rows): utilization well above 0.85.
+  EXPECT_GT(r->utilization, 0.85);
+  EXPECT_LE(r->utilization, 1.0);
+}
+
+TEST(Pack, ManyChartsKeepTheGutterAndStayInRange) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.5, 2.0);
+  std::vector<PackChart> charts;
+  for (int i = 0; i < 12; ++i) charts.push_back(square(u(rng), u(rng)));
+  for (int i = 0; i < 6; ++i) charts.push_back(lShape(u(rng)));
+  PackOptions o;
+  o.width = o.height = 128;
+  o.gutter = 2;
+  Result<PackResult> r = packCharts(charts, o);
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  EXPECT_GE(minTexelGap(*r, charts, o.width, o.height), 2);
+  EXPECT_GT(r->utilization, 0.45);
+}
+
+TEST(Pack, AreaFollowsWeights) {
+  std::vector<PackChart> charts{square(1.0, 1.0), square(1.0, 4.0)};
+  PackOptions o;
+  o.width = o.height = 256;
+  Result<PackResult> r = packCharts(charts, o);
+  ASSERT_TRUE(r.isOk());
+  double s0 = r->placement[0].scale, s1 = r->placement[1].scale;
+  EXPECT_NEAR(s1 * s1 / (s0 * s0), 4.0, 1e-9);
+}
+
+TEST(Pack, RejectsBadInput) {
+  std::vector<PackChart> charts{square(0.0, 1.0)};
+  EXPECT_FALSE(packCharts(charts, PackOptions{}).isOk());
+  EXPECT_FALSE(packCharts({}, PackOptions{}).isOk());
+}
+
+}  // namespace
+}  // namespace sigparam
