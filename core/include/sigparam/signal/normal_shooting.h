@@ -1,0 +1,41 @@
+// Transfer of a high-resolution mesh's vertex attribute onto a target mesh by normal shooting, the
+// exact rule of shared/FORMAT.md §5 (the signal's truth against which results are measured).
+#pragma once
+
+#include <memory>
+
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/signal/signal.h"
+#include "sigparam/signal/signal_spec.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+struct ShootingOptions {
+  // D = max_distance_fraction × diagonal of the high mesh's bounding box (FORMAT.md §5.2). Default 0.05.
+  double max_distance_fraction = 0.05;
+  // Worker threads of evaluateMany (1 = the calling thread only; 0 = hardware concurrency). Results do
+  // not depend on it. Default 1.
+  int threads = 1;
+};
+
+// The signal `spec` of `high` seen from `target` (shared/FORMAT.md §5):
+//  1. at p = Σ bary_i·V(F(face,i)) the direction n = Σ bary_i·N_i, N the area-weighted vertex normals of
+//     the position-welded target (areaWeightedVertexNormals; any NORMAL of the target is ignored); bary
+//     may lie slightly outside the triangle (gutter extrapolation): p and n are the same affine
+//     combination;
+//  2. the line p + t·n/|n| is intersected with the high mesh's non-degenerate triangles; the hit with the
+//     smallest |t| (the nearer of the first hits along +n and −n, +n on a tie) is taken if |t| <= D;
+//  3. otherwise, or where n is zero, the closest point of the high surface to p;
+//  4. the value is the high mesh's per-vertex value interpolated barycentrically in the triangle found:
+//     normal: NORMAL (angle-weighted welded normals when absent), each vertex normal and the result
+//     renormalized to unit length; color: r, g, b of COLOR_0; attribute: every component.
+// A bounding-volume hierarchy (binned SAH) over the high mesh answers both queries. The signal copies
+// what it needs: target and high need not outlive it. evaluate / evaluateMany are thread-safe.
+// INVALID_ARGUMENT: the high mesh lacks the attribute (naming it and "high-resolution mesh"), has no
+// non-degenerate triangle, or max_distance_fraction is negative / not finite; the target has no faces.
+Result<std::unique_ptr<Signal>> makeShotSignal(Mesh const& target, Mesh const& high,
+                                               SignalSpec const& spec,
+                                               ShootingOptions const& options = {});
+
+}  // namespace sigparam

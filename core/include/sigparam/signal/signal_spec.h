@@ -1,0 +1,48 @@
+// Which signal to bake: "normal", "color" or "attribute:NAME" (shared/FORMAT.md §4), and how the
+// choice is checked against the mesh that carries the signal.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/signal/signal.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+enum class SignalKind {
+  kNormal,     // unit object-space normal, 3 channels, lo −1 hi 1
+  kColor,      // linear r, g, b of COLOR_0 (alpha ignored), 3 channels, lo 0 hi 1
+  kAttribute,  // every component of a named vertex attribute, lo 0 hi 1
+};
+
+struct SignalSpec {
+  SignalKind kind = SignalKind::kNormal;  // default: normal
+  std::string attribute;                  // kAttribute only: the vertex attribute's name (non-empty)
+
+  // "normal", "color" or "attribute:NAME".
+  std::string kindString() const;
+};
+
+// Maximum number of channels a signal may have: a texture stores at most R, G, B, A (FORMAT.md §2).
+inline constexpr int kMaxSignalChannels = 4;
+
+// Parses kind = "normal" | "color" | "attribute:NAME", or kind = "attribute" with the name given
+// separately in `name` (as in asset.extras.signal {"kind": "attribute", "name": "_SIGNAL"}). When both
+// carry a name they must agree; for "normal" and "color" name must be empty.
+// INVALID_ARGUMENT with the reason for an unknown kind or a missing / conflicting name.
+Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name = {});
+
+// Checks that `mesh` can supply the signal and returns its channel count: NORMAL is optional for
+// kNormal (normals are computed from positions when absent) but must be #V by 3 when present;
+// kColor needs COLOR_0 with 3 or 4 columns; kAttribute needs the named attribute with 1..4 columns.
+// The attribute's values must be finite. mesh_label names the mesh in messages (for example
+// "high-resolution mesh" or "target mesh"). INVALID_ARGUMENT naming the attribute and the mesh.
+Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::string_view mesh_label);
+
+// The default encoding of FORMAT.md §4 for a signal of `channels` channels: normal lo −1 hi 1, color
+// and attribute lo 0 hi 1, in every channel; kind as kindString().
+SignalEncoding defaultEncoding(SignalSpec const& spec, int channels);
+
+}  // namespace sigparam

@@ -1,0 +1,117 @@
+// Normal shooting, shared/FORMAT.md §5. The acceleration structure is triangle_bvh.h.
+#include "sigparam/signal/normal_shooting.h"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include "sigparam/mesh/normals.h"
+#include "triangle_bvh.h"
+#include "vertex_values.h"
+
+namespace sigparam {
+namespace {
+
+class ShotSignal final : public Signal {
+ public:
+  ShotSignal(Mesh const& target, Mesh const& high, detail::VertexValues values, SignalEncoding enc,
+             double max_distance, int threads)
+      : V_(target.V),
+        F_(target.F),
+        N_(areaWeightedVertexNormals(target)),
+        high_F_(high.F),
+        values_(std::move(values)),
+        encoding_(std::move(enc)),
+        max_distance_(max_distance),
+        threads_(threads) {
+    bvh_.build(high.V, high.F);
+  }
+
+  bool valid() const { return bvh_.numTriangles() > 0; }
+  int channels() const override { return values_.channels; }
+  SignalEncoding encoding() const override { return encoding_; }
+
+  void evaluate(SurfacePoint const& sp, double* out) const override {
+    assert(sp.face >= 0 && sp.face < F_.rows());
+    int const a = F_(sp.face, 0), b = F_(sp.face, 1), c = F_(sp.face, 2);
+    double const w0 = sp.bary[0], w1 = sp.bary[1], w2 = sp.bary[2];
+    Eigen::Vector3d const p = w0 * V_.row(a).transpose() + w1 * V_.row(b).transpose() +
+                              w2 * V_.row(c).transpose();
+    Eigen::Vector3d const n = w0 * N_.row(a).transpose() + w1 * N_.row(b).transpose() +
+                              w2 * N_.row(c).transpose();
+    detail::TriangleHit hit;
+    bool found = false;
+    double const len = n.norm();
+    if (len > 0 && std::isfinite(len)) {
+      found = bvh_.nearestLineHit(p, n / len, max_distance_, &hit);
+    }
+    if (!found) found = bvh_.closestPoint(p, &hit);
+    if (!found) {  // only for a non-finite p (caller bug): write zeros rather than garbage
+      std::fill(out, out + values_.channels, 0.0);
+      return;
+    }
+    values_.interpolate(high_F_(hit.face, 0), high_F_(hit.face, 1), high_F_(hit.face, 2), hit.b0, hit.b1,
+                        hit.b2, out);
+  }
+
+  void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const override {
+    int const n = values_.channels;
+    Eigen::Index const count = static_cast<Eigen::Index>(points.size());
+    // Row-major scratch so each evaluate writes contiguous channels.
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> buf(count, n);
+    auto run = [&](Eigen::Index begin, Eigen::Index end) {
+      for (Eigen::Index i = begin; i < end; ++i) evaluate(points[static_cast<size_t>(i)], buf.row(i).data());
+    };
+    int threads = threads_ == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : threads_;
+    threads = std::clamp(threads, 1, 64);
+    constexpr Eigen::Index kMinPerThread = 1024;
+    if (threads > 1 && count >= 2 * kMinPerThread) {
+      threads = static_cast<int>(std::min<Eigen::Index>(threads, count / kMinPerThread));
+      std::vector<std::thread> pool;
+      Eigen::Index const chunk = (count + threads - 1) / threads;
+      for (int t = 1; t < threads; ++t) {
+        Eigen::Index const b = std::min(count, t * chunk), e = std::min(count, (t + 1) * chunk);
+        pool.emplace_back(run, b, e);
+      }
+      run(0, std::min(count, chunk));
+      for (auto& th : pool) th.join();
+    } else {
+      run(0, count);
+    }
+    out = buf;
+  }
+
+ private:
+  MatrixX3d V_;
+  MatrixX3i F_;
+  MatrixX3d N_;
+  MatrixX3i high_F_;
+  detail::VertexValues values_;
+  SignalEncoding encoding_;
+  double max_distance_;
+  int threads_;
+  detail::TriangleBvh bvh_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<Signal>> makeShotSignal(Mesh const& target, Mesh const& high,
+                                               SignalSpec const& spec, ShootingOptions const& options) {
+  if (!(options.max_distance_fraction >= 0) || !std::isfinite(options.max_distance_fraction)) {
+    return invalidArgument("ShootingOptions.max_distance_fraction must be finite and >= 0");
+  }
+  if (options.threads < 0) return invalidArgument("ShootingOptions.threads must be >= 0");
+  if (target.numFaces() == 0) return invalidArgument("the target mesh has no triangles");
+  Result<int> channels = checkSignalSource(spec, high, "high-resolution mesh");
+  if (!channels) return channels.status();
+  double const D = options.max_distance_fraction * boundingBoxDiagonal(high);
+  auto values = detail::VertexValues::build(high, spec, *channels);
+  auto signal = std::make_unique<ShotSignal>(target, high, std::move(values),
+                                             defaultEncoding(spec, *channels), D, options.threads);
+  if (!signal->valid()) {
+    return invalidArgument("the high-resolution mesh has no non-degenerate triangle to shoot at");
+  }
+  return std::unique_ptr<Signal>(std::move(signal));
+}
+
+}  // namespace sigparam

@@ -1,0 +1,377 @@
+#include "triangle_bvh.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace sigparam::detail {
+namespace {
+
+constexpr int kBins = 16;
+constexpr int kMaxLeaf = 4;
+constexpr int kMaxDepth = 60;      // beyond it, object-median splits bound the depth
+constexpr int kStackSize = 160;    // > kMaxDepth + log2(2^31)
+constexpr double kBaryEps = 1e-12; // tolerance of the edge tests (closes cracks between triangles)
+
+struct Box {
+  double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                  std::numeric_limits<double>::infinity()};
+  double hi[3] = {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                  -std::numeric_limits<double>::infinity()};
+  void grow(double const* p) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  }
+  void grow(Box const& b) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], b.lo[k]);
+      hi[k] = std::max(hi[k], b.hi[k]);
+    }
+  }
+  bool empty() const { return lo[0] > hi[0]; }
+  double halfArea() const {
+    if (empty()) return 0;
+    double const x = hi[0] - lo[0], y = hi[1] - lo[1], z = hi[2] - lo[2];
+    return x * y + y * z + z * x;
+  }
+};
+
+struct BuildItem {
+  Box box;
+  double c[3];  // centroid of the box
+  int tri;      // index into the unsorted triangle list
+};
+
+struct Builder {
+  std::vector<BuildItem> items;
+  double pad = 0;
+
+  template <typename NodeVec>
+  void build(NodeVec& nodes, int node, int begin, int end, int depth) {
+    Box box, cbox;
+    for (int i = begin; i < end; ++i) {
+      box.grow(items[i].box);
+      cbox.grow(items[i].c);
+    }
+    for (int k = 0; k < 3; ++k) {
+      nodes[node].lo[k] = box.lo[k] - pad;
+      nodes[node].hi[k] = box.hi[k] + pad;
+    }
+    int const n = end - begin;
+    auto makeLeaf = [&] {
+      nodes[node].first = begin;
+      nodes[node].count = n;
+    };
+    if (n <= 2) return makeLeaf();
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (cbox.hi[k] - cbox.lo[k] > cbox.hi[axis] - cbox.lo[axis]) axis = k;
+    double const extent = cbox.hi[axis] - cbox.lo[axis];
+    int mid = -1;
+    if (extent > 0 && depth < kMaxDepth) {
+      std::array<Box, kBins> bin_box;
+      std::array<int, kBins> bin_count{};
+      double const scale = kBins / extent;
+      auto binOf = [&](BuildItem const& it) {
+        int b = static_cast<int>((it.c[axis] - cbox.lo[axis]) * scale);
+        return std::clamp(b, 0, kBins - 1);
+      };
+      for (int i = begin; i < end; ++i) {
+        int const b = binOf(items[i]);
+        bin_box[b].grow(items[i].box);
+        ++bin_count[b];
+      }
+      // Sweep: cost of splitting after bin s = A_left·N_left + A_right·N_right.
+      std::array<double, kBins> right_area{};
+      std::array<int, kBins> right_count{};
+      Box acc;
+      int cnt = 0;
+      for (int s = kBins - 1; s > 0; --s) {
+        acc.grow(bin_box[s]);
+        cnt += bin_count[s];
+        right_area[s] = acc.halfArea();
+        right_count[s] = cnt;
+      }
+      Box left;
+      int lcnt = 0;
+      double best_cost = std::numeric_limits<double>::infinity();
+      int best_split = -1;
+      for (int s = 0; s < kBins - 1; ++s) {
+        left.grow(bin_box[s]);
+        lcnt += bin_count[s];
+        if (lcnt == 0 || right_count[s + 1] == 0) continue;
+        double const cost = left.halfArea() * lcnt + right_area[s + 1] * right_count[s + 1];
+        if (cost < best_cost) {
+          best_cost = cost;
+          best_split = s;
+        }
+      }
+      double const leaf_cost = box.halfArea() * n;
+      if (best_split >= 0) {
+        if (n <= kMaxLeaf && best_cost >= leaf_cost) return makeLeaf();
+        auto it = std::partition(items.begin() + begin, items.begin() + end,
+                                 [&](BuildItem const& x) { return binOf(x) <= best_split; });
+        mid = static_cast<int>(it - items.begin());
+      }
+    }
+    if (mid <= begin || mid >= end) {
+      if (n <= kMaxLeaf) return makeLeaf();
+      // Object median along the axis (ties by triangle index: deterministic).
+      mid = begin + n / 2;
+      std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
+                       [&](BuildItem const& a, BuildItem const& b) {
+                         return a.c[axis] != b.c[axis] ? a.c[axis] < b.c[axis] : a.tri < b.tri;
+                       });
+    }
+    int const left_child = static_cast<int>(nodes.size());
+    nodes.emplace_back();
+    nodes.emplace_back();
+    nodes[node].first = left_child;
+    nodes[node].count = 0;
+    build(nodes, left_child, begin, mid, depth + 1);
+    build(nodes, left_child + 1, mid, end, depth + 1);
+  }
+};
+
+inline double dot3(double const* a, double const* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline void cross3(double const* a, double const* b, double* o) {
+  o[0] = a[1] * b[2] - a[2] * b[1];
+  o[1] = a[2] * b[0] - a[0] * b[2];
+  o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+// Closest point of triangle (a, a+e1, a+e2) to p (Ericson, Real-Time Collision Detection, §5.1.5),
+// as barycentric weights (w0, w1, w2) of the three corners.
+inline void closestOnTriangle(double const* a, double const* e1, double const* e2, double const* p,
+                              double* w) {
+  double const ap[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+  double const d1 = dot3(e1, ap), d2 = dot3(e2, ap);
+  if (d1 <= 0 && d2 <= 0) { w[0] = 1; w[1] = 0; w[2] = 0; return; }
+  double const bp[3] = {ap[0] - e1[0], ap[1] - e1[1], ap[2] - e1[2]};
+  double const d3 = dot3(e1, bp), d4 = dot3(e2, bp);
+  if (d3 >= 0 && d4 <= d3) { w[0] = 0; w[1] = 1; w[2] = 0; return; }
+  double const vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    double const v = d1 / (d1 - d3);
+    w[0] = 1 - v; w[1] = v; w[2] = 0; return;
+  }
+  double const cp[3] = {ap[0] - e2[0], ap[1] - e2[1], ap[2] - e2[2]};
+  double const d5 = dot3(e1, cp), d6 = dot3(e2, cp);
+  if (d6 >= 0 && d5 <= d6) { w[0] = 0; w[1] = 0; w[2] = 1; return; }
+  double const vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    double const v = d2 / (d2 - d6);
+    w[0] = 1 - v; w[1] = 0; w[2] = v; return;
+  }
+  double const va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    double const v = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    w[0] = 0; w[1] = 1 - v; w[2] = v; return;
+  }
+  double const denom = 1.0 / (va + vb + vc);
+  double const v = vb * denom, u = vc * denom;
+  w[0] = 1 - v - u; w[1] = v; w[2] = u;
+}
+
+}  // namespace
+
+void TriangleBvh::build(MatrixX3d const& V, MatrixX3i const& F) {
+  tris_.clear();
+  nodes_.clear();
+  std::vector<Tri> raw;
+  raw.reserve(static_cast<size_t>(F.rows()));
+  Builder b;
+  b.items.reserve(static_cast<size_t>(F.rows()));
+  Box all;
+  for (int f = 0; f < F.rows(); ++f) {
+    Eigen::Vector3d const a = V.row(F(f, 0)).transpose();
+    Eigen::Vector3d const e1 = V.row(F(f, 1)).transpose() - a;
+    Eigen::Vector3d const e2 = V.row(F(f, 2)).transpose() - a;
+    double const area2 = e1.cross(e2).norm();
+    if (!(area2 > 0) || !std::isfinite(area2) || !a.allFinite()) continue;  // degenerate: ignored
+    Tri t;
+    for (int k = 0; k < 3; ++k) {
+      t.v0[k] = a[k];
+      t.e1[k] = e1[k];
+      t.e2[k] = e2[k];
+    }
+    t.face = f;
+    BuildItem item;
+    for (int i = 0; i < 3; ++i) {
+      double const q[3] = {V(F(f, i), 0), V(F(f, i), 1), V(F(f, i), 2)};
+      item.box.grow(q);
+    }
+    for (int k = 0; k < 3; ++k) item.c[k] = 0.5 * (item.box.lo[k] + item.box.hi[k]);
+    item.tri = static_cast<int>(raw.size());
+    all.grow(item.box);
+    raw.push_back(t);
+    b.items.push_back(item);
+  }
+  if (raw.empty()) return;
+  double diag = 0;
+  for (int k = 0; k < 3; ++k) diag += (all.hi[k] - all.lo[k]) * (all.hi[k] - all.lo[k]);
+  double mag = 0;
+  for (int k = 0; k < 3; ++k) mag = std::max({mag, std::abs(all.lo[k]), std::abs(all.hi[k])});
+  b.pad = 1e-9 * std::sqrt(diag) + 1e-14 * mag;
+  nodes_.reserve(2 * raw.size());
+  nodes_.emplace_back();
+  b.build(nodes_, 0, 0, static_cast<int>(b.items.size()), 0);
+  tris_.resize(raw.size());
+  for (size_t i = 0; i < b.items.size(); ++i) tris_[i] = raw[b.items[i].tri];
+}
+
+bool TriangleBvh::nearestLineHit(Eigen::Vector3d const& pe, Eigen::Vector3d const& de, double t_max,
+                                 TriangleHit* hit) const {
+  if (nodes_.empty()) return false;
+  double const p[3] = {pe[0], pe[1], pe[2]};
+  double const d[3] = {de[0], de[1], de[2]};
+  double inv[3];
+  for (int k = 0; k < 3; ++k) {
+    double const dk = std::abs(d[k]) < 1e-300 ? std::copysign(1e-300, d[k]) : d[k];
+    inv[k] = 1.0 / dk;
+  }
+  bool found = false;
+  double best_abs = t_max, best_t = 0;
+  // Interval of the line inside node n intersected with [-best_abs, best_abs]; returns min |t| or -1.
+  auto enter = [&](Node const& n) {
+    double t0 = -best_abs, t1 = best_abs;
+    for (int k = 0; k < 3; ++k) {
+      double a = (n.lo[k] - p[k]) * inv[k];
+      double b = (n.hi[k] - p[k]) * inv[k];
+      if (a > b) std::swap(a, b);
+      t0 = std::max(t0, a);
+      t1 = std::min(t1, b);
+    }
+    if (!(t0 <= t1)) return -1.0;
+    return (t0 <= 0 && t1 >= 0) ? 0.0 : std::min(std::abs(t0), std::abs(t1));
+  };
+  int stack[kStackSize];
+  int sp = 0;
+  if (enter(nodes_[0]) < 0) return false;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    Node const& n = nodes_[stack[--sp]];
+    if (n.count > 0) {
+      for (int i = n.first; i < n.first + n.count; ++i) {
+        Tri const& tr = tris_[i];
+        double pv[3];
+        cross3(d, tr.e2, pv);
+        double const det = dot3(tr.e1, pv);
+        if (det == 0 || !std::isfinite(det)) continue;
+        double const idet = 1.0 / det;
+        double const tv[3] = {p[0] - tr.v0[0], p[1] - tr.v0[1], p[2] - tr.v0[2]};
+        double const u = dot3(tv, pv) * idet;
+        if (u < -kBaryEps || u > 1 + kBaryEps) continue;
+        double qv[3];
+        cross3(tv, tr.e1, qv);
+        double const v = dot3(d, qv) * idet;
+        if (v < -kBaryEps || u + v > 1 + kBaryEps) continue;
+        double const t = dot3(tr.e2, qv) * idet;
+        double const at = std::abs(t);
+        bool take;
+        if (!found) {
+          take = at <= best_abs;
+        } else {
+          take = at < best_abs || (at == best_abs && t > 0 && best_t < 0);
+        }
+        if (!take) continue;
+        found = true;
+        best_abs = at;
+        best_t = t;
+        double uu = std::max(u, 0.0), vv = std::max(v, 0.0);
+        double const s = uu + vv;
+        if (s > 1) { uu /= s; vv /= s; }
+        hit->face = tr.face;
+        hit->b0 = 1 - uu - vv;
+        hit->b1 = uu;
+        hit->b2 = vv;
+        hit->t = t;
+      }
+      continue;
+    }
+    int const l = n.first, r = n.first + 1;
+    double const dl = enter(nodes_[l]);
+    double const dr = enter(nodes_[r]);
+    bool const okl = dl >= 0 && (!found || dl <= best_abs);
+    bool const okr = dr >= 0 && (!found || dr <= best_abs);
+    if (okl && okr) {
+      // Push the farther first so the nearer is visited next.
+      if (dl <= dr) { stack[sp++] = r; stack[sp++] = l; }
+      else { stack[sp++] = l; stack[sp++] = r; }
+    } else if (okl) {
+      stack[sp++] = l;
+    } else if (okr) {
+      stack[sp++] = r;
+    }
+    assert(sp <= kStackSize);
+  }
+  return found;
+}
+
+bool TriangleBvh::closestPoint(Eigen::Vector3d const& pe, TriangleHit* hit) const {
+  if (nodes_.empty()) return false;
+  double const p[3] = {pe[0], pe[1], pe[2]};
+  auto boxDist2 = [&](Node const& n) {
+    double s = 0;
+    for (int k = 0; k < 3; ++k) {
+      double const e = std::max({n.lo[k] - p[k], 0.0, p[k] - n.hi[k]});
+      s += e * e;
+    }
+    return s;
+  };
+  double best = std::numeric_limits<double>::infinity();
+  bool found = false;
+  int stack[kStackSize];
+  double stack_d[kStackSize];
+  int sp = 0;
+  stack[sp] = 0;
+  stack_d[sp++] = boxDist2(nodes_[0]);
+  while (sp > 0) {
+    --sp;
+    if (stack_d[sp] > best) continue;
+    Node const& n = nodes_[stack[sp]];
+    if (n.count > 0) {
+      for (int i = n.first; i < n.first + n.count; ++i) {
+        Tri const& tr = tris_[i];
+        double w[3];
+        closestOnTriangle(tr.v0, tr.e1, tr.e2, p, w);
+        double q[3], s = 0;
+        for (int k = 0; k < 3; ++k) {
+          q[k] = tr.v0[k] + w[1] * tr.e1[k] + w[2] * tr.e2[k] - p[k];
+          s += q[k] * q[k];
+        }
+        if (!found || s < best) {
+          found = true;
+          best = s;
+          hit->face = tr.face;
+          hit->b0 = w[0];
+          hit->b1 = w[1];
+          hit->b2 = w[2];
+          hit->t = s;
+        }
+      }
+      continue;
+    }
+    int const l = n.first, r = n.first + 1;
+    double const dl = boxDist2(nodes_[l]);
+    double const dr = boxDist2(nodes_[r]);
+    if (dl <= dr) {
+      if (dr <= best) { stack[sp] = r; stack_d[sp++] = dr; }
+      if (dl <= best) { stack[sp] = l; stack_d[sp++] = dl; }
+    } else {
+      if (dl <= best) { stack[sp] = l; stack_d[sp++] = dl; }
+      if (dr <= best) { stack[sp] = r; stack_d[sp++] = dr; }
+    }
+    assert(sp <= kStackSize);
+  }
+  return found;
+}
+
+}  // namespace sigparam::detail
