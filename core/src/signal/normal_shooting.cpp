@@ -54,13 +54,29 @@ class ShotSignal final : public Signal {
                         hit.b2, out);
   }
 
+  // Evaluates the points in order of face (a counting sort, stable), so consecutive queries touch
+  // the same parts of the hierarchy: in random face order the queries are cache-miss bound (about
+  // 5x slower on fandisk). Each point's value does not depend on the order or the thread count.
   void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const override {
     int const n = values_.channels;
     Eigen::Index const count = static_cast<Eigen::Index>(points.size());
+    std::vector<int> order(points.size());
+    {
+      std::vector<int> start(static_cast<size_t>(F_.rows()) + 1, 0);
+      for (auto const& p : points) {
+        assert(p.face >= 0 && p.face < F_.rows());
+        ++start[static_cast<size_t>(p.face) + 1];
+      }
+      for (size_t f = 1; f < start.size(); ++f) start[f] += start[f - 1];
+      for (size_t i = 0; i < points.size(); ++i) order[start[points[i].face]++] = static_cast<int>(i);
+    }
     // Row-major scratch so each evaluate writes contiguous channels.
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> buf(count, n);
     auto run = [&](Eigen::Index begin, Eigen::Index end) {
-      for (Eigen::Index i = begin; i < end; ++i) evaluate(points[static_cast<size_t>(i)], buf.row(i).data());
+      for (Eigen::Index k = begin; k < end; ++k) {
+        int const i = order[static_cast<size_t>(k)];
+        evaluate(points[static_cast<size_t>(i)], buf.row(i).data());
+      }
     };
     int threads = threads_ == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : threads_;
     threads = std::clamp(threads, 1, 64);
