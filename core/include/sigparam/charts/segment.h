@@ -1,0 +1,37 @@
+// Automatic segmentation of a mesh into disk-shaped charts that follow sharp creases and signal
+// discontinuities.
+//
+// Algorithm: variational shape approximation (Cohen-Steiner, Alliez, Desbrun 2004, "Variational Shape
+// Approximation"), Lloyd iterations over region proxies on the face graph, with the L2,1 normal metric
+// extended by the signal: each face has a feature vector (its unit normal and, when a signal is given,
+// signal_weight times its signal value at the centroid divided by the signal's per-channel range), a
+// proxy is the area-weighted mean feature of its region, and regions are grown from their best face by
+// a priority queue on area·|feature − proxy|². New proxies are inserted at the worst face while some
+// face deviates more than max_normal_angle_deg from its chart's mean normal (so each chart is close to a
+// height field and flattens with low distortion) and the chart count is below max_charts. Charts that
+// are not topological disks are then split (makeDisks), and charts with fewer than min_chart_faces faces
+// are merged into the neighbour they share the most edges with when the union is still a disk.
+#pragma once
+
+#include <vector>
+
+#include "sigparam/charts/chart.h"
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/signal/signal.h"
+#include "sigparam/util/progress.h"
+
+namespace sigparam {
+
+struct SegmentOptions {
+  int max_charts = 64;               // upper bound on charts before disk splitting (default 64)
+  double max_normal_angle_deg = 40;  // split while a face normal deviates more from its proxy (40°)
+  double signal_weight = 0.5;        // weight of the normalized signal in the feature (0.5)
+  int lloyd_iterations = 6;          // Lloyd iterations after each insertion round (6)
+  int min_chart_faces = 12;          // merge smaller charts into a neighbour when possible (12)
+};
+
+// signal may be null (geometry only). Deterministic.
+ChartSet segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOptions const& options = {},
+                       ProgressCallback const& progress = {});
+
+}  // namespace sigparam
