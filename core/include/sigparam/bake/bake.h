@@ -1,0 +1,57 @@
+// Texture baking (DESIGN.md "Bake"): the signal sampled at texel centres inside charts, a gutter
+// filled by extrapolating the nearest chart triangle's map, the rest by nearest-texel dilation.
+//
+// Why extrapolation: bilinear reconstruction (shared/FORMAT.md §3) near a chart border mixes in
+// texels whose centres lie outside the chart. Copying the nearest texel there ("Voronoi dilation")
+// makes the reconstructed signal constant across the last half texel, a band of first-order error:
+// on a smooth signal the SAE then falls ~2.8x (h^1.5) per doubling of the resolution instead of 4x
+// (h^2). Evaluating the signal at the gutter texel's centre expressed in barycentrics of the nearest
+// chart triangle (its plane extended) keeps the reconstruction second-order up to the border.
+#pragma once
+
+#include "sigparam/bake/image.h"
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/signal/signal.h"
+#include "sigparam/util/progress.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+enum class GutterFill {
+  kExtrapolate,  // gutter texels: signal at the extrapolated point of the nearest chart triangle
+  kNearest,      // gutter texels: copy of the nearest covered texel (the classic dilation)
+};
+
+// (Named TextureBakeOptions because sigparam::BakeOptions is the pipeline's option struct.)
+struct TextureBakeOptions {
+  int width = 512;   // texture width in texels; default 512
+  int height = 512;  // texture height in texels; default 512
+  // Gutter width in texels (Euclidean, texel-proportional coordinates u*W, v*H); default 2. With
+  // kExtrapolate, every uncovered texel whose centre is within max(gutter, sqrt(2)) texels of a chart
+  // triangle is extrapolated (sqrt(2) covers every texel a bilinear footprint of a chart point
+  // touches). All other uncovered texels get the nearest filled texel's value (exact Euclidean).
+  int gutter = 2;
+  GutterFill fill = GutterFill::kExtrapolate;  // default kExtrapolate
+  // Extrapolated barycentrics are pulled back toward the nearest point of the triangle so that none
+  // is below -max_extrapolation (a far point of a tiny triangle must not explode); default 1.0.
+  double max_extrapolation = 1.0;
+  int threads = 1;  // worker threads; the image does not depend on it; default 1
+  int max_size = 16384;  // larger width or height is RESOURCE_EXHAUSTED; default 16384
+};
+
+// Bakes `signal` on `mesh` (#F by 3 faces, #V by 2 UVs in [0,1]^2, seams as duplicated vertices)
+// into a width x height image with signal.channels() channels of normalized values
+// c = encodeChannel(s, encoding, k) (not quantized: quantizeImage / encodePng do that).
+// Texels whose centre lies in a face's UV triangle (the smallest face index on shared edges) hold
+// the signal there. Signal evaluation is batched with evaluateMany.
+// Errors: INVALID_ARGUMENT for a mesh without UVs or faces, bad sizes or encoding, non-finite UVs;
+// CANCELLED when progress returns false (stage "bake").
+Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding const& encoding,
+                          TextureBakeOptions const& options, ProgressCallback const& progress = {});
+
+// For every texel index t: the source texel whose value it should copy, i.e. the nearest texel (by
+// Euclidean distance between centres, exact) with is_source[t] true; -1 if there is none. Ties go to
+// the source found first by a fixed scan (deterministic). O(W*H) (Felzenszwalb-Huttenlocher 2012).
+std::vector<int> nearestSourceTexel(std::vector<char> const& is_source, int width, int height);
+
+}  // namespace sigparam

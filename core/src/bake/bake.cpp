@@ -1,0 +1,283 @@
+// Texture baking with extrapolated gutters. Nearest-source fill: the exact Euclidean feature
+// transform of Felzenszwalb & Huttenlocher, "Distance Transforms of Sampled Functions" (2012).
+#include "sigparam/bake/bake.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <thread>
+
+#include "sigparam/bake/parallel.h"
+#include "sigparam/bake/raster.h"
+
+namespace sigparam {
+namespace {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+
+double segmentDist2(Vector2d const& p, Vector2d const& a, Vector2d const& b, Vector2d* q) {
+  Vector2d const ab = b - a;
+  double const l2 = ab.squaredNorm();
+  double t = l2 > 0 ? (p - a).dot(ab) / l2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  *q = a + t * ab;
+  return (p - *q).squaredNorm();
+}
+
+// Squared distance from p to the triangle (a, b, c) of orientation sgn, and the nearest point q.
+double triangleDist2(Vector2d const& p, Vector2d const& a, Vector2d const& b, Vector2d const& c,
+                     double sgn, Vector2d* q) {
+  if (sgn * edgeFunction(b, c, p) >= 0 && sgn * edgeFunction(c, a, p) >= 0 &&
+      sgn * edgeFunction(a, b, p) >= 0) {
+    *q = p;
+    return 0.0;
+  }
+  Vector2d q0, q1, q2;
+  double const d0 = segmentDist2(p, a, b, &q0);
+  double const d1 = segmentDist2(p, b, c, &q1);
+  double const d2 = segmentDist2(p, c, a, &q2);
+  if (d0 <= d1 && d0 <= d2) {
+    *q = q0;
+    return d0;
+  }
+  if (d1 <= d2) {
+    *q = q1;
+    return d1;
+  }
+  *q = q2;
+  return d2;
+}
+
+struct TexelTri {
+  Vector2d a, b, c;  // texel-space corners (u * W, v * H)
+  double sgn = 0;    // orientation, 0 = skip (degenerate / non-finite)
+};
+
+TexelTri texelTriangle(Mesh const& mesh, int f, int W, int H) {
+  TexelTri t;
+  Vector2d const s(W, H);
+  t.a = mesh.UV.row(mesh.F(f, 0)).transpose().cwiseProduct(s);
+  t.b = mesh.UV.row(mesh.F(f, 1)).transpose().cwiseProduct(s);
+  t.c = mesh.UV.row(mesh.F(f, 2)).transpose().cwiseProduct(s);
+  Vector2d const ua = mesh.UV.row(mesh.F(f, 0)).transpose();
+  Vector2d const ub = mesh.UV.row(mesh.F(f, 1)).transpose();
+  Vector2d const uc = mesh.UV.row(mesh.F(f, 2)).transpose();
+  double const area2 = (ub - ua).x() * (uc - ua).y() - (ub - ua).y() * (uc - ua).x();
+  if (std::isfinite(area2) && area2 != 0) t.sgn = area2 > 0 ? 1.0 : -1.0;
+  return t;
+}
+
+}  // namespace
+
+std::vector<int> nearestSourceTexel(std::vector<char> const& is_source, int W, int H) {
+  size_t const n = size_t(W) * H;
+  assert(is_source.size() == n);
+  // Pass 1: per column, the nearest source row (ties: the upper one).
+  std::vector<int> col_src(n, -1);
+  for (int i = 0; i < W; ++i) {
+    int last = -1;
+    for (int j = 0; j < H; ++j) {
+      if (is_source[size_t(j) * W + i]) last = j;
+      col_src[size_t(j) * W + i] = last;
+    }
+    int next = -1;
+    for (int j = H - 1; j >= 0; --j) {
+      size_t const t = size_t(j) * W + i;
+      if (is_source[t]) next = j;
+      int const up = col_src[t];
+      if (next >= 0 && (up < 0 || next - j < j - up)) col_src[t] = next;
+    }
+  }
+  // Pass 2: per row, the lower envelope of the parabolas (x - q)^2 + g(q)^2.
+  std::vector<int> out(n, -1);
+  std::vector<int> v(W);
+  std::vector<double> z(size_t(W) + 1);
+  std::vector<double> f(W);
+  double const inf = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < H; ++j) {
+    int k = -1;
+    for (int q = 0; q < W; ++q) {
+      int const r = col_src[size_t(j) * W + q];
+      if (r < 0) continue;
+      f[q] = double(r - j) * double(r - j);
+      if (k < 0) {
+        k = 0;
+        v[0] = q;
+        z[0] = -inf;
+        z[1] = inf;
+        continue;
+      }
+      double s;
+      while (true) {
+        int const p = v[k];
+        s = ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * q - 2.0 * p);
+        if (s <= z[k] && k > 0) {
+          --k;
+        } else {
+          break;
+        }
+      }
+      if (s <= z[k]) {  // k == 0 and the new parabola dominates everywhere
+        v[0] = q;
+        z[0] = -inf;
+        z[1] = inf;
+        continue;
+      }
+      ++k;
+      v[k] = q;
+      z[k] = s;
+      z[k + 1] = inf;
+    }
+    if (k < 0) continue;
+    int m = 0;
+    for (int q = 0; q < W; ++q) {
+      while (z[m + 1] < q) ++m;
+      int const col = v[m];
+      out[size_t(j) * W + q] = col_src[size_t(j) * W + col] * W + col;
+    }
+  }
+  return out;
+}
+
+Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding const& encoding,
+                          TextureBakeOptions const& options, ProgressCallback const& progress) {
+  int const W = options.width, H = options.height;
+  if (W < 1 || H < 1) return invalidArgument("width/height: must be >= 1");
+  if (W > options.max_size || H > options.max_size) {
+    return resourceExhausted("width/height: larger than max_size " +
+                             std::to_string(options.max_size));
+  }
+  if (options.gutter < 0) return invalidArgument("gutter: must be >= 0");
+  if (!(options.max_extrapolation >= 0)) return invalidArgument("max_extrapolation: must be >= 0");
+  if (mesh.numFaces() == 0) return invalidArgument("mesh: no faces");
+  if (!mesh.hasUV()) return invalidArgument("mesh: no TEXCOORD_0");
+  int const nc = signal.channels();
+  if (Status s = validateEncoding(encoding, nc); !s) return s;
+  for (int f = 0; f < mesh.numFaces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      int const vi = mesh.F(f, k);
+      if (vi < 0 || vi >= mesh.numVertices()) return invalidArgument("mesh: index out of range");
+      if (!mesh.UV.row(vi).allFinite()) return invalidArgument("mesh: non-finite TEXCOORD_0");
+    }
+  }
+  int const threads = std::max(1, options.threads);
+  auto cancelled_status = [] { return cancelled("bake cancelled"); };
+  if (!report(progress, {"bake", 0.0, 0, 0, "rasterizing"})) return cancelled_status();
+
+  RasterOptions ro;
+  ro.threads = threads;
+  Raster const raster = rasterize(mesh, W, H, ro);
+  size_t const n = size_t(W) * H;
+
+  std::vector<int> texel;          // texel index of each evaluation point
+  std::vector<SurfacePoint> pts;   // the evaluation points
+  std::vector<char> is_source(n, 0);
+  for (size_t t = 0; t < n; ++t) {
+    int const f = raster.face[t];
+    if (f < 0) continue;
+    int const i = int(t % W), j = int(t / W);
+    texel.push_back(int(t));
+    pts.push_back({f, uvBarycentric(mesh, f, texelCentre(i, j, W, H))});
+    is_source[t] = 1;
+  }
+
+  if (options.fill == GutterFill::kExtrapolate) {
+    // Nearest chart triangle of every uncovered texel within radius R (texel units).
+    double const R = std::max<double>(options.gutter, std::sqrt(2.0));
+    double const R2 = R * R;
+    std::vector<double> best_d2(n, std::numeric_limits<double>::infinity());
+    std::vector<int> best_f(n, -1);
+    std::vector<TexelTri> tris(mesh.numFaces());
+    for (int f = 0; f < mesh.numFaces(); ++f) tris[f] = texelTriangle(mesh, f, W, H);
+    auto band = [&](int bt) {
+      int const row_begin = int(int64_t(H) * bt / threads);
+      int const row_end = int(int64_t(H) * (bt + 1) / threads);
+      for (int f = 0; f < mesh.numFaces(); ++f) {
+        TexelTri const& tr = tris[f];
+        if (tr.sgn == 0) continue;
+        double const xmin = std::min({tr.a.x(), tr.b.x(), tr.c.x()}) - R - 0.5;
+        double const xmax = std::max({tr.a.x(), tr.b.x(), tr.c.x()}) + R - 0.5;
+        double const ymin = std::min({tr.a.y(), tr.b.y(), tr.c.y()}) - R - 0.5;
+        double const ymax = std::max({tr.a.y(), tr.b.y(), tr.c.y()}) + R - 0.5;
+        if (xmax < 0 || ymax < 0 || xmin > W - 1 || ymin > H - 1) continue;
+        int const i0 = int(std::clamp(std::ceil(xmin), 0.0, double(W - 1)));
+        int const i1 = int(std::clamp(std::floor(xmax), 0.0, double(W - 1)));
+        int const j0 = std::max(int(std::clamp(std::ceil(ymin), 0.0, double(H - 1))), row_begin);
+        int const j1 = std::min(int(std::clamp(std::floor(ymax), 0.0, double(H - 1))), row_end - 1);
+        for (int j = j0; j <= j1; ++j) {
+          for (int i = i0; i <= i1; ++i) {
+            size_t const t = size_t(j) * W + i;
+            if (raster.face[t] >= 0) continue;
+            Vector2d q;
+            double const d2 = triangleDist2(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c, tr.sgn, &q);
+            if (d2 <= R2 && d2 < best_d2[t]) {  // faces in increasing order: ties keep the smaller
+              best_d2[t] = d2;
+              best_f[t] = f;
+            }
+          }
+        }
+      }
+    };
+    int const nb = std::min(threads, H);
+    if (nb <= 1) {
+      band(0);
+    } else {
+      std::vector<std::thread> pool;
+      for (int bt = 0; bt < nb; ++bt) pool.emplace_back(band, bt);
+      for (auto& th : pool) th.join();
+    }
+    double const M = options.max_extrapolation;
+    for (size_t t = 0; t < n; ++t) {
+      int const f = best_f[t];
+      if (f < 0) continue;
+      int const i = int(t % W), j = int(t / W);
+      TexelTri const& tr = tris[f];
+      Vector2d q;
+      triangleDist2(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c, tr.sgn, &q);
+      Vector3d const bq = uvBarycentric(mesh, f, Vector2d(q.x() / W, q.y() / H));
+      Vector3d b = uvBarycentric(mesh, f, texelCentre(i, j, W, H));
+      double s = 1.0;
+      for (int k = 0; k < 3; ++k) {
+        if (b[k] < -M && bq[k] > b[k]) s = std::min(s, (bq[k] + M) / (bq[k] - b[k]));
+      }
+      s = std::clamp(s, 0.0, 1.0);
+      if (s < 1) b = bq + s * (b - bq);
+      texel.push_back(int(t));
+      pts.push_back({f, b});
+      is_source[t] = 1;
+    }
+  }
+
+  // Evaluate the signal at every point, in fixed chunks (deterministic for any thread count).
+  Image img(W, H, nc);
+  int64_t const kChunk = 8192;
+  int64_t const num_chunks = (int64_t(pts.size()) + kChunk - 1) / kChunk;
+  auto work = [&](int64_t c) {
+    size_t const b = size_t(c * kChunk);
+    size_t const e = std::min(pts.size(), size_t((c + 1) * kChunk));
+    std::vector<SurfacePoint> chunk(pts.begin() + b, pts.begin() + e);
+    Eigen::MatrixXd vals;
+    signal.evaluateMany(chunk, vals);
+    for (size_t r = 0; r < chunk.size(); ++r) {
+      double* dst = &img.data[size_t(texel[b + r]) * nc];
+      for (int k = 0; k < nc; ++k) dst[k] = encodeChannel(vals(Eigen::Index(r), k), encoding, k);
+    }
+  };
+  bool const ok = parallelChunks(num_chunks, threads, work, [&](double fr) {
+    return report(progress, {"bake", 0.05 + 0.9 * fr, 0, 0, "evaluating the signal"});
+  });
+  if (!ok) return cancelled_status();
+
+  // Every other texel copies its nearest filled texel.
+  std::vector<int> const src = nearestSourceTexel(is_source, W, H);
+  for (size_t t = 0; t < n; ++t) {
+    if (is_source[t] || src[t] < 0) continue;
+    std::copy_n(&img.data[size_t(src[t]) * nc], nc, &img.data[t * nc]);
+  }
+  if (!report(progress, {"bake", 1.0, 0, 0, "done"})) return cancelled_status();
+  return img;
+}
+
+}  // namespace sigparam

@@ -1,0 +1,54 @@
+#include "sigparam/bake/raster.h"
+
+#include <thread>
+
+namespace sigparam {
+
+double edgeFunction(Eigen::Vector2d const& a, Eigen::Vector2d const& b, Eigen::Vector2d const& p) {
+  bool const swap = (b.x() < a.x()) || (b.x() == a.x() && b.y() < a.y());
+  Eigen::Vector2d const& s = swap ? b : a;
+  Eigen::Vector2d const& t = swap ? a : b;
+  double const o = (t.x() - s.x()) * (p.y() - s.y()) - (t.y() - s.y()) * (p.x() - s.x());
+  return swap ? -o : o;
+}
+
+Eigen::Vector3d uvBarycentric(Mesh const& mesh, int f, Eigen::Vector2d const& q) {
+  Eigen::Vector2d const a = mesh.UV.row(mesh.F(f, 0)).transpose();
+  Eigen::Vector2d const b = mesh.UV.row(mesh.F(f, 1)).transpose();
+  Eigen::Vector2d const c = mesh.UV.row(mesh.F(f, 2)).transpose();
+  Eigen::Vector2d const e1 = b - a, e2 = c - a, d = q - a;
+  double const det = e1.x() * e2.y() - e1.y() * e2.x();
+  assert(det != 0);
+  double const b1 = (d.x() * e2.y() - d.y() * e2.x()) / det;
+  double const b2 = (e1.x() * d.y() - e1.y() * d.x()) / det;
+  return {1.0 - b1 - b2, b1, b2};
+}
+
+Raster rasterize(Mesh const& mesh, int width, int height, RasterOptions const& options) {
+  assert(mesh.hasUV() && width >= 1 && height >= 1);
+  Raster r;
+  r.width = width;
+  r.height = height;
+  r.face.assign(size_t(width) * height, -1);
+  int const nthreads = std::max(1, std::min(options.threads, height));
+  auto band = [&](int t) {
+    int const row_begin = int(int64_t(height) * t / nthreads);
+    int const row_end = int(int64_t(height) * (t + 1) / nthreads);
+    for (int f = 0; f < mesh.numFaces(); ++f) {
+      rasterizeFace(mesh, f, width, height, row_begin, row_end, [&](int i, int j, int face, bool) {
+        int& slot = r.face[size_t(j) * width + i];
+        if (slot < 0) slot = face;  // faces visited in increasing order: the smallest wins
+      });
+    }
+  };
+  if (nthreads == 1) {
+    band(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < nthreads; ++t) pool.emplace_back(band, t);
+    for (auto& th : pool) th.join();
+  }
+  return r;
+}
+
+}  // namespace sigparam

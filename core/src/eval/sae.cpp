@@ -1,0 +1,123 @@
+#include "sigparam/eval/sae.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "sigparam/bake/parallel.h"
+
+namespace sigparam {
+namespace {
+
+// splitmix64 (Steele, Lea, Flood 2014; public-domain reference by S. Vigna).
+struct SplitMix64 {
+  uint64_t state;
+  uint64_t next() {
+    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return double(next() >> 11) * 0x1.0p-53; }
+};
+
+}  // namespace
+
+std::vector<SurfacePoint> samplePointsByArea(Mesh const& mesh, int64_t count, uint64_t seed) {
+  int const nf = mesh.numFaces();
+  std::vector<double> cdf(nf);
+  double acc = 0;
+  for (int f = 0; f < nf; ++f) {
+    double a = faceArea(mesh, f);
+    if (!std::isfinite(a) || a < 0) a = 0;
+    acc += a;
+    cdf[f] = acc;
+  }
+  assert(acc > 0);
+  SplitMix64 rng{seed};
+  std::vector<SurfacePoint> pts(static_cast<size_t>(count));
+  for (auto& p : pts) {
+    double const r = rng.uniform() * acc;
+    // First face whose cumulative area exceeds r (zero-area faces never satisfy it strictly).
+    int f = int(std::upper_bound(cdf.begin(), cdf.end(), r) - cdf.begin());
+    f = std::min(f, nf - 1);
+    while (f > 0 && cdf[f] == cdf[f - 1]) --f;  // cannot land on a zero-area face (defensive)
+    double const s = std::sqrt(rng.uniform());
+    double const r2 = rng.uniform();
+    p.face = f;
+    p.bary = Eigen::Vector3d(1.0 - s, s * (1.0 - r2), s * r2);
+  }
+  return pts;
+}
+
+Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
+                             SignalEncoding const& encoding, Signal const& truth,
+                             SaeOptions const& options) {
+  if (options.samples < 1) return invalidArgument("samples: must be >= 1");
+  if (result.numFaces() == 0) return invalidArgument("mesh: no faces");
+  if (!result.hasUV()) return invalidArgument("mesh: no TEXCOORD_0");
+  for (int f = 0; f < result.numFaces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      int const vi = result.F(f, k);
+      if (vi < 0 || vi >= result.numVertices()) return invalidArgument("mesh: index out of range");
+    }
+  }
+  double const area = surfaceArea(result);
+  if (!(area > 0) || !std::isfinite(area)) return invalidArgument("mesh: zero or non-finite area");
+  int const nc = truth.channels();
+  if (texture.width < 1 || texture.height < 1 || texture.channels < 1 ||
+      texture.data.size() != size_t(texture.width) * texture.height * texture.channels) {
+    return invalidArgument("texture: empty or inconsistent");
+  }
+  if (texture.channels < nc) {
+    return invalidArgument("texture: " + std::to_string(texture.channels) +
+                           " channels for a signal of " + std::to_string(nc));
+  }
+  if (Status s = validateEncoding(encoding, nc); !s) return s;
+
+  std::vector<SurfacePoint> const pts = samplePointsByArea(result, options.samples, options.seed);
+  int64_t const kChunk = 8192;
+  int64_t const num_chunks = (options.samples + kChunk - 1) / kChunk;
+  std::vector<double> chunk_sum(num_chunks, 0.0), chunk_max(num_chunks, 0.0);
+  auto work = [&](int64_t c) {
+    size_t const b = size_t(c * kChunk);
+    size_t const e = std::min(pts.size(), size_t((c + 1) * kChunk));
+    std::vector<SurfacePoint> chunk(pts.begin() + b, pts.begin() + e);
+    Eigen::MatrixXd vals;
+    truth.evaluateMany(chunk, vals);
+    std::vector<double> rec(texture.channels);
+    double sum = 0, mx = 0;
+    for (size_t r = 0; r < chunk.size(); ++r) {
+      SurfacePoint const& p = chunk[r];
+      double u = 0, v = 0;
+      for (int k = 0; k < 3; ++k) {
+        u += p.bary[k] * result.UV(result.F(p.face, k), 0);
+        v += p.bary[k] * result.UV(result.F(p.face, k), 1);
+      }
+      bilinear(texture, u, v, rec.data());
+      double d2 = 0;
+      for (int k = 0; k < nc; ++k) {
+        double const d = decodeChannel(rec[k], encoding, k) - vals(Eigen::Index(r), k);
+        d2 += d * d;
+      }
+      if (!std::isfinite(d2)) d2 = std::numeric_limits<double>::infinity();
+      sum += d2;
+      mx = std::max(mx, std::sqrt(d2));
+    }
+    chunk_sum[c] = sum;
+    chunk_max[c] = mx;
+  };
+  (void)parallelChunks(num_chunks, options.threads, work);
+  SaeResult res;
+  double total = 0;
+  for (int64_t c = 0; c < num_chunks; ++c) {
+    total += chunk_sum[c];
+    res.max = std::max(res.max, chunk_max[c]);
+  }
+  res.samples = options.samples;
+  res.rms = std::sqrt(total / double(options.samples));
+  return res;
+}
+
+}  // namespace sigparam
