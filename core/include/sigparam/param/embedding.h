@@ -1,0 +1,49 @@
+// Disk topology checks, the initial bijective embedding and the embedding validity check.
+//
+// Initial embedding: Floater 2003, "Mean value coordinates" (Tutte's barycentric mapping theorem with
+// positive mean-value weights): boundary fixed on a circle by arc length, interior vertices solve a
+// sparse linear system; for a convex boundary every triangle is positively oriented (Floater 1997/2003).
+#pragma once
+
+#include <vector>
+
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+// All boundary loops of the triangle set F over #V = num_vertices vertices, each a list of vertex
+// indices in the direction of the boundary half-edges (the faces lie to the left). Loops are ordered by
+// their smallest half-edge (deterministic). Fails on non-manifold edges or inconsistent orientation.
+Result<std::vector<std::vector<int>>> boundaryLoops(MatrixX3i const& F, int num_vertices);
+
+// Checks that F is a topological disk: every vertex used, edge- and vertex-manifold, consistently
+// oriented, connected, exactly one boundary loop, Euler characteristic V − E + F = 1.
+// Returns the boundary loop (faces to its left) or kInvalidArgument naming the failed condition.
+Result<std::vector<int>> checkDiskTopology(MatrixX3i const& F, int num_vertices);
+
+// Floater mean-value (Tutte) embedding of a disk: boundary on the unit circle counter-clockwise by 3-D
+// arc length, interior vertices from the mean-value weights of the 3-D positions V (#V by 3).
+// Returns #V by 2 UVs with all faces counter-clockwise, or an error if the topology is not a disk or
+// the linear solve fails.
+Result<MatrixX2d> tutteEmbedding(MatrixX3i const& F, MatrixX3d const& V);
+
+// Validity of a chart's UVs as an embedding.
+struct EmbeddingCheck {
+  bool valid = false;
+  int non_positive_faces = 0;        // faces with det U <= min_relative_area · mean |det U| (or NaN)
+  int boundary_intersections = 0;    // pairs of boundary edges that intersect (or adjacent ones that
+                                     // fold back onto each other)
+};
+
+// uv is #V by 2; boundary is the loop from checkDiskTopology. With all faces positively oriented and a
+// simple boundary curve the map is a bijection onto the region the boundary encloses (degree argument).
+EmbeddingCheck checkEmbedding(MatrixX3i const& F, MatrixX2d const& uv, std::vector<int> const& boundary,
+                              double min_relative_area = 1e-12);
+
+// Number of intersecting pairs of boundary edges (sort-and-sweep over x intervals; O(B log B + k)).
+// Stops counting at max_count. Adjacent edges count only if they overlap collinearly.
+int countBoundaryIntersections(MatrixX2d const& uv, std::vector<int> const& boundary,
+                               int max_count = 1 << 30);
+
+}  // namespace sigparam

@@ -1,0 +1,60 @@
+// Minimization of a chart energy over all UVs (boundary free) without ever leaving the space of
+// embeddings: preconditioned L-BFGS (Nocedal & Wright, Alg. 7.4/7.5; preconditioner: the 3-D cotangent
+// Laplacian with clamped weights) with
+//   - the largest step before any triangle's signed area reaches 0 (a per-triangle quadratic in the
+//     step length; Smith & Schaefer 2015, "Bijective parameterization with free boundaries"), of which
+//     only a fraction is taken;
+//   - Armijo backtracking;
+//   - a boundary self-intersection test after each trial step (halve the step when it fails).
+// The state is only ever replaced by a valid one, so the result is an embedding whenever the start is.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/util/progress.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+struct DescentOptions {
+  int max_iterations = 1000;         // L-BFGS iterations; default 1000
+  int memory = 8;                    // L-BFGS history pairs; default 8
+  double step_fraction = 0.8;        // fraction of the inversion-free step bound taken; default 0.8
+  double armijo = 1e-4;              // sufficient-decrease constant c1; default 1e-4
+  int max_backtracks = 40;           // step halvings per iteration; default 40
+  double relative_tolerance = 1e-8;  // stop when the mean relative decrease over `window` iterations
+                                     // drops below this; default 1e-8
+  int window = 5;                    // default 5
+  bool precondition = true;          // Laplacian-preconditioned L-BFGS; default true
+  bool check_boundary = true;        // reject steps that make the boundary self-intersect; default true
+};
+
+struct DescentResult {
+  double energy = 0;     // at the returned UVs
+  int iterations = 0;    // accepted steps
+};
+
+// energy(uv, gradient*) returns the objective at uv (#V by 2) and, if gradient is non-null, fills it
+// (#V by 2); +infinity (or NaN) marks an invalid configuration.
+using ChartObjective = std::function<double(MatrixX2d const& uv, MatrixX2d* gradient)>;
+
+// Minimizes `energy` from uv (in/out, must be a valid embedding of F with boundary loop `boundary`).
+// V (#V by 3) gives the preconditioner's weights. Reports Progress{stage, fraction, iteration_offset+k,
+// energy} after each iteration; returns kCancelled when the callback returns false (uv then holds the
+// last valid state). Deterministic: single-threaded, fixed summation order.
+Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
+                                        std::vector<int> const& boundary,
+                                        ChartObjective const& energy, MatrixX2d& uv,
+                                        DescentOptions const& options,
+                                        ProgressCallback const& progress = {},
+                                        std::string const& stage = "param",
+                                        int iteration_offset = 0, double fraction = 0);
+
+// Largest t > 0 such that every face keeps det(U + s·D) > 0 for all s in [0, t) when uv moves along
+// direction (#V by 2); +infinity if no face ever degenerates.
+double maxInjectiveStep(MatrixX3i const& F, MatrixX2d const& uv, MatrixX2d const& direction);
+
+}  // namespace sigparam

@@ -1,0 +1,65 @@
+// One-chart parameterization (paper §5): initial bijective embedding (Floater mean-value / Tutte),
+// free-boundary geometric-stretch optimization (Sander et al. 2001), then signal-specialized optimization
+// of the chosen metric plus a fraction of stretch (paper §6; Sander et al. 2002). Every stage keeps an
+// embedding (see injective_descent.h) and the result is validated before it is returned.
+//
+// Normalization of the signal metrics (kConstant, kLinear): objective = E_sig/E_sig(u*) + λ·E_s/E_s(u*),
+// u* the stretch-optimized UVs. Both terms are dimensionless and equal 1 at u*, so the same λ means the
+// same trade-off ("accept 1% more stretch for λ⁻¹·1% ... less signal error") whatever the mesh scale,
+// signal amplitude or channel count: this is why one default λ works across models (paper §6 notes that
+// an unnormalized fraction "varies from model to model"). A chart whose signal energy is 0 at u* (flat
+// signal) is optimized for stretch only.
+//
+// Multilevel (ParamOptions::multilevel): a continuation in λ. The signal stage is run first with a large
+// stretch fraction (λ·16^k, k = levels−1 … 0), each level starting from the previous optimum, so the
+// chart moves from the stretch optimum to the signal optimum through a sequence of nearby minima instead
+// of jumping there in one descent (the paper's progressive-mesh hierarchy serves the same purpose;
+// DESIGN.md allows any scheme that reaches an equal or lower energy — tests/core/param compare both).
+#pragma once
+
+#include "sigparam/param/chart_energy.h"
+#include "sigparam/param/chart_problem.h"
+#include "sigparam/param/injective_descent.h"
+#include "sigparam/util/progress.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+struct ParamOptions {
+  ParamMetric metric = ParamMetric::kLinear;  // energy of the signal stage; default kLinear
+  // λ: weight of normalized stretch added to the signal metric (see the normalization above).
+  // Default 0.1. Larger keeps charts closer to isometric; 0 lets flat-signal regions degenerate.
+  double stretch_fraction = 0.1;
+  bool multilevel = true;          // λ continuation before the final signal stage; default true
+  int levels = 3;                  // continuation levels including the final one; default 3
+  double level_factor = 16;        // λ ratio between consecutive levels; default 16
+  int stretch_iterations = 1000;   // max L-BFGS iterations of the stretch stage; default 1000
+  int signal_iterations = 1000;    // max L-BFGS iterations of each signal level; default 1000
+  DescentOptions descent;          // optimizer settings (max_iterations is overridden per stage)
+  // Optional start (#V by 2). If it is not a valid embedding (flipped, degenerate or overlapping) the
+  // Tutte embedding is used instead and ChartParamResult::used_fallback is set. Default: empty.
+  MatrixX2d initial_uv;
+  // UVs are returned scaled so that Σ areaUV = Σ area3D and centred at the origin. Default true.
+  bool normalize_scale = true;
+};
+
+struct ChartParamResult {
+  MatrixX2d uv;                 // #V by 2, a valid embedding (all faces counter-clockwise)
+  double energy = 0;            // raw metric energy of options.metric at uv (E_s, E_c or E_lin)
+  double stretch_energy = 0;    // raw E_s at uv
+  double objective = 0;         // the optimized (normalized) objective at uv
+  double initial_energy = 0;    // raw metric energy at the initial embedding
+  double stretch_optimum_energy = 0;  // raw metric energy after the stretch stage (the normalizer)
+  EnergyOptions energy_options; // normalization used: chartEnergy(problem, uv, metric, it) == objective
+  int iterations = 0;           // total L-BFGS iterations of all stages
+  bool used_fallback = false;   // options.initial_uv was invalid and Tutte was used
+};
+
+// Parameterizes one chart. Errors: kInvalidArgument (bad problem or not a disk), kCancelled (the
+// callback returned false; reported every iteration as Progress{"param", fraction, iteration, energy}),
+// kInternal (no valid embedding could be built: e.g. degenerate 3-D geometry).
+// Deterministic: same input → bit-identical output.
+Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOptions const& options,
+                                           ProgressCallback const& progress = {});
+
+}  // namespace sigparam

@@ -1,0 +1,222 @@
+// Injectivity-preserving L-BFGS for chart parameterization.
+// Step bound: Smith & Schaefer, "Bijective parameterization with free boundaries", SIGGRAPH 2015 (§4:
+// the first step length at which a triangle's signed area vanishes is the smallest positive root of a
+// quadratic). L-BFGS two-loop recursion: Nocedal & Wright, Numerical Optimization, Alg. 7.4.
+#include "sigparam/param/injective_descent.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+
+#include "sigparam/param/embedding.h"
+
+namespace sigparam {
+namespace {
+
+using Vec = Eigen::VectorXd;
+
+// Smallest positive root of d + c1·t + c2·t² (d > 0), or +inf.
+double firstRoot(double d, double c1, double c2) {
+  double const inf = std::numeric_limits<double>::infinity();
+  double const scale = std::abs(c1) + std::sqrt(std::abs(c2 * d));
+  if (std::abs(c2) <= 1e-14 * (scale * scale / std::max(d, 1e-300))) {
+    return c1 < 0 ? -d / c1 : inf;
+  }
+  double const disc = c1 * c1 - 4 * c2 * d;
+  if (disc < 0) return inf;  // only possible with c2 > 0: the determinant stays positive
+  double const sq = std::sqrt(disc);
+  double const q = -0.5 * (c1 + (c1 >= 0 ? sq : -sq));
+  double best = inf;
+  if (q != 0) {
+    double const r1 = q / c2, r2 = d / q;
+    if (r1 > 0) best = std::min(best, r1);
+    if (r2 > 0) best = std::min(best, r2);
+  }
+  return best;
+}
+
+// Clamped cotangent Laplacian of the 3-D mesh plus a small diagonal shift: an SPD preconditioner whose
+// structure matches the stretch Hessian near an isometry.
+Eigen::SparseMatrix<double> preconditionerMatrix(MatrixX3i const& F, MatrixX3d const& V) {
+  int const nv = static_cast<int>(V.rows());
+  int const nf = static_cast<int>(F.rows());
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(static_cast<size_t>(nf) * 12);
+  std::vector<double> diag(nv, 0);
+  for (int f = 0; f < nf; ++f)
+    for (int c = 0; c < 3; ++c) {
+      int const i = F(f, c), j = F(f, (c + 1) % 3), k = F(f, (c + 2) % 3);
+      // angle at k, opposite edge i-j
+      Eigen::Vector3d const e1 = (V.row(i) - V.row(k)).transpose();
+      Eigen::Vector3d const e2 = (V.row(j) - V.row(k)).transpose();
+      double const cr = e1.cross(e2).norm();
+      double cot = cr > 0 ? e1.dot(e2) / cr : 0;
+      if (!std::isfinite(cot)) cot = 0;
+      double const w = std::max(0.5 * cot, 0.05);
+      trip.emplace_back(i, j, -w);
+      trip.emplace_back(j, i, -w);
+      diag[i] += w;
+      diag[j] += w;
+    }
+  double mean = 0;
+  for (double d : diag) mean += d;
+  mean /= std::max(nv, 1);
+  for (int v = 0; v < nv; ++v) trip.emplace_back(v, v, diag[v] + 1e-6 * mean);
+  Eigen::SparseMatrix<double> L(nv, nv);
+  L.setFromTriplets(trip.begin(), trip.end());
+  return L;
+}
+
+}  // namespace
+
+double maxInjectiveStep(MatrixX3i const& F, MatrixX2d const& uv, MatrixX2d const& dir) {
+  double best = std::numeric_limits<double>::infinity();
+  int const nf = static_cast<int>(F.rows());
+  for (int f = 0; f < nf; ++f) {
+    int const v0 = F(f, 0), v1 = F(f, 1), v2 = F(f, 2);
+    double const a = uv(v1, 0) - uv(v0, 0), b = uv(v2, 0) - uv(v0, 0);
+    double const c = uv(v1, 1) - uv(v0, 1), d = uv(v2, 1) - uv(v0, 1);
+    double const A = dir(v1, 0) - dir(v0, 0), B = dir(v2, 0) - dir(v0, 0);
+    double const C = dir(v1, 1) - dir(v0, 1), D = dir(v2, 1) - dir(v0, 1);
+    double const det = a * d - b * c;
+    double const c1 = a * D + A * d - b * C - B * c;
+    double const c2 = A * D - B * C;
+    if (!(det > 0)) return 0;
+    best = std::min(best, firstRoot(det, c1, c2));
+  }
+  return best;
+}
+
+Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
+                                        std::vector<int> const& boundary,
+                                        ChartObjective const& energy, MatrixX2d& uv,
+                                        DescentOptions const& opt, ProgressCallback const& progress,
+                                        std::string const& stage, int iteration_offset,
+                                        double fraction) {
+  int const nv = static_cast<int>(uv.rows());
+  int const n = 2 * nv;
+  DescentResult result;
+  MatrixX2d grad(nv, 2), grad_new(nv, 2), x_new(nv, 2), dir(nv, 2);
+  double E = energy(uv, &grad);
+  if (!std::isfinite(E)) return internalError("minimizeInjective: the start is not a valid embedding");
+  result.energy = E;
+
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  bool precondition = opt.precondition;
+  if (precondition) {
+    ldlt.compute(preconditionerMatrix(F, V));
+    if (ldlt.info() != Eigen::Success) precondition = false;
+  }
+  // Applies M⁻¹ to a #V by 2 field (each coordinate separately).
+  Eigen::MatrixXd tmp(nv, 2);
+  auto applyPrecond = [&](MatrixX2d const& g) -> MatrixX2d {
+    if (!precondition) return g;
+    tmp = g;
+    Eigen::MatrixXd const r = ldlt.solve(tmp);
+    return r;
+  };
+  auto flat = [n](MatrixX2d& m) { return Eigen::Map<Vec>(m.data(), n); };
+  auto cflat = [n](MatrixX2d const& m) { return Eigen::Map<Vec const>(m.data(), n); };
+
+  // Characteristic size of the chart, for the very first step length.
+  double const extent = std::max(
+      (uv.colwise().maxCoeff() - uv.colwise().minCoeff()).maxCoeff(), 1e-300);
+
+  std::deque<Vec> S, Y;
+  std::deque<double> rho;
+  std::deque<double> decreases;
+  for (int it = 0; it < opt.max_iterations; ++it) {
+    // Two-loop recursion: dir = −H·grad with H0 = γ·M⁻¹.
+    Vec q = cflat(grad);
+    int const m = static_cast<int>(S.size());
+    std::vector<double> alpha(m);
+    for (int i = m - 1; i >= 0; --i) {
+      alpha[i] = rho[i] * S[i].dot(q);
+      q -= alpha[i] * Y[i];
+    }
+    MatrixX2d qm(nv, 2);
+    flat(qm) = q;
+    MatrixX2d r = applyPrecond(qm);
+    Vec rv = cflat(r);
+    if (m > 0) {
+      MatrixX2d ym(nv, 2);
+      flat(ym) = Y[m - 1];
+      MatrixX2d const my = applyPrecond(ym);
+      double const gamma = S[m - 1].dot(Y[m - 1]) / Y[m - 1].dot(cflat(my));
+      rv *= gamma;
+    }
+    for (int i = 0; i < m; ++i) {
+      double const beta = rho[i] * Y[i].dot(rv);
+      rv += (alpha[i] - beta) * S[i];
+    }
+    flat(dir) = -rv;
+    double slope = cflat(grad).dot(cflat(dir));
+    if (!(slope < 0)) {
+      // Not a descent direction: restart from the preconditioned gradient.
+      S.clear(); Y.clear(); rho.clear();
+      dir = -applyPrecond(grad);
+      slope = cflat(grad).dot(cflat(dir));
+      if (!(slope < 0)) break;  // zero gradient: converged
+    }
+    double t = 1;
+    if (S.empty()) {
+      double const dmax = dir.cwiseAbs().maxCoeff();
+      if (dmax > 0) t = 0.02 * extent / dmax;  // first step: move vertices ~2% of the chart extent
+    }
+    double const tmax = maxInjectiveStep(F, uv, dir);
+    t = std::min(t, opt.step_fraction * tmax);
+    bool accepted = false;
+    double E_new = E;
+    for (int k = 0; k < opt.max_backtracks && t > 0; ++k, t *= 0.5) {
+      x_new = uv + t * dir;
+      E_new = energy(x_new, &grad_new);
+      if (!std::isfinite(E_new) || E_new > E + opt.armijo * t * slope) continue;
+      if (opt.check_boundary && countBoundaryIntersections(x_new, boundary, 1) > 0) continue;
+      accepted = true;
+      break;
+    }
+    if (!accepted) {
+      if (!S.empty()) {  // retry once from a fresh memory
+        S.clear(); Y.clear(); rho.clear();
+        continue;
+      }
+      break;  // no valid decrease possible along the preconditioned gradient: done
+    }
+    Vec s = cflat(x_new) - cflat(uv);
+    Vec y = cflat(grad_new) - cflat(grad);
+    double const sy = s.dot(y);
+    if (sy > 1e-12 * s.norm() * y.norm()) {
+      S.push_back(std::move(s));
+      Y.push_back(std::move(y));
+      rho.push_back(1 / sy);
+      if (static_cast<int>(S.size()) > opt.memory) {
+        S.pop_front(); Y.pop_front(); rho.pop_front();
+      }
+    }
+    double const rel = (E - E_new) / std::max(std::abs(E), 1e-300);
+    uv.swap(x_new);
+    grad.swap(grad_new);
+    E = E_new;
+    result.energy = E;
+    ++result.iterations;
+    Progress p;
+    p.stage = stage;
+    p.fraction = fraction;
+    p.iteration = iteration_offset + result.iterations;
+    p.energy = E;
+    if (!report(progress, p)) return cancelled("parameterization cancelled");
+    decreases.push_back(rel);
+    if (static_cast<int>(decreases.size()) > opt.window) decreases.pop_front();
+    if (static_cast<int>(decreases.size()) == opt.window) {
+      double mean = 0;
+      for (double d : decreases) mean += d;
+      if (mean / opt.window < opt.relative_tolerance) break;
+    }
+  }
+  return result;
+}
+
+}  // namespace sigparam
