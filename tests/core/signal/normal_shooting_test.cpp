@@ -57,6 +57,7 @@ TEST(NormalShooting, FlatPatchReturnsTheAttributeAtTheSamePoint) {
     EXPECT_EQ(one[0], many(static_cast<Eigen::Index>(i), 0));
     EXPECT_EQ(one[1], many(static_cast<Eigen::Index>(i), 1));
   }
+  std::printf("flat patch: max error %.3g\n", max_err);
   EXPECT_LT(max_err, 1e-9);
 }
 
@@ -139,6 +140,33 @@ TEST(NormalShooting, NearerOfPlusAndMinusNormalWins) {
   }
 }
 
+TEST(NormalShooting, ZeroNormalFallsBackToTheClosestPoint) {
+  // Target: one triangle and its reverse on copies of the same positions: the welded area-weighted
+  // normals cancel (zero everywhere), so no ray is shot and the closest point is taken even though
+  // the high plane lies straight above within D.
+  Mesh target;
+  target.V.resize(6, 3);
+  target.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  target.F.resize(2, 3);
+  target.F << 0, 1, 2, 3, 5, 4;
+  double const s = 0.1, h = 0.02;
+  Mesh high = test::gridMesh(10, 10, -0.5, 1.5, -0.5, 1.5, false, s, h);
+  addLinearSignal(high);
+  ASSERT_LT(h + s, 0.05 * boundingBoxDiagonal(high));  // a vertical ray would hit within D
+  auto sig = shoot(target, high, "attribute:_SIGNAL");
+  ASSERT_TRUE(sig);
+  for (auto const& sp : test::randomPoints(target, 500, 8)) {
+    Eigen::Vector3d const p = test::pointOf(target, sp);
+    Eigen::Vector3d const m(-s, 0, 1);
+    Eigen::Vector3d const q = p - ((m.dot(p) - h) / m.squaredNorm()) * m;
+    double out[2];
+    sig->evaluate(sp, out);
+    Eigen::Vector2d const expect = linearSignal(q);
+    EXPECT_NEAR(out[0], expect[0], 1e-9);
+    EXPECT_NEAR(out[1], expect[1], 1e-9);
+  }
+}
+
 TEST(NormalShooting, TargetEqualToHighReturnsTheAttributeAtTheSamePoint) {
   Mesh m;
   std::string err;
@@ -178,6 +206,8 @@ TEST(NormalShooting, SphereNormalsMatchTheAnalyticNormal) {
       Eigen::Vector3d const radial = test::pointOf(target, pts[i]).normalized();
       max_angle = std::max(max_angle, std::acos(std::min(1.0, got.dot(radial))));
     }
+    std::printf("sphere (%s): max angle to the radial direction %.3g rad\n",
+                h == &high ? "angle-weighted normals" : "NORMAL", max_angle);
     EXPECT_LT(max_angle, 0.02) << (h == &high ? "angle-weighted" : "NORMAL");
   }
 }
