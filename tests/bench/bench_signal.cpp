@@ -82,4 +82,5 @@ BENCHMARK(BM_ShotSignalEvaluateMany)->Arg(0)->Arg(1)->Unit(benchmark::kMilliseco
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// No BENCHMARK_MAIN() here: sigparam_bench is one executable of all tests/bench/*.cpp and exactly one
+// file may define main (bench_param.cpp does today; linking benchmark::benchmark_main would be cleaner).

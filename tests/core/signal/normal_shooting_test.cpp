@@ -208,7 +208,7 @@ TEST(NormalShooting, SphereNormalsMatchTheAnalyticNormal) {
     }
     std::printf("sphere (%s): max angle to the radial direction %.3g rad\n",
                 h == &high ? "angle-weighted normals" : "NORMAL", max_angle);
-    EXPECT_LT(max_angle, 0.02) << (h == &high ? "angle-weighted" : "NORMAL");
+    EXPECT_LT(max_angle, 0.005) << (h == &high ? "angle-weighted" : "NORMAL");
   }
 }
 
