@@ -1,7 +1,9 @@
 // Internal: a bounding-volume hierarchy over a mesh's non-degenerate triangles answering the two
 // queries of normal shooting (shared/FORMAT.md §5): the intersection of a line p + t·d nearest to p
 // within |t| <= t_max, and the closest point of the surface. Binned-SAH build (Wald 2007, "On fast
-// construction of SAH-based bounding volume hierarchies"); queries are const and thread-safe.
+// construction of SAH-based bounding volume hierarchies"); line-triangle test after Möller & Trumbore
+// 1997 ("Fast, minimum storage ray-triangle intersection"), closest point on a triangle after Ericson
+// 2005 (Real-Time Collision Detection §5.1.5). Queries are const and thread-safe.
 #pragma once
 
 #include <Eigen/Core>
