@@ -1,0 +1,255 @@
+#include "sigparam/bake/bake.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <functional>
+
+#include "sigparam/bake/png_io.h"
+#include "sigparam/bake/raster.h"
+#include "sigparam/eval/sae.h"
+
+namespace sigparam {
+namespace {
+
+using Eigen::Vector3d;
+
+// An analytic signal of the surface point p = sum_i bary_i V(F(face, i)) (extrapolated
+// barycentrics give points on the face's plane).
+class FnSignal : public Signal {
+ public:
+  FnSignal(Mesh const& m, int ch, std::function<void(Vector3d const&, double*)> fn)
+      : m_(m), ch_(ch), fn_(std::move(fn)) {}
+  int channels() const override { return ch_; }
+  void evaluate(SurfacePoint const& p, double* out) const override {
+    Vector3d x = Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) x += p.bary[k] * m_.V.row(m_.F(p.face, k)).transpose();
+    min_bary_ = std::min(min_bary_.load(), p.bary.minCoeff());
+    fn_(x, out);
+  }
+  SignalEncoding encoding() const override { return {"attribute:_T", {0}, {1}}; }
+  double minBary() const { return min_bary_; }
+
+ private:
+  Mesh const& m_;
+  int ch_;
+  std::function<void(Vector3d const&, double*)> fn_;
+  mutable std::atomic<double> min_bary_{1.0};
+};
+
+// A planar disk (radius 1, z = 0) as a fan of n triangles, UV = (0.5 + r x, 0.5 + r y): one
+// chart that does not fill the square.
+Mesh diskChart(int n = 48, double r = 0.3) {
+  Mesh m;
+  m.V.resize(n + 1, 3);
+  m.UV.resize(n + 1, 2);
+  m.V.row(0) << 0, 0, 0;
+  for (int k = 0; k < n; ++k) {
+    double a = 2 * M_PI * k / n;
+    m.V.row(k + 1) << std::cos(a), std::sin(a), 0;
+  }
+  for (int v = 0; v <= n; ++v) m.UV.row(v) << 0.5 + r * m.V(v, 0), 0.5 + r * m.V(v, 1);
+  m.F.resize(n, 3);
+  for (int k = 0; k < n; ++k) m.F.row(k) << 0, k + 1, (k + 1) % n + 1;
+  return m;
+}
+
+double linearFn(Vector3d const& x) { return 0.3 + 0.2 * x.x() + 0.1 * x.y(); }
+double quadraticFn(Vector3d const& x) {
+  return 0.5 * (x.x() * x.x() + 0.5 * x.y() * x.y() + 0.3 * x.x() * x.y()) + 0.1 * x.x();
+}
+
+SignalEncoding unitEncoding() { return {"attribute:_T", {0}, {1}}; }
+
+TEST(Bake, LinearSignalIsExactAtCoveredTexels) {
+  Mesh m = diskChart();
+  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = linearFn(x); });
+  for (GutterFill fill : {GutterFill::kExtrapolate, GutterFill::kNearest}) {
+    TextureBakeOptions opt;
+    opt.width = 64;
+    opt.height = 48;
+    opt.fill = fill;
+    Result<Image> img = bakeTexture(m, sig, unitEncoding(), opt);
+    ASSERT_TRUE(img.isOk()) << img.status().toString();
+    Raster r = rasterize(m, 64, 48);
+    int covered = 0;
+    for (int j = 0; j < 48; ++j)
+      for (int i = 0; i < 64; ++i) {
+        if (r.face[size_t(j) * 64 + i] < 0) continue;
+        ++covered;
+        Eigen::Vector2d c = texelCentre(i, j, 64, 48);
+        Vector3d x((c.x() - 0.5) / 0.3, (c.y() - 0.5) / 0.3, 0);
+        EXPECT_NEAR(img->at(i, j, 0), linearFn(x), 1e-12);
+      }
+    EXPECT_GT(covered, 800);
+  }
+}
+
+// Max reconstruction error of the (unquantized) texture at points of the chart whose distance to
+// the chart's border is within [d0, d1) texels (texel = 1/W in UV).
+double maxErrorInBand(Mesh const& m, Image const& img, std::function<double(Vector3d const&)> fn,
+                      double d0, double d1) {
+  int const n = m.numFaces();
+  double worst = 0;
+  double const h3 = 1.0 / img.width / 0.3;  // a texel in 3-D units
+  double const apothem = std::cos(M_PI / n);
+  for (int k = 0; k < n; ++k) {
+    Vector3d a = m.V.row(k + 1).transpose(), b = m.V.row((k + 1) % n + 1).transpose();
+    for (int s = 1; s < 40; ++s) {
+      Vector3d e = a + (b - a) * (s / 40.0);  // on the border edge
+      for (int q = 0; q < 8; ++q) {
+        double d = (d0 + (d1 - d0) * q / 8.0) * h3;  // inward distance
+        Vector3d x = e * (1 - d / apothem);
+        double uv[2] = {0.5 + 0.3 * x.x(), 0.5 + 0.3 * x.y()};
+        double rec;
+        bilinear(img, uv[0], uv[1], &rec);
+        worst = std::max(worst, std::abs(rec - fn(x)));
+      }
+    }
+  }
+  return worst;
+}
+
+// Linear signal: with extrapolated gutters the bilinear reconstruction is exact up to the border;
+// with nearest-texel copies the last texel before the border carries a first-order error, about
+// |grad| * (up to a texel) — here |grad| = |(0.2, 0.1)| / 0.3 = 0.745 per UV unit, a texel 1/64.
+TEST(Bake, ExtrapolatedGutterRemovesFirstOrderBorderError) {
+  Mesh m = diskChart();
+  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = linearFn(x); });
+  TextureBakeOptions opt;
+  opt.width = opt.height = 64;
+  Image ext = *bakeTexture(m, sig, unitEncoding(), opt);
+  opt.fill = GutterFill::kNearest;
+  Image nea = *bakeTexture(m, sig, unitEncoding(), opt);
+  double const e_ext = maxErrorInBand(m, ext, linearFn, 0.0, 1.5);
+  double const e_nea = maxErrorInBand(m, nea, linearFn, 0.0, 1.5);
+  double const e_ext_in = maxErrorInBand(m, ext, linearFn, 2.0, 10.0);
+  double const e_nea_in = maxErrorInBand(m, nea, linearFn, 2.0, 10.0);
+  std::printf("linear border band max error: extrapolate %.3g, nearest %.3g (interior %.3g, %.3g)\n",
+              e_ext, e_nea, e_ext_in, e_nea_in);
+  double const grad_texel = std::hypot(0.2, 0.1) / 0.3 / 64;  // signal change per texel
+  EXPECT_LT(e_ext, 1e-12);
+  EXPECT_GT(e_nea, 0.3 * grad_texel);
+  EXPECT_LT(e_nea, 1.5 * grad_texel);
+  EXPECT_LT(e_ext_in, 1e-12);
+  EXPECT_LT(e_nea_in, 1e-12);
+}
+
+// SAE of a quadratic signal against texture size (16-bit). Interior bilinear error is O(h^2); the
+// nearest-copy gutter adds a band of width ~h/2 with O(h) error, i.e. O(h^3) integrated squared
+// error, so its RMS falls as h^1.5 (ratio 2^1.5 = 2.83 per doubling) while extrapolation keeps
+// h^2 (ratio 4). 16-bit quantization adds an error floor of ~3e-6 (step 1.1/65535 = 1.7e-5, RMS
+// step/sqrt(12), less after bilinear averaging) in quadrature; with the disk of UV radius 0.3 it took
+// the 256 -> 512 ratio down to 3.49, so the disk has UV radius 0.2 (curvature per texel x 2.25):
+// expected ratios ~3.95 and ~3.9 with extrapolation, ~2.9 and ~2.8 with nearest copies.
+TEST(Bake, SaeConvergesQuadraticallyOnlyWithExtrapolatedGutter) {
+  Mesh m = diskChart(64, 0.2);
+  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = quadraticFn(x); });
+  SignalEncoding enc{"attribute:_T", {-0.1}, {1.0}};
+  double sae[2][3];
+  int const sizes[3] = {128, 256, 512};
+  for (int mode = 0; mode < 2; ++mode) {
+    for (int s = 0; s < 3; ++s) {
+      TextureBakeOptions opt;
+      opt.width = opt.height = sizes[s];
+      opt.fill = mode == 0 ? GutterFill::kExtrapolate : GutterFill::kNearest;
+      Image img = *bakeTexture(m, sig, enc, opt);
+      quantizeImage(img, 16);
+      Result<SaeResult> r = measureSae(m, img, enc, sig, SaeOptions{});
+      ASSERT_TRUE(r.isOk());
+      sae[mode][s] = r->rms;
+    }
+  }
+  double const re1 = sae[0][0] / sae[0][1], re2 = sae[0][1] / sae[0][2];
+  double const rn1 = sae[1][0] / sae[1][1], rn2 = sae[1][1] / sae[1][2];
+  std::printf("SAE extrapolate: %.4g %.4g %.4g (ratios %.3f %.3f)\n", sae[0][0], sae[0][1],
+              sae[0][2], re1, re2);
+  std::printf("SAE nearest:     %.4g %.4g %.4g (ratios %.3f %.3f)\n", sae[1][0], sae[1][1],
+              sae[1][2], rn1, rn2);
+  EXPECT_GT(re1, 3.6);
+  EXPECT_GT(re2, 3.5);
+  EXPECT_LT(rn1, 3.2);
+  EXPECT_LT(rn2, 3.2);
+  EXPECT_LT(sae[0][2], sae[1][2] / 2);
+}
+
+TEST(Bake, NearestChartWinsInTheGapAndEveryTexelIsFilled) {
+  // Two square charts side by side, 3-D planes z = 0 and z = 1; signal 0.25 + 0.5 z tells them apart.
+  Mesh m;
+  m.V.resize(8, 3);
+  m.UV.resize(8, 2);
+  m.UV << 0.1, 0.1, 0.45, 0.1, 0.45, 0.9, 0.1, 0.9, 0.5, 0.1, 0.9, 0.1, 0.9, 0.9, 0.5, 0.9;
+  for (int v = 0; v < 8; ++v) m.V.row(v) << m.UV(v, 0), m.UV(v, 1), v < 4 ? 0.0 : 1.0;
+  m.F.resize(4, 3);
+  m.F << 0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7;
+  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = 0.25 + 0.5 * x.z(); });
+  TextureBakeOptions opt;
+  opt.width = opt.height = 64;
+  opt.gutter = 3;
+  Image img = *bakeTexture(m, sig, unitEncoding(), opt);
+  int const j = 32;
+  EXPECT_NEAR(img.at(29, j, 0), 0.25, 1e-12);  // centre u = .461: .7 texels from A, 2.5 from B
+  EXPECT_NEAR(img.at(30, j, 0), 0.75, 1e-12);  // u = .477: 1.70 texels from A, 1.50 from B
+  EXPECT_NEAR(img.at(31, j, 0), 0.75, 1e-12);  // u = .492: 0.5 from B
+  for (double c : img.data) EXPECT_TRUE(c == 0.25 || c == 0.75) << c;  // all filled, no blend
+}
+
+TEST(Bake, FarExtrapolationIsClampedAndThreadsDoNotChangeTheImage) {
+  // A triangle smaller than a texel with a wide gutter: barycentrics of far texels are pulled back.
+  Mesh m;
+  m.V.resize(3, 3);
+  m.UV.resize(3, 2);
+  m.UV << 0.5, 0.5, 0.5 + 0.4 / 64, 0.5, 0.5, 0.5 + 0.4 / 64;
+  for (int v = 0; v < 3; ++v) m.V.row(v) << m.UV(v, 0) * 64, m.UV(v, 1) * 64, 0;
+  m.F.resize(1, 3);
+  m.F << 0, 1, 2;
+  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = 0.1 * x.x() - 3.0; });
+  TextureBakeOptions opt;
+  opt.width = opt.height = 64;
+  opt.gutter = 8;
+  Image img = *bakeTexture(m, sig, SignalEncoding{"attribute:_T", {-1}, {1}}, opt);
+  EXPECT_GE(sig.minBary(), -1.0 - 1e-12);
+  EXPECT_LT(sig.minBary(), -0.5);  // extrapolation did happen
+  for (double c : img.data) EXPECT_TRUE(std::isfinite(c));
+
+  Mesh d = diskChart();
+  FnSignal q(d, 1, [](Vector3d const& x, double* o) { o[0] = quadraticFn(x); });
+  TextureBakeOptions o1;
+  o1.width = 200;
+  o1.height = 130;
+  TextureBakeOptions o2 = o1;
+  o2.threads = 2;
+  EXPECT_EQ(bakeTexture(d, q, unitEncoding(), o1)->data, bakeTexture(d, q, unitEncoding(), o2)->data);
+}
+
+TEST(Bake, RejectsBadInputAndHonoursCancel) {
+  Mesh m = diskChart();
+  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = linearFn(x); });
+  TextureBakeOptions opt;
+  Mesh no_uv = m;
+  no_uv.UV.resize(0, 2);
+  EXPECT_EQ(bakeTexture(no_uv, sig, unitEncoding(), opt).status().code(),
+            StatusCode::kInvalidArgument);
+  Mesh nan_uv = m;
+  nan_uv.UV(3, 0) = std::nan("");
+  EXPECT_EQ(bakeTexture(nan_uv, sig, unitEncoding(), opt).status().code(),
+            StatusCode::kInvalidArgument);
+  opt.width = 0;
+  EXPECT_EQ(bakeTexture(m, sig, unitEncoding(), opt).status().code(), StatusCode::kInvalidArgument);
+  opt.width = 1 << 20;
+  EXPECT_EQ(bakeTexture(m, sig, unitEncoding(), opt).status().code(),
+            StatusCode::kResourceExhausted);
+  opt.width = 64;
+  EXPECT_EQ(bakeTexture(m, sig, SignalEncoding{"x", {0, 0}, {1, 1}}, opt).status().code(),
+            StatusCode::kInvalidArgument);
+  int calls = 0;
+  Result<Image> c = bakeTexture(m, sig, unitEncoding(), opt, [&](Progress const& p) {
+    EXPECT_EQ(p.stage, "bake");
+    return ++calls < 2;
+  });
+  EXPECT_EQ(c.status().code(), StatusCode::kCancelled);
+}
+
+}  // namespace
+}  // namespace sigparam

@@ -1,0 +1,144 @@
+#include "sigparam/eval/sae.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "sigparam/bake/bake.h"
+
+namespace sigparam {
+namespace {
+
+using Eigen::Vector3d;
+
+class FnSignal : public Signal {
+ public:
+  FnSignal(Mesh const& m, int ch, std::function<void(Vector3d const&, double*)> fn)
+      : m_(m), ch_(ch), fn_(std::move(fn)) {}
+  int channels() const override { return ch_; }
+  void evaluate(SurfacePoint const& p, double* out) const override {
+    Vector3d x = Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) x += p.bary[k] * m_.V.row(m_.F(p.face, k)).transpose();
+    fn_(x, out);
+  }
+  SignalEncoding encoding() const override { return {"attribute:_T", {0}, {1}}; }
+
+ private:
+  Mesh const& m_;
+  int ch_;
+  std::function<void(Vector3d const&, double*)> fn_;
+};
+
+// Unit square in 3-D (z = 0) with UV = (0.1 + 0.8 x, 0.1 + 0.8 y), two faces of areas 1/2 each,
+// or (uneven) faces of areas 1/4 and 3/4.
+Mesh square(bool uneven = false) {
+  Mesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  if (uneven) m.V.row(3) << 0, 0.5, 0;  // face 1 = (0, 2, 3): area 1/4; face 0: 1/2
+  m.UV.resize(4, 2);
+  for (int v = 0; v < 4; ++v) m.UV.row(v) << 0.1 + 0.8 * m.V(v, 0), 0.1 + 0.8 * m.V(v, 1);
+  m.F.resize(2, 3);
+  m.F << 0, 1, 2, 0, 2, 3;
+  return m;
+}
+
+TEST(Sae, SamplesAreUniformByAreaAndDeterministic) {
+  Mesh m = square(true);  // areas 1/2 and 1/4
+  std::vector<SurfacePoint> a = samplePointsByArea(m, 200000, 1);
+  std::vector<SurfacePoint> b = samplePointsByArea(m, 200000, 1);
+  std::vector<SurfacePoint> c = samplePointsByArea(m, 200000, 2);
+  int on1 = 0;
+  Vector3d mean = Vector3d::Zero();
+  for (size_t i = 0; i < a.size(); ++i) {
+    on1 += a[i].face == 1;
+    mean += a[i].bary;
+    ASSERT_EQ(a[i].face, b[i].face);
+    ASSERT_EQ(a[i].bary, b[i].bary);
+    ASSERT_GE(a[i].bary.minCoeff(), 0.0);
+    ASSERT_NEAR(a[i].bary.sum(), 1.0, 1e-15);
+  }
+  mean /= double(a.size());
+  EXPECT_NEAR(on1 / 200000.0, 1.0 / 3, 0.005);  // 3 sigma ~ 0.003
+  EXPECT_NEAR(mean.x(), 1.0 / 3, 0.003);
+  EXPECT_NEAR(mean.y(), 1.0 / 3, 0.003);
+  int same = 0;
+  for (size_t i = 0; i < 1000; ++i) same += a[i].bary == c[i].bary;
+  EXPECT_LT(same, 5);  // another seed, other points
+}
+
+// A constant texture against a constant truth: the SAE is known exactly (3 channels, decoded).
+TEST(Sae, ConstantOffsetGivesTheExactNorm) {
+  Mesh m = square();
+  FnSignal truth(m, 3, [](Vector3d const&, double* o) { o[0] = 0.2, o[1] = -0.1, o[2] = 0.5; });
+  SignalEncoding enc{"normal", {-1, -1, -1}, {1, 1, 1}};
+  Image tex(8, 8, 3);
+  for (int t = 0; t < 64; ++t) tex.data[3 * t] = 0.5, tex.data[3 * t + 1] = 0.5, tex.data[3 * t + 2] = 0.5;
+  Result<SaeResult> r = measureSae(m, tex, enc, truth, SaeOptions{1000, 3});
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  double const expect = std::sqrt(0.2 * 0.2 + 0.1 * 0.1 + 0.5 * 0.5);  // decoded texture is 0
+  EXPECT_NEAR(r->rms, expect, 1e-12);
+  EXPECT_NEAR(r->max, expect, 1e-12);
+  EXPECT_EQ(r->samples, 1000);
+  // A scalar signal is read from R of an RGB texture; a 4-channel signal cannot be read from RGB.
+  FnSignal scalar(m, 1, [](Vector3d const&, double* o) { o[0] = 0.25; });
+  SignalEncoding scalar_enc{"attribute:_T", {-1}, {1}};
+  Result<SaeResult> rs = measureSae(m, tex, scalar_enc, scalar);
+  ASSERT_TRUE(rs.isOk()) << rs.status().toString();
+  EXPECT_NEAR(rs->rms, 0.25, 1e-12);
+  // The encoding must have one lo/hi per signal channel (or a single one).
+  EXPECT_EQ(measureSae(m, tex, enc, scalar).status().code(), StatusCode::kInvalidArgument);
+  FnSignal four(m, 4, [](Vector3d const&, double* o) { o[0] = o[1] = o[2] = o[3] = 0; });
+  EXPECT_EQ(measureSae(m, tex, SignalEncoding{"x", {0}, {1}}, four).status().code(),
+            StatusCode::kInvalidArgument);
+  Mesh no_uv = m;
+  no_uv.UV.resize(0, 2);
+  EXPECT_EQ(measureSae(no_uv, tex, enc, truth).status().code(), StatusCode::kInvalidArgument);
+}
+
+// A baked linear signal reconstructs exactly up to quantization: SAE ~ the quantization level.
+TEST(Sae, PerfectTextureOfLinearSignalIsAtQuantizationLevel) {
+  Mesh m = square();
+  FnSignal sig(m, 3, [](Vector3d const& x, double* o) {
+    o[0] = 0.3 * x.x() - 0.2 * x.y();
+    o[1] = 0.5 * x.y() + 0.1;
+    o[2] = -0.4 + 0.3 * x.x() + 0.2 * x.y();
+  });
+  SignalEncoding enc{"normal", {-1, -1, -1}, {1, 1, 1}};
+  for (int bits : {8, 16}) {
+    TextureBakeOptions opt;
+    opt.width = opt.height = 128;
+    Image img = *bakeTexture(m, sig, enc, opt);
+    Result<SaeResult> exact = measureSae(m, img, enc, sig);
+    quantizeImage(img, bits);
+    Result<SaeResult> q = measureSae(m, img, enc, sig);
+    ASSERT_TRUE(q.isOk() && exact.isOk());
+    double const step = 2.0 / (bits == 8 ? 255 : 65535);  // decoded units
+    std::printf("bits %d: unquantized rms %.3g; quantized rms %.4g = %.3f steps, max %.3f steps\n",
+                bits, exact->rms, q->rms, q->rms / step, q->max / step);
+    EXPECT_LT(exact->rms, 1e-12);
+    // Each channel's rounding error <= step/2 (bilinear weights sum to 1): |err| <= sqrt(3)/2 step;
+    // uniform rounding has RMS step/sqrt(12) per channel, less after bilinear averaging.
+    EXPECT_LE(q->max, std::sqrt(3.0) / 2 * step * (1 + 1e-9));
+    EXPECT_LT(q->rms, std::sqrt(3.0 / 12) * step);
+    EXPECT_GT(q->rms, 0.2 * std::sqrt(3.0 / 12) * step);
+  }
+}
+
+TEST(Sae, ThreadCountDoesNotChangeTheResult) {
+  Mesh m = square(true);
+  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = std::sin(7 * x.x()) * x.y(); });
+  SignalEncoding enc{"attribute:_T", {-1}, {1}};
+  TextureBakeOptions opt;
+  opt.width = opt.height = 32;
+  Image img = *bakeTexture(m, sig, enc, opt);
+  SaeOptions a, b;
+  b.threads = 2;
+  Result<SaeResult> ra = measureSae(m, img, enc, sig, a), rb = measureSae(m, img, enc, sig, b);
+  EXPECT_EQ(ra->rms, rb->rms);
+  EXPECT_EQ(ra->max, rb->max);
+  EXPECT_GT(ra->rms, 1e-4);
+}
+
+}  // namespace
+}  // namespace sigparam
