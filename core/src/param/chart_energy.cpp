@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
+
 namespace sigparam {
 namespace {
 
@@ -51,6 +53,30 @@ inline void scatter(MatrixX2d& g, int v0, int v1, int v2, Mat2 const& GU, double
   g(v2, 1) += w * GU(1, 1);
   g(v0, 0) -= w * (GU(0, 0) + GU(0, 1));
   g(v0, 1) -= w * (GU(1, 0) + GU(1, 1));
+}
+
+// Gradient with respect to U (2×2) of the face term φ = c_sig·sig_f(U) + c_s·s_f(U); false if det U <= 0.
+bool faceTermGradient(ChartProblem const& problem, int f, ParamMetric metric, Mat2 const& U,
+                      double c_sig, double c_s, Mat2* GU) {
+  static Mat3 const W = welsumWeights();
+  double const d = U.determinant();
+  if (!(d > 0)) return false;
+  Mat2 cof;
+  cof << U(1, 1), -U(1, 0), -U(0, 1), U(0, 0);
+  Mat2 const Uinv_t = cof / d;
+  Mat2 const J = problem.X[f] * Uinv_t.transpose();
+  Mat2 G = (2 * c_s * problem.area[f]) * J;
+  if (metric == ParamMetric::kConstant) {
+    Mat2 const& M = problem.imt[f];
+    G += c_sig * (M * J + M.transpose() * J);
+  } else if (metric == ParamMetric::kLinear) {
+    Mat3 const Q = qMatrix(J);
+    Mat3 const& H = problem.htilde[f];
+    Mat3 const K = 0.25 * (W * Q * H + W * Q * H.transpose());
+    G += c_sig * chainQ(J, K);
+  }
+  *GU = -J.transpose() * G * Uinv_t;
+  return true;
 }
 
 }  // namespace
@@ -170,6 +196,69 @@ EnergyOptions normalizedEnergyOptions(ChartProblem const& problem, MatrixX2d con
   if (std::isfinite(t.stretch) && t.stretch > 0) o.stretch_reference = t.stretch;
   if (std::isfinite(t.signal) && t.signal > 0) o.signal_reference = t.signal;
   return o;
+}
+
+bool chartHessianProxy(ChartProblem const& problem, MatrixX2d const& uv, ParamMetric metric,
+                       EnergyOptions const& options, Eigen::SparseMatrix<double>* H) {
+  int const nf = static_cast<int>(problem.F.rows());
+  int const nv = static_cast<int>(uv.rows());
+  EnergyTerms t;
+  chartEnergy(problem, uv, metric, options, nullptr, &t);
+  double const A = t.uv_area;
+  if (!(A > 0) || !std::isfinite(t.objective)) return false;
+  double c_sig = 0, c_s;
+  if (metric == ParamMetric::kStretch) {
+    c_s = A / options.stretch_reference;
+  } else {
+    c_s = options.stretch_fraction * A / options.stretch_reference;
+    c_sig = (metric == ParamMetric::kLinear ? A * A : A) / options.signal_reference;
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(static_cast<size_t>(nf) * 36 + 2 * nv);
+  // D maps the six vertex coordinates (u0x,u0y,u1x,u1y,u2x,u2y) to vec(U) = (U00, U10, U01, U11).
+  Eigen::Matrix<double, 4, 6> D;
+  D << -1, 0, 1, 0, 0, 0,  //
+      0, -1, 0, 1, 0, 0,   //
+      -1, 0, 0, 0, 1, 0,   //
+      0, -1, 0, 0, 0, 1;
+  double diag_sum = 0;
+  for (int f = 0; f < nf; ++f) {
+    int const v[3] = {problem.F(f, 0), problem.F(f, 1), problem.F(f, 2)};
+    Mat2 U;
+    U << uv(v[1], 0) - uv(v[0], 0), uv(v[2], 0) - uv(v[0], 0),  //
+        uv(v[1], 1) - uv(v[0], 1), uv(v[2], 1) - uv(v[0], 1);
+    double const d = U.determinant();
+    double const longest = std::max({U.col(0).norm(), U.col(1).norm(), (U.col(1) - U.col(0)).norm()});
+    double const h = 1e-4 * d / longest;  // changes det U by at most ~2e-4 relative
+    Eigen::Matrix4d H4;
+    bool ok = true;
+    for (int j = 0; j < 4 && ok; ++j) {
+      Mat2 Up = U, Um = U;
+      Up(j % 2, j / 2) += h;  // vec(U) index j = (row j%2, column j/2)
+      Um(j % 2, j / 2) -= h;
+      Mat2 gp, gm;
+      ok = faceTermGradient(problem, f, metric, Up, c_sig, c_s, &gp) &&
+           faceTermGradient(problem, f, metric, Um, c_sig, c_s, &gm);
+      Mat2 const col = (gp - gm) / (2 * h);
+      H4.col(j) << col(0, 0), col(1, 0), col(0, 1), col(1, 1);
+    }
+    if (!ok) continue;
+    H4 = (0.5 * (H4 + H4.transpose())).eval();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(H4);
+    Eigen::Vector4d lam = es.eigenvalues().cwiseMax(0.0);
+    Eigen::Matrix4d const P = es.eigenvectors() * lam.asDiagonal() * es.eigenvectors().transpose();
+    Eigen::Matrix<double, 6, 6> const H6 = D.transpose() * P * D;
+    for (int a = 0; a < 6; ++a) {
+      diag_sum += H6(a, a);
+      for (int b = 0; b < 6; ++b)
+        trip.emplace_back(2 * v[a / 2] + a % 2, 2 * v[b / 2] + b % 2, H6(a, b));
+    }
+  }
+  double const eps = 1e-9 * diag_sum / std::max(1, 2 * nv) + 1e-300;
+  for (int i = 0; i < 2 * nv; ++i) trip.emplace_back(i, i, eps);
+  H->resize(2 * nv, 2 * nv);
+  H->setFromTriplets(trip.begin(), trip.end());
+  return diag_sum > 0 && std::isfinite(diag_sum);
 }
 
 }  // namespace sigparam

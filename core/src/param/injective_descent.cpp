@@ -92,7 +92,8 @@ double maxInjectiveStep(MatrixX3i const& F, MatrixX2d const& uv, MatrixX2d const
 
 Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
                                         std::vector<int> const& boundary,
-                                        ChartObjective const& energy, MatrixX2d& uv,
+                                        ChartObjective const& energy, ChartHessian const& hessian,
+                                        MatrixX2d& uv,
                                         DescentOptions const& opt, ProgressCallback const& progress,
                                         std::string const& stage, int iteration_offset,
                                         double fraction) {
@@ -104,15 +105,41 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
   if (!std::isfinite(E)) return internalError("minimizeInjective: the start is not a valid embedding");
   result.energy = E;
 
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
-  bool precondition = opt.precondition;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;       // Laplacian, per coordinate
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> hess_ldlt;  // Hessian proxy, interleaved
+  bool precondition = opt.precondition && !hessian;
   if (precondition) {
     ldlt.compute(preconditionerMatrix(F, V));
     if (ldlt.info() != Eigen::Success) precondition = false;
   }
-  // Applies M⁻¹ to a #V by 2 field (each coordinate separately).
+  bool have_hessian = false;
+  Eigen::SparseMatrix<double> Hs;
+  // Levenberg–Marquardt damping of the Hessian proxy, relative to its mean diagonal: grows when the
+  // step had to be cut far below the (quasi-)Newton step, shrinks when full steps are accepted.
+  double mu = 1e-2;
+  bool hessian_stale = true;
+  auto refreshHessian = [&]() {
+    have_hessian = false;
+    if (hessian_stale) {
+      if (!hessian || !hessian(uv, &Hs)) return;
+      hessian_stale = false;
+    }
+    double const mean_diag = Hs.diagonal().sum() / std::max<Eigen::Index>(1, Hs.rows());
+    Eigen::SparseMatrix<double> I(Hs.rows(), Hs.cols());
+    I.setIdentity();
+    Eigen::SparseMatrix<double> const Hd = Hs + (mu * mean_diag) * I;
+    if (hess_ldlt.rows() == 0) hess_ldlt.analyzePattern(Hd);
+    hess_ldlt.factorize(Hd);
+    have_hessian = hess_ldlt.info() == Eigen::Success;
+  };
+  // Applies M⁻¹ to a #V by 2 field.
   Eigen::MatrixXd tmp(nv, 2);
   auto applyPrecond = [&](MatrixX2d const& g) -> MatrixX2d {
+    if (have_hessian) {
+      MatrixX2d r(nv, 2);
+      Eigen::Map<Vec>(r.data(), n) = hess_ldlt.solve(Eigen::Map<Vec const>(g.data(), n));
+      return r;
+    }
     if (!precondition) return g;
     tmp = g;
     Eigen::MatrixXd const r = ldlt.solve(tmp);
@@ -129,6 +156,10 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
   std::deque<double> rho;
   std::deque<double> decreases;
   for (int it = 0; it < opt.max_iterations; ++it) {
+    if (hessian && opt.hessian_period > 0 && it % opt.hessian_period == 0) {
+      hessian_stale = true;
+      refreshHessian();
+    }
     // Two-loop recursion: dir = −H·grad with H0 = γ·M⁻¹.
     Vec q = cflat(grad);
     int const m = static_cast<int>(S.size());
@@ -141,7 +172,7 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
     flat(qm) = q;
     MatrixX2d r = applyPrecond(qm);
     Vec rv = cflat(r);
-    if (m > 0) {
+    if (m > 0 && !have_hessian) {
       MatrixX2d ym(nv, 2);
       flat(ym) = Y[m - 1];
       MatrixX2d const my = applyPrecond(ym);
@@ -162,7 +193,7 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
       if (!(slope < 0)) break;  // zero gradient: converged
     }
     double t = 1;
-    if (S.empty()) {
+    if (S.empty() && !have_hessian) {
       double const dmax = dir.cwiseAbs().maxCoeff();
       if (dmax > 0) t = 0.02 * extent / dmax;  // first step: move vertices ~2% of the chart extent
     }
@@ -178,8 +209,15 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
       accepted = true;
       break;
     }
+    if (hessian) {
+      double const old_mu = mu;
+      if (!accepted || t < 0.1) mu = std::min(mu * 8, 1e6);
+      else if (t >= 1) mu = std::max(mu / 4, 1e-8);
+      else if (t < 0.5) mu = std::min(mu * 2, 1e6);
+      if (mu != old_mu && (opt.hessian_period != 1)) refreshHessian();  // refactor with the new damping
+    }
     if (!accepted) {
-      if (!S.empty()) {  // retry once from a fresh memory
+      if (!S.empty() || (hessian && mu < 1e6)) {  // retry from a fresh memory / stronger damping
         S.clear(); Y.clear(); rho.clear();
         continue;
       }

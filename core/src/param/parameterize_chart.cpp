@@ -2,6 +2,7 @@
 // signal stage adds a fraction of stretch as in Sander et al. 2002 and paper §6).
 #include "sigparam/param/parameterize_chart.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -74,8 +75,13 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
     ChartObjective objective = [&](MatrixX2d const& x, MatrixX2d* g) {
       return chartEnergy(problem, x, m, eo, g);
     };
+    ChartHessian hess;
+    if (options.use_hessian)
+      hess = [&](MatrixX2d const& x, Eigen::SparseMatrix<double>* H) {
+        return chartHessianProxy(problem, x, m, eo, H);
+      };
     MatrixX2d x = uv;
-    auto r = minimizeInjective(problem.F, problem.V, boundary, objective, x, d, progress, "param",
+    auto r = minimizeInjective(problem.F, problem.V, boundary, objective, hess, x, d, progress, "param",
                                result.iterations, static_cast<double>(stage) / stages);
     ++stage;
     if (!r) {
@@ -104,7 +110,10 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
       for (int level = signal_levels - 1; level >= 0; --level) {
         EnergyOptions lo = eo;
         lo.stretch_fraction = options.stretch_fraction * std::pow(options.level_factor, level);
-        if (Status s = runStage(lo, metric, options.signal_iterations); !s) return s;
+        // Intermediate levels only need to bring the chart near the next level's basin.
+        int const budget = level == 0 ? options.signal_iterations
+                                      : std::max(1, options.signal_iterations / 4);
+        if (Status s = runStage(lo, metric, budget); !s) return s;
       }
     }
   }
@@ -121,10 +130,7 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
     return internalError("param: no valid embedding could be kept");
   result.uv = std::move(uv);
   result.energy_options = eo;
-  EnergyTerms t;
-  EnergyOptions both = eo;
-  if (both.stretch_fraction == 0) both.stretch_fraction = 0;  // objective as optimized
-  result.objective = chartEnergy(problem, result.uv, metric, eo, nullptr, &t);
+  result.objective = chartEnergy(problem, result.uv, metric, eo);
   result.energy = chartMetricEnergy(problem, result.uv, metric);
   result.stretch_energy = chartMetricEnergy(problem, result.uv, ParamMetric::kStretch);
   return result;

@@ -190,6 +190,24 @@ inline void addQuadraticSignalTensors(ChartProblem& p, QuadraticSignal const& s)
   }
 }
 
+// Removes the first face none of whose vertices is on the boundary (punches a hole).
+inline SimpleMesh removeInteriorFace(SimpleMesh m) {
+  auto loops = boundaryLoops(m.F, static_cast<int>(m.V.rows()));
+  std::vector<char> on(m.V.rows(), 0);
+  if (loops)
+    for (auto const& l : *loops)
+      for (int v : l) on[v] = 1;
+  for (int f = 0; f < m.F.rows(); ++f) {
+    if (on[m.F(f, 0)] || on[m.F(f, 1)] || on[m.F(f, 2)]) continue;
+    MatrixX3i F(m.F.rows() - 1, 3);
+    F.topRows(f) = m.F.topRows(f);
+    F.bottomRows(m.F.rows() - 1 - f) = m.F.bottomRows(m.F.rows() - 1 - f);
+    m.F = F;
+    break;
+  }
+  return m;
+}
+
 inline ChartProblem loadChartProblem(std::string const& name, bool fill_holes = true) {
   SimpleMesh m = loadGlb(dataPath(name));
   if (fill_holes) m = fillHoles(m);

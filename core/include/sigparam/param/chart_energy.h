@@ -11,6 +11,8 @@
 // form, then ∂/∂U = −Jᵀ·(∂/∂J)·U⁻ᵀ.
 #pragma once
 
+#include <Eigen/SparseCore>
+
 #include "sigparam/param/chart_problem.h"
 
 namespace sigparam {
@@ -52,5 +54,14 @@ double chartMetricEnergy(ChartProblem const& problem, MatrixX2d const& uv, Param
 // optimum), exposed so a caller can reproduce its objective.
 EnergyOptions normalizedEnergyOptions(ChartProblem const& problem, MatrixX2d const& reference_uv,
                                       ParamMetric metric, double stretch_fraction);
+
+// Positive semi-definite proxy of the objective's Hessian for (quasi-)Newton steps: the Σ areaUV factors
+// are frozen at their current values and each face's term is differentiated twice (central differences
+// of its analytic gradient in the 4 entries of U), then projected onto the PSD cone by clamping its
+// eigenvalues at 0 (as in projected Newton, Teran et al. 2005). H: #V·2 square, variables interleaved
+// (u0, v0, u1, v1, ...), plus a tiny diagonal shift for the translation null space. Returns false when
+// uv is not an embedding.
+bool chartHessianProxy(ChartProblem const& problem, MatrixX2d const& uv, ParamMetric metric,
+                       EnergyOptions const& options, Eigen::SparseMatrix<double>* H);
 
 }  // namespace sigparam

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/SparseCore>
+
 #include "sigparam/mesh/mesh.h"
 #include "sigparam/util/progress.h"
 #include "sigparam/util/status.h"
@@ -30,6 +32,9 @@ struct DescentOptions {
   int window = 5;                    // default 5
   bool precondition = true;          // Laplacian-preconditioned L-BFGS; default true
   bool check_boundary = true;        // reject steps that make the boundary self-intersect; default true
+  // With a Hessian proxy (see minimizeInjective): refactor it every this many iterations and use it as
+  // the L-BFGS initial inverse Hessian (1 = projected Newton with an L-BFGS correction). Default 10.
+  int hessian_period = 10;
 };
 
 struct DescentResult {
@@ -40,14 +45,20 @@ struct DescentResult {
 // energy(uv, gradient*) returns the objective at uv (#V by 2) and, if gradient is non-null, fills it
 // (#V by 2); +infinity (or NaN) marks an invalid configuration.
 using ChartObjective = std::function<double(MatrixX2d const& uv, MatrixX2d* gradient)>;
+// hessian(uv, H) fills a #V·2 square SPD matrix (variables interleaved u0, v0, u1, v1, ...) approximating
+// the objective's Hessian at uv; returns false if it cannot.
+using ChartHessian = std::function<bool(MatrixX2d const& uv, Eigen::SparseMatrix<double>* H)>;
 
 // Minimizes `energy` from uv (in/out, must be a valid embedding of F with boundary loop `boundary`).
-// V (#V by 3) gives the preconditioner's weights. Reports Progress{stage, fraction, iteration_offset+k,
+// V (#V by 3) gives the preconditioner's weights when no Hessian proxy is given: the clamped 3-D
+// cotangent Laplacian (if options.precondition). With `hessian` (may be empty) the proxy is the
+// initial inverse Hessian instead, refreshed every options.hessian_period iterations. Reports Progress{stage, fraction, iteration_offset+k,
 // energy} after each iteration; returns kCancelled when the callback returns false (uv then holds the
 // last valid state). Deterministic: single-threaded, fixed summation order.
 Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
                                         std::vector<int> const& boundary,
-                                        ChartObjective const& energy, MatrixX2d& uv,
+                                        ChartObjective const& energy, ChartHessian const& hessian,
+                                        MatrixX2d& uv,
                                         DescentOptions const& options,
                                         ProgressCallback const& progress = {},
                                         std::string const& stage = "param",

@@ -33,8 +33,13 @@ struct ParamOptions {
   bool multilevel = true;          // λ continuation before the final signal stage; default true
   int levels = 3;                  // continuation levels including the final one; default 3
   double level_factor = 16;        // λ ratio between consecutive levels; default 16
-  int stretch_iterations = 1000;   // max L-BFGS iterations of the stretch stage; default 1000
-  int signal_iterations = 1000;    // max L-BFGS iterations of each signal level; default 1000
+  int stretch_iterations = 500;    // max L-BFGS iterations of the stretch stage; default 500
+  int signal_iterations = 1000;    // max L-BFGS iterations of the final signal level (intermediate
+                                   // multilevel levels get a quarter each); default 1000
+  // Use the PSD Hessian proxy (chartHessianProxy, damped) as the optimizer's preconditioner instead of
+  // the Laplacian. Default false: on lion-head-low it needed as many iterations as the Laplacian-
+  // preconditioned L-BFGS (~900, the inversion bound limits the steps) at ~10× the cost per iteration.
+  bool use_hessian = false;
   DescentOptions descent;          // optimizer settings (max_iterations is overridden per stage)
   // Optional start (#V by 2). If it is not a valid embedding (flipped, degenerate or overlapping) the
   // Tutte embedding is used instead and ChartParamResult::used_fallback is set. Default: empty.
