@@ -1,0 +1,79 @@
+// Chart energies of the three metrics and the predicted signal approximation error.
+//  - kLinear: piecewise-linear signal approximation error of Tewari, Snyder, Sander, Gortler, Hoppe,
+//    "Signal-Specialized Parameterization for Piecewise Linear Reconstruction" (SGP 2004) §4-§5:
+//    E = (Σ_f R_f) · (Σ_f areaUV_f)^2, R_f = welsum(Q H~_f Q^T)/4.
+//  - kConstant: piecewise-constant signal stretch of Sander, Gortler, Snyder, Hoppe,
+//    "Signal-Specialized Parametrization" (EGWR 2002): E = (Σ_f tr(J^T IMT_f J)) · Σ_f areaUV_f.
+//  - kStretch: L2 geometric stretch of Sander, Snyder, Gortler, Hoppe, "Texture Mapping Progressive
+//    Meshes" (SIGGRAPH 2001): E = (Σ_f tr(J^T (A_f I) J)) · Σ_f areaUV_f.
+// J = X_f U_f^-1 maps texture to canonical coordinates (metric/affine_rule.h). All three energies are
+// invariant to a uniform scale of the UVs; kConstant and kStretch are invariant to any rotation or
+// reflection of the UVs, kLinear only to multiples of 90° and reflections.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/metric/face_tensors.h"
+
+namespace sigparam {
+
+enum class Metric { kLinear, kConstant, kStretch };
+
+// "linear", "constant", "stretch".
+char const* metricName(Metric m);
+// Inverse of metricName; std::nullopt for an unknown name.
+std::optional<Metric> parseMetric(std::string_view name);
+
+// Per-face terms, for a face whose texture edge matrix is U (metric/affine_rule.h). A degenerate
+// texture triangle (det U == 0) gives +infinity unless the tensor is zero.
+//  kLinear: R_f = welsum(Q H~ Q^T)/4; kConstant: tr(J^T IMT J); kStretch: A_f tr(J^T J).
+double faceEnergyTerm(Metric m, FaceTensors const& t, int f, Eigen::Matrix2d const& U);
+
+// Texture edge matrix U = [u1-u0 | u2-u0] of face f from mesh.UV (mesh.hasUV() required), with the
+// UVs scaled per axis by (su, sv) (e.g. texture size W, H for texel units).
+Eigen::Matrix2d faceUvEdges(Mesh const& mesh, int f, double su = 1.0, double sv = 1.0);
+
+struct ChartEnergy {
+  double face_sum = 0;  // Σ_f of the per-face term (Σ R_f, Σ tr(J^T IMT J) or Σ A_f tr(J^T J))
+  double uv_area = 0;   // Σ_f |areaUV_f|
+  double energy = 0;    // scale-invariant energy: face_sum * uv_area^2 (kLinear) or
+                        // face_sum * uv_area (kConstant, kStretch)
+};
+
+// Energy of the chart made of `faces` (indices into mesh.F and t) with the mesh's UVs
+// (mesh.hasUV() required, t computed on the same mesh). A chart with a degenerate UV triangle
+// where the tensor is non-zero has energy +infinity.
+ChartEnergy chartEnergy(Metric m, FaceTensors const& t, Mesh const& mesh,
+                        std::vector<int> const& faces);
+
+// The scale-invariant energy K_c used to allocate texture area between charts: scaling chart c to
+// UV area a_c makes its face_sum K_c / a_c^2 (kLinear) or K_c / a_c (kConstant, kStretch). Same
+// number as chartEnergy(...).energy.
+double scaleInvariantEnergy(Metric m, FaceTensors const& t, Mesh const& mesh,
+                            std::vector<int> const& faces);
+
+// Exponent p of the optimal allocation a_c ∝ K_c^p minimizing Σ_c K_c / a_c^q subject to
+// Σ_c a_c = const: p = 1/(q+1), i.e. 1/3 for kLinear, 1/2 for kConstant and kStretch (for kStretch
+// K_c ≈ 2 A_c^2 for a near-isometric chart, so this is area-proportional allocation).
+double allocationExponent(Metric m);
+
+// Predicted signal approximation error of an atlas (paper §4.1 prediction, DESIGN.md):
+// UVs in [0,1]^2 over a W x H texture are measured in texel-proportional coordinates (u·W, v·H), in
+// which the texel spacing is 2δ = 1, so δ = 1/2. The squared error integrated over the surface is
+// about δ^4 Σ_f R_f (R_f in texel coordinates) and the RMS SAE over the surface about
+// δ^2 sqrt(Σ_f R_f / Σ_f A_f). This holds asymptotically (smooth signal, dense sampling) and leaves
+// out chart borders (gutter texels mixed in by bilinear filtering).
+struct SaePrediction {
+  double sum_r = 0;                     // Σ_f R_f in texel coordinates
+  double area = 0;                      // Σ_f A_f (3-D)
+  double integrated_squared_error = 0;  // δ^4 Σ_f R_f = Σ_f R_f / 16
+  double rms = 0;                       // δ^2 sqrt(Σ_f R_f / Σ_f A_f)
+};
+SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
+                           int width, int height);
+
+}  // namespace sigparam

@@ -1,0 +1,89 @@
+// Chart energies of the linear (Tewari et al. 2004), constant (Sander et al. 2002) and stretch
+// (Sander et al. 2001) metrics. See energy.h.
+#include "sigparam/metric/energy.h"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+
+#include "sigparam/metric/affine_rule.h"
+
+namespace sigparam {
+
+char const* metricName(Metric m) {
+  switch (m) {
+    case Metric::kLinear: return "linear";
+    case Metric::kConstant: return "constant";
+    case Metric::kStretch: return "stretch";
+  }
+  return "unknown";
+}
+
+std::optional<Metric> parseMetric(std::string_view name) {
+  if (name == "linear") return Metric::kLinear;
+  if (name == "constant") return Metric::kConstant;
+  if (name == "stretch") return Metric::kStretch;
+  return std::nullopt;
+}
+
+double faceEnergyTerm(Metric m, FaceTensors const& t, int f, Eigen::Matrix2d const& U) {
+  bool zero = false;
+  switch (m) {
+    case Metric::kLinear: zero = t.htilde[f].isZero(0.0); break;
+    case Metric::kConstant: zero = t.imt[f].isZero(0.0); break;
+    case Metric::kStretch: zero = t.area[f] == 0.0; break;
+  }
+  if (zero) return 0.0;
+  if (U.determinant() == 0.0) return std::numeric_limits<double>::infinity();
+  Eigen::Matrix2d const J = textureToCanonical(t.X[f], U);
+  switch (m) {
+    case Metric::kLinear: return faceLinearError(t.htilde[f], J);
+    case Metric::kConstant: return transformImt(t.imt[f], J).trace();
+    case Metric::kStretch: return t.area[f] * (J.transpose() * J).trace();
+  }
+  return 0.0;
+}
+
+Eigen::Matrix2d faceUvEdges(Mesh const& mesh, int f, double su, double sv) {
+  assert(mesh.hasUV());
+  Eigen::Vector2d const s(su, sv);
+  Eigen::Vector2d const u0 = mesh.UV.row(mesh.F(f, 0)).transpose().cwiseProduct(s);
+  Eigen::Vector2d const u1 = mesh.UV.row(mesh.F(f, 1)).transpose().cwiseProduct(s);
+  Eigen::Vector2d const u2 = mesh.UV.row(mesh.F(f, 2)).transpose().cwiseProduct(s);
+  return textureEdgeMatrix(u0, u1, u2);
+}
+
+ChartEnergy chartEnergy(Metric m, FaceTensors const& t, Mesh const& mesh,
+                        std::vector<int> const& faces) {
+  ChartEnergy e;
+  for (int f : faces) {
+    Eigen::Matrix2d const U = faceUvEdges(mesh, f);
+    e.face_sum += faceEnergyTerm(m, t, f, U);
+    e.uv_area += 0.5 * std::abs(U.determinant());
+  }
+  e.energy = m == Metric::kLinear ? e.face_sum * e.uv_area * e.uv_area : e.face_sum * e.uv_area;
+  return e;
+}
+
+double scaleInvariantEnergy(Metric m, FaceTensors const& t, Mesh const& mesh,
+                            std::vector<int> const& faces) {
+  return chartEnergy(m, t, mesh, faces).energy;
+}
+
+double allocationExponent(Metric m) { return m == Metric::kLinear ? 1.0 / 3.0 : 0.5; }
+
+SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
+                           int width, int height) {
+  SaePrediction p;
+  for (int f : faces) {
+    p.sum_r += faceEnergyTerm(Metric::kLinear, t, f, faceUvEdges(mesh, f, width, height));
+    p.area += t.area[f];
+  }
+  double const delta = 0.5;  // texel spacing 2δ = 1 in texel coordinates
+  double const d4 = delta * delta * delta * delta;
+  p.integrated_squared_error = d4 * p.sum_r;
+  p.rms = p.area > 0 ? delta * delta * std::sqrt(p.sum_r / p.area) : 0.0;
+  return p;
+}
+
+}  // namespace sigparam
