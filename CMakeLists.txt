@@ -100,3 +100,7 @@ if(SIGPARAM_BUILD_FUZZERS)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   endforeach()
 endif()
+
+add_subdirectory(proto)
+add_subdirectory(server)
+add_subdirectory(client)

@@ -1,0 +1,93 @@
+#include "convert.h"
+
+namespace sigparam::server {
+
+SubmitOptions fromProto(v1::BakeOptions const& o) {
+  SubmitOptions s;
+  if (o.has_signal_kind()) s.signal_kind = o.signal_kind();
+  if (o.has_metric()) s.metric = o.metric();
+  if (o.has_charts()) s.charts = o.charts();
+  if (o.has_size()) s.size = o.size();
+  if (o.has_target_sae()) s.target_sae = o.target_sae();
+  if (o.has_bits()) s.bits = o.bits();
+  if (o.has_gutter()) s.gutter = o.gutter();
+  if (o.has_stretch_fraction()) s.stretch_fraction = o.stretch_fraction();
+  if (o.has_threads()) s.threads = o.threads();
+  if (o.has_seed()) s.seed = o.seed();
+  if (o.has_max_faces()) s.max_faces = o.max_faces();
+  if (o.has_max_size()) s.max_size = o.max_size();
+  return s;
+}
+
+SubmitParams fromProto(v1::SubmitJobRequest const& r) {
+  SubmitParams p;
+  p.request_id = r.request_id();
+  p.mesh_blob_id = r.mesh_blob_id();
+  p.mesh_name = r.mesh_name();
+  p.signal_blob_id = r.signal_blob_id();
+  p.signal_name = r.signal_name();
+  p.options = fromProto(r.options());
+  return p;
+}
+
+void toProto(BakeOptions const& o, v1::BakeOptions* out) {
+  out->set_signal_kind(o.signal_kind);
+  out->set_metric(o.metric);
+  out->set_charts(o.charts);
+  out->set_size(o.size);
+  out->set_target_sae(o.target_sae);
+  out->set_bits(o.bits);
+  out->set_gutter(o.gutter);
+  out->set_stretch_fraction(o.stretch_fraction);
+  out->set_threads(o.threads);
+  out->set_seed(o.seed);
+  out->set_max_faces(o.max_faces);
+  out->set_max_size(o.max_size);
+}
+
+v1::JobState toProto(JobState s) {
+  switch (s) {
+    case JobState::kQueued: return v1::JOB_STATE_QUEUED;
+    case JobState::kRunning: return v1::JOB_STATE_RUNNING;
+    case JobState::kSucceeded: return v1::JOB_STATE_SUCCEEDED;
+    case JobState::kFailed: return v1::JOB_STATE_FAILED;
+    case JobState::kCancelled: return v1::JOB_STATE_CANCELLED;
+  }
+  return v1::JOB_STATE_UNSPECIFIED;
+}
+
+void toProto(JobSnapshot const& j, v1::Job* out) {
+  JobRecord const& r = j.record;
+  out->set_id(r.id);
+  out->set_state(toProto(r.state));
+  out->set_request_id(r.request_id);
+  out->set_mesh_blob_id(r.mesh_blob_id);
+  out->set_mesh_name(r.mesh_name);
+  out->set_signal_blob_id(r.signal_blob_id);
+  out->set_signal_name(r.signal_name);
+  toProto(r.options, out->mutable_options());
+  auto* p = out->mutable_progress();
+  p->set_stage(r.progress.stage);
+  p->set_fraction(r.progress.fraction);
+  p->set_iteration(r.progress.iteration);
+  p->set_energy(r.progress.energy);
+  p->set_message(r.progress.message);
+  out->set_attempt(r.attempt);
+  if (!r.error_code.empty()) {
+    out->mutable_error()->set_code(r.error_code);
+    out->mutable_error()->set_message(r.error_message);
+  }
+  out->set_create_time_ms(r.created_ms);
+  out->set_start_time_ms(r.started_ms);
+  out->set_finish_time_ms(r.finished_ms);
+  for (auto const& a : r.artifacts) {
+    auto* x = out->add_artifacts();
+    x->set_name(a.name);
+    x->set_size(a.size);
+    x->set_sha256(a.blob_id);
+  }
+  out->set_cancel_requested(r.cancel_requested);
+  out->set_version(j.version);
+}
+
+}  // namespace sigparam::server
