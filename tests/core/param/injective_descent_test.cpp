@@ -1,0 +1,126 @@
+// The optimizer never leaves the space of embeddings, even for an energy with no barrier that pulls the
+// chart into an inverted, self-overlapping configuration; the Hessian proxy is symmetric PSD.
+#include "sigparam/param/injective_descent.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/param/param_test_support.h"
+#include "sigparam/param/chart_energy.h"
+#include "sigparam/param/embedding.h"
+
+namespace sigparam {
+namespace {
+
+TEST(MinimizeInjective, StaysAnEmbeddingUnderAnEnergyThatWantsToFold) {
+  // Part 1: pull the left half of a real chart onto its right half (needs flips to get there).
+  {
+    ChartProblem const p = param_test::loadChartProblem("nefertiti-low.glb");
+    std::vector<int> const loop = checkDiskTopology(p.F, p.V.rows()).value();
+    MatrixX2d uv = tutteEmbedding(p.F, p.V).value();
+    MatrixX2d target = uv;
+    for (int v = 0; v < uv.rows(); ++v)
+      if (target(v, 0) < 0) target(v, 0) = -target(v, 0) + 0.3;
+    ChartObjective E = [&](MatrixX2d const& x, MatrixX2d* g) {
+      MatrixX2d const d = x - target;
+      if (g) *g = 2 * d;
+      return d.squaredNorm();
+    };
+    double const e0 = E(uv, nullptr);
+    DescentOptions o;
+    o.max_iterations = 300;
+    auto r = minimizeInjective(p.F, p.V, loop, E, {}, uv, o);
+    ASSERT_TRUE(r.isOk()) << r.status().toString();
+    EXPECT_LT(r->energy, 0.9 * e0);
+    EmbeddingCheck const c = checkEmbedding(p.F, uv, loop);
+    EXPECT_TRUE(c.valid) << c.non_positive_faces << " flipped, " << c.boundary_intersections
+                         << " boundary intersections";
+  }
+  // Part 2: a 40×3 strip pulled onto a locally injective arc of 1.2 turns (from 0.9 turns), so
+  // its boundary overlaps without any triangle flipping: only the boundary test can stop it.
+  int const nx = 40, ny = 3;
+  MatrixX3d V((nx + 1) * (ny + 1), 3);
+  MatrixX2d target(V.rows(), 2), start(V.rows(), 2);
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      double const x = 10.0 * i / nx, y = 0.5 * j / ny;
+      int const v = j * (nx + 1) + i;
+      V.row(v) << x, y, 0;
+      double const phi = -2.4 * M_PI * x / 10.0, phi0 = -1.8 * M_PI * x / 10.0;
+      target.row(v) << (1 + y) * std::cos(phi), (1 + y) * std::sin(phi);
+      start.row(v) << (1 + y) * std::cos(phi0), (1 + y) * std::sin(phi0);
+    }
+  MatrixX3i F(2 * nx * ny, 3);
+  for (int j = 0, f = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      int const a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
+      F.row(f++) << a, b, d;
+      F.row(f++) << a, d, c;
+    }
+  std::vector<int> const loop = checkDiskTopology(F, V.rows()).value();
+  ChartObjective E = [&](MatrixX2d const& x, MatrixX2d* g) {
+    MatrixX2d const d = x - target;
+    if (g) *g = 2 * d;
+    return d.squaredNorm();
+  };
+  ASSERT_TRUE(checkEmbedding(F, start, loop).valid);
+  ASSERT_EQ(checkEmbedding(F, target, loop).non_positive_faces, 0);
+  ASSERT_GT(countBoundaryIntersections(target, loop), 0);
+  DescentOptions o;
+  o.max_iterations = 500;
+  MatrixX2d uv = start;
+  ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv, o).isOk());
+  EXPECT_TRUE(checkEmbedding(F, uv, loop).valid);
+  // Without the boundary test the same descent overlaps the boundary (no triangle flips, though).
+  o.check_boundary = false;
+  MatrixX2d uv2 = start;
+  ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv2, o).isOk());
+  EXPECT_EQ(checkEmbedding(F, uv2, loop).non_positive_faces, 0);
+  EXPECT_GT(countBoundaryIntersections(uv2, loop), 0);
+}
+
+TEST(MinimizeInjective, RejectsAnInvalidStart) {
+  MatrixX3i F(1, 3);
+  F << 0, 1, 2;
+  MatrixX3d V(3, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  MatrixX2d uv(3, 2);
+  uv << 0, 0, 0, 1, 1, 0;  // clockwise
+  ChartProblem const p = makeChartProblem(F, V);
+  ChartObjective E = [&](MatrixX2d const& x, MatrixX2d* g) {
+    return chartEnergy(p, x, ParamMetric::kStretch, EnergyOptions{}, g);
+  };
+  auto r = minimizeInjective(F, V, {0, 1, 2}, E, {}, uv, DescentOptions{});
+  EXPECT_FALSE(r.isOk());
+}
+
+TEST(ChartHessianProxy, IsSymmetricPositiveSemidefiniteAndUsableAsPreconditioner) {
+  ChartProblem const p = param_test::loadChartProblem("nefertiti-low.glb");
+  MatrixX2d uv = tutteEmbedding(p.F, p.V).value();
+  EnergyOptions eo = normalizedEnergyOptions(p, uv, ParamMetric::kLinear, 0.1);
+  Eigen::SparseMatrix<double> H;
+  ASSERT_TRUE(chartHessianProxy(p, uv, ParamMetric::kLinear, eo, &H));
+  Eigen::MatrixXd const D(H);
+  EXPECT_LT((D - D.transpose()).norm(), 1e-9 * D.norm());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (D + D.transpose()));
+  EXPECT_GT(es.eigenvalues().minCoeff(), -1e-9 * es.eigenvalues().maxCoeff());
+  // A damped-Newton descent with it lowers the energy and keeps the embedding.
+  std::vector<int> const loop = checkDiskTopology(p.F, p.V.rows()).value();
+  ChartObjective E = [&](MatrixX2d const& x, MatrixX2d* g) {
+    return chartEnergy(p, x, ParamMetric::kLinear, eo, g);
+  };
+  ChartHessian Hf = [&](MatrixX2d const& x, Eigen::SparseMatrix<double>* out) {
+    return chartHessianProxy(p, x, ParamMetric::kLinear, eo, out);
+  };
+  double const e0 = E(uv, nullptr);
+  DescentOptions o;
+  o.max_iterations = 30;
+  auto r = minimizeInjective(p.F, p.V, loop, E, Hf, uv, o);
+  ASSERT_TRUE(r.isOk());
+  EXPECT_LT(r->energy, e0);
+  EXPECT_TRUE(checkEmbedding(p.F, uv, loop).valid);
+}
+
+}  // namespace
+}  // namespace sigparam
