@@ -193,23 +193,37 @@ AtlasCheck checkAtlas(Mesh const& mesh, int W, int H, AtlasCheckOptions const& o
   if (sum_a > 0) res.stretch = std::sqrt(sum_a_stretch / sum_a) * std::sqrt(sum_a_tex / sum_a);
 
   // Texel tests: coverage and overlaps.
+  auto overlapPair = [&](int f, int g) {
+    if (chart[f] != chart[g]) return true;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        if (uvid[mesh.F(f, a)] == uvid[mesh.F(g, b)]) return false;
+    return true;
+  };
   size_t const n = size_t(W) * H;
-  std::vector<char> covered(n, 0);
+  // 0 uncovered, 1 covered, 2 covered and overlapped.
+  std::vector<char> state(n, 0);
   std::vector<int> owner(n, -1);  // first face strictly containing the centre
   int const nthreads = std::max(1, std::min(options.threads, H));
-  std::vector<std::vector<std::pair<int, int>>> extra(nthreads);  // (texel, face) further owners
+  // (texel, face): further strict owners that do not overlap the first one (rare: same chart,
+  // sharing a UV vertex); all pairs of those texels are checked at the end.
+  std::vector<std::vector<std::pair<int, int>>> extra(nthreads);
   auto band = [&](int t) {
     int const row_begin = int(int64_t(H) * t / nthreads);
     int const row_end = int(int64_t(H) * (t + 1) / nthreads);
     for (int f = 0; f < nf; ++f) {
       rasterizeFace(mesh, f, W, H, row_begin, row_end, [&](int i, int j, int face, bool strict) {
         size_t const tx = size_t(j) * W + i;
-        covered[tx] = 1;
+        if (state[tx] == 0) state[tx] = 1;
         if (!strict) return;
         if (owner[tx] < 0) {
           owner[tx] = face;
-        } else {
-          extra[t].push_back({int(tx), face});
+        } else if (state[tx] != 2) {
+          if (overlapPair(owner[tx], face)) {
+            state[tx] = 2;
+          } else {
+            extra[t].push_back({int(tx), face});
+          }
         }
       });
     }
@@ -221,31 +235,29 @@ AtlasCheck checkAtlas(Mesh const& mesh, int W, int H, AtlasCheckOptions const& o
     for (int t = 0; t < nthreads; ++t) pool.emplace_back(band, t);
     for (auto& th : pool) th.join();
   }
-  int64_t ncov = 0;
-  for (size_t t = 0; t < n; ++t) ncov += covered[t];
-  res.coverage = double(ncov) / double(n);
-
   std::vector<std::pair<int, int>> all;
   for (auto& e : extra) all.insert(all.end(), e.begin(), e.end());
   std::sort(all.begin(), all.end());
-  auto overlapPair = [&](int f, int g) {
-    if (chart[f] != chart[g]) return true;
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b)
-        if (uvid[mesh.F(f, a)] == uvid[mesh.F(g, b)]) return false;
-    return true;
-  };
   for (size_t s = 0; s < all.size();) {
     size_t e = s;
     while (e < all.size() && all[e].first == all[s].first) ++e;
-    std::vector<int> faces{owner[all[s].first]};
-    for (size_t k = s; k < e; ++k) faces.push_back(all[k].second);
-    bool hit = false;
-    for (size_t a = 0; a < faces.size() && !hit; ++a)
-      for (size_t b = a + 1; b < faces.size() && !hit; ++b) hit = overlapPair(faces[a], faces[b]);
-    if (hit) ++res.overlapping_texels;
+    int const tx = all[s].first;
+    if (state[tx] != 2) {
+      std::vector<int> faces{owner[tx]};
+      for (size_t k = s; k < e; ++k) faces.push_back(all[k].second);
+      bool hit = false;
+      for (size_t a = 0; a < faces.size() && !hit; ++a)
+        for (size_t b = a + 1; b < faces.size() && !hit; ++b) hit = overlapPair(faces[a], faces[b]);
+      if (hit) state[tx] = 2;
+    }
     s = e;
   }
+  int64_t ncov = 0;
+  for (size_t t = 0; t < n; ++t) {
+    ncov += state[t] != 0;
+    res.overlapping_texels += state[t] == 2;
+  }
+  res.coverage = double(ncov) / double(n);
   return res;
 }
 
