@@ -246,3 +246,47 @@ TEST(ParameterizeChart, IsDeterministic) {
 
 }  // namespace
 }  // namespace sigparam
+
+namespace sigparam {
+namespace {
+
+// Paper §6: without a fraction of stretch, faces where the signal is flat (H̃ = 0) collapse; with the
+// default fraction they keep a reasonable share of the texture.
+TEST(ParameterizeChart, StretchFractionKeepsFlatSignalRegionsFromDegenerating) {
+  ChartProblem p = loadChartProblem("nefertiti-low.glb");
+  double mean_x = p.V.col(0).mean();
+  std::vector<char> flat(p.F.rows(), 0);
+  for (int f = 0; f < p.F.rows(); ++f) {
+    double const cx = (p.V(p.F(f, 0), 0) + p.V(p.F(f, 1), 0) + p.V(p.F(f, 2), 0)) / 3;
+    if (cx < mean_x) {
+      flat[f] = 1;
+      p.htilde[f].setZero();
+    }
+  }
+  auto minFlatDensity = [&](MatrixX2d const& uv) {
+    // (areaUV / area3D) of the worst flat face relative to the chart's mean (uv normalized to Σ area3D).
+    double mn = 1e300;
+    for (int f = 0; f < p.F.rows(); ++f) {
+      if (!flat[f]) continue;
+      Eigen::Matrix2d U;
+      U.col(0) = (uv.row(p.F(f, 1)) - uv.row(p.F(f, 0))).transpose();
+      U.col(1) = (uv.row(p.F(f, 2)) - uv.row(p.F(f, 0))).transpose();
+      mn = std::min(mn, 0.5 * U.determinant() / p.area[f]);
+    }
+    return mn;
+  };
+  ParamOptions o;  // default stretch_fraction
+  auto with = parameterizeChart(p, o);
+  o.stretch_fraction = 0;
+  auto without = parameterizeChart(p, o);
+  ASSERT_TRUE(with.isOk() && without.isOk());
+  double const d_with = minFlatDensity(with->uv), d_without = minFlatDensity(without->uv);
+  std::printf("  min flat-face texel density: lambda=%.3g: %.4g, lambda=0: %.4g\n",
+              ParamOptions{}.stretch_fraction, d_with, d_without);
+  EXPECT_GT(d_with, 0.1);
+  EXPECT_LT(d_without, 1e-3);
+  EXPECT_LT(with->energy, with->stretch_optimum_energy);  // the signal still drives the result
+}
+
+}  // namespace
+}  // namespace sigparam

@@ -28,7 +28,12 @@ namespace sigparam {
 struct ParamOptions {
   ParamMetric metric = ParamMetric::kLinear;  // energy of the signal stage; default kLinear
   // λ: weight of normalized stretch added to the signal metric (see the normalization above).
-  // Default 0.1. Larger keeps charts closer to isometric; 0 lets flat-signal regions degenerate.
+  // Default 0.1. Measured (linear metric, analytic signal with H̃ = 0 on half of the chart, final
+  // E_s / E_s(u*) on nefertiti-low | mushroom-low; worst flat face's texel density vs the mean):
+  //   λ = 0: 1e19 | 1e18, 5e-12 (degenerate)    λ = 0.001: 13.8 | 15.7, 0.04
+  //   λ = 0.01: 3.9 | 4.0, 0.14                  λ = 0.1: 1.66 | 1.66, 0.36      λ = 1: 1.12 | 1.11, 0.56
+  // while E_sig / E_sig(u*) was 0.23 | 0.19 at λ = 0.01 and 0.30 | 0.27 at λ = 0.1: the same λ gives
+  // the same trade-off on both models. Smaller λ buys lower signal energy with more distortion.
   double stretch_fraction = 0.1;
   bool multilevel = true;          // λ continuation before the final signal stage; default true
   int levels = 3;                  // continuation levels including the final one; default 3
