@@ -171,17 +171,42 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
   Raster const raster = rasterize(mesh, W, H, ro);
   size_t const n = size_t(W) * H;
 
-  std::vector<int> texel;          // texel index of each evaluation point
-  std::vector<SurfacePoint> pts;   // the evaluation points
+  // Evaluation points, built per chunk from (texel, face) so memory stays ~8 bytes per texel:
+  // entries [0, num_covered) are covered texels, the rest extrapolated gutter texels.
+  std::vector<int> texel;  // texel index of each evaluation point
+  std::vector<int> face;   // its face
   std::vector<char> is_source(n, 0);
   for (size_t t = 0; t < n; ++t) {
     int const f = raster.face[t];
     if (f < 0) continue;
-    int const i = int(t % W), j = int(t / W);
     texel.push_back(int(t));
-    pts.push_back({f, uvBarycentric(mesh, f, texelCentre(i, j, W, H))});
+    face.push_back(f);
     is_source[t] = 1;
   }
+  size_t const num_covered = texel.size();
+  std::vector<TexelTri> tris(mesh.numFaces());
+  for (int f = 0; f < mesh.numFaces(); ++f) tris[f] = texelTriangle(mesh, f, W, H);
+  double const M = options.max_extrapolation;
+  auto pointOf = [&](size_t e) -> SurfacePoint {
+    int const t = texel[e], f = face[e];
+    int const i = t % W, j = t / W;
+    Vector3d b = uvBarycentric(mesh, f, texelCentre(i, j, W, H));
+    if (e < num_covered) return {f, b};
+    // Gutter texel: its point on the face's plane, pulled back toward the nearest point of the
+    // triangle so that it is at most M times the face's longest 3-D edge away from it.
+    TexelTri const& tr = tris[f];
+    Vector2d q;
+    triangleDist2(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c, tr.sgn, &q);
+    Vector3d const bq = uvBarycentric(mesh, f, Vector2d(q.x() / W, q.y() / H));
+    Vector3d const p0 = mesh.V.row(mesh.F(f, 0)).transpose();
+    Vector3d const p1 = mesh.V.row(mesh.F(f, 1)).transpose();
+    Vector3d const p2 = mesh.V.row(mesh.F(f, 2)).transpose();
+    Vector3d const offset = (b[0] - bq[0]) * p0 + (b[1] - bq[1]) * p1 + (b[2] - bq[2]) * p2;
+    double const limit = M * std::max({(p1 - p0).norm(), (p2 - p1).norm(), (p0 - p2).norm()});
+    double const len = offset.norm();
+    if (len > limit && std::isfinite(len)) b = bq + (limit / len) * (b - bq);
+    return {f, b};
+  };
 
   if (options.fill == GutterFill::kExtrapolate) {
     // Nearest chart triangle of every uncovered texel within radius R (texel units).
@@ -189,8 +214,6 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     double const R2 = R * R;
     std::vector<double> best_d2(n, std::numeric_limits<double>::infinity());
     std::vector<int> best_f(n, -1);
-    std::vector<TexelTri> tris(mesh.numFaces());
-    for (int f = 0; f < mesh.numFaces(); ++f) tris[f] = texelTriangle(mesh, f, W, H);
     auto band = [&](int bt) {
       int const row_begin = int(int64_t(H) * bt / threads);
       int const row_end = int(int64_t(H) * (bt + 1) / threads);
@@ -228,24 +251,10 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
       for (int bt = 0; bt < nb; ++bt) pool.emplace_back(band, bt);
       for (auto& th : pool) th.join();
     }
-    double const M = options.max_extrapolation;
     for (size_t t = 0; t < n; ++t) {
-      int const f = best_f[t];
-      if (f < 0) continue;
-      int const i = int(t % W), j = int(t / W);
-      TexelTri const& tr = tris[f];
-      Vector2d q;
-      triangleDist2(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c, tr.sgn, &q);
-      Vector3d const bq = uvBarycentric(mesh, f, Vector2d(q.x() / W, q.y() / H));
-      Vector3d b = uvBarycentric(mesh, f, texelCentre(i, j, W, H));
-      double s = 1.0;
-      for (int k = 0; k < 3; ++k) {
-        if (b[k] < -M && bq[k] > b[k]) s = std::min(s, (bq[k] + M) / (bq[k] - b[k]));
-      }
-      s = std::clamp(s, 0.0, 1.0);
-      if (s < 1) b = bq + s * (b - bq);
+      if (best_f[t] < 0) continue;
       texel.push_back(int(t));
-      pts.push_back({f, b});
+      face.push_back(best_f[t]);
       is_source[t] = 1;
     }
   }
@@ -253,11 +262,12 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
   // Evaluate the signal at every point, in fixed chunks (deterministic for any thread count).
   Image img(W, H, nc);
   int64_t const kChunk = 8192;
-  int64_t const num_chunks = (int64_t(pts.size()) + kChunk - 1) / kChunk;
+  int64_t const num_chunks = (int64_t(texel.size()) + kChunk - 1) / kChunk;
   auto work = [&](int64_t c) {
     size_t const b = size_t(c * kChunk);
-    size_t const e = std::min(pts.size(), size_t((c + 1) * kChunk));
-    std::vector<SurfacePoint> chunk(pts.begin() + b, pts.begin() + e);
+    size_t const e = std::min(texel.size(), size_t((c + 1) * kChunk));
+    std::vector<SurfacePoint> chunk(e - b);
+    for (size_t k = b; k < e; ++k) chunk[k - b] = pointOf(k);
     Eigen::MatrixXd vals;
     signal.evaluateMany(chunk, vals);
     for (size_t r = 0; r < chunk.size(); ++r) {

@@ -26,16 +26,21 @@ class FnSignal : public Signal {
     Vector3d x = Vector3d::Zero();
     for (int k = 0; k < 3; ++k) x += p.bary[k] * m_.V.row(m_.F(p.face, k)).transpose();
     min_bary_ = std::min(min_bary_.load(), p.bary.minCoeff());
+    Vector3d const centroid = (m_.V.row(m_.F(p.face, 0)) + m_.V.row(m_.F(p.face, 1)) +
+                               m_.V.row(m_.F(p.face, 2))).transpose() / 3;
+    max_dist_ = std::max(max_dist_.load(), (x - centroid).norm());
     fn_(x, out);
   }
   SignalEncoding encoding() const override { return {"attribute:_T", {0}, {1}}; }
   double minBary() const { return min_bary_; }
+  double maxDistanceFromCentroid() const { return max_dist_; }
 
  private:
   Mesh const& m_;
   int ch_;
   std::function<void(Vector3d const&, double*)> fn_;
   mutable std::atomic<double> min_bary_{1.0};
+  mutable std::atomic<double> max_dist_{0.0};
 };
 
 // A planar disk (radius 1, z = 0) as a fan of n triangles, UV = (0.5 + r x, 0.5 + r y): one
@@ -209,8 +214,12 @@ TEST(Bake, FarExtrapolationIsClampedAndThreadsDoNotChangeTheImage) {
   opt.width = opt.height = 64;
   opt.gutter = 8;
   Image img = *bakeTexture(m, sig, SignalEncoding{"attribute:_T", {-1}, {1}}, opt);
-  EXPECT_GE(sig.minBary(), -1.0 - 1e-12);
-  EXPECT_LT(sig.minBary(), -0.5);  // extrapolation did happen
+  // Longest edge L = 0.4 * sqrt(2) (3-D units = texels here), centroid-to-vertex <= 0.3: every
+  // point is within L + 0.3 of the centroid although gutter texels reach 8 texels away.
+  double const L = 0.4 * std::sqrt(2.0);
+  EXPECT_LE(sig.maxDistanceFromCentroid(), L + 0.3);
+  EXPECT_GT(sig.maxDistanceFromCentroid(), 0.9 * L);  // extrapolation did happen, up to the limit
+  EXPECT_LT(sig.minBary(), -1.0);
   for (double c : img.data) EXPECT_TRUE(std::isfinite(c));
 
   Mesh d = diskChart();
@@ -221,6 +230,44 @@ TEST(Bake, FarExtrapolationIsClampedAndThreadsDoNotChangeTheImage) {
   TextureBakeOptions o2 = o1;
   o2.threads = 2;
   EXPECT_EQ(bakeTexture(d, q, unitEncoding(), o1)->data, bakeTexture(d, q, unitEncoding(), o2)->data);
+}
+
+// A sliver chart thinner than a texel, lying between texel centres (no covered centre at all):
+// its bilinear footprint is still extrapolated, so a linear signal reconstructs exactly on it.
+// The gutter option widens the extrapolated band: texels up to `gutter` texels away are exact,
+// beyond it they are nearest copies.
+TEST(Bake, SliverWithoutCoveredCentreAndGutterWidth) {
+  Mesh m;
+  m.V.resize(4, 3);
+  m.UV.resize(4, 2);
+  // v between the centres of rows 31 and 32 of 64 (0.4921875 and 0.5078125), 0.3 texel thick.
+  double const v0 = 0.5 - 0.15 / 64, v1 = 0.5 + 0.15 / 64;
+  m.UV << 0.2, v0, 0.8, v0, 0.8, v1, 0.2, v1;
+  for (int v = 0; v < 4; ++v) m.V.row(v) << m.UV(v, 0) * 3, m.UV(v, 1) * 3, 0;
+  m.F.resize(2, 3);
+  m.F << 0, 1, 2, 0, 2, 3;
+  auto fn = [](Vector3d const& x) { return 0.4 + 0.05 * x.x() + 0.3 * (x.y() - 1.5); };
+  FnSignal sig(m, 1, [&](Vector3d const& x, double* o) { o[0] = fn(x); });
+  TextureBakeOptions opt;
+  opt.width = opt.height = 64;
+  opt.gutter = 4;
+  Image img = *bakeTexture(m, sig, unitEncoding(), opt);
+  EXPECT_EQ(rasterize(m, 64, 64).face, std::vector<int>(64 * 64, -1));
+  double worst = 0;
+  for (int k = 0; k <= 100; ++k) {
+    double u = 0.21 + 0.58 * k / 100, v = v0 + (v1 - v0) * ((k * 37) % 101) / 100.0;
+    double rec;
+    bilinear(img, u, v, &rec);
+    worst = std::max(worst, std::abs(rec - fn(Vector3d(3 * u, 3 * v, 0))));
+  }
+  EXPECT_LT(worst, 1e-12);
+  // Column 32 (u = 0.5078): rows 28..35 are within 4 texels of the sliver (row 28: 3.35 texels
+  // from v0) and hold the extrapolated linear value; rows 26 (5.35 texels) and 37 are copies.
+  auto expected = [&](int j) { return fn(Vector3d(3 * (32.5 / 64), 3 * ((j + 0.5) / 64), 0)); };
+  for (int j = 28; j <= 35; ++j) EXPECT_NEAR(img.at(32, j, 0), expected(j), 1e-12) << j;
+  EXPECT_GT(std::abs(img.at(32, 26, 0) - expected(26)), 1e-3);
+  EXPECT_GT(std::abs(img.at(32, 37, 0) - expected(37)), 1e-3);
+  EXPECT_EQ(img.at(32, 26, 0), img.at(32, 27, 0));  // copied from the nearest filled texel
 }
 
 TEST(Bake, RejectsBadInputAndHonoursCancel) {

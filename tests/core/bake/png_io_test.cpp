@@ -131,5 +131,33 @@ TEST(PngIo, CorruptInputIsRejectedWithoutCrashing) {
   EXPECT_FALSE(encodePng(five, 8).isOk());
 }
 
+// Many random mutations of valid files (8 and 16 bit, RGB and RGBA): decoding either succeeds
+// with a consistent image or fails with INVALID_ARGUMENT; never a crash (run under ASan/UBSan too).
+TEST(PngIo, RandomMutationsNeverCrash) {
+  std::mt19937 rng(99);
+  int ok = 0, rejected = 0;
+  for (int bits : {8, 16}) {
+    for (int c : {3, 4}) {
+      std::string const png = *encodePng(randomImage(19, 11, c, bits, 5), bits);
+      for (int trial = 0; trial < 300; ++trial) {
+        std::string bad = png;
+        int const edits = 1 + int(rng() % 4);
+        for (int e = 0; e < edits; ++e) bad[rng() % bad.size()] = char(rng() & 0xff);
+        if (trial % 3 == 0) bad.resize(rng() % bad.size());
+        Result<Image> r = decodePng(bad);
+        if (r.isOk()) {
+          ++ok;
+          EXPECT_EQ(r->data.size(), size_t(r->width) * r->height * r->channels);
+        } else {
+          ++rejected;
+          EXPECT_TRUE(r.status().code() == StatusCode::kInvalidArgument ||
+                      r.status().code() == StatusCode::kResourceExhausted);
+        }
+      }
+    }
+  }
+  EXPECT_GT(rejected, 900);
+}
+
 }  // namespace
 }  // namespace sigparam

@@ -32,8 +32,10 @@ struct TextureBakeOptions {
   // touches). All other uncovered texels get the nearest filled texel's value (exact Euclidean).
   int gutter = 2;
   GutterFill fill = GutterFill::kExtrapolate;  // default kExtrapolate
-  // Extrapolated barycentrics are pulled back toward the nearest point of the triangle so that none
-  // is below -max_extrapolation (a far point of a tiny triangle must not explode); default 1.0.
+  // A gutter texel's extrapolated point (on the nearest face's plane, barycentrics outside the
+  // triangle) is pulled back toward the nearest point of the triangle so that it lies at most
+  // max_extrapolation x (the face's longest 3-D edge) from it: a far texel of a small face must not
+  // explode, a thin sliver still extrapolates across its footprint; default 1.0.
   double max_extrapolation = 1.0;
   int threads = 1;  // worker threads; the image does not depend on it; default 1
   int max_size = 16384;  // larger width or height is RESOURCE_EXHAUSTED; default 16384
