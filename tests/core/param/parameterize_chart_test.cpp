@@ -71,6 +71,7 @@ TEST(ParameterizeChart, LinearMetricReproducesNadlerAspectRatioOnSquare) {
   auto r = parameterizeChart(p, o);
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   auto [wx, wy] = sideLengths(p, r->uv);
+  std::printf("  linear metric on the square: width/height = %.5f (expected 2)\n", wx / wy);
   EXPECT_NEAR(wx / wy, 2.0, 0.04) << "width " << wx << " height " << wy;
   // The map is (close to) affine: the fit explains the UVs.
   EXPECT_LT(r->energy, r->stretch_optimum_energy);
@@ -89,6 +90,8 @@ TEST(ParameterizeChart, ConstantAndStretchMetricsGiveSquareForIsotropicData) {
     auto r = parameterizeChart(p, o);
     ASSERT_TRUE(r.isOk()) << r.status().toString();
     auto [wx, wy] = sideLengths(p, r->uv);
+    std::printf("  %s metric on the square: width/height = %.5f (expected 1)\n", paramMetricName(m),
+                wx / wy);
     EXPECT_NEAR(wx / wy, 1.0, 0.02) << paramMetricName(m);
   }
 }
