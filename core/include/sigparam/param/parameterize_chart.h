@@ -65,7 +65,9 @@ struct ChartParamResult {
   bool used_fallback = false;   // options.initial_uv was invalid and Tutte was used
 };
 
-// Parameterizes one chart. Errors: kInvalidArgument (bad problem or not a disk), kCancelled (the
+// Parameterizes one chart. Progress.energy is the current stage's normalized objective (the stretch
+// stage is normalized to 1 at the initial embedding, the signal stages as described above, with the
+// level's λ), Progress.iteration counts L-BFGS iterations over all stages. Errors: kInvalidArgument (bad problem or not a disk), kCancelled (the
 // callback returned false; reported every iteration as Progress{"param", fraction, iteration, energy}),
 // kInternal (no valid embedding could be built: e.g. degenerate 3-D geometry).
 // Deterministic: same input → bit-identical output.
