@@ -76,7 +76,10 @@ void BM_BakeTexture(benchmark::State& state) {
   }
   state.counters["faces"] = l.mesh.numFaces();
 }
-BENCHMARK(BM_BakeTexture)->Args({512, 1})->Args({1024, 1})->Args({1024, 2})
+BENCHMARK(BM_BakeTexture)
+    ->Args({512, 1})
+    ->Args({1024, 1})
+    ->Args({1024, 2})
     ->Unit(benchmark::kMillisecond);
 
 void BM_MeasureSae(benchmark::State& state) {
@@ -120,7 +123,10 @@ void BM_CheckAtlas(benchmark::State& state) {
     benchmark::DoNotOptimize(c);
   }
 }
-BENCHMARK(BM_CheckAtlas)->Args({1024, 1})->Args({4096, 1})->Args({4096, 2})
+BENCHMARK(BM_CheckAtlas)
+    ->Args({1024, 1})
+    ->Args({4096, 1})
+    ->Args({4096, 2})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -162,7 +162,7 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
       if (!mesh.UV.row(vi).allFinite()) return invalidArgument("mesh: non-finite TEXCOORD_0");
     }
   }
-  int const threads = std::max(1, options.threads);
+  int const threads = std::clamp(options.threads, 1, 64);
   auto cancelled_status = [] { return cancelled("bake cancelled"); };
   if (!report(progress, {"bake", 0.0, 0, 0, "rasterizing"})) return cancelled_status();
 
@@ -234,7 +234,8 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
             size_t const t = size_t(j) * W + i;
             if (raster.face[t] >= 0) continue;
             Vector2d q;
-            double const d2 = triangleDist2(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c, tr.sgn, &q);
+            double const d2 =
+                triangleDist2(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c, tr.sgn, &q);
             if (d2 <= R2 && d2 < best_d2[t]) {  // faces in increasing order: ties keep the smaller
               best_d2[t] = d2;
               best_f[t] = f;

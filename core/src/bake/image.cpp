@@ -13,7 +13,8 @@ Status validateEncoding(SignalEncoding const& enc, int channels) {
                              " values for a signal of " + std::to_string(channels) + " channels");
     }
     for (double x : v) {
-      if (!std::isfinite(x)) return invalidArgument(std::string("encoding.") + name + ": not finite");
+      if (!std::isfinite(x))
+        return invalidArgument(std::string("encoding.") + name + ": not finite");
     }
     return Status::ok();
   };

@@ -104,7 +104,6 @@ Result<std::string> encodePng(Image const& img, int bits) {
 
 namespace {
 
-// Reads the header; on success fills w, h, bit depth and colour type. Returns false with st.message.
 struct Header {
   png_uint_32 w = 0, h = 0;
   int bit_depth = 0, color_type = 0;
@@ -182,7 +181,8 @@ Result<Image> decodePng(std::string_view bytes, int64_t max_pixels) {
 }
 
 Result<int> pngBitDepth(std::string_view bytes) {
-  if (bytes.size() < 33 || png_sig_cmp(reinterpret_cast<png_const_bytep>(bytes.data()), 0, 8) != 0) {
+  if (bytes.size() < 33 ||
+      png_sig_cmp(reinterpret_cast<png_const_bytep>(bytes.data()), 0, 8) != 0) {
     return invalidArgument("png: not a PNG file (bad signature)");
   }
   // IHDR is the first chunk: length(4) "IHDR"(4) width(4) height(4) bit depth(1).

@@ -26,8 +26,10 @@ class FnSignal : public Signal {
     Vector3d x = Vector3d::Zero();
     for (int k = 0; k < 3; ++k) x += p.bary[k] * m_.V.row(m_.F(p.face, k)).transpose();
     min_bary_ = std::min(min_bary_.load(), p.bary.minCoeff());
-    Vector3d const centroid = (m_.V.row(m_.F(p.face, 0)) + m_.V.row(m_.F(p.face, 1)) +
-                               m_.V.row(m_.F(p.face, 2))).transpose() / 3;
+    Vector3d const centroid =
+        (m_.V.row(m_.F(p.face, 0)) + m_.V.row(m_.F(p.face, 1)) + m_.V.row(m_.F(p.face, 2)))
+            .transpose() /
+        3;
     max_dist_ = std::max(max_dist_.load(), (x - centroid).norm());
     fn_(x, out);
   }
@@ -131,8 +133,9 @@ TEST(Bake, ExtrapolatedGutterRemovesFirstOrderBorderError) {
   double const e_nea = maxErrorInBand(m, nea, linearFn, 0.0, 1.5);
   double const e_ext_in = maxErrorInBand(m, ext, linearFn, 2.0, 10.0);
   double const e_nea_in = maxErrorInBand(m, nea, linearFn, 2.0, 10.0);
-  std::printf("linear border band max error: extrapolate %.3g, nearest %.3g (interior %.3g, %.3g)\n",
-              e_ext, e_nea, e_ext_in, e_nea_in);
+  std::printf(
+      "linear border band max error: extrapolate %.3g, nearest %.3g (interior %.3g, %.3g)\n", e_ext,
+      e_nea, e_ext_in, e_nea_in);
   double const grad_texel = std::hypot(0.2, 0.1) / 0.3 / 64;  // signal change per texel
   EXPECT_LT(e_ext, 1e-12);
   EXPECT_GT(e_nea, 0.3 * grad_texel);
@@ -145,9 +148,9 @@ TEST(Bake, ExtrapolatedGutterRemovesFirstOrderBorderError) {
 // nearest-copy gutter adds a band of width ~h/2 with O(h) error, i.e. O(h^3) integrated squared
 // error, so its RMS falls as h^1.5 (ratio 2^1.5 = 2.83 per doubling) while extrapolation keeps
 // h^2 (ratio 4). 16-bit quantization adds an error floor of ~3e-6 (step 1.1/65535 = 1.7e-5, RMS
-// step/sqrt(12), less after bilinear averaging) in quadrature; with the disk of UV radius 0.3 it took
-// the 256 -> 512 ratio down to 3.49, so the disk has UV radius 0.2 (curvature per texel x 2.25):
-// expected ratios ~3.95 and ~3.9 with extrapolation, ~2.9 and ~2.8 with nearest copies.
+// step/sqrt(12), less after bilinear averaging) in quadrature; with the disk of UV radius 0.3 it
+// took the 256 -> 512 ratio down to 3.49, so the disk has UV radius 0.2 (curvature per texel
+// x 2.25): expected ratios ~3.95 and ~3.9 with extrapolation, ~2.9 and ~2.8 with nearest copies.
 TEST(Bake, SaeConvergesQuadraticallyOnlyWithExtrapolatedGutter) {
   Mesh m = diskChart(64, 0.2);
   FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = quadraticFn(x); });
@@ -180,7 +183,8 @@ TEST(Bake, SaeConvergesQuadraticallyOnlyWithExtrapolatedGutter) {
 }
 
 TEST(Bake, NearestChartWinsInTheGapAndEveryTexelIsFilled) {
-  // Two square charts side by side, 3-D planes z = 0 and z = 1; signal 0.25 + 0.5 z tells them apart.
+  // Two square charts side by side, 3-D planes z = 0 and z = 1; signal 0.25 + 0.5 z tells them
+  // apart.
   Mesh m;
   m.V.resize(8, 3);
   m.UV.resize(8, 2);
@@ -229,7 +233,8 @@ TEST(Bake, FarExtrapolationIsClampedAndThreadsDoNotChangeTheImage) {
   o1.height = 130;
   TextureBakeOptions o2 = o1;
   o2.threads = 2;
-  EXPECT_EQ(bakeTexture(d, q, unitEncoding(), o1)->data, bakeTexture(d, q, unitEncoding(), o2)->data);
+  EXPECT_EQ(bakeTexture(d, q, unitEncoding(), o1)->data,
+            bakeTexture(d, q, unitEncoding(), o2)->data);
 }
 
 // A sliver chart thinner than a texel, lying between texel centres (no covered centre at all):

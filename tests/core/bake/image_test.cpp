@@ -8,8 +8,8 @@ namespace {
 TEST(Image, EncodeDecodeChannelPerFormat4) {
   SignalEncoding enc{"normal", {-1, -1, -1}, {1, 1, 1}};
   EXPECT_DOUBLE_EQ(encodeChannel(0.0, enc, 1), 0.5);
-  EXPECT_DOUBLE_EQ(encodeChannel(-3.0, enc, 0), 0.0);   // clamped
-  EXPECT_DOUBLE_EQ(encodeChannel(2.0, enc, 2), 1.0);    // clamped
+  EXPECT_DOUBLE_EQ(encodeChannel(-3.0, enc, 0), 0.0);  // clamped
+  EXPECT_DOUBLE_EQ(encodeChannel(2.0, enc, 2), 1.0);   // clamped
   EXPECT_DOUBLE_EQ(encodeChannel(std::nan(""), enc, 2), 0.0);
   EXPECT_DOUBLE_EQ(decodeChannel(0.75, enc, 0), 0.5);
   SignalEncoding single{"attribute:_S", {2}, {4}};  // a single lo/hi for all channels

@@ -85,7 +85,8 @@ std::string grayPng(int w, int h, int bits, bool alpha) {
   for (int j = 0; j < h; ++j) {
     for (int i = 0; i < w; ++i)
       for (int k = 0; k < ch; ++k)
-        for (int b = 0; b < bpc; ++b) row[(size_t(i) * ch + k) * bpc + b] = (i * 16 + j + k * 7 + b) & 0xff;
+        for (int b = 0; b < bpc; ++b)
+          row[(size_t(i) * ch + k) * bpc + b] = (i * 16 + j + k * 7 + b) & 0xff;
     png_write_row(png, row.data());
   }
   png_write_end(png, nullptr);
@@ -112,7 +113,8 @@ TEST(PngIo, CorruptInputIsRejectedWithoutCrashing) {
   EXPECT_EQ(decodePng("").status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(decodePng("not a png at all").status().code(), StatusCode::kInvalidArgument);
   // Truncations at many lengths.
-  for (size_t len : {size_t(8), size_t(20), size_t(33), size_t(60), png.size() / 2, png.size() - 13}) {
+  for (size_t len :
+       {size_t(8), size_t(20), size_t(33), size_t(60), png.size() / 2, png.size() - 13}) {
     Result<Image> r = decodePng(std::string_view(png).substr(0, len));
     EXPECT_FALSE(r.isOk()) << "len " << len;
     if (!r.isOk()) EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);

@@ -86,7 +86,8 @@ TEST(Raster, PerturbedGridIsWatertight) {
   EXPECT_EQ(r.face, r1.face);  // thread count does not matter
   std::vector<int> strict(size_t(w) * h, 0);
   for (int g = 0; g < m.numFaces(); ++g)
-    rasterizeFace(m, g, w, h, 0, h, [&](int i, int j, int, bool s) { strict[size_t(j) * w + i] += s; });
+    rasterizeFace(m, g, w, h, 0, h,
+                  [&](int i, int j, int, bool s) { strict[size_t(j) * w + i] += s; });
   for (size_t t = 0; t < r.face.size(); ++t) {
     ASSERT_GE(r.face[t], 0) << t;
     ASSERT_LE(strict[t], 1) << t;

@@ -9,7 +9,8 @@ namespace {
 
 // Appends a quad chart (two triangles) with UV corners [u0,u1] x [v0,v1] and 3-D positions
 // (u, v, z); `diagonal_up` picks the diagonal (u0,v1)-(u1,v0) instead of (u0,v0)-(u1,v1).
-void addQuad(Mesh& m, double u0, double v0, double u1, double v1, double z, bool diagonal_up = false) {
+void addQuad(Mesh& m, double u0, double v0, double u1, double v1, double z,
+             bool diagonal_up = false) {
   int const b = m.numVertices();
   m.V.conservativeResize(b + 4, 3);
   m.UV.conservativeResize(b + 4, 2);
@@ -109,8 +110,8 @@ TEST(AtlasCheck, DetectsOverlappingCharts) {
   addQuad(m, 0.1, 0.1, 0.6, 0.6, 0.0, /*diagonal_up=*/true);
   addQuad(m, 0.4, 0.4, 0.9, 0.9, 1.0, /*diagonal_up=*/true);
   AtlasCheck c = checkAtlas(m, 10, 10);
-  // Centres 0.45 and 0.55 in both axes lie strictly inside both quads (the diagonals u + v = 0.7 and
-  // 1.3 avoid them): 4 texels.
+  // Centres 0.45 and 0.55 in both axes lie strictly inside both quads (the diagonals u + v = 0.7
+  // and 1.3 avoid them): 4 texels.
   EXPECT_EQ(c.overlapping_texels, 4);
   EXPECT_EQ(c.flipped_triangles, 0);
   EXPECT_FALSE(c.valid());
@@ -189,7 +190,8 @@ TEST(AtlasCheck, StretchIsOneForIsometryUpToScaleAndKnownOtherwise) {
   EXPECT_NEAR(checkAtlas(m, 128, 64).stretch, std::sqrt(1.25), 1e-12);
   // The same anisotropy in the UVs themselves.
   Mesh a = m;
-  for (int v = 0; v < 5; ++v) a.UV(v, 0) = 0.1 + 0.4 * m.V(v, 0) / 3, a.UV(v, 1) = 0.1 + 0.2 * m.V(v, 1) / 3;
+  for (int v = 0; v < 5; ++v)
+    a.UV(v, 0) = 0.1 + 0.4 * m.V(v, 0) / 3, a.UV(v, 1) = 0.1 + 0.2 * m.V(v, 1) / 3;
   EXPECT_NEAR(checkAtlas(a, 64, 64).stretch, std::sqrt(1.25), 1e-12);
 }
 
@@ -198,7 +200,8 @@ TEST(AtlasCheck, LargeTextureIsFast) {
   Mesh m = emptyMesh();
   int const n = 64;
   for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) addQuad(m, double(i) / n, double(j) / n, double(i + 1) / n, double(j + 1) / n, 0.0);
+    for (int i = 0; i < n; ++i)
+      addQuad(m, double(i) / n, double(j) / n, double(i + 1) / n, double(j + 1) / n, 0.0);
   AtlasCheck c = checkAtlas(m, 4096, 4096, AtlasCheckOptions{2});
   EXPECT_EQ(c.charts, 1);  // neighbouring quads' corners have equal POSITION and UV: one chart
   EXPECT_NEAR(c.coverage, 1.0, 1e-12);

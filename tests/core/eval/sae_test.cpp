@@ -73,7 +73,8 @@ TEST(Sae, ConstantOffsetGivesTheExactNorm) {
   FnSignal truth(m, 3, [](Vector3d const&, double* o) { o[0] = 0.2, o[1] = -0.1, o[2] = 0.5; });
   SignalEncoding enc{"normal", {-1, -1, -1}, {1, 1, 1}};
   Image tex(8, 8, 3);
-  for (int t = 0; t < 64; ++t) tex.data[3 * t] = 0.5, tex.data[3 * t + 1] = 0.5, tex.data[3 * t + 2] = 0.5;
+  for (int t = 0; t < 64; ++t)
+    tex.data[3 * t] = 0.5, tex.data[3 * t + 1] = 0.5, tex.data[3 * t + 2] = 0.5;
   Result<SaeResult> r = measureSae(m, tex, enc, truth, SaeOptions{1000, 3});
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   double const expect = std::sqrt(0.2 * 0.2 + 0.1 * 0.1 + 0.5 * 0.5);  // decoded texture is 0

@@ -5,8 +5,9 @@
 // texels whose centres lie outside the chart. Copying the nearest texel there ("Voronoi dilation")
 // makes the reconstructed signal constant across the last half texel, a band of first-order error:
 // on a smooth signal the SAE then falls ~2.8x (h^1.5) per doubling of the resolution instead of 4x
-// (h^2). Evaluating the signal at the gutter texel's centre expressed in barycentrics of the nearest
-// chart triangle (its plane extended) keeps the reconstruction second-order up to the border.
+// (h^2). Evaluating the signal at the gutter texel's centre expressed in barycentrics of the
+// nearest chart triangle (its plane extended) keeps the reconstruction second-order up to the
+// border.
 #pragma once
 
 #include "sigparam/bake/image.h"
@@ -27,9 +28,10 @@ struct TextureBakeOptions {
   int width = 512;   // texture width in texels; default 512
   int height = 512;  // texture height in texels; default 512
   // Gutter width in texels (Euclidean, texel-proportional coordinates u*W, v*H); default 2. With
-  // kExtrapolate, every uncovered texel whose centre is within max(gutter, sqrt(2)) texels of a chart
-  // triangle is extrapolated (sqrt(2) covers every texel a bilinear footprint of a chart point
-  // touches). All other uncovered texels get the nearest filled texel's value (exact Euclidean).
+  // kExtrapolate, every uncovered texel whose centre is within max(gutter, sqrt(2)) texels of a
+  // chart triangle is extrapolated (sqrt(2) covers every texel a bilinear footprint of a chart
+  // point touches). All other uncovered texels get the nearest filled texel's value (exact
+  // Euclidean).
   int gutter = 2;
   GutterFill fill = GutterFill::kExtrapolate;  // default kExtrapolate
   // A gutter texel's extrapolated point (on the nearest face's plane, barycentrics outside the
@@ -37,7 +39,7 @@ struct TextureBakeOptions {
   // max_extrapolation x (the face's longest 3-D edge) from it: a far texel of a small face must not
   // explode, a thin sliver still extrapolates across its footprint; default 1.0.
   double max_extrapolation = 1.0;
-  int threads = 1;  // worker threads; the image does not depend on it; default 1
+  int threads = 1;       // worker threads; the image does not depend on it; default 1
   int max_size = 16384;  // larger width or height is RESOURCE_EXHAUSTED; default 16384
 };
 
@@ -52,8 +54,9 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
                           TextureBakeOptions const& options, ProgressCallback const& progress = {});
 
 // For every texel index t: the source texel whose value it should copy, i.e. the nearest texel (by
-// Euclidean distance between centres, exact) with is_source[t] true; -1 if there is none. Ties go to
-// the source found first by a fixed scan (deterministic). O(W*H) (Felzenszwalb-Huttenlocher 2012).
+// Euclidean distance between centres, exact) with is_source[t] true; -1 if there is none. Ties go
+// to the source found first by a fixed scan (deterministic). O(W*H) (Felzenszwalb-Huttenlocher
+// 2012).
 std::vector<int> nearestSourceTexel(std::vector<char> const& is_source, int width, int height);
 
 }  // namespace sigparam

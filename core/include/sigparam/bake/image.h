@@ -11,8 +11,8 @@
 namespace sigparam {
 
 // Row-major texture: data[(j * width + i) * channels + k] is channel k of texel (i, j), column i,
-// row j. Row 0 is the first row stored in the PNG (v near 0, glTF convention). Values are normalized
-// channel values c in [0, 1] (stored integer / 255 or / 65535 once quantized).
+// row j. Row 0 is the first row stored in the PNG (v near 0, glTF convention). Values are
+// normalized channel values c in [0, 1] (stored integer / 255 or / 65535 once quantized).
 struct Image {
   int width = 0;
   int height = 0;

@@ -29,7 +29,8 @@ void rasterizeFace(Mesh const& mesh, int f, int width, int height, int row_begin
   };
   if (umax < 0 || vmax < 0 || umin > 1 || vmin > 1) return;
   int const i0 = lo(umin, width), i1 = hi(umax, width);
-  int const j0 = std::max(lo(vmin, height), row_begin), j1 = std::min(hi(vmax, height), row_end - 1);
+  int const j0 = std::max(lo(vmin, height), row_begin),
+            j1 = std::min(hi(vmax, height), row_end - 1);
   // The three edge functions of edgeFunction() with the canonical order decided once per edge
   // (same arithmetic, hence the same bits, as edgeFunction).
   struct Edge {

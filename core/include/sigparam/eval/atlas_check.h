@@ -10,15 +10,17 @@
 namespace sigparam {
 
 struct AtlasCheckOptions {
-  int threads = 1;  // worker threads for the texel tests; the result does not depend on it; default 1
+  int threads =
+      1;  // worker threads for the texel tests; the result does not depend on it; default 1
 };
 
 struct AtlasCheck {
-  bool has_uv = false;            // mesh carries TEXCOORD_0 (otherwise everything else is 0)
-  int64_t out_of_range_uvs = 0;   // referenced vertices with a finite UV outside [-1e-6, 1 + 1e-6]
-  int64_t non_finite = 0;         // referenced vertices with a non-finite POSITION or TEXCOORD_0
-  int charts = 0;                 // connected components of faces sharing a UV vertex
-  int64_t flipped_triangles = 0;  // faces of the chart's minority UV orientation or |UV area| < 1e-12
+  bool has_uv = false;           // mesh carries TEXCOORD_0 (otherwise everything else is 0)
+  int64_t out_of_range_uvs = 0;  // referenced vertices with a finite UV outside [-1e-6, 1 + 1e-6]
+  int64_t non_finite = 0;        // referenced vertices with a non-finite POSITION or TEXCOORD_0
+  int charts = 0;                // connected components of faces sharing a UV vertex
+  int64_t flipped_triangles =
+      0;  // faces of the chart's minority UV orientation or |UV area| < 1e-12
   int64_t degenerate_triangles = 0;  // of those, the ones with |UV area| < 1e-12 (or non-finite)
   int64_t overlapping_texels = 0;    // texel centres strictly inside two overlapping faces (§2)
   double coverage = 0;     // fraction of texel centres inside or on some face's UV triangle
@@ -40,12 +42,14 @@ struct AtlasCheck {
 //   negative. Faces with |UV area| < 1e-12 are flipped (and degenerate) and do not vote.
 // - Overlap: a texel centre ((i + 0.5) / W, (j + 0.5) / H) strictly inside two faces that are in
 //   different charts, or in the same chart and share no UV vertex; each such texel counts once.
-// - Stretch: sqrt(sum A_f (G_f^2 + g_f^2) / 2 / sum A_f) * sqrt(sum A'_f / sum A_f) with A_f the 3-D
+// - Stretch: sqrt(sum A_f (G_f^2 + g_f^2) / 2 / sum A_f) * sqrt(sum A'_f / sum A_f) with A_f the
+// 3-D
 //   area, A'_f the texel-space area (u * W, v * H), G_f, g_f the singular values of the map from
 //   texel space to the surface; faces with |UV area| < 1e-12 are left out.
 // Preconditions: face indices in range, width, height >= 1. Cost O(#F + texels of the face
 // bounding boxes); 4096^2 textures are fine.
-AtlasCheck checkAtlas(Mesh const& mesh, int width, int height, AtlasCheckOptions const& options = {});
+AtlasCheck checkAtlas(Mesh const& mesh, int width, int height,
+                      AtlasCheckOptions const& options = {});
 
 // Per vertex: the id of its UV vertex (equal ids = bit-identical POSITION and TEXCOORD_0 after
 // -0.0 = +0.0), ids numbered 0.. in order of first appearance. Precondition: mesh.hasUV().

@@ -24,17 +24,18 @@ struct SaeResult {
 };
 
 // The sample points of measureSae: face chosen by the area CDF (binary search of r * total area),
-// barycentrics (1 - sqrt(r1), sqrt(r1) * (1 - r2), sqrt(r1) * r2); r, r1, r2 successive doubles of a
-// splitmix64 stream seeded with `seed` (53-bit mantissas in [0, 1)). Faces of zero area are never
+// barycentrics (1 - sqrt(r1), sqrt(r1) * (1 - r2), sqrt(r1) * r2); r, r1, r2 successive doubles of
+// a splitmix64 stream seeded with `seed` (53-bit mantissas in [0, 1)). Faces of zero area are never
 // chosen. Precondition: surfaceArea(mesh) > 0.
 std::vector<SurfacePoint> samplePointsByArea(Mesh const& mesh, int64_t count, uint64_t seed);
 
 // FORMAT §6 SAE of `texture` (normalized channel values, decoded with `encoding`) on `result`:
-// reconstruction = bilinear(texture, uv) at the point's UV (interpolated from its face's UVs), truth
-// = truth.evaluate(face, bary) at the same point, error = Euclidean norm over truth.channels() of
-// the decoded difference (texture channel k holds signal channel k; a decoded normal is not
-// renormalized). Errors: INVALID_ARGUMENT when the mesh has no UVs / faces / area, the texture has
-// fewer channels than the signal or is empty, the encoding does not fit, samples < 1.
+// reconstruction = bilinear(texture, uv) at the point's UV (interpolated from its face's UVs),
+// truth = truth.evaluate(face, bary) at the same point, error = Euclidean norm over
+// truth.channels() of the decoded difference (texture channel k holds signal channel k; a decoded
+// normal is not renormalized). Errors: INVALID_ARGUMENT when the mesh has no UVs / faces / area,
+// the texture has fewer channels than the signal or is empty, the encoding does not fit, samples
+// < 1.
 Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
                              SignalEncoding const& encoding, Signal const& truth,
                              SaeOptions const& options = {});
