@@ -1,0 +1,50 @@
+// libFuzzer target: loadGltf (GLB or glTF JSON) on arbitrary bytes, then repair and a write/read
+// round trip of whatever loaded. Any crash, leak, sanitizer report or broken invariant is a bug.
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <string_view>
+
+#include "sigparam/mesh/gltf_io.h"
+#include "sigparam/mesh/repair.h"
+#include "sigparam/mesh/topology.h"
+
+extern "C" int LLVMFuzzerTestOneInput(uint8_t const* data, size_t size) {
+  using namespace sigparam;
+  std::string_view const bytes(reinterpret_cast<char const*>(data), size);
+  GltfLoadOptions options;
+  options.max_faces = 200'000;  // keep single inputs fast
+  options.max_vertices = 600'000;
+  options.load_images = (size % 2) == 0;  // exercise both image paths
+  Result<LoadedMesh> r = loadGltf(bytes, "fuzz.glb", options);
+  if (!r.isOk()) {
+    StatusCode const c = r.status().code();
+    if (c != StatusCode::kInvalidArgument && c != StatusCode::kResourceExhausted) std::abort();
+    return 0;
+  }
+  Mesh& m = r->mesh;
+  // Loader invariants.
+  if (!validateMesh(m, "fuzz").isOk()) std::abort();
+  if (m.numFaces() == 0) std::abort();
+  if (static_cast<int>(m.face_primitive.size()) != m.numFaces()) std::abort();
+  for (int p : m.face_primitive)
+    if (p < 0 || p >= static_cast<int>(r->primitives.size())) std::abort();
+  // Repaired meshes are manifold on the welded topology.
+  if (faceAdjacency(m).non_manifold_edges != 0) std::abort();
+  // A second repair pass keeps the mesh valid and manifold (it may only fail for lack of faces).
+  Result<RepairReport> again = repairMesh(m);
+  if (!again.isOk()) {
+    if (again.status().code() != StatusCode::kInvalidArgument) std::abort();
+    return 0;
+  }
+  if (faceAdjacency(m).non_manifold_edges != 0) std::abort();
+  // Whatever loaded can be written and read back.
+  Result<std::string> glb = writeGlb(m);
+  if (glb.isOk()) {
+    GltfLoadOptions plain;
+    plain.repair = false;
+    Result<LoadedMesh> back = loadGltf(*glb, "back.glb", plain);
+    if (!back.isOk() || back->mesh.numFaces() != m.numFaces()) std::abort();
+  }
+  return 0;
+}
