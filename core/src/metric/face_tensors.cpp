@@ -388,8 +388,14 @@ void TensorSampling::stencil(int f, Stencil& out) const {
       out.sample.push_back(own[latticeIndex(N, a, b)]);
     }
   }
-  // Neighbours' subvertices off the shared edge, unfolded.
+  // Neighbours' subvertices off the shared edge, unfolded. Each block lies across the edge line
+  // (a, dir) from f, so no point of it is nearer to a point of f than that line.
+  int block_begin[3] = {0, 0, 0}, block_end[3] = {0, 0, 0};
+  Eigen::Vector2d line_a[3], line_dir[3];
   for (int i = 0; i < 3; ++i) {
+    block_begin[i] = block_end[i] = static_cast<int>(out.position.size());
+    line_a[i] = fr.x[(i + 1) % 3];
+    line_dir[i] = (fr.x[(i + 2) % 3] - fr.x[(i + 1) % 3]).normalized();
     int const n = m.adj.neighbour[f][i];
     int const j = m.adj.neighbour_edge[f][i];
     if (n < 0 || j < 0) continue;
@@ -418,6 +424,7 @@ void TensorSampling::stencil(int f, Stencil& out) const {
         out.sample.push_back(ns[latticeIndex(N, a, b)]);
       }
     }
+    block_end[i] = static_cast<int>(out.position.size());
   }
   int const count = static_cast<int>(out.position.size());
   int const k = std::min(m.options.fit_points, count);
@@ -435,19 +442,31 @@ void TensorSampling::stencil(int f, Stencil& out) const {
     out.fit_offset[sf] = static_cast<int>(out.fit.size());
     Eigen::Vector2d const c = m.subface_centroid[sf].x() * e1 + m.subface_centroid[sf].y() * e2;
     int filled = 0;
-    for (int i = 0; i < count; ++i) {
-      double const d = (out.position[i] - c).squaredNorm();
-      if (filled == k && !(d < best_d[k - 1])) continue;
-      // Insert after equal distances (candidate indices increase: lower index wins ties).
-      int at = filled == k ? k - 1 : filled;
-      while (at > 0 && best_d[at - 1] > d) {
-        best_d[at] = best_d[at - 1];
-        best_i[at] = best_i[at - 1];
-        --at;
+    auto consider = [&](int begin, int end) {
+      for (int i = begin; i < end; ++i) {
+        double const d = (out.position[i] - c).squaredNorm();
+        if (filled == k && !(d < best_d[k - 1])) continue;
+        // Insert after equal distances (candidate indices increase: lower index wins ties).
+        int at = filled == k ? k - 1 : filled;
+        while (at > 0 && best_d[at - 1] > d) {
+          best_d[at] = best_d[at - 1];
+          best_i[at] = best_i[at - 1];
+          --at;
+        }
+        best_d[at] = d;
+        best_i[at] = i;
+        if (filled < k) ++filled;
       }
-      best_d[at] = d;
-      best_i[at] = i;
-      if (filled < k) ++filled;
+    };
+    consider(0, S);
+    for (int i = 0; i < 3; ++i) {
+      if (block_end[i] == block_begin[i]) continue;
+      Eigen::Vector2d const r = c - line_a[i];
+      double const dl = line_dir[i].x() * r.y() - line_dir[i].y() * r.x();
+      // Skipping is exact: every point of the block is at least this far, and equal distances lose
+      // ties to the lower indices already held.
+      if (filled == k && !(dl * dl < best_d[k - 1])) continue;
+      consider(block_begin[i], block_end[i]);
     }
     int used = k;
     for (int i = 0; i < k; ++i) {
