@@ -80,6 +80,8 @@ Eigen::Matrix2d linearGradientImt(Eigen::Matrix<double, 3, 2> const& corners,
 
 // The sample layout of computeFaceTensors: the distinct surface points sampled and, per face, the
 // candidate subvertices in the face's canonical frame with the stencils used for each subface.
+// Holds its own copy of the mesh's positions, faces and welded adjacency (the mesh need not outlive
+// it). stencil() is const and thread-safe.
 class TensorSampling {
  public:
   // Errors as computeFaceTensors (except the signal ones).
