@@ -1,10 +1,44 @@
-// The `sigparam` command-line tool.
+// The `sigparam` command-line tool: local analyze / bake / eval, and (when built with the client
+// SDK) remote bakes and job management through a sigparam server.
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "bake_args.h"
+#include "local_commands.h"
+#ifdef SIGPARAM_WITH_REMOTE
+#include "remote/remote_commands.h"
+#endif
+
 int main(int argc, char** argv) {
-  CLI::App app{"sigparam: signal-specialized texture atlases"};
+  CLI::App app{"sigparam: signal-specialized texture atlases (piecewise-linear metric, Tewari et al.)"};
   app.require_subcommand(1);
-  CLI11_PARSE(app, argc, argv);
-  return 0;
+  app.set_version_flag("--version", "sigparam 0.1.0");
+  sigparam::cli::BakeCliArgs bake_args;
+  CLI::App* bake = sigparam::cli::addBakeCommand(app, bake_args);
+  sigparam::cli::addAnalyzeCommand(app);
+  sigparam::cli::addEvalCommand(app);
+#ifdef SIGPARAM_WITH_REMOTE
+  sigparam::cli::addRemoteCommands(app);
+#endif
+  int rc = 0;
+  bake->callback([&]() {
+    if (bake_args.server.empty()) {
+      rc = sigparam::cli::runLocalBake(bake_args);
+    } else {
+#ifdef SIGPARAM_WITH_REMOTE
+      rc = sigparam::cli::runRemoteBake(bake_args);
+#else
+      std::cerr << "sigparam: this build has no client SDK; --server is unavailable\n";
+      rc = 2;
+#endif
+    }
+  });
+  try {
+    app.parse(argc, argv);
+  } catch (CLI::ParseError const& e) {
+    return app.exit(e);
+  } catch (sigparam::cli::ExitCode const& e) {
+    return e.code;
+  }
+  return rc;
 }

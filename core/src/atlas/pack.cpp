@@ -31,13 +31,33 @@ bool squareMeetsTriangle(double x, double y, Eigen::Vector2d const& a, Eigen::Ve
   return true;  // the box axes are covered by the bounding-box loop of the caller
 }
 
-struct Footprint {
-  int w = 0, h = 0;                  // bitmap size (includes the gutter margin)
-  std::vector<uint8_t> solid;        // w*h undilated footprint
-  std::vector<int> top_dilated;      // per column: first row of the dilated footprint, or INT_MAX
-  std::vector<int> top_solid, bottom_solid;  // per column: first/last row of the footprint or -1
-  Eigen::Vector2d shift;             // texel coords inside the bitmap = scaled coords + shift
+// A chart's texels at one scale and rotation: the conservative footprint (every texel whose square
+// meets a triangle) and that footprint dilated by the gutter, both as runs per row.
+struct Run {
+  int row, x0, x1;  // texels [x0, x1] of bitmap row `row`
 };
+struct Footprint {
+  int w = 0, h = 0;           // bitmap size (includes the gutter margin on every side)
+  std::vector<Run> solid;     // the footprint
+  std::vector<Run> dilated;   // the footprint dilated by the gutter (Chebyshev distance)
+  int sx0 = 0, sy0 = 0, sx1 = -1, sy1 = -1;  // bounding box of the footprint in the bitmap
+  Eigen::Vector2d shift;      // bitmap coordinates = scaled chart coordinates + shift
+};
+
+std::vector<Run> runsOf(std::vector<uint8_t> const& bits, int w, int h) {
+  std::vector<Run> runs;
+  for (int y = 0; y < h; ++y) {
+    int x = 0;
+    while (x < w) {
+      while (x < w && !bits[static_cast<size_t>(y) * w + x]) ++x;
+      if (x == w) break;
+      int x0 = x;
+      while (x < w && bits[static_cast<size_t>(y) * w + x]) ++x;
+      runs.push_back({y, x0, x - 1});
+    }
+  }
+  return runs;
+}
 
 Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
   Footprint fp;
@@ -46,7 +66,7 @@ Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
   fp.shift = Eigen::Vector2d(gutter - std::floor(mn.x()), gutter - std::floor(mn.y()));
   fp.w = static_cast<int>(std::floor(mx.x() + fp.shift.x())) + 1 + gutter;
   fp.h = static_cast<int>(std::floor(mx.y() + fp.shift.y())) + 1 + gutter;
-  fp.solid.assign(static_cast<size_t>(fp.w) * fp.h, 0);
+  std::vector<uint8_t> solid(static_cast<size_t>(fp.w) * fp.h, 0);
   for (int f = 0; f < F.rows(); ++f) {
     Eigen::Vector2d a = p.row(F(f, 0)).transpose() + fp.shift;
     Eigen::Vector2d b = p.row(F(f, 1)).transpose() + fp.shift;
@@ -57,30 +77,112 @@ Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
     int y1 = std::min(fp.h - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
     for (int y = y0; y <= y1; ++y) {
       for (int x = x0; x <= x1; ++x) {
-        uint8_t& s = fp.solid[static_cast<size_t>(y) * fp.w + x];
+        uint8_t& s = solid[static_cast<size_t>(y) * fp.w + x];
         if (!s && squareMeetsTriangle(x, y, a, b, c)) s = 1;
       }
     }
   }
-  fp.top_solid.assign(fp.w, -1);
-  fp.bottom_solid.assign(fp.w, -1);
-  fp.top_dilated.assign(fp.w, std::numeric_limits<int>::max());
-  for (int x = 0; x < fp.w; ++x) {
-    for (int y = 0; y < fp.h; ++y) {
-      if (fp.solid[static_cast<size_t>(y) * fp.w + x]) {
-        if (fp.top_solid[x] < 0) fp.top_solid[x] = y;
-        fp.bottom_solid[x] = y;
-      }
+  // Separable square dilation by the gutter.
+  std::vector<uint8_t> horiz(solid.size(), 0), dil(solid.size(), 0);
+  for (int y = 0; y < fp.h; ++y) {
+    int last = -1000000;
+    for (int x = 0; x < fp.w; ++x) {
+      if (solid[static_cast<size_t>(y) * fp.w + x]) last = x;
+      if (x - last <= gutter) horiz[static_cast<size_t>(y) * fp.w + x] = 1;
+    }
+    last = 1000000;
+    for (int x = fp.w - 1; x >= 0; --x) {
+      if (solid[static_cast<size_t>(y) * fp.w + x]) last = x;
+      if (last - x <= gutter) horiz[static_cast<size_t>(y) * fp.w + x] = 1;
     }
   }
-  // Square dilation by the gutter, reduced to what the horizon test needs: the top row per column.
   for (int x = 0; x < fp.w; ++x) {
-    if (fp.top_solid[x] < 0) continue;
-    for (int d = std::max(0, x - gutter); d <= std::min(fp.w - 1, x + gutter); ++d) {
-      fp.top_dilated[d] = std::min(fp.top_dilated[d], fp.top_solid[x] - gutter);
+    int last = -1000000;
+    for (int y = 0; y < fp.h; ++y) {
+      if (horiz[static_cast<size_t>(y) * fp.w + x]) last = y;
+      if (y - last <= gutter) dil[static_cast<size_t>(y) * fp.w + x] = 1;
     }
+    last = 1000000;
+    for (int y = fp.h - 1; y >= 0; --y) {
+      if (horiz[static_cast<size_t>(y) * fp.w + x]) last = y;
+      if (last - y <= gutter) dil[static_cast<size_t>(y) * fp.w + x] = 1;
+    }
+  }
+  fp.solid = runsOf(solid, fp.w, fp.h);
+  fp.dilated = runsOf(dil, fp.w, fp.h);
+  fp.sx0 = fp.w;
+  fp.sy0 = fp.h;
+  for (Run const& r : fp.solid) {
+    fp.sx0 = std::min(fp.sx0, r.x0);
+    fp.sx1 = std::max(fp.sx1, r.x1);
+    fp.sy0 = std::min(fp.sy0, r.row);
+    fp.sy1 = std::max(fp.sy1, r.row);
   }
   return fp;
+}
+
+// Texture occupancy as one bit per texel, 64 per word.
+class Occupancy {
+ public:
+  Occupancy(int w, int h) : w_(w), h_(h), words_((w + 63) / 64), bits_(static_cast<size_t>(words_) * h, 0) {}
+  // Last occupied texel in [x0, x1] of row y, or -1 if all free. Precondition: in range.
+  int lastOccupied(int y, int x0, int x1) const {
+    uint64_t const* row = &bits_[static_cast<size_t>(y) * words_];
+    for (int wi = x1 >> 6; wi >= (x0 >> 6); --wi) {
+      uint64_t word = row[wi];
+      int const lo = std::max(x0, wi * 64) - wi * 64;
+      int const hi = std::min(x1, wi * 64 + 63) - wi * 64;
+      uint64_t mask = (hi == 63 ? ~0ull : ((1ull << (hi + 1)) - 1)) & ~((1ull << lo) - 1);
+      word &= mask;
+      if (word) return wi * 64 + 63 - __builtin_clzll(word);
+    }
+    return -1;
+  }
+  void fill(int y, int x0, int x1) {
+    uint64_t* row = &bits_[static_cast<size_t>(y) * words_];
+    for (int x = x0; x <= x1; ++x) row[x >> 6] |= 1ull << (x & 63);
+  }
+  int width() const { return w_; }
+  int height() const { return h_; }
+
+ private:
+  int w_, h_, words_;
+  std::vector<uint64_t> bits_;
+};
+
+// First position (smallest y, then x) where fp's dilated footprint meets no occupied texel and the
+// solid footprint lies inside the texture. Returns false if there is none.
+bool firstFit(Occupancy const& occ, Footprint const& fp, int* out_x, int* out_y) {
+  int const W = occ.width(), H = occ.height();
+  int const xmin = -fp.sx0, xmax = W - 1 - fp.sx1;
+  int const ymin = -fp.sy0, ymax = H - 1 - fp.sy1;
+  if (xmin > xmax || ymin > ymax) return false;
+  for (int y = ymin; y <= ymax; ++y) {
+    int x = xmin;
+    while (x <= xmax) {
+      bool blocked = false;
+      int next = x + 1;
+      for (Run const& r : fp.dilated) {
+        int const row = y + r.row;
+        if (row < 0 || row >= H) continue;
+        int const a = std::max(0, x + r.x0), b = std::min(W - 1, x + r.x1);
+        if (a > b) continue;
+        int const last = occ.lastOccupied(row, a, b);
+        if (last >= 0) {
+          blocked = true;
+          next = std::max(next, last - r.x0 + 1);  // the smallest shift that clears this run
+          break;
+        }
+      }
+      if (!blocked) {
+        *out_x = x;
+        *out_y = y;
+        return true;
+      }
+      x = next;
+    }
+  }
+  return false;
 }
 
 MatrixX2d rotate90(MatrixX2d const& uv, int r) {
@@ -113,68 +215,41 @@ struct Attempt {
   int used_height = 0;
 };
 
+// Places the charts in `order`, each at the rotation whose first fit is lowest (then leftmost).
 Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const& rel_scale,
                 std::vector<int> const& order, double global, PackOptions const& o) {
   Attempt at;
   at.placement.resize(charts.size());
-  std::vector<int> horizon(o.width, 0);
+  Occupancy occ(o.width, o.height);
   int const rotations = o.allow_rotation ? 4 : 1;
   for (int c : order) {
     double const s = global * rel_scale[c];
-    long best_score = std::numeric_limits<long>::max();
-    long best_waste = std::numeric_limits<long>::max();
+    bool found = false;
+    long best_key = 0;
     int best_x = 0, best_y = 0, best_r = 0;
     Footprint best_fp;
     for (int r = 0; r < rotations; ++r) {
-      MatrixX2d p = rotate90(charts[c].uv, r) * s;
-      Footprint fp = rasterize(p, charts[c].F, o.gutter);
-      int first = 0, last = fp.w - 1;
-      while (first < fp.w && fp.top_solid[first] < 0) ++first;
-      while (last >= 0 && fp.top_solid[last] < 0) --last;
-      if (first > last) continue;
-      if (last - first + 1 > o.width) continue;
-      int min_top = fp.h, max_bottom = 0;
-      for (int i = first; i <= last; ++i) {
-        min_top = std::min(min_top, fp.top_solid[i]);
-        max_bottom = std::max(max_bottom, fp.bottom_solid[i]);
-      }
-      for (int x = -first; x + last < o.width; ++x) {
-        int y = -min_top;
-        for (int i = 0; i < fp.w; ++i) {
-          int const col = x + i;
-          if (col < 0 || col >= o.width || fp.top_dilated[i] == std::numeric_limits<int>::max()) {
-            continue;
-          }
-          y = std::max(y, horizon[col] - fp.top_dilated[i]);
-        }
-        long const score = y + max_bottom + 1;
-        if (score > best_score) continue;
-        long waste = 0;
-        for (int i = first; i <= last; ++i) {
-          if (fp.top_solid[i] >= 0) waste += y + fp.top_solid[i] - horizon[x + i];
-        }
-        if (score < best_score || waste < best_waste) {
-          best_score = score;
-          best_waste = waste;
-          best_x = x;
-          best_y = y;
-          best_r = r;
-          best_fp = fp;
-        }
+      Footprint fp = rasterize(rotate90(charts[c].uv, r) * s, charts[c].F, o.gutter);
+      if (fp.solid.empty()) continue;
+      int x, y;
+      if (!firstFit(occ, fp, &x, &y)) continue;
+      long const key = static_cast<long>(y + fp.sy1) * (o.width + 1) + (x + fp.sx1);
+      if (!found || key < best_key) {
+        found = true;
+        best_key = key;
+        best_x = x;
+        best_y = y;
+        best_r = r;
+        best_fp = std::move(fp);
       }
     }
-    if (best_score == std::numeric_limits<long>::max() || best_score > o.height) return at;
-    for (int i = 0; i < best_fp.w; ++i) {
-      int const col = best_x + i;
-      if (col >= 0 && col < o.width && best_fp.bottom_solid[i] >= 0) {
-        horizon[col] = std::max(horizon[col], best_y + best_fp.bottom_solid[i] + 1);
-      }
-    }
+    if (!found) return at;
+    for (Run const& r : best_fp.solid) occ.fill(best_y + r.row, best_x + r.x0, best_x + r.x1);
     PackPlacement& pl = at.placement[c];
     pl.scale = s;
     pl.rotation = best_r;
     pl.offset = best_fp.shift + Eigen::Vector2d(best_x, best_y);
-    at.used_height = std::max(at.used_height, static_cast<int>(best_score));
+    at.used_height = std::max(at.used_height, best_y + best_fp.sy1 + 1);
   }
   at.ok = true;
   return at;
@@ -246,6 +321,29 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
     res.uv.push_back(std::move(p));
   }
   res.utilization = area / (static_cast<double>(o.width) * o.height);
+  // Invariant: the footprints of two charts never share a texel.
+  std::vector<int> owner(static_cast<size_t>(o.width) * o.height, -1);
+  for (size_t c = 0; c < charts.size(); ++c) {
+    PackPlacement const& pl = best.placement[c];
+    MatrixX2d p = rotate90(charts[c].uv, pl.rotation) * pl.scale;
+    Footprint fp = rasterize(p, charts[c].F, 0);
+    Eigen::Vector2d const d = pl.offset - fp.shift;
+    int const dx = static_cast<int>(std::lround(d.x())), dy = static_cast<int>(std::lround(d.y()));
+    for (Run const& r : fp.solid) {
+      for (int x = r.x0; x <= r.x1; ++x) {
+        int const X = x + dx, Y = r.row + dy;
+        if (X < 0 || Y < 0 || X >= o.width || Y >= o.height) {
+          return internalError("pack: chart " + std::to_string(c) + " leaves the texture");
+        }
+        int& ow = owner[static_cast<size_t>(Y) * o.width + X];
+        if (ow >= 0 && ow != static_cast<int>(c)) {
+          return internalError("pack: charts " + std::to_string(ow) + " and " + std::to_string(c) +
+                               " share texel " + std::to_string(X) + "," + std::to_string(Y));
+        }
+        ow = static_cast<int>(c);
+      }
+    }
+  }
   return res;
 }
 

@@ -2,6 +2,7 @@
 // Alliez, Desbrun, "Variational Shape Approximation", SIGGRAPH 2004.
 #include "sigparam/charts/segment.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -61,6 +62,76 @@ std::vector<int> flood(FaceAdjacency const& adj, std::vector<Feature> const& fea
     if (label[f] < 0) label[f] = fixed_label[component[f]];
   }
   return label;
+}
+
+// Cuts elongated charts at the median of their main principal axis (area-weighted face centroids)
+// until every chart's ratio of principal standard deviations is at most max_elongation.
+std::vector<int> splitElongated(Mesh const& mesh, std::vector<int> const& weld, ChartSet const& charts,
+                                std::vector<double> const& area, SegmentOptions const& o) {
+  std::vector<int> fc = charts.face_chart;
+  int next_id = charts.count;
+  std::vector<std::vector<int>> work = chartFaceLists(charts);
+  int guard = 0;
+  while (!work.empty() && guard++ < 100000) {
+    std::vector<int> faces = std::move(work.back());
+    work.pop_back();
+    if (faces.size() < 4) continue;
+    std::vector<Eigen::Vector3d> c(faces.size());
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    double wsum = 0;
+    for (size_t i = 0; i < faces.size(); ++i) {
+      int f = faces[i];
+      c[i] = (mesh.V.row(mesh.F(f, 0)) + mesh.V.row(mesh.F(f, 1)) + mesh.V.row(mesh.F(f, 2))).transpose() / 3;
+      mean += area[f] * c[i];
+      wsum += area[f];
+    }
+    if (!(wsum > 0)) continue;
+    mean /= wsum;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < faces.size(); ++i) cov += area[faces[i]] * (c[i] - mean) * (c[i] - mean).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov / wsum);
+    double const l1 = std::max(0.0, es.eigenvalues()(2)), l2 = std::max(0.0, es.eigenvalues()(1));
+    if (l1 <= o.max_elongation * o.max_elongation * l2) continue;
+    Eigen::Vector3d axis = es.eigenvectors().col(2);
+    std::vector<std::pair<double, int>> proj(faces.size());
+    for (size_t i = 0; i < faces.size(); ++i) proj[i] = {axis.dot(c[i] - mean), faces[i]};
+    std::sort(proj.begin(), proj.end());
+    std::vector<int> a, b;
+    for (size_t i = 0; i < proj.size(); ++i) (i < proj.size() / 2 ? a : b).push_back(proj[i].second);
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    for (int f : b) fc[f] = next_id;
+    ++next_id;
+    // The halves may not be connected disks: split them further into disks.
+    for (std::vector<int>* part : {&a, &b}) {
+      ChartSet sub;
+      sub.count = 1;
+      sub.face_chart.assign(mesh.numFaces(), 0);
+      std::vector<int> mark(mesh.numFaces(), 0);
+      for (int f : *part) mark[f] = 1;
+      if (diskTopology(extractChart(mesh, weld, *part)).isDisk()) {
+        work.push_back(*part);
+        continue;
+      }
+      // Local disk split: reuse makeDisks on a partition where the part is chart 1, the rest chart 0.
+      for (int f = 0; f < mesh.numFaces(); ++f) sub.face_chart[f] = mark[f];
+      sub.count = 2;
+      ChartSet d = makeDisks(mesh, sub);
+      std::vector<std::vector<int>> pieces(d.count);
+      for (int f : *part) pieces[d.face_chart[f]].push_back(f);
+      bool first = true;
+      for (auto& piece : pieces) {
+        if (piece.empty()) continue;
+        if (!first) {
+          for (int f : piece) fc[f] = next_id;
+          ++next_id;
+        }
+        first = false;
+        work.push_back(std::move(piece));
+      }
+    }
+  }
+  return fc;
 }
 
 }  // namespace
@@ -209,6 +280,7 @@ ChartSet segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOptions co
     fc = cur.face_chart;
     if (!changed) break;
   }
+  if (o.max_elongation > 0) fc = splitElongated(mesh, weld, compactCharts(fc), area, o);
   return compactCharts(fc);
 }
 

@@ -116,3 +116,41 @@ TEST(Pack, RejectsBadInput) {
 
 }  // namespace
 }  // namespace sigparam
+
+namespace sigparam {
+namespace {
+
+// Random star-shaped polygons (fans): concave charts with several runs per texel row.
+TEST(Pack, ConcaveChartsNeverShareATexel) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<PackChart> charts;
+  for (int i = 0; i < 40; ++i) {
+    int const n = 5 + static_cast<int>(u(rng) * 12);
+    PackChart c;
+    c.uv.resize(n + 1, 2);
+    c.uv.row(0) << 0, 0;
+    for (int k = 0; k < n; ++k) {
+      double const a = 2 * M_PI * k / n, r = 0.2 + u(rng);
+      c.uv.row(k + 1) << r * std::cos(a), r * std::sin(a) * (0.2 + u(rng));
+    }
+    c.F.resize(n, 3);
+    for (int k = 0; k < n; ++k) c.F.row(k) << 0, 1 + k, 1 + (k + 1) % n;
+    c.weight = 0.1 + u(rng);
+    charts.push_back(c);
+  }
+  for (int gutter : {0, 1, 3}) {
+    PackOptions o;
+    o.width = 200;
+    o.height = 150;
+    o.gutter = gutter;
+    Result<PackResult> r = packCharts(charts, o);  // packCharts verifies its own invariant
+    ASSERT_TRUE(r.isOk()) << r.status().toString();
+    EXPECT_GE(minTexelGap(*r, charts, o.width, o.height), gutter);
+    // Spiky random stars pack loosely; a regression to bounding-box packing would fall below this.
+    EXPECT_GT(r->utilization, 0.3) << "gutter " << gutter;
+  }
+}
+
+}  // namespace
+}  // namespace sigparam

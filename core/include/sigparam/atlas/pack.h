@@ -2,12 +2,13 @@
 // allocated share of the texture area and rotated by a multiple of 90° (which leaves the three metrics'
 // energies unchanged: DESIGN.md, "Orientation matters for the linear metric").
 //
-// Algorithm ("horizon" packing, in the spirit of Tetris-like rasterized packers): every chart is
-// conservatively rasterized at texel resolution (a texel belongs to the chart's footprint if its
-// square meets a triangle), its footprint dilated by the gutter; charts are dropped in decreasing
-// order of size, each at the column offset and rotation that leaves the least wasted space under it
-// against the current horizon (per column, the lowest occupied row so far). The global scale is the
-// largest one (binary search) at which every chart fits into W×H.
+// Algorithm (rasterized first-fit packing): every chart is conservatively rasterized at texel
+// resolution (a texel belongs to the chart's footprint if its square meets a triangle) and its
+// footprint dilated by the gutter; charts are placed in decreasing order of allocated area, each at
+// the first position (lowest row, then leftmost column) and rotation where its dilated footprint meets
+// no texel of the charts already placed (a bitmap of the texture, 64 texels per word; a blocked
+// candidate jumps past the blocking run), so small charts fill the holes between large ones. The
+// global scale is the largest one (bisection) at which every chart fits into W×H.
 #pragma once
 
 #include <vector>
@@ -41,7 +42,7 @@ struct PackResult {
   std::vector<MatrixX2d> uv;             // per chart: atlas UVs in [0,1]², same rows as the input
   std::vector<PackPlacement> placement;  // per chart
   double utilization = 0;  // Σ chart UV area / texture area (in texel units)
-  int used_height = 0;     // rows of the texture the horizon reached
+  int used_height = 0;     // rows of the texture reached by the lowest chart
 };
 
 // Precondition: every chart has at least one triangle with positive UV area; weights > 0.

@@ -11,6 +11,8 @@
 // height field and flattens with low distortion) and the chart count is below max_charts. Charts that
 // are not topological disks are then split (makeDisks), and charts with fewer than min_chart_faces faces
 // are merged into the neighbour they share the most edges with when the union is still a disk.
+// Finally charts elongated beyond max_elongation (principal extents of their face centroids) are cut
+// at the median of their main axis, repeatedly, so that no chart is a long strip.
 #pragma once
 
 #include <vector>
@@ -28,6 +30,10 @@ struct SegmentOptions {
   double signal_weight = 0.5;        // weight of the normalized signal in the feature (0.5)
   int lloyd_iterations = 6;          // Lloyd iterations after each insertion round (6)
   int min_chart_faces = 12;          // merge smaller charts into a neighbour when possible (12)
+  // Split charts whose face centroids spread more than this ratio between their first and second
+  // principal axes (long strips pack badly: one of them can bound the whole atlas's scale) at the
+  // median of the first axis. 0 disables. Default 3.
+  double max_elongation = 3;
 };
 
 // signal may be null (geometry only). Deterministic.

@@ -1,0 +1,358 @@
+#include "local_commands.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "sigparam/bake/png_io.h"
+#include "sigparam/charts/chart.h"
+#include "sigparam/eval/atlas_check.h"
+#include "sigparam/eval/sae.h"
+#include "sigparam/mesh/mesh_io.h"
+#include "sigparam/metric/energy.h"
+#include "sigparam/metric/face_tensors.h"
+#include "sigparam/pipeline/bake.h"
+#include "sigparam/signal/normal_shooting.h"
+#include "sigparam/signal/signal_spec.h"
+#include "sigparam/signal/vertex_attribute_signal.h"
+
+#include <unistd.h>
+
+namespace sigparam::cli {
+namespace {
+
+[[noreturn]] void fail(std::string const& msg, int code = 1) {
+  std::cerr << "sigparam: " << msg << "\n";
+  throw ExitCode{code};
+}
+
+LoadedMesh loadOrFail(std::string const& path, std::string const& what) {
+  Result<LoadedMesh> m = loadMeshFile(path);
+  if (!m) fail(what + " " + path + ": " + m.status().message(), 1);
+  for (auto const& w : m->warnings) std::cerr << "sigparam: warning: " << path << ": " << w << "\n";
+  return std::move(m).value();
+}
+
+// The signal on `target`: shot from the mesh at signal_path, or the target's own attribute.
+std::unique_ptr<Signal> makeSignalOrFail(Mesh const& target, std::string const& signal_path,
+                                         SignalSpec const& spec, LoadedMesh* keep_high) {
+  if (signal_path.empty()) {
+    Result<std::unique_ptr<Signal>> s = makeVertexAttributeSignal(target, spec);
+    if (!s) fail("signal: " + s.status().message());
+    return std::move(s).value();
+  }
+  *keep_high = loadOrFail(signal_path, "signal");
+  Result<std::unique_ptr<Signal>> s = makeShotSignal(target, keep_high->mesh, spec);
+  if (!s) fail("signal: " + s.status().message());
+  return std::move(s).value();
+}
+
+// A progress line printer: a rewriting bar on a terminal, plain lines otherwise (every 10%).
+ProgressCallback stderrProgress(bool quiet) {
+  if (quiet) return {};
+  bool const tty = isatty(2);
+  auto last_stage = std::make_shared<std::string>();
+  auto last_decile = std::make_shared<int>(-1);
+  return [tty, last_stage, last_decile](Progress const& p) {
+    int const decile = static_cast<int>(p.fraction * 10);
+    if (tty) {
+      int const width = 30;
+      int const filled = static_cast<int>(p.fraction * width);
+      std::fprintf(stderr, "\r%-8s [%s%s] %3d%% %s\033[K", p.stage.c_str(),
+                   std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
+                   static_cast<int>(p.fraction * 100), p.message.c_str());
+      if (p.stage != *last_stage && !last_stage->empty()) {}
+      *last_stage = p.stage;
+    } else if (p.stage != *last_stage || decile != *last_decile) {
+      std::fprintf(stderr, "%s %d%%%s%s\n", p.stage.c_str(), static_cast<int>(p.fraction * 100),
+                   p.message.empty() ? "" : " ", p.message.c_str());
+      *last_stage = p.stage;
+      *last_decile = decile;
+    }
+    return true;
+  };
+}
+
+}  // namespace
+
+bool readFile(std::string const& path, std::string& out, std::string& err) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) {
+    err = "cannot open " + path;
+    return false;
+  }
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  out = ss.str();
+  return true;
+}
+
+bool writeFile(std::string const& path, std::string const& data, std::string& err) {
+  std::string const tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) {
+      err = "cannot write " + tmp;
+      return false;
+    }
+    f.write(data.data(), static_cast<std::streamsize>(data.size()));
+    if (!f) {
+      err = "cannot write " + tmp;
+      return false;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    err = "cannot rename " + tmp + " to " + path + ": " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+// ------------------------------------------------------------------------------------ bake
+CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
+  CLI::App* c = app.add_subcommand("bake", "Parameterize LOW for the signal of HIGH, pack, bake the texture");
+  c->add_option("LOW", a.mesh_path, "Target mesh (GLB, glTF, OFF, OBJ, PLY)")->required();
+  c->add_option("--signal", a.signal_path,
+                "Mesh carrying the signal (normal shooting); default: the target's own attribute");
+  c->add_option("--signal-kind", a.options.signal_kind, "normal | color | attribute:NAME")
+      ->capture_default_str();
+  c->add_option("--metric", a.options.metric, "linear | constant | stretch")->capture_default_str();
+  c->add_option("--charts", a.options.charts, "auto | uv | components | attribute:NAME")
+      ->capture_default_str();
+  c->add_option("--size", a.options.size, "Texture size N (N×N texels); default 512 unless --target-sae");
+  c->add_option("--target-sae", a.options.target_sae,
+                "Choose the smallest power-of-two size whose SAE meets this RMS error");
+  c->add_option("--bits", a.options.bits, "8 or 16 bits per channel")->capture_default_str();
+  c->add_option("--gutter", a.options.gutter, "Gutter between charts, in texels")->capture_default_str();
+  c->add_option("--stretch-fraction", a.options.stretch_fraction,
+                "Weight of normalized geometric stretch in the signal metrics (default 0.1)");
+  c->add_option("--threads", a.options.threads, "Worker threads (0 = all cores); results do not depend on it")
+      ->capture_default_str();
+  c->add_option("--seed", a.options.seed, "Seed of the SAE sample points")->capture_default_str();
+  c->add_option("--max-size", a.options.max_size, "Largest texture size allowed")->capture_default_str();
+  c->add_option("-o,--out", a.out_dir, "Output directory (result.glb, texture.png, report.json)")
+      ->required();
+  c->add_option("--server", a.server, "Bake through a sigparam server at HOST:PORT");
+  c->add_option("--token", a.token, "Bearer token for the server (or env SIGPARAM_TOKEN)");
+  c->add_option("--tls-ca", a.tls_ca, "PEM CA bundle: connect with TLS");
+  c->add_option("--tls-cert", a.tls_cert, "PEM client certificate (mTLS)");
+  c->add_option("--tls-key", a.tls_key, "PEM client key (mTLS)");
+  c->add_flag("-q,--quiet", a.quiet, "No progress output");
+  return c;
+}
+
+int runLocalBake(BakeCliArgs const& a) {
+  BakeInputs in;
+  std::string err;
+  if (!readFile(a.mesh_path, in.mesh_bytes, err)) fail(err);
+  in.mesh_name = std::filesystem::path(a.mesh_path).filename().string();
+  if (!a.signal_path.empty()) {
+    if (!readFile(a.signal_path, in.signal_bytes, err)) fail(err);
+    in.signal_name = std::filesystem::path(a.signal_path).filename().string();
+  }
+  ProgressCallback progress = stderrProgress(a.quiet);
+  Result<BakeOutputs> out = bake(in, a.options, progress);
+  if (!a.quiet && isatty(2)) std::fprintf(stderr, "\n");
+  if (!out) fail(out.status().toString());
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  if (ec) fail("cannot create " + a.out_dir + ": " + ec.message());
+  namespace fs = std::filesystem;
+  if (!writeFile((fs::path(a.out_dir) / "texture.png").string(), out->texture_png, err) ||
+      !writeFile((fs::path(a.out_dir) / "result.glb").string(), out->result_glb, err) ||
+      !writeFile((fs::path(a.out_dir) / "report.json").string(), out->report_json, err)) {
+    fail(err);
+  }
+  if (!a.quiet) {
+    nlohmann::json r = nlohmann::json::parse(out->report_json);
+    std::fprintf(stderr, "wrote %s/{result.glb,texture.png,report.json}: %d charts, %dx%d, SAE %.6g (predicted %.6g), %.2f s\n",
+                 a.out_dir.c_str(), r["charts"].get<int>(), r["size"][0].get<int>(),
+                 r["size"][1].get<int>(), r["sae"]["measured"].get<double>(),
+                 r["sae"]["predicted"].get<double>(), r["seconds"]["total"].get<double>());
+  }
+  return 0;
+}
+
+// ------------------------------------------------------------------------------------ analyze
+void addAnalyzeCommand(CLI::App& app) {
+  struct Args {
+    std::string mesh, signal, kind = "normal", metric = "linear";
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* c = app.add_subcommand(
+      "analyze", "Energies and predicted SAE of an existing atlas (a mesh with TEXCOORD_0), per UV island");
+  c->add_option("MESH", a->mesh, "Mesh with TEXCOORD_0")->required();
+  c->add_option("--signal", a->signal, "Mesh carrying the signal; default: the mesh's own attribute");
+  c->add_option("--signal-kind", a->kind, "normal | color | attribute:NAME")->capture_default_str();
+  c->add_option("--metric", a->metric, "Metric shown first: linear | constant | stretch")
+      ->capture_default_str();
+  c->add_flag("--json", a->json, "Print JSON");
+  c->callback([a]() {
+    auto metric = parseMetric(a->metric);
+    if (!metric) fail("--metric: '" + a->metric + "' is not linear, constant or stretch", 2);
+    Result<SignalSpec> spec = parseSignalSpec(a->kind);
+    if (!spec) fail("--signal-kind: " + spec.status().message(), 2);
+    LoadedMesh target = loadOrFail(a->mesh, "mesh");
+    Mesh const& mesh = target.mesh;
+    if (!mesh.hasUV()) fail("mesh " + a->mesh + " has no TEXCOORD_0 to analyze");
+    LoadedMesh high;
+    std::unique_ptr<Signal> signal = makeSignalOrFail(mesh, a->signal, *spec, &high);
+    Result<FaceTensors> t = computeFaceTensors(mesh, *signal);
+    if (!t) fail(t.status().toString());
+    Result<ChartSet> islands = chartsFromUvIslands(mesh);
+    if (!islands) fail(islands.status().toString());
+    std::vector<int> sizes;
+    for (int n = 64; n <= 4096; n *= 2) sizes.push_back(n);
+    auto describe = [&](std::vector<int> const& faces) {
+      nlohmann::json j;
+      j["faces"] = faces.size();
+      for (Metric m : {Metric::kLinear, Metric::kConstant, Metric::kStretch}) {
+        j["energy"][metricName(m)] = chartEnergy(m, *t, mesh, faces).energy;
+      }
+      for (int n : sizes) j["predicted_sae"][std::to_string(n)] = predictedSae(*t, mesh, faces, n, n).rms;
+      return j;
+    };
+    std::vector<int> all(mesh.numFaces());
+    for (int f = 0; f < mesh.numFaces(); ++f) all[f] = f;
+    nlohmann::json out;
+    out["total"] = describe(all);
+    out["total"]["charts"] = islands->count;
+    out["metric"] = metricName(*metric);
+    out["signal"] = spec->kindString();
+    out["charts"] = nlohmann::json::array();
+    for (auto const& faces : chartFaceLists(*islands)) out["charts"].push_back(describe(faces));
+    if (a->json) {
+      std::cout << out.dump(2) << "\n";
+      return;
+    }
+    std::string const mname = metricName(*metric);
+    auto row = [&](std::string const& label, nlohmann::json const& j) {
+      std::printf("%-8s %8d  %-10s %.6g  (linear %.6g, constant %.6g, stretch %.6g)\n", label.c_str(),
+                  j["faces"].get<int>(), mname.c_str(), j["energy"][mname].get<double>(),
+                  j["energy"]["linear"].get<double>(), j["energy"]["constant"].get<double>(),
+                  j["energy"]["stretch"].get<double>());
+    };
+    std::printf("%-8s %8s  energy\n", "chart", "faces");
+    for (size_t c = 0; c < out["charts"].size(); ++c) row(std::to_string(c), out["charts"][c]);
+    row("total", out["total"]);
+    std::printf("\npredicted RMS SAE (%s signal) for N×N textures:\n", spec->kindString().c_str());
+    for (int n : sizes) {
+      std::printf("  %5d  %.6g\n", n, out["total"]["predicted_sae"][std::to_string(n)].get<double>());
+    }
+  });
+}
+
+// ------------------------------------------------------------------------------------ eval
+void addEvalCommand(CLI::App& app) {
+  struct Args {
+    std::string result, texture, signal, kind;
+    int64_t samples = 200000;
+    uint64_t seed = 1;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* c = app.add_subcommand(
+      "eval", "Measure the SAE of a result (glTF + PNG) against the signal (shared FORMAT §6)");
+  c->add_option("RESULT", a->result, "Result mesh with TEXCOORD_0 (GLB/glTF)")->required();
+  c->add_option("--texture", a->texture, "PNG; default: asset.extras.signal.texture next to RESULT");
+  c->add_option("--signal", a->signal, "Mesh carrying the signal; default: the result's own attribute");
+  c->add_option("--signal-kind", a->kind, "normal | color | attribute:NAME; default: from asset.extras.signal");
+  c->add_option("--samples", a->samples, "Number of surface sample points")->capture_default_str();
+  c->add_option("--seed", a->seed, "Seed of the sample points")->capture_default_str();
+  c->add_flag("--json", a->json, "Print JSON");
+  c->callback([a]() {
+    LoadedMesh result = loadOrFail(a->result, "result");
+    Mesh const& mesh = result.mesh;
+    if (!mesh.hasUV()) fail("result " + a->result + " has no TEXCOORD_0");
+    nlohmann::json extras;
+    if (!result.asset_extras_json.empty()) {
+      extras = nlohmann::json::parse(result.asset_extras_json, nullptr, false);
+      if (extras.is_discarded()) extras = nlohmann::json::object();
+    }
+    nlohmann::json const sig = extras.is_object() && extras.contains("signal") ? extras["signal"]
+                                                                                : nlohmann::json::object();
+    std::string kind = a->kind;
+    std::string name;
+    if (kind.empty() && sig.is_object()) {
+      kind = sig.value("kind", std::string("normal"));
+      name = sig.value("name", std::string());
+    }
+    if (kind.empty()) kind = "normal";
+    Result<SignalSpec> spec = parseSignalSpec(kind, name);
+    if (!spec) fail("signal kind: " + spec.status().message(), 2);
+    std::string texture = a->texture;
+    if (texture.empty()) {
+      if (!sig.is_object() || !sig.contains("texture") || !sig["texture"].is_string()) {
+        fail("no --texture and no asset.extras.signal.texture in " + a->result, 2);
+      }
+      texture = (std::filesystem::path(a->result).parent_path() / sig["texture"].get<std::string>()).string();
+    }
+    std::string png, err;
+    if (!readFile(texture, png, err)) fail(err);
+    Result<Image> image = decodePng(png);
+    if (!image) fail("texture " + texture + ": " + image.status().message());
+    LoadedMesh high;
+    std::unique_ptr<Signal> truth = makeSignalOrFail(mesh, a->signal, *spec, &high);
+    SignalEncoding enc = defaultEncoding(*spec, truth->channels());
+    auto readRange = [&](char const* key, std::vector<double>& dst) {
+      if (!sig.is_object() || !sig.contains(key)) return;
+      nlohmann::json const& v = sig[key];
+      if (v.is_number()) {
+        dst.assign(truth->channels(), v.get<double>());
+      } else if (v.is_array() && static_cast<int>(v.size()) == truth->channels()) {
+        dst.clear();
+        for (auto const& x : v) {
+          if (!x.is_number()) fail(std::string("asset.extras.signal.") + key + ": not a number", 2);
+          dst.push_back(x.get<double>());
+        }
+      } else {
+        fail(std::string("asset.extras.signal.") + key + ": needs one number or one per channel", 2);
+      }
+    };
+    readRange("lo", enc.lo);
+    readRange("hi", enc.hi);
+    SaeOptions so;
+    so.samples = a->samples;
+    so.seed = a->seed;
+    Result<SaeResult> sae = measureSae(mesh, *image, enc, *truth, so);
+    if (!sae) fail(sae.status().toString());
+    AtlasCheck check = checkAtlas(mesh, image->width, image->height);
+    nlohmann::json out;
+    out["sae_rms"] = sae->rms;
+    out["sae_max"] = sae->max;
+    out["samples"] = sae->samples;
+    out["size"] = {image->width, image->height};
+    out["signal"] = spec->kindString();
+    out["charts"] = check.charts;
+    out["flipped_triangles"] = check.flipped_triangles;
+    out["overlapping_texels"] = check.overlapping_texels;
+    out["out_of_range_uvs"] = check.out_of_range_uvs;
+    out["coverage"] = check.coverage;
+    out["utilization"] = check.utilization;
+    out["stretch"] = check.stretch;
+    out["valid"] = check.valid();
+    if (a->json) {
+      std::cout << out.dump(2) << "\n";
+    } else {
+      std::printf("SAE rms %.6g  max %.6g  (%lld samples, %dx%d)\n", sae->rms, sae->max,
+                  static_cast<long long>(sae->samples), image->width, image->height);
+      std::printf("charts %d  flipped %lld  overlapping texels %lld  out-of-range UVs %lld\n",
+                  check.charts, static_cast<long long>(check.flipped_triangles),
+                  static_cast<long long>(check.overlapping_texels),
+                  static_cast<long long>(check.out_of_range_uvs));
+      std::printf("coverage %.4f  utilization %.4f  L2 stretch %.4f  %s\n", check.coverage,
+                  check.utilization, check.stretch, check.valid() ? "valid" : "INVALID");
+    }
+    if (!check.valid()) throw ExitCode{3};
+  });
+}
+
+}  // namespace sigparam::cli

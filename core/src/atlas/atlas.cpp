@@ -1,0 +1,154 @@
+#include "sigparam/atlas/atlas.h"
+
+#include <cmath>
+#include <unordered_map>
+
+#include "sigparam/atlas/pack.h"
+#include "sigparam/mesh/topology.h"
+#include "sigparam/param/parameterize_chart.h"
+
+namespace sigparam {
+namespace {
+
+ParamMetric toParamMetric(Metric m) {
+  switch (m) {
+    case Metric::kLinear: return ParamMetric::kLinear;
+    case Metric::kConstant: return ParamMetric::kConstant;
+    case Metric::kStretch: return ParamMetric::kStretch;
+  }
+  return ParamMetric::kLinear;
+}
+
+}  // namespace
+
+Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const& charts,
+                                               FaceTensors const& tensors,
+                                               AtlasBuildOptions const& o,
+                                               ProgressCallback const& progress) {
+  if (tensors.numFaces() != mesh.numFaces()) {
+    return internalError("atlas: tensors do not match the mesh");
+  }
+  std::vector<int> const weld = weldByPosition(mesh);
+  std::vector<std::vector<int>> lists = chartFaceLists(charts);
+  ParameterizedCharts out;
+  ParamOptions po;
+  po.metric = toParamMetric(o.metric);
+  if (o.stretch_fraction >= 0) po.stretch_fraction = o.stretch_fraction;
+  out.stretch_fraction = po.metric == ParamMetric::kStretch ? 0 : po.stretch_fraction;
+  int const n = static_cast<int>(lists.size());
+  for (int c = 0; c < n; ++c) {
+    ParameterizedChart pc;
+    pc.faces = lists[c];
+    pc.chart = extractChart(mesh, weld, pc.faces);
+    ChartProblem problem;
+    problem.F = pc.chart.F;
+    problem.V = pc.chart.V;
+    for (int f : pc.faces) {
+      problem.X.push_back(tensors.X[f]);
+      problem.area.push_back(tensors.area[f]);
+      problem.htilde.push_back(tensors.htilde[f]);
+      problem.imt.push_back(tensors.imt[f]);
+    }
+    ProgressCallback chart_progress;
+    if (progress) {
+      chart_progress = [&progress, c, n](Progress const& p) {
+        Progress q = p;
+        q.stage = "param";
+        q.fraction = (c + std::min(1.0, std::max(0.0, p.fraction))) / n;
+        q.message = "chart " + std::to_string(c + 1) + "/" + std::to_string(n);
+        return progress(q);
+      };
+    }
+    Result<ChartParamResult> r = parameterizeChart(problem, po, chart_progress);
+    if (!r) {
+      return Status(r.status().code(), "param: chart " + std::to_string(c) + " (" +
+                                           std::to_string(pc.faces.size()) +
+                                           " faces): " + r.status().message());
+    }
+    pc.uv = r->uv;
+    pc.energy = r->energy;
+    pc.iterations = r->iterations;
+    out.charts.push_back(std::move(pc));
+  }
+  // Allocation weights.
+  double const p = allocationExponent(o.metric);
+  std::vector<double> a3(n, 0.0), k(n, 0.0);
+  double sum_a = 0, sum_k = 0;
+  for (int c = 0; c < n; ++c) {
+    for (int f : out.charts[c].faces) a3[c] += tensors.area[f];
+    sum_a += a3[c];
+    double const e = out.charts[c].energy;
+    k[c] = (o.metric == Metric::kStretch || !(e > 0) || !std::isfinite(e)) ? 0.0 : std::pow(e, p);
+    sum_k += k[c];
+  }
+  double const floor = (o.metric == Metric::kStretch || sum_k <= 0) ? 1.0 : o.area_floor;
+  for (int c = 0; c < n; ++c) {
+    double w = floor * (sum_a > 0 ? a3[c] / sum_a : 1.0 / n);
+    if (sum_k > 0) w += (1 - floor) * k[c] / sum_k;
+    out.charts[c].weight = w;
+  }
+  return out;
+}
+
+Result<AtlasResult> packAtlas(Mesh const& mesh, ParameterizedCharts const& pcs, int width, int height,
+                              int gutter) {
+  std::vector<PackChart> in;
+  in.reserve(pcs.charts.size());
+  for (auto const& pc : pcs.charts) {
+    PackChart c;
+    c.uv = pc.uv;
+    c.F = pc.chart.F;
+    c.weight = pc.weight > 0 ? pc.weight : 1e-9;
+    in.push_back(std::move(c));
+  }
+  PackOptions po;
+  po.width = width;
+  po.height = height;
+  po.gutter = gutter;
+  Result<PackResult> packed = packCharts(in, po);
+  if (!packed) return packed.status();
+
+  AtlasResult out;
+  out.utilization = packed->utilization;
+  for (auto const& pl : packed->placement) out.rotation.push_back(pl.rotation);
+  // One result vertex per (chart, input vertex).
+  Mesh& r = out.mesh;
+  int const nf = mesh.numFaces();
+  r.F.resize(nf, 3);
+  std::vector<int> source;  // result vertex -> input vertex
+  std::vector<Eigen::Vector2d> uv;
+  for (size_t c = 0; c < pcs.charts.size(); ++c) {
+    auto const& pc = pcs.charts[c];
+    std::unordered_map<int, int> id;
+    for (size_t i = 0; i < pc.faces.size(); ++i) {
+      int const f = pc.faces[i];
+      for (int k = 0; k < 3; ++k) {
+        int const v = mesh.F(f, k);
+        auto [it, inserted] = id.emplace(v, static_cast<int>(source.size()));
+        if (inserted) {
+          source.push_back(v);
+          uv.push_back(packed->uv[c].row(pc.chart.F(static_cast<Eigen::Index>(i), k)).transpose());
+        }
+        r.F(f, k) = it->second;
+      }
+    }
+  }
+  int const nv = static_cast<int>(source.size());
+  r.V.resize(nv, 3);
+  r.UV.resize(nv, 2);
+  for (int v = 0; v < nv; ++v) {
+    r.V.row(v) = mesh.V.row(source[v]);
+    // Clamp the last ulps of packing arithmetic into [0,1].
+    r.UV(v, 0) = std::min(1.0, std::max(0.0, uv[v].x()));
+    r.UV(v, 1) = std::min(1.0, std::max(0.0, uv[v].y()));
+  }
+  for (auto const& [name, values] : mesh.attributes) {
+    Eigen::MatrixXd a(nv, values.cols());
+    for (int v = 0; v < nv; ++v) a.row(v) = values.row(source[v]);
+    r.attributes[name] = std::move(a);
+  }
+  r.face_primitive = mesh.face_primitive;
+  return out;
+}
+
+}  // namespace sigparam

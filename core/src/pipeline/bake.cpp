@@ -1,0 +1,337 @@
+// The whole bake (pipeline/bake.h): load → signal → charts → tensors → param → pack → bake → eval.
+#include "sigparam/pipeline/bake.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "sigparam/atlas/atlas.h"
+#include "sigparam/bake/bake.h"
+#include "sigparam/bake/png_io.h"
+#include "sigparam/charts/chart.h"
+#include "sigparam/charts/segment.h"
+#include "sigparam/eval/atlas_check.h"
+#include "sigparam/eval/sae.h"
+#include "sigparam/mesh/gltf_io.h"
+#include "sigparam/mesh/mesh_io.h"
+#include "sigparam/mesh/topology.h"
+#include "sigparam/metric/energy.h"
+#include "sigparam/metric/face_tensors.h"
+#include "sigparam/param/parameterize_chart.h"
+#include "sigparam/signal/normal_shooting.h"
+#include "sigparam/signal/signal_spec.h"
+#include "sigparam/signal/vertex_attribute_signal.h"
+
+namespace sigparam {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class StageTimer {
+ public:
+  explicit StageTimer(nlohmann::json& seconds) : seconds_(seconds), start_(Clock::now()), last_(start_) {}
+  void lap(std::string const& stage) {
+    auto now = Clock::now();
+    double s = std::chrono::duration<double>(now - last_).count();
+    seconds_[stage] = seconds_.value(stage, 0.0) + s;
+    last_ = now;
+  }
+  void total() { seconds_["total"] = std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+ private:
+  nlohmann::json& seconds_;
+  Clock::time_point start_, last_;
+};
+
+Status validateOptions(BakeOptions const& o) {
+  if (!parseMetric(o.metric)) {
+    return invalidArgument("options.metric: '" + o.metric + "' is not linear, constant or stretch");
+  }
+  if (Result<SignalSpec> s = parseSignalSpec(o.signal_kind); !s) {
+    return invalidArgument("options.signal_kind: " + s.status().message());
+  }
+  if (o.charts != "auto" && o.charts != "uv" && o.charts != "components" &&
+      o.charts.rfind("attribute:", 0) != 0) {
+    return invalidArgument("options.charts: '" + o.charts +
+                           "' is not auto, uv, components or attribute:NAME");
+  }
+  if (o.charts.rfind("attribute:", 0) == 0 && o.charts.size() == std::string("attribute:").size()) {
+    return invalidArgument("options.charts: attribute: needs a name, e.g. attribute:_CHART");
+  }
+  if (o.size < 0) return invalidArgument("options.size: must be positive (or 0 to choose)");
+  if (o.max_size < 1) return invalidArgument("options.max_size: must be positive");
+  if (o.size > o.max_size) {
+    return resourceExhausted("options.size: " + std::to_string(o.size) + " exceeds the limit of " +
+                             std::to_string(o.max_size) + " texels");
+  }
+  if (o.size > 0 && o.size < 8) return invalidArgument("options.size: at least 8 texels");
+  if (!(o.target_sae >= 0) || !std::isfinite(o.target_sae)) {
+    return invalidArgument("options.target_sae: must be a finite number >= 0");
+  }
+  if (o.size > 0 && o.target_sae > 0) {
+    return invalidArgument("options.size and options.target_sae: give one or the other");
+  }
+  if (o.bits != 8 && o.bits != 16) return invalidArgument("options.bits: must be 8 or 16");
+  if (o.gutter < 0 || o.gutter > 64) return invalidArgument("options.gutter: must be in 0..64");
+  if (!std::isfinite(o.stretch_fraction) || o.stretch_fraction > 100) {
+    return invalidArgument("options.stretch_fraction: must be < 0 (default) or in [0, 100]");
+  }
+  if (o.threads < 0 || o.threads > 256) return invalidArgument("options.threads: must be in 0..256");
+  if (o.max_faces < 1) return invalidArgument("options.max_faces: must be positive");
+  return Status::ok();
+}
+
+// Wraps the caller's callback so a stage reports its own fraction.
+ProgressCallback stageProgress(ProgressCallback const& cb, std::string const& stage) {
+  if (!cb) return {};
+  return [cb, stage](Progress const& p) {
+    Progress q = p;
+    q.stage = stage;
+    return cb(q);
+  };
+}
+
+Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, std::string const& what,
+                             BakeOptions const& o) {
+  if (bytes.empty()) return invalidArgument(what + ": empty input");
+  MeshLoadOptions lo;
+  lo.allow_external_uris = false;
+  lo.gltf.max_faces = static_cast<int>(std::min<int64_t>(o.max_faces, 2'000'000'000));
+  std::string const label = name.empty() ? what : name;
+  std::string const fmt = meshFormatFromName(label);
+  // Bytes without a known extension are taken as glTF (GLB or JSON), which the loader detects.
+  std::string const effective = fmt.empty() ? label + ".glb" : label;
+  Result<LoadedMesh> m = loadMeshBytes(bytes, effective, lo);
+  if (!m) return Status(m.status().code(), what + ": " + m.status().message());
+  return m;
+}
+
+}  // namespace
+
+Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCallback const& progress) {
+  if (Status s = validateOptions(o); !s) return s;
+  nlohmann::json rj;
+  nlohmann::json seconds = nlohmann::json::object();
+  StageTimer timer(seconds);
+  Metric const metric = *parseMetric(o.metric);
+  SignalSpec const spec = *parseSignalSpec(o.signal_kind);
+  int const threads = o.threads;
+
+  // ---- load
+  if (!report(progress, {"load", 0, 0, 0, ""})) return cancelled("cancelled");
+  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, "mesh", o);
+  if (!target) return target.status();
+  Mesh& mesh = target->mesh;
+  if (mesh.numFaces() > o.max_faces) {
+    return resourceExhausted("mesh: " + std::to_string(mesh.numFaces()) +
+                             " faces exceed the limit of " + std::to_string(o.max_faces));
+  }
+  nlohmann::json warnings = nlohmann::json::array();
+  for (auto const& w : target->warnings) warnings.push_back("mesh: " + w);
+  std::unique_ptr<LoadedMesh> high;
+  if (!in.signal_bytes.empty()) {
+    Result<LoadedMesh> h = loadInput(in.signal_bytes, in.signal_name, "signal", o);
+    if (!h) return h.status();
+    for (auto const& w : h->warnings) warnings.push_back("signal: " + w);
+    high = std::make_unique<LoadedMesh>(std::move(h).value());
+  }
+  timer.lap("load");
+
+  // ---- signal
+  if (!report(progress, {"signal", 0, 0, 0, ""})) return cancelled("cancelled");
+  std::unique_ptr<Signal> signal;
+  if (high) {
+    ShootingOptions so;
+    so.threads = threads;
+    Result<std::unique_ptr<Signal>> s = makeShotSignal(mesh, high->mesh, spec, so);
+    if (!s) return Status(s.status().code(), "signal: " + s.status().message());
+    signal = std::move(s).value();
+  } else {
+    Result<std::unique_ptr<Signal>> s = makeVertexAttributeSignal(mesh, spec);
+    if (!s) return Status(s.status().code(), "signal: " + s.status().message());
+    signal = std::move(s).value();
+  }
+  SignalEncoding const encoding = defaultEncoding(spec, signal->channels());
+  timer.lap("signal");
+
+  // ---- charts
+  if (!report(progress, {"charts", 0, 0, 0, ""})) return cancelled("cancelled");
+  ChartSet charts;
+  if (o.charts == "auto") {
+    charts = segmentCharts(mesh, signal.get(), SegmentOptions{}, stageProgress(progress, "charts"));
+  } else if (o.charts == "components") {
+    charts = makeDisks(mesh, chartsFromComponents(mesh));
+  } else if (o.charts == "uv") {
+    Result<ChartSet> c = chartsFromUvIslands(mesh);
+    if (!c) return c.status();
+    charts = makeDisks(mesh, *c);
+  } else {
+    Result<ChartSet> c = chartsFromAttribute(mesh, o.charts.substr(std::string("attribute:").size()));
+    if (!c) return c.status();
+    charts = makeDisks(mesh, *c);
+  }
+  timer.lap("charts");
+
+  // ---- tensors
+  TensorOptions to;
+  to.threads = threads;
+  Result<FaceTensors> tensors = computeFaceTensors(mesh, *signal, to, stageProgress(progress, "tensors"));
+  if (!tensors) return tensors.status();
+  timer.lap("tensors");
+
+  // ---- param
+  AtlasBuildOptions ao;
+  ao.metric = metric;
+  ao.stretch_fraction = o.stretch_fraction;
+  Result<ParameterizedCharts> param =
+      parameterizeCharts(mesh, charts, *tensors, ao, stageProgress(progress, "param"));
+  if (!param) return param.status();
+  timer.lap("param");
+
+  // ---- size choice, pack, bake, eval
+  std::vector<int> all_faces(mesh.numFaces());
+  for (int f = 0; f < mesh.numFaces(); ++f) all_faces[f] = f;
+  int size = o.size > 0 ? o.size : 512;
+  bool const by_target = o.target_sae > 0;
+  double predicted = 0;
+  Result<AtlasResult> atlas = internalError("no atlas");
+  if (by_target) {
+    // Smallest power of two whose predicted SAE meets the target.
+    bool met = false;
+    for (size = 64; size <= o.max_size; size *= 2) {
+      if (!report(progress, {"pack", 0, 0, 0, "trying " + std::to_string(size)})) {
+        return cancelled("cancelled");
+      }
+      atlas = packAtlas(mesh, *param, size, size, o.gutter);
+      if (!atlas) return atlas.status();
+      predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+      if (predicted <= o.target_sae) {
+        met = true;
+        break;
+      }
+      if (size * 2 > o.max_size) break;
+    }
+    if (!met) warnings.push_back("target SAE is not predicted to be met within max_size " +
+                                 std::to_string(o.max_size));
+  } else {
+    atlas = packAtlas(mesh, *param, size, size, o.gutter);
+    if (!atlas) return atlas.status();
+    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+  }
+  timer.lap("pack");
+
+  std::string png;
+  SaeResult sae;
+  for (int attempt = 0;; ++attempt) {
+    if (!report(progress, {"bake", 0, 0, 0, std::to_string(size) + "x" + std::to_string(size)})) {
+      return cancelled("cancelled");
+    }
+    TextureBakeOptions bo;
+    bo.width = bo.height = size;
+    bo.gutter = o.gutter;
+    bo.threads = threads;
+    bo.max_size = std::max(o.max_size, 1);
+    Result<Image> image = bakeTexture(atlas->mesh, *signal, encoding, bo, stageProgress(progress, "bake"));
+    if (!image) return image.status();
+    Result<std::string> encoded = encodePng(*image, o.bits);
+    if (!encoded) return encoded.status();
+    png = std::move(encoded).value();
+    timer.lap("bake");
+
+    // Measure what is stored: the PNG decoded again.
+    if (!report(progress, {"eval", 0, 0, 0, ""})) return cancelled("cancelled");
+    Result<Image> stored = decodePng(png);
+    if (!stored) return internalError("eval: the baked PNG does not decode: " + stored.status().message());
+    SaeOptions eo;
+    eo.seed = o.seed;
+    eo.threads = threads;
+    Result<SaeResult> m = measureSae(atlas->mesh, *stored, encoding, *signal, eo);
+    if (!m) return m.status();
+    sae = *m;
+    timer.lap("eval");
+    if (!by_target || sae.rms <= o.target_sae || attempt > 0 || size * 2 > o.max_size) break;
+    // The measurement missed the target: one size up.
+    size *= 2;
+    atlas = packAtlas(mesh, *param, size, size, o.gutter);
+    if (!atlas) return atlas.status();
+    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+    timer.lap("pack");
+  }
+  if (by_target && sae.rms > o.target_sae) {
+    warnings.push_back("measured SAE " + std::to_string(sae.rms) + " misses the target " +
+                       std::to_string(o.target_sae));
+  }
+
+  AtlasCheckOptions co;
+  co.threads = threads;
+  AtlasCheck check = checkAtlas(atlas->mesh, size, size, co);
+  if (!check.valid()) {
+    return internalError("atlas check failed: " + std::to_string(check.flipped_triangles) +
+                         " flipped triangles, " + std::to_string(check.overlapping_texels) +
+                         " overlapping texels, " + std::to_string(check.out_of_range_uvs) +
+                         " UVs out of range");
+  }
+
+  // ---- result glb
+  nlohmann::json sig;
+  sig["kind"] = spec.kindString();
+  sig["lo"] = encoding.lo;
+  sig["hi"] = encoding.hi;
+  sig["texture"] = "texture.png";
+  nlohmann::json extras;
+  extras["signal"] = sig;
+  GltfWriteOptions wo;
+  wo.asset_extras_json = extras.dump();
+  wo.material_texture = spec.kind == SignalKind::kColor;
+  wo.texture_uri = "texture.png";
+  Result<std::string> glb = writeGlb(atlas->mesh, wo);
+  if (!glb) return glb.status();
+  timer.lap("write");
+  timer.total();
+
+  // ---- report
+  rj["charts"] = param->charts.size();
+  rj["size"] = {size, size};
+  rj["metric"] = metricName(metric);
+  rj["signal"] = spec.kindString();
+  rj["bits"] = o.bits;
+  rj["gutter"] = o.gutter;
+  rj["faces"] = mesh.numFaces();
+  rj["vertices"] = atlas->mesh.numVertices();
+  nlohmann::json energies;
+  for (Metric m : {Metric::kLinear, Metric::kConstant, Metric::kStretch}) {
+    energies[metricName(m)] = chartEnergy(m, *tensors, atlas->mesh, all_faces).energy;
+  }
+  rj["energy"] = energies[metricName(metric)];
+  rj["energies"] = energies;
+  rj["sae"] = {{"predicted", predicted}, {"measured", sae.rms}, {"max", sae.max},
+                   {"samples", sae.samples}};
+  if (by_target) rj["sae"]["target"] = o.target_sae;
+  rj["utilization"] = check.utilization;
+  rj["coverage"] = check.coverage;
+  rj["stretch"] = check.stretch;
+  rj["flipped_triangles"] = check.flipped_triangles;
+  rj["overlapping_texels"] = check.overlapping_texels;
+  rj["stretch_fraction"] = param->stretch_fraction;
+  nlohmann::json per_chart = nlohmann::json::array();
+  for (size_t c = 0; c < param->charts.size(); ++c) {
+    auto const& pc = param->charts[c];
+    per_chart.push_back({{"faces", pc.faces.size()},
+                         {"energy", pc.energy},
+                         {"weight", pc.weight},
+                         {"iterations", pc.iterations},
+                         {"rotation", atlas->rotation[c] * 90}});
+  }
+  rj["chart_details"] = per_chart;
+  rj["warnings"] = warnings;
+  rj["seconds"] = seconds;
+  BakeOutputs out;
+  out.result_glb = std::move(glb).value();
+  out.texture_png = std::move(png);
+  out.report_json = rj.dump(2) + "\n";
+  return out;
+}
+
+}  // namespace sigparam

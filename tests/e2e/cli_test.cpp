@@ -1,0 +1,176 @@
+// End-to-end tests of the `sigparam` CLI on real files: analyze, bake and eval.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "sigparam/eval/atlas_check.h"
+#include "sigparam/mesh/gltf_io.h"
+#include "sigparam/mesh/mesh_io.h"
+
+namespace fs = std::filesystem;
+
+namespace sigparam {
+namespace {
+
+struct Run {
+  int code;
+  std::string out;
+};
+
+Run run(std::string const& args) {
+  std::string cmd = std::string(SIGPARAM_CLI_PATH) + " " + args + " 2>/dev/null";
+  Run r{0, ""};
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string readAll(fs::path const& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+void writeAll(fs::path const& p, std::string const& data) {
+  std::ofstream f(p, std::ios::binary);
+  f.write(data.data(), static_cast<std::streamsize>(data.size()));
+}
+
+fs::path tempDir(std::string const& name) {
+  fs::path d = fs::temp_directory_path() / ("sigparam_e2e_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string data(std::string const& name) { return std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name; }
+
+// n×n-vertex grid over the unit square in the z = 0 plane.
+Mesh grid(int n) {
+  Mesh m;
+  m.V.resize(n * n, 3);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) m.V.row(j * n + i) << double(i) / (n - 1), double(j) / (n - 1), 0;
+  m.F.resize(2 * (n - 1) * (n - 1), 3);
+  int f = 0;
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      int a = j * n + i, b = a + 1, c = a + n, d = c + 1;
+      m.F.row(f++) << a, b, d;
+      m.F.row(f++) << a, d, c;
+    }
+  return m;
+}
+
+// The analytic case: the unit square with UV = xy; signal _SIGNAL = A x² + B y² on a
+// 200×200-vertex grid. Linear-metric energy (Σ R_f)(Σ areaUV)² with R = welsum(h hᵀ)/4,
+// h = [2A, 0, 2B]: welsum = 4A²/5 + 8AB/9 + 4B²/5, so E = A²/5 + 2AB/9 + B²/5 (area 1).
+TEST(CliAnalyze, UnitSquareLinearEnergyMatchesClosedForm) {
+  fs::path dir = tempDir("analyze");
+  double const A = 0.8, B = 0.2;
+  Mesh square = grid(2);
+  square.UV = square.V.leftCols(2);
+  Result<std::string> sq = writeGlb(square);
+  ASSERT_TRUE(sq.isOk()) << sq.status().toString();
+  writeAll(dir / "square.glb", *sq);
+  Mesh high = grid(200);
+  Eigen::MatrixXd s(high.numVertices(), 1);
+  for (int v = 0; v < high.numVertices(); ++v) {
+    s(v, 0) = A * high.V(v, 0) * high.V(v, 0) + B * high.V(v, 1) * high.V(v, 1);
+  }
+  high.attributes["_SIGNAL"] = s;
+  Result<std::string> hi = writeGlb(high);
+  ASSERT_TRUE(hi.isOk()) << hi.status().toString();
+  writeAll(dir / "grid.glb", *hi);
+
+  Run r = run("analyze " + (dir / "square.glb").string() + " --signal " + (dir / "grid.glb").string() +
+              " --signal-kind attribute:_SIGNAL --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  nlohmann::json j = nlohmann::json::parse(r.out);
+  double const expected = A * A / 5 + 2 * A * B / 9 + B * B / 5;
+  double const linear = j["total"]["energy"]["linear"].get<double>();
+  EXPECT_NEAR(linear, expected, 0.03 * expected) << r.out;
+  EXPECT_EQ(j["total"]["faces"].get<int>(), 2);
+  EXPECT_EQ(j["charts"].size(), 1u);
+  EXPECT_TRUE(j["total"]["predicted_sae"].contains("64"));
+  EXPECT_TRUE(j["total"]["predicted_sae"].contains("4096"));
+  // Predicted SAE falls 4× per doubling (δ² scaling).
+  double p64 = j["total"]["predicted_sae"]["64"].get<double>();
+  double p128 = j["total"]["predicted_sae"]["128"].get<double>();
+  EXPECT_NEAR(p64 / p128, 4.0, 1e-9);
+  EXPECT_GT(j["total"]["energy"]["constant"].get<double>(), 0);
+  EXPECT_GT(j["total"]["energy"]["stretch"].get<double>(), 0);
+  fs::remove_all(dir);
+}
+
+TEST(CliAnalyze, MeshWithoutUvIsAClearError) {
+  Run r = run("analyze " + data("nefertiti-low.glb") + " --json");
+  EXPECT_NE(r.code, 0);
+}
+
+// A whole local bake of a real disk model, its outputs checked independently.
+TEST(CliBake, MushroomOutputsAreValidAndEvalAgrees) {
+  fs::path dir = tempDir("bake");
+  Run r = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+              " --size 128 -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0);
+  nlohmann::json rep = nlohmann::json::parse(readAll(dir / "out" / "report.json"));
+  EXPECT_EQ(rep["metric"], "linear");
+  EXPECT_EQ(rep["size"][0].get<int>(), 128);
+  for (char const* k : {"charts", "energy", "utilization", "seconds"}) EXPECT_TRUE(rep.contains(k)) << k;
+  EXPECT_TRUE(rep["seconds"].contains("total"));
+  double const measured = rep["sae"]["measured"].get<double>();
+  EXPECT_GT(measured, 0);
+  EXPECT_LT(measured, 0.5);
+
+  Result<LoadedMesh> res = loadMeshFile((dir / "out" / "result.glb").string());
+  ASSERT_TRUE(res.isOk()) << res.status().toString();
+  AtlasCheck check = checkAtlas(res->mesh, 128, 128);
+  EXPECT_TRUE(check.valid());
+  EXPECT_EQ(check.flipped_triangles, 0);
+  EXPECT_EQ(check.overlapping_texels, 0);
+  EXPECT_EQ(check.out_of_range_uvs, 0);
+  EXPECT_EQ(res->mesh.numFaces(), 934);
+
+  Run e = run("eval " + (dir / "out" / "result.glb").string() + " --signal " + data("mushroom-high.glb") +
+              " --json");
+  ASSERT_EQ(e.code, 0) << e.out;
+  nlohmann::json ej = nlohmann::json::parse(e.out);
+  EXPECT_NEAR(ej["sae_rms"].get<double>(), measured, 1e-12);
+  EXPECT_EQ(ej["samples"].get<int>(), 200000);
+  EXPECT_TRUE(ej.contains("sae_max"));
+  fs::remove_all(dir);
+}
+
+TEST(CliBake, DeterministicWhateverTheThreadCount) {
+  fs::path dir = tempDir("det");
+  for (int t : {1, 2}) {
+    Run r = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+                " --size 64 -q --threads " + std::to_string(t) + " -o " + (dir / std::to_string(t)).string());
+    ASSERT_EQ(r.code, 0);
+  }
+  EXPECT_EQ(readAll(dir / "1" / "texture.png"), readAll(dir / "2" / "texture.png"));
+  EXPECT_EQ(readAll(dir / "1" / "result.glb"), readAll(dir / "2" / "result.glb"));
+  fs::remove_all(dir);
+}
+
+TEST(CliBake, BadOptionsAreRefused) {
+  fs::path dir = tempDir("bad");
+  EXPECT_NE(run("bake " + data("mushroom-low.glb") + " --bits 12 -q -o " + dir.string()).code, 0);
+  EXPECT_NE(run("bake " + data("mushroom-low.glb") + " --metric cubic -q -o " + dir.string()).code, 0);
+  EXPECT_NE(run("bake /nonexistent.glb -q -o " + dir.string()).code, 0);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sigparam
