@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -75,8 +76,11 @@ class ServerProcess {
     std::filesystem::create_directories(data_dir_);
     std::filesystem::remove(port_file);
     log_path_ = data_dir_ + "/server-" + std::to_string(++starts_) + ".log";
-    std::vector<std::string> args = {SIGPARAM_SERVER_PATH, "--listen", "127.0.0.1:0", "--port-file", port_file,
-                                     "--data-dir", data_dir_};
+    std::vector<std::string> args = {SIGPARAM_SERVER_PATH, "--port-file", port_file, "--data-dir", data_dir_};
+    if (std::find(extra_.begin(), extra_.end(), "--listen") == extra_.end()) {
+      args.push_back("--listen");
+      args.push_back("127.0.0.1:0");
+    }
     args.insert(args.end(), extra_.begin(), extra_.end());
     pid_ = ::fork();
     if (pid_ == 0) {

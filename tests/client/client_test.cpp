@@ -1,0 +1,337 @@
+// The C++ SDK against real sigparam-server processes on loopback ports: remote = local bake byte for
+// byte, concurrency with a small queue, kill -9 and restart, cancel latency, the installed CMake
+// package in a separate consumer project, and the CLI's health check.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "server/server_process.h"
+#include "sigparam/client/client.h"
+#include "sigparam/pipeline/bake.h"
+
+namespace sc = sigparam::client;
+using sigparam::test::ServerProcess;
+using sigparam::test::TempDir;
+using sigparam::test::dataPath;
+using sigparam::test::readAll;
+
+namespace {
+
+std::unique_ptr<sc::Client> connect(std::string const& addr) {
+  sc::ClientOptions o;
+  o.server = addr;
+  o.max_retries = 40;
+  o.retry_backoff_seconds = 0.1;
+  auto c = sc::Client::connect(o);
+  EXPECT_TRUE(c.isOk()) << c.status().toString();
+  return std::move(*c);
+}
+
+sigparam::BakeInputs mushroom() {
+  sigparam::BakeInputs in;
+  in.mesh_bytes = readAll(dataPath("mushroom-low.glb"));
+  in.mesh_name = "mushroom-low.glb";
+  in.signal_bytes = readAll(dataPath("mushroom-high.glb"));
+  in.signal_name = "mushroom-high.glb";
+  return in;
+}
+
+sigparam::BakeOptions small() {
+  sigparam::BakeOptions o;
+  o.size = 64;
+  return o;
+}
+
+// A job that runs for seconds (for cancel / kill tests).
+sc::SubmitRequest longJob(sc::Client& c) {
+  auto low = c.upload(readAll(dataPath("lion-head-low.glb")));
+  auto high = c.upload(readAll(dataPath("lion-head-high.glb")));
+  EXPECT_TRUE(low.isOk() && high.isOk());
+  sc::SubmitRequest r;
+  r.mesh_blob_id = low->blob_id;
+  r.mesh_name = "lion-head-low.glb";
+  r.signal_blob_id = high->blob_id;
+  r.signal_name = "lion-head-high.glb";
+  r.options.size = 1024;
+  return r;
+}
+
+bool waitState(sc::Client& c, std::string const& id, sc::JobState s, double seconds) {
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto j = c.getJob(id);
+    if (j && j->state == s) return true;
+    if (j && sc::isTerminal(j->state)) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+}  // namespace
+
+#ifdef SIGPARAM_TEST_HAVE_BAKE
+#define NEEDS_BAKE()
+#else
+#define NEEDS_BAKE() GTEST_SKIP() << "core/src/pipeline/bake.cpp not in this build"
+#endif
+
+TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
+  NEEDS_BAKE();
+  auto in = mushroom();
+  auto local = sigparam::bake(in, small());
+  ASSERT_TRUE(local.isOk()) << local.status().toString();
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  std::vector<std::string> stages;
+  std::string id;
+  auto remote = c->bake(in, small(), [&](sigparam::Progress const& p) {
+    if (stages.empty() || stages.back() != p.stage) stages.push_back(p.stage);
+    return true;
+  }, &id);
+  ASSERT_TRUE(remote.isOk()) << remote.status().toString();
+  EXPECT_EQ(remote->result_glb, local->result_glb);
+  EXPECT_EQ(remote->texture_png, local->texture_png);
+  EXPECT_EQ(remote->report_json, local->report_json);
+  EXPECT_GE(stages.size(), 3u);
+  // The job record carries the artifacts' hashes; a finished job cannot be cancelled.
+  auto j = c->getJob(id);
+  ASSERT_TRUE(j.isOk());
+  EXPECT_EQ(j->state, sc::JobState::kSucceeded);
+  EXPECT_EQ(j->artifacts.size(), 3u);
+  auto cancel = c->cancel(id);
+  EXPECT_EQ(cancel.status().code(), sigparam::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(c->cancel("j-unknown").status().code(), sigparam::StatusCode::kNotFound);
+  EXPECT_EQ(c->getJob("j-unknown").status().code(), sigparam::StatusCode::kNotFound);
+}
+
+TEST(Client, FourClientsFortyJobsTwoWorkersSmallQueue) {
+  NEEDS_BAKE();
+  TempDir dir;
+  ServerProcess server(dir.path + "/data", {"--workers", "2", "--queue-size", "4", "--max-jobs-per-client", "0"});
+  auto in = mushroom();
+  {  // upload once so the 40 submissions race only on the queue
+    auto c = connect(server.address());
+    ASSERT_TRUE(c->upload(in.mesh_bytes).isOk());
+    ASSERT_TRUE(c->upload(in.signal_bytes).isOk());
+  }
+  std::mutex mu;
+  std::map<std::string, int> outcome;  // SUCCEEDED / FAILED / RESOURCE_EXHAUSTED / other
+  std::vector<std::string> accepted;
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      auto c = connect(server.address());
+      auto mesh = c->upload(in.mesh_bytes);
+      auto sig = c->upload(in.signal_bytes);
+      std::vector<std::string> mine;
+      for (int k = 0; k < 10; ++k) {
+        sc::SubmitRequest r;
+        r.mesh_blob_id = mesh->blob_id;
+        r.mesh_name = in.mesh_name;
+        r.signal_blob_id = sig->blob_id;
+        r.signal_name = in.signal_name;
+        r.options = small();
+        r.request_id = "c" + std::to_string(t) + "-" + std::to_string(k);
+        auto s = c->submit(r);
+        std::lock_guard lock(mu);
+        if (s) {
+          mine.push_back(s->job.id);
+          accepted.push_back(s->job.id);
+        } else if (s.status().code() == sigparam::StatusCode::kResourceExhausted) {
+          ++outcome["RESOURCE_EXHAUSTED"];
+        } else {
+          ++outcome["other: " + s.status().toString()];
+        }
+      }
+      for (auto const& id : mine) {
+        auto j = c->watch(id);
+        std::lock_guard lock(mu);
+        ++outcome[j ? sc::jobStateName(j->state) : "watch failed: " + j.status().toString()];
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  long rss = server.peakRssKiB();
+  int total = 0;
+  for (auto const& [k, n] : outcome) {
+    std::cout << "[40 jobs] " << k << ": " << n << "\n";
+    total += n;
+  }
+  std::cout << "[40 jobs] server peak RSS (VmHWM): " << rss << " KiB\n";
+  EXPECT_EQ(total, 40) << "every submission is accounted for";
+  EXPECT_EQ(outcome["SUCCEEDED"] + outcome["RESOURCE_EXHAUSTED"], 40);
+  EXPECT_GE(outcome["SUCCEEDED"], 6) << "2 running + 4 queued at least";
+  EXPECT_GT(rss, 0);
+  EXPECT_LT(rss, 1024 * 1024) << "peak RSS over 1 GiB";
+  // None lost: every accepted job is listed, SUCCEEDED, with its artifacts.
+  auto c = connect(server.address());
+  auto page = c->listJobs(1000);
+  ASSERT_TRUE(page.isOk());
+  EXPECT_EQ(page->jobs.size(), accepted.size());
+  for (auto const& j : page->jobs) EXPECT_EQ(j.state, sc::JobState::kSucceeded) << j.id << " " << j.error_message;
+}
+
+TEST(Client, KillDashNineThenRestartLosesNothing) {
+  NEEDS_BAKE();
+  TempDir dir;
+  std::string data = dir.path + "/data";
+  auto server = std::make_unique<ServerProcess>(data, std::vector<std::string>{"--workers", "1"});
+  auto c = connect(server->address());
+  // A finished job first.
+  std::string done_id;
+  auto first = c->bake(mushroom(), small(), {}, &done_id);
+  ASSERT_TRUE(first.isOk()) << first.status().toString();
+  // Then a long job that runs and two more queued behind it.
+  sc::SubmitRequest lr = longJob(*c);
+  lr.options.size = 512;
+  auto running = c->submit(lr);
+  ASSERT_TRUE(running.isOk()) << running.status().toString();
+  auto up_mesh = c->upload(mushroom().mesh_bytes);
+  auto up_sig = c->upload(mushroom().signal_bytes);
+  std::vector<std::string> ids = {running->job.id};
+  for (int k = 0; k < 2; ++k) {
+    sc::SubmitRequest r;
+    r.mesh_blob_id = up_mesh->blob_id;
+    r.mesh_name = "mushroom-low.glb";
+    r.signal_blob_id = up_sig->blob_id;
+    r.signal_name = "mushroom-high.glb";
+    r.options = small();
+    r.options.seed = 10 + k;
+    auto s = c->submit(r);
+    ASSERT_TRUE(s.isOk());
+    ids.push_back(s->job.id);
+  }
+  ASSERT_TRUE(waitState(*c, ids[0], sc::JobState::kRunning, 30));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  server->kill(SIGKILL);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  server->start();  // same data dir (a new port: reconnection on one port is tested below)
+  auto c2 = connect(server->address());
+  for (auto const& id : ids) {
+    auto j = c2->watch(id);
+    ASSERT_TRUE(j.isOk()) << j.status().toString();
+    EXPECT_TRUE(j->state == sc::JobState::kSucceeded ||
+                (j->state == sc::JobState::kFailed && !j->error_message.empty()))
+        << id << " " << sc::jobStateName(j->state);
+    std::cout << "[kill -9] " << id << " -> " << sc::jobStateName(j->state) << " attempt " << j->attempt
+              << (j->error_message.empty() ? "" : " (" + j->error_message + ")") << "\n";
+  }
+  auto again = c2->getJob(ids[0]);
+  ASSERT_TRUE(again.isOk());
+  EXPECT_EQ(again->attempt, 2) << "the interrupted job ran again";
+  // Artifacts finished before the kill are byte-identical.
+  auto glb = c2->fetch(done_id, "result.glb");
+  auto png = c2->fetch(done_id, "texture.png");
+  auto rep = c2->fetch(done_id, "report.json");
+  ASSERT_TRUE(glb.isOk() && png.isOk() && rep.isOk());
+  EXPECT_EQ(*glb, first->result_glb);
+  EXPECT_EQ(*png, first->texture_png);
+  EXPECT_EQ(*rep, first->report_json);
+}
+
+TEST(Client, WatchReconnectsAcrossAServerRestartOnTheSamePort) {
+  NEEDS_BAKE();
+  TempDir dir;
+  int port = sigparam::test::freeLoopbackPort();
+  std::string data = dir.path + "/data";
+  std::vector<std::string> args = {"--listen", "127.0.0.1:" + std::to_string(port)};
+  auto server = std::make_unique<ServerProcess>(data, args);
+  std::string addr = "127.0.0.1:" + std::to_string(port);
+  auto c = connect(addr);
+  auto r = longJob(*c);
+  r.options.size = 256;
+  auto s = c->submit(r);
+  ASSERT_TRUE(s.isOk());
+  ASSERT_TRUE(waitState(*c, s->job.id, sc::JobState::kRunning, 30));
+  std::atomic<bool> saw_running{false};
+  std::thread restarter([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    server->kill(SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    server->start();
+  });
+  int messages = 0;
+  auto j = c->watch(s->job.id, [&](sc::JobInfo const& info, bool) {
+    ++messages;
+    if (info.state == sc::JobState::kRunning) saw_running = true;
+    return true;
+  });
+  restarter.join();
+  ASSERT_TRUE(j.isOk()) << j.status().toString();
+  EXPECT_TRUE(sc::isTerminal(j->state));
+  EXPECT_TRUE(saw_running);
+  EXPECT_EQ(j->attempt, 2);
+}
+
+TEST(Client, CancelStopsARunningJobWithinOneSecond) {
+  NEEDS_BAKE();
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  auto r = longJob(*c);
+  auto s = c->submit(r);
+  ASSERT_TRUE(s.isOk()) << s.status().toString();
+  std::string id = s->job.id;
+  ASSERT_TRUE(waitState(*c, id, sc::JobState::kRunning, 30));
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // well inside the bake
+  auto before = c->getJob(id);
+  ASSERT_TRUE(before.isOk());
+  ASSERT_EQ(before->state, sc::JobState::kRunning) << "the job ended before it could be cancelled";
+  auto t0 = std::chrono::steady_clock::now();
+  auto cr = c->cancel(id);
+  ASSERT_TRUE(cr.isOk()) << cr.status().toString();
+  auto fin = c->watch(id);
+  double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(fin.isOk());
+  std::cout << "[cancel] stage " << before->progress.stage << ": CANCELLED after " << latency * 1000 << " ms\n";
+  EXPECT_EQ(fin->state, sc::JobState::kCancelled);
+  EXPECT_LT(latency, 1.0);
+  EXPECT_EQ(c->cancel(id).status().code(), sigparam::StatusCode::kFailedPrecondition);
+  // A queued job is cancelled at once.
+  auto a = c->submit(r);
+  auto b = c->submit(r);
+  ASSERT_TRUE(a.isOk() && b.isOk());
+  auto cb = c->cancel(b->job.id);
+  ASSERT_TRUE(cb.isOk());
+  EXPECT_EQ(cb->state, sc::JobState::kCancelled);
+  ASSERT_TRUE(c->cancel(a->job.id).isOk());
+}
+
+TEST(Client, InstalledPackageBuildsAConsumerThatBakesOnALiveServer) {
+  NEEDS_BAKE();
+  TempDir dir;
+  std::string cmake = SIGPARAM_CMAKE_COMMAND;
+  std::string prefix = dir.path + "/prefix";
+  std::string log = dir.path + "/log.txt";
+  auto run = [&](std::string const& cmd) {
+    int rc = std::system((cmd + " >> " + log + " 2>&1").c_str());
+    return rc;
+  };
+  ASSERT_EQ(run(cmake + " --install " + SIGPARAM_BUILD_DIR + " --component sdk --prefix " + prefix), 0)
+      << readAll(log);
+  ASSERT_EQ(run(cmake + " -S " + SIGPARAM_CONSUMER_DIR + " -B " + dir.path + "/build -G Ninja -DCMAKE_BUILD_TYPE=Release" +
+                " -DCMAKE_PREFIX_PATH=" + prefix),
+            0)
+      << readAll(log);
+  ASSERT_EQ(run(cmake + " --build " + dir.path + "/build"), 0) << readAll(log);
+  ServerProcess server(dir.path + "/data");
+  ASSERT_EQ(run(dir.path + "/build/consumer " + server.address() + " " + dataPath("mushroom-low.glb") + " " +
+                dataPath("mushroom-high.glb") + " " + dir.path + "/out"),
+            0)
+      << readAll(log);
+  EXPECT_EQ(readAll(dir.path + "/out/result.glb").substr(0, 4), "glTF");
+}
+
+TEST(Client, CliHealthExitCode) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  std::string cli = SIGPARAM_CLI_PATH;
+  EXPECT_EQ(std::system((cli + " health --server " + server.address() + " > /dev/null").c_str()), 0);
+  int dead = sigparam::test::freeLoopbackPort();
+  EXPECT_NE(std::system((cli + " health --server 127.0.0.1:" + std::to_string(dead) + " > /dev/null 2>&1").c_str()), 0);
+}

@@ -1,0 +1,49 @@
+// consumer SERVER LOW HIGH OUTDIR: one-call remote bake through the installed SDK.
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <sigparam/client/client.h>
+
+static std::string slurp(char const* p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int main(int argc, char** argv) {
+  if (argc != 5) {
+    std::cerr << "usage: consumer SERVER LOW HIGH OUTDIR\n";
+    return 2;
+  }
+  sigparam::client::ClientOptions o;
+  o.server = argv[1];
+  auto c = sigparam::client::Client::connect(o);
+  if (!c) return 1;
+  auto health = (*c)->healthServing();
+  if (!health || !*health) {
+    std::cerr << "server not SERVING\n";
+    return 1;
+  }
+  sigparam::BakeInputs in;
+  in.mesh_bytes = slurp(argv[2]);
+  in.mesh_name = "low.glb";
+  in.signal_bytes = slurp(argv[3]);
+  in.signal_name = "high.glb";
+  sigparam::BakeOptions opt;
+  opt.size = 64;
+  std::string id;
+  auto out = (*c)->bake(in, opt, [](sigparam::Progress const& p) { return true; }, &id);
+  if (!out) {
+    std::cerr << out.status().toString() << "\n";
+    return 1;
+  }
+  std::string dir = argv[4];
+  std::system(("mkdir -p " + dir).c_str());
+  std::ofstream(dir + "/result.glb", std::ios::binary) << out->result_glb;
+  std::ofstream(dir + "/texture.png", std::ios::binary) << out->texture_png;
+  std::ofstream(dir + "/report.json", std::ios::binary) << out->report_json;
+  std::cout << "job " << id << ": " << out->result_glb.size() << " bytes of GLB\n";
+  return 0;
+}

@@ -1,0 +1,508 @@
+// sigparam-server through the raw gRPC stubs: uploads (resume, limits, malformed streams), mesh
+// validation at submit, status codes, auth, paging, idempotency, draining, metrics.
+#include <arpa/inet.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <openssl/evp.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "server/server_process.h"
+#include "sigparam/v1/sigparam.grpc.pb.h"
+
+namespace v1 = sigparam::v1;
+using sigparam::test::ServerProcess;
+using sigparam::test::TempDir;
+using sigparam::test::dataPath;
+using sigparam::test::readAll;
+
+namespace {
+
+std::string sha256Hex(std::string const& b) {
+  unsigned char d[EVP_MAX_MD_SIZE];
+  unsigned n = 0;
+  EVP_Digest(b.data(), b.size(), d, &n, EVP_sha256(), nullptr);
+  std::string out;
+  char buf[3];
+  for (unsigned i = 0; i < n; ++i) {
+    std::snprintf(buf, sizeof buf, "%02x", d[i]);
+    out += buf;
+  }
+  return out;
+}
+
+struct Conn {
+  std::shared_ptr<grpc::Channel> channel;
+  std::unique_ptr<v1::Sigparam::Stub> stub;
+  std::unique_ptr<grpc::health::v1::Health::Stub> health;
+  std::string token;
+  explicit Conn(std::string const& addr, std::string tok = "") : token(std::move(tok)) {
+    channel = grpc::CreateChannel(addr, grpc::InsecureChannelCredentials());
+    stub = v1::Sigparam::NewStub(channel);
+    health = grpc::health::v1::Health::NewStub(channel);
+  }
+  void prep(grpc::ClientContext& ctx) const {
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+  }
+  // Sends header + chunks (each given explicitly); returns the status.
+  grpc::Status uploadRaw(uint64_t size, std::string const& sha, uint64_t offset,
+                         std::vector<std::string> const& chunks, v1::UploadBlobResponse* resp) {
+    grpc::ClientContext ctx;
+    prep(ctx);
+    auto w = stub->UploadBlob(&ctx, resp);
+    v1::UploadBlobRequest m;
+    m.mutable_header()->set_size(size);
+    m.mutable_header()->set_sha256(sha);
+    m.mutable_header()->set_offset(offset);
+    bool ok = w->Write(m);
+    for (auto const& c : chunks) {
+      if (!ok) break;
+      m.Clear();
+      m.set_chunk(c);
+      ok = w->Write(m);
+    }
+    w->WritesDone();
+    return w->Finish();
+  }
+  grpc::Status upload(std::string const& bytes, std::string* blob_id) {
+    std::vector<std::string> chunks;
+    for (size_t p = 0; p < bytes.size(); p += 1 << 20) chunks.push_back(bytes.substr(p, 1 << 20));
+    v1::UploadBlobResponse r;
+    auto st = uploadRaw(bytes.size(), sha256Hex(bytes), 0, chunks, &r);
+    if (blob_id) *blob_id = r.blob_id();
+    return st;
+  }
+  grpc::Status submit(v1::SubmitJobRequest const& req, v1::SubmitJobResponse* resp) {
+    grpc::ClientContext ctx;
+    prep(ctx);
+    return stub->SubmitJob(&ctx, req, resp);
+  }
+  grpc::Status getJob(std::string const& id, v1::Job* job) {
+    grpc::ClientContext ctx;
+    prep(ctx);
+    v1::GetJobRequest r;
+    r.set_job_id(id);
+    return stub->GetJob(&ctx, r, job);
+  }
+  grpc::Status cancel(std::string const& id, v1::Job* job) {
+    grpc::ClientContext ctx;
+    prep(ctx);
+    v1::CancelJobRequest r;
+    r.set_job_id(id);
+    return stub->CancelJob(&ctx, r, job);
+  }
+  bool serving() {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    grpc::health::v1::HealthCheckRequest req;
+    grpc::health::v1::HealthCheckResponse resp;
+    auto st = health->Check(&ctx, req, &resp);
+    return st.ok() && resp.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+  }
+  // Polls GetJob until a terminal state (bounded).
+  v1::Job waitDone(std::string const& id, double seconds = 60) {
+    auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    v1::Job j;
+    while (std::chrono::steady_clock::now() < deadline) {
+      j.Clear();
+      if (getJob(id, &j).ok() && j.state() >= v1::JOB_STATE_SUCCEEDED) return j;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return j;
+  }
+};
+
+// A GLB with one triangle primitive: float32 positions, uint32 indices.
+std::string makeGlb(std::vector<float> const& pos, std::vector<uint32_t> const& idx) {
+  std::string bin(reinterpret_cast<char const*>(pos.data()), pos.size() * 4);
+  size_t ioff = bin.size();
+  bin.append(reinterpret_cast<char const*>(idx.data()), idx.size() * 4);
+  std::string json = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":)" + std::to_string(bin.size()) +
+                     R"(}],"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":)" +
+                     std::to_string(ioff) + R"(},{"buffer":0,"byteOffset":)" + std::to_string(ioff) +
+                     R"(,"byteLength":)" + std::to_string(idx.size() * 4) +
+                     R"(}],"accessors":[{"bufferView":0,"componentType":5126,"count":)" +
+                     std::to_string(pos.size() / 3) +
+                     R"(,"type":"VEC3"},{"bufferView":1,"componentType":5125,"count":)" +
+                     std::to_string(idx.size()) +
+                     R"(,"type":"SCALAR"}],"meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}],"scene":0})";
+  while (json.size() % 4) json += ' ';
+  while (bin.size() % 4) bin += '\0';
+  auto u32 = [](uint32_t v) { return std::string(reinterpret_cast<char const*>(&v), 4); };
+  uint32_t total = 12 + 8 + json.size() + 8 + bin.size();
+  return u32(0x46546C67) + u32(2) + u32(total) + u32(json.size()) + u32(0x4E4F534A) + json + u32(bin.size()) +
+         u32(0x004E4942) + bin;
+}
+
+// A tetrahedron (closed, valid).
+std::vector<float> tetPositions() { return {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1}; }
+std::vector<uint32_t> tetIndices() { return {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3}; }
+
+void setU32(std::string& s, size_t at, uint32_t v) { std::memcpy(s.data() + at, &v, 4); }
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+}  // namespace
+
+TEST(Server, HealthServingAndHelpListsEveryFlag) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  Conn c(server.address());
+  EXPECT_TRUE(c.serving());
+  std::string help_file = dir.path + "/help.txt";
+  ASSERT_EQ(std::system((std::string(SIGPARAM_SERVER_PATH) + " --help > " + help_file).c_str()), 0);
+  std::string help = readAll(help_file);
+  for (char const* flag : {"--listen", "--data-dir", "--workers", "--queue-size", "--max-jobs-per-client",
+                           "--max-blob-bytes", "--max-faces", "--max-texture-size", "--max-job-seconds",
+                           "--drain-seconds", "--metrics-port", "--tls-cert", "--tls-key", "--tls-client-ca",
+                           "--auth-tokens-file", "--log-level"})
+    EXPECT_NE(help.find(flag), std::string::npos) << flag;
+}
+
+TEST(Server, UploadIsContentAddressedResumableAndChecked) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data", {"--max-blob-bytes", "4194304"});
+  Conn c(server.address());
+  std::string bytes(2'500'000, '\0');
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>((i * 2654435761u) >> 13);
+  std::string sha = sha256Hex(bytes);
+  std::string const mib(1 << 20, 'x');
+
+  // First attempt: one 1 MiB chunk, then the stream ends early -> INVALID_ARGUMENT, bytes kept.
+  v1::UploadBlobResponse r;
+  auto st = c.uploadRaw(bytes.size(), sha, 0, {bytes.substr(0, 1 << 20)}, &r);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << st.error_message();
+  {
+    grpc::ClientContext ctx;
+    c.prep(ctx);
+    v1::QueryUploadRequest q;
+    q.set_sha256(sha);
+    v1::QueryUploadResponse qr;
+    ASSERT_TRUE(c.stub->QueryUpload(&ctx, q, &qr).ok());
+    EXPECT_EQ(qr.received_bytes(), 1u << 20);
+    EXPECT_FALSE(qr.complete());
+  }
+  // Resume at a wrong offset -> FAILED_PRECONDITION.
+  st = c.uploadRaw(bytes.size(), sha, 2 << 20, {bytes.substr(2 << 20)}, &r);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
+  // Resume at the held offset -> OK.
+  st = c.uploadRaw(bytes.size(), sha, 1 << 20, {bytes.substr(1 << 20, 1 << 20), bytes.substr(2 << 20)}, &r);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(r.blob_id(), sha);
+  EXPECT_FALSE(r.already_present());
+  // Again: already present.
+  st = c.uploadRaw(bytes.size(), sha, 0, {}, &r);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_TRUE(r.already_present());
+
+  // Malformed streams.
+  std::string small = bytes.substr(0, 300'000);
+  std::string ssha = sha256Hex(small);
+  st = c.uploadRaw(small.size(), ssha, 0, {small.substr(0, 1000), small.substr(1000)}, &r);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << "short chunk in the middle";
+  EXPECT_NE(st.error_message().find("chunk"), std::string::npos) << st.error_message();
+  std::string big = bytes.substr(0, (1 << 20) + 10);
+  st = c.uploadRaw(big.size(), sha256Hex(big), 0, {big}, &r);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << "chunk over 1 MiB";
+  EXPECT_NE(st.error_message().find("1 MiB"), std::string::npos) << st.error_message();
+  st = c.uploadRaw(small.size(), std::string(64, 'a'), 0, {small}, &r);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << "hash mismatch";
+  EXPECT_NE(st.error_message().find("sha256"), std::string::npos) << st.error_message();
+  st = c.uploadRaw(small.size(), "not-a-hash", 0, {small}, &r);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  st = c.uploadRaw(10, ssha, 0, {small}, &r);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << "more bytes than declared";
+  // A 2 GiB declared upload is over --max-blob-bytes: a quota, RESOURCE_EXHAUSTED.
+  st = c.uploadRaw(2ull << 30, ssha, 0, {}, &r);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  EXPECT_NE(st.error_message().find("max-blob-bytes"), std::string::npos) << st.error_message();
+  {  // no header at all
+    grpc::ClientContext ctx;
+    c.prep(ctx);
+    auto w = c.stub->UploadBlob(&ctx, &r);
+    v1::UploadBlobRequest m;
+    m.set_chunk("abc");
+    w->Write(m);
+    w->WritesDone();
+    EXPECT_EQ(w->Finish().error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  EXPECT_TRUE(c.serving());
+}
+
+TEST(Server, MalformedMeshesAreInvalidArgumentAtSubmit) {
+#ifndef SIGPARAM_TEST_HAVE_MESH_IO
+  GTEST_SKIP() << "core/src/mesh/mesh_io.cpp not in this build: the server cannot parse meshes";
+#endif
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  Conn c(server.address());
+  std::string good = readAll(dataPath("mushroom-low.glb"));
+  ASSERT_GT(good.size(), 1000u);
+  std::string truncated = good.substr(0, good.size() / 2);
+  std::string bad_chunk = good;
+  setU32(bad_chunk, 12, 0x7ffffff0u);  // JSON chunk length far past the end
+  std::string huge_declared = good;
+  setU32(huge_declared, 8, 0x80000000u);  // header: total length 2 GiB
+  std::vector<uint32_t> oob = tetIndices();
+  oob[4] = 99;
+  std::vector<float> nan_pos = tetPositions();
+  nan_pos[4] = std::nanf("");
+  struct Case {
+    char const* what;
+    std::string bytes;
+    std::vector<char const*> any_of;  // the message names the problem (one of these, lower case)
+  };
+  std::vector<Case> cases = {
+      {"truncated GLB", truncated, {"truncated", "length"}},
+      {"bad chunk length", bad_chunk, {"chunk"}},
+      {"indices out of range", makeGlb(tetPositions(), oob), {"out of range"}},
+      {"NaN position", makeGlb(nan_pos, tetIndices()), {"nan", "finite"}},
+      {"2 GB declared size", huge_declared, {"length", "truncated"}},
+      {"not glTF", std::string("solid cube\nfacet normal 0 0 1\n") + std::string(200, 'z'), {"not gltf", "gltf"}},
+  };
+  for (auto const& cs : cases) {
+    std::string blob;
+    ASSERT_TRUE(c.upload(cs.bytes, &blob).ok()) << cs.what;
+    v1::SubmitJobRequest req;
+    req.set_mesh_blob_id(blob);
+    req.set_mesh_name("mesh.glb");
+    req.mutable_options()->set_size(64);
+    v1::SubmitJobResponse resp;
+    auto st = c.submit(req, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << cs.what << ": " << st.error_message();
+    std::string m = lower(st.error_message());
+    EXPECT_NE(m.find("mesh_blob_id"), std::string::npos) << cs.what << ": " << st.error_message();
+    bool named = false;
+    for (char const* k : cs.any_of) named |= m.find(k) != std::string::npos;
+    EXPECT_TRUE(named) << cs.what << ": " << st.error_message();
+    std::cout << "[malformed] " << cs.what << " -> " << st.error_message() << "\n";
+    EXPECT_TRUE(c.serving()) << "after " << cs.what;
+  }
+  // The valid mesh is accepted.
+  std::string blob;
+  ASSERT_TRUE(c.upload(good, &blob).ok());
+  v1::SubmitJobRequest req;
+  req.set_mesh_blob_id(blob);
+  req.mutable_options()->set_size(64);
+  v1::SubmitJobResponse resp;
+  auto st = c.submit(req, &resp);
+  EXPECT_TRUE(st.ok()) << st.error_message();
+  EXPECT_TRUE(c.serving());
+}
+
+TEST(Server, StatusCodesForUnknownAndBadRequests) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data", {"--max-texture-size", "1024"});
+  Conn c(server.address());
+  v1::Job j;
+  EXPECT_EQ(c.getJob("j-nope", &j).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(c.cancel("j-nope", &j).error_code(), grpc::StatusCode::NOT_FOUND);
+  {
+    grpc::ClientContext ctx;
+    c.prep(ctx);
+    v1::ReadArtifactRequest r;
+    r.set_job_id("j-nope");
+    r.set_name("result.glb");
+    auto rd = c.stub->ReadArtifact(&ctx, r);
+    v1::ArtifactChunk ch;
+    while (rd->Read(&ch)) {
+    }
+    EXPECT_EQ(rd->Finish().error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  {
+    grpc::ClientContext ctx;
+    c.prep(ctx);
+    v1::WatchJobRequest r;
+    r.set_job_id("j-nope");
+    auto rd = c.stub->WatchJob(&ctx, r);
+    v1::WatchJobResponse m;
+    while (rd->Read(&m)) {
+    }
+    EXPECT_EQ(rd->Finish().error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  v1::SubmitJobRequest req;
+  v1::SubmitJobResponse resp;
+  req.set_mesh_blob_id(std::string(64, 'a'));
+  auto st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::NOT_FOUND) << st.error_message();
+  req.set_mesh_blob_id("xyz");
+  st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("mesh_blob_id"), std::string::npos) << st.error_message();
+
+  std::string blob;
+  ASSERT_TRUE(c.upload(readAll(dataPath("mushroom-low.glb")), &blob).ok());
+  req.set_mesh_blob_id(blob);
+  req.mutable_options()->set_bits(12);
+  st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("options.bits"), std::string::npos) << st.error_message();
+  req.mutable_options()->clear_bits();
+  req.mutable_options()->set_metric("quadratic");
+  st = c.submit(req, &resp);
+  EXPECT_NE(st.error_message().find("options.metric"), std::string::npos) << st.error_message();
+  req.mutable_options()->clear_metric();
+  req.mutable_options()->set_size(4096);
+  st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  {
+    grpc::ClientContext ctx;
+    c.prep(ctx);
+    v1::ListJobsRequest lr;
+    lr.set_page_token("garbage");
+    v1::ListJobsResponse lresp;
+    EXPECT_EQ(c.stub->ListJobs(&ctx, lr, &lresp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  EXPECT_TRUE(c.serving());
+}
+
+TEST(Server, BearerTokens) {
+  TempDir dir;
+  std::string tokens = dir.path + "/tokens";
+  std::ofstream(tokens) << "# farm tokens\nsecret-one\n\nsecret-two\n";
+  ServerProcess server(dir.path + "/data", {"--auth-tokens-file", tokens});
+  v1::Job j;
+  Conn none(server.address());
+  auto st = none.getJob("j-x", &j);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED) << st.error_message();
+  Conn bad(server.address(), "secret-three");
+  st = bad.getJob("j-x", &j);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::PERMISSION_DENIED) << st.error_message();
+  std::string blob;
+  EXPECT_EQ(bad.upload("abc", &blob).error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  Conn good(server.address(), "secret-two");
+  EXPECT_EQ(good.getJob("j-x", &j).error_code(), grpc::StatusCode::NOT_FOUND);  // authenticated
+  EXPECT_TRUE(none.serving());  // health needs no token
+}
+
+TEST(Server, SubmitIsIdempotentAndListJobsPages) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data", {"--queue-size", "100"});
+  Conn c(server.address());
+  std::string blob;
+  ASSERT_TRUE(c.upload(readAll(dataPath("mushroom-low.glb")), &blob).ok());
+  std::set<std::string> ids;
+  for (int i = 0; i < 5; ++i) {
+    v1::SubmitJobRequest req;
+    req.set_request_id("req-" + std::to_string(i));
+    req.set_mesh_blob_id(blob);
+    req.mutable_options()->set_size(16);
+    req.mutable_options()->set_metric("stretch");
+    v1::SubmitJobResponse a, b;
+    ASSERT_TRUE(c.submit(req, &a).ok());
+    ASSERT_TRUE(c.submit(req, &b).ok());
+    EXPECT_EQ(a.job().id(), b.job().id());
+    EXPECT_FALSE(a.deduplicated());
+    EXPECT_TRUE(b.deduplicated());
+    ids.insert(a.job().id());
+  }
+  EXPECT_EQ(ids.size(), 5u);
+  std::set<std::string> listed;
+  std::string token;
+  int pages = 0;
+  do {
+    grpc::ClientContext ctx;
+    c.prep(ctx);
+    v1::ListJobsRequest lr;
+    lr.set_page_size(2);
+    lr.set_page_token(token);
+    v1::ListJobsResponse resp;
+    ASSERT_TRUE(c.stub->ListJobs(&ctx, lr, &resp).ok());
+    EXPECT_LE(resp.jobs_size(), 2);
+    for (auto const& j : resp.jobs()) listed.insert(j.id());
+    token = resp.next_page_token();
+    ++pages;
+  } while (!token.empty() && pages < 10);
+  EXPECT_EQ(pages, 3);
+  EXPECT_EQ(listed, ids);
+  for (auto const& id : ids) {
+    v1::Job j = c.waitDone(id, 120);
+    // Whether the core bakes this mesh is the core's business; the job must end either way.
+    EXPECT_TRUE(j.state() == v1::JOB_STATE_SUCCEEDED || j.state() == v1::JOB_STATE_FAILED) << j.DebugString();
+    if (j.state() == v1::JOB_STATE_FAILED) EXPECT_FALSE(j.error().message().empty());
+  }
+}
+
+TEST(Server, MetricsEndpointServesPrometheusText) {
+  TempDir dir;
+  int mport = sigparam::test::freeLoopbackPort();
+  ServerProcess server(dir.path + "/data", {"--metrics-port", std::to_string(mport)});
+  Conn c(server.address());
+  v1::Job j;
+  (void)c.getJob("j-nope", &j);
+  std::string body;
+  for (int attempt = 0; attempt < 50 && body.find("sigparam_queue_depth") == std::string::npos; ++attempt) {
+    int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(mport);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
+      std::string rq = "GET /metrics HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+      (void)!::write(fd, rq.data(), rq.size());
+      char buf[4096];
+      ssize_t n;
+      while ((n = ::read(fd, buf, sizeof buf)) > 0) body.append(buf, n);
+    }
+    ::close(fd);
+    if (body.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  for (char const* m : {"sigparam_queue_depth", "sigparam_running_jobs", "sigparam_rpc_errors_total"})
+    EXPECT_NE(body.find(m), std::string::npos) << m << "\n" << body.substr(0, 2000);
+}
+
+TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
+#ifndef SIGPARAM_TEST_HAVE_BAKE
+  GTEST_SKIP() << "needs the core bake to have a running job";
+#endif
+  TempDir dir;
+  ServerProcess server(dir.path + "/data", {"--drain-seconds", "20"});
+  Conn c(server.address());
+  std::string low, high;
+  ASSERT_TRUE(c.upload(readAll(dataPath("lion-head-low.glb")), &low).ok());
+  ASSERT_TRUE(c.upload(readAll(dataPath("lion-head-high.glb")), &high).ok());
+  v1::SubmitJobRequest req;
+  req.set_mesh_blob_id(low);
+  req.set_mesh_name("lion-head-low.glb");
+  req.set_signal_blob_id(high);
+  req.mutable_options()->set_size(256);
+  v1::SubmitJobResponse resp;
+  ASSERT_TRUE(c.submit(req, &resp).ok());
+  std::string id = resp.job().id();
+  // Wait until it runs.
+  for (int i = 0; i < 400; ++i) {
+    v1::Job j;
+    if (c.getJob(id, &j).ok() && j.state() != v1::JOB_STATE_QUEUED) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  server.kill(SIGTERM);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  v1::SubmitJobResponse r2;
+  req.set_request_id("after-sigterm");
+  auto st = c.submit(req, &r2);
+  bool finished_already = false;
+  v1::Job j;
+  if (!c.getJob(id, &j).ok() || j.state() >= v1::JOB_STATE_SUCCEEDED) finished_already = true;
+  if (!finished_already) {
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE) << st.error_message();
+    EXPECT_FALSE(c.serving());
+  }
+  EXPECT_EQ(server.wait(60), 0) << server.log();
+  // The job finished within the grace period and is SUCCEEDED after a restart.
+  server.start();
+  Conn c2(server.address());
+  v1::Job done = c2.waitDone(id, 60);
+  // It ran to its end inside the grace period (SUCCEEDED, or FAILED by the core with a reason) and
+  // was not run again.
+  EXPECT_TRUE(done.state() == v1::JOB_STATE_SUCCEEDED ||
+              (done.state() == v1::JOB_STATE_FAILED && !done.error().message().empty()))
+      << done.DebugString();
+  EXPECT_EQ(done.attempt(), 1);
+}
