@@ -335,3 +335,41 @@ TEST(Client, CliHealthExitCode) {
   int dead = sigparam::test::freeLoopbackPort();
   EXPECT_NE(std::system((cli + " health --server 127.0.0.1:" + std::to_string(dead) + " > /dev/null 2>&1").c_str()), 0);
 }
+
+TEST(Client, TlsAndMutualTls) {
+  if (std::system("command -v openssl > /dev/null 2>&1") != 0) GTEST_SKIP() << "no openssl command";
+  TempDir dir;
+  auto gen = [&](std::string const& name) {
+    std::string cmd = "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost"
+                      " -addext subjectAltName=IP:127.0.0.1,DNS:localhost -keyout " +
+                      dir.path + "/" + name + "-key.pem -out " + dir.path + "/" + name + "-cert.pem > /dev/null 2>&1";
+    return std::system(cmd.c_str());
+  };
+  ASSERT_EQ(gen("server"), 0);
+  ASSERT_EQ(gen("client"), 0);
+  std::string d = dir.path + "/";
+  ServerProcess server(d + "data", {"--tls-cert", d + "server-cert.pem", "--tls-key", d + "server-key.pem",
+                                    "--tls-client-ca", d + "client-cert.pem"});
+  sc::ClientOptions o;
+  o.server = server.address();
+  o.max_retries = 0;
+  o.tls_ca_pem = readAll(d + "server-cert.pem");
+  {  // TLS without a client certificate: the handshake is refused.
+    auto c = sc::Client::connect(o);
+    ASSERT_TRUE(c.isOk());
+    EXPECT_FALSE((*c)->healthServing().isOk());
+  }
+  o.tls_cert_pem = readAll(d + "client-cert.pem");
+  o.tls_key_pem = readAll(d + "client-key.pem");
+  auto c = sc::Client::connect(o);
+  ASSERT_TRUE(c.isOk());
+  auto h = (*c)->healthServing();
+  ASSERT_TRUE(h.isOk()) << h.status().toString();
+  EXPECT_TRUE(*h);
+  EXPECT_EQ((*c)->getJob("j-none").status().code(), sigparam::StatusCode::kNotFound);
+  sc::ClientOptions plain;
+  plain.server = server.address();
+  plain.max_retries = 0;
+  auto p = sc::Client::connect(plain);
+  EXPECT_FALSE((*p)->healthServing().isOk()) << "plaintext against a TLS server";
+}

@@ -141,6 +141,7 @@ class ProgressPrinter {
   void update(sc::JobInfo const& j, bool heartbeat) {
     if (quiet_) return;
     std::string stage = j.state == sc::JobState::kRunning ? j.progress.stage : sc::jobStateName(j.state);
+    if (stage.empty()) stage = "starting";
     if (tty_) {
       int width = 30;
       int filled = static_cast<int>(std::lround(std::clamp(j.progress.fraction, 0.0, 1.0) * width));
