@@ -373,3 +373,40 @@ TEST(Client, TlsAndMutualTls) {
   auto p = sc::Client::connect(plain);
   EXPECT_FALSE((*p)->healthServing().isOk()) << "plaintext against a TLS server";
 }
+
+TEST(Client, CliJobsCommands) {
+  NEEDS_BAKE();
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  auto in = mushroom();
+  auto mesh = c->upload(in.mesh_bytes);
+  ASSERT_TRUE(mesh.isOk());
+  sc::SubmitRequest r;
+  r.mesh_blob_id = mesh->blob_id;
+  r.mesh_name = in.mesh_name;
+  r.options = small();
+  r.options.signal_kind = "normal";
+  auto s = c->submit(r);
+  ASSERT_TRUE(s.isOk()) << s.status().toString();
+  auto fin = c->watch(s->job.id);
+  ASSERT_TRUE(fin.isOk());
+  std::string cli = std::string(SIGPARAM_CLI_PATH) + " ";
+  std::string srv = " --server " + server.address();
+  std::string out = dir.path + "/out.txt";
+  auto run = [&](std::string const& args) { return std::system((cli + args + srv + " > " + out + " 2>&1").c_str()); };
+  EXPECT_EQ(run("jobs list"), 0);
+  EXPECT_NE(readAll(out).find(s->job.id), std::string::npos) << readAll(out);
+  EXPECT_EQ(run("jobs show " + s->job.id), 0);
+  EXPECT_NE(readAll(out).find(sc::jobStateName(fin->state)), std::string::npos) << readAll(out);
+  bool ok = fin->state == sc::JobState::kSucceeded;
+  EXPECT_EQ(run("jobs watch --quiet " + s->job.id) == 0, ok) << readAll(out);
+  if (ok) {
+    EXPECT_EQ(run("jobs fetch -o " + dir.path + "/fetched " + s->job.id), 0) << readAll(out);
+    EXPECT_EQ(readAll(dir.path + "/fetched/report.json").empty(), false);
+  }
+  EXPECT_NE(run("jobs cancel " + s->job.id), 0);
+  EXPECT_NE(readAll(out).find("FAILED_PRECONDITION"), std::string::npos) << readAll(out);
+  EXPECT_NE(run("jobs show j-unknown"), 0);
+  EXPECT_NE(readAll(out).find("NOT_FOUND"), std::string::npos) << readAll(out);
+}

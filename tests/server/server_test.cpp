@@ -506,3 +506,43 @@ TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
       << done.DebugString();
   EXPECT_EQ(done.attempt(), 1);
 }
+
+TEST(Server, WatchSendsASnapshotThenHeartbeats) {
+#ifndef SIGPARAM_TEST_HAVE_BAKE
+  GTEST_SKIP() << "needs the core bake to keep a worker busy";
+#endif
+  TempDir dir;
+  ServerProcess server(dir.path + "/data", {"--heartbeat-seconds", "0.2"});
+  Conn c(server.address());
+  std::string low, high;
+  ASSERT_TRUE(c.upload(readAll(dataPath("lion-head-low.glb")), &low).ok());
+  ASSERT_TRUE(c.upload(readAll(dataPath("lion-head-high.glb")), &high).ok());
+  v1::SubmitJobRequest req;
+  req.set_mesh_blob_id(low);
+  req.set_signal_blob_id(high);
+  req.mutable_options()->set_size(1024);
+  v1::SubmitJobResponse busy, queued;
+  ASSERT_TRUE(c.submit(req, &busy).ok());
+  ASSERT_TRUE(c.submit(req, &queued).ok());
+  // The second job waits behind the first: its watch sees a snapshot, then heartbeats.
+  grpc::ClientContext ctx;
+  c.prep(ctx);
+  v1::WatchJobRequest wr;
+  wr.set_job_id(queued.job().id());
+  auto rd = c.stub->WatchJob(&ctx, wr);
+  v1::WatchJobResponse m;
+  int snapshots = 0, heartbeats = 0;
+  auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(1200) && rd->Read(&m)) {
+    if (m.job().state() != v1::JOB_STATE_QUEUED) break;
+    (m.heartbeat() ? heartbeats : snapshots)++;
+  }
+  ctx.TryCancel();
+  rd->Finish();
+  EXPECT_EQ(snapshots, 1);
+  EXPECT_GE(heartbeats, 3);
+  v1::Job j;
+  (void)c.cancel(queued.job().id(), &j);
+  (void)c.cancel(busy.job().id(), &j);
+  EXPECT_EQ(c.waitDone(busy.job().id(), 10).state(), v1::JOB_STATE_CANCELLED);
+}
