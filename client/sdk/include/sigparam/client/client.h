@@ -1,8 +1,12 @@
 // sigparam C++ client SDK: talks to sigparam-server (proto/sigparam/v1/sigparam.proto).
 // The header exposes no gRPC or protobuf types; errors are sigparam::Status with the server's
-// status code mapped back (codes without a sigparam equivalent, e.g. UNAUTHENTICATED or
-// PERMISSION_DENIED, arrive as StatusCode::kFailedPrecondition / kUnavailable; see Error below,
-// which also carries the original gRPC code name).
+// status code mapped back one to one where sigparam has the code. UNAUTHENTICATED and
+// PERMISSION_DENIED (sigparam::StatusCode has no such codes) arrive as kFailedPrecondition with the
+// gRPC code name as the message prefix; other gRPC codes as kInternal, prefixed the same way.
+// Client::lastError() gives the exact gRPC code name of the last failed call on this thread.
+// Link: find_package(sigparam CONFIG) -> target sigparam::client (a shared library; consumers need
+// neither gRPC nor protobuf). The SDK's bake is Client::bake; sigparam::bake (declared in the
+// installed pipeline/bake.h for its option and result types) is the core's and not in the SDK.
 //
 // Thread safety: one Client may be used from several threads at once.
 //
