@@ -278,7 +278,13 @@ TEST(Client, CancelStopsARunningJobWithinOneSecond) {
   ASSERT_TRUE(s.isOk()) << s.status().toString();
   std::string id = s->job.id;
   ASSERT_TRUE(waitState(*c, id, sc::JobState::kRunning, 30));
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // well inside the bake
+  // Cancel inside the optimizer (the longest stage) when it gets there within 20 s.
+  for (int i = 0; i < 2000; ++i) {
+    auto j = c->getJob(id);
+    if (!j || j->state != sc::JobState::kRunning || j->progress.stage == "param") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   auto before = c->getJob(id);
   ASSERT_TRUE(before.isOk());
   ASSERT_EQ(before->state, sc::JobState::kRunning) << "the job ended before it could be cancelled";
