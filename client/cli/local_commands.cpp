@@ -31,8 +31,11 @@ namespace {
   throw ExitCode{code};
 }
 
-LoadedMesh loadOrFail(std::string const& path, std::string const& what) {
-  Result<LoadedMesh> m = loadMeshFile(path);
+// repair = false for results under evaluation: they are measured as they are.
+LoadedMesh loadOrFail(std::string const& path, std::string const& what, bool repair = true) {
+  MeshLoadOptions options;
+  options.gltf.repair = repair;
+  Result<LoadedMesh> m = loadMeshFile(path, options);
   if (!m) fail(what + " " + path + ": " + m.status().message(), 1);
   for (auto const& w : m->warnings) std::cerr << "sigparam: warning: " << path << ": " << w << "\n";
   return std::move(m).value();
@@ -269,7 +272,7 @@ void addEvalCommand(CLI::App& app) {
   c->add_option("--seed", a->seed, "Seed of the sample points")->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");
   c->callback([a]() {
-    LoadedMesh result = loadOrFail(a->result, "result");
+    LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false);
     Mesh const& mesh = result.mesh;
     if (!mesh.hasUV()) fail("result " + a->result + " has no TEXCOORD_0");
     nlohmann::json extras;

@@ -3,7 +3,8 @@
 file(GLOB SIGPARAM_CLIENT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(SIGPARAM_CLIENT_TEST_SOURCES)
   add_executable(test_client ${SIGPARAM_CLIENT_TEST_SOURCES})
-  target_link_libraries(test_client PRIVATE sigparam_client sigparam_core GTest::gtest_main)
+  target_link_libraries(test_client PRIVATE sigparam_client sigparam_core GTest::gtest_main
+                        nlohmann_json::nlohmann_json)
   target_include_directories(test_client PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(test_client PRIVATE
     SIGPARAM_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"

@@ -2,6 +2,7 @@
 // byte, concurrency with a small queue, kill -9 and restart, cancel latency, the installed CMake
 // package in a separate consumer project, and the CLI's health check.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -96,7 +97,13 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
   ASSERT_TRUE(remote.isOk()) << remote.status().toString();
   EXPECT_EQ(remote->result_glb, local->result_glb);
   EXPECT_EQ(remote->texture_png, local->texture_png);
-  EXPECT_EQ(remote->report_json, local->report_json);
+  // The reports agree but for the measured stage durations.
+  auto withoutSeconds = [](std::string const& r) {
+    nlohmann::json j = nlohmann::json::parse(r);
+    j.erase("seconds");
+    return j.dump();
+  };
+  EXPECT_EQ(withoutSeconds(remote->report_json), withoutSeconds(local->report_json));
   EXPECT_GE(stages.size(), 3u);
   // The job record carries the artifacts' hashes; a finished job cannot be cancelled.
   auto j = c->getJob(id);

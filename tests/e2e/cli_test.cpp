@@ -17,14 +17,14 @@ namespace fs = std::filesystem;
 namespace sigparam {
 namespace {
 
-struct Run {
+struct CliRun {
   int code;
   std::string out;
 };
 
-Run run(std::string const& args) {
+CliRun run(std::string const& args) {
   std::string cmd = std::string(SIGPARAM_CLI_PATH) + " " + args + " 2>/dev/null";
-  Run r{0, ""};
+  CliRun r{0, ""};
   FILE* p = popen(cmd.c_str(), "r");
   char buf[4096];
   size_t n;
@@ -93,7 +93,7 @@ TEST(CliAnalyze, UnitSquareLinearEnergyMatchesClosedForm) {
   ASSERT_TRUE(hi.isOk()) << hi.status().toString();
   writeAll(dir / "grid.glb", *hi);
 
-  Run r = run("analyze " + (dir / "square.glb").string() + " --signal " + (dir / "grid.glb").string() +
+  CliRun r = run("analyze " + (dir / "square.glb").string() + " --signal " + (dir / "grid.glb").string() +
               " --signal-kind attribute:_SIGNAL --json");
   ASSERT_EQ(r.code, 0) << r.out;
   nlohmann::json j = nlohmann::json::parse(r.out);
@@ -114,14 +114,14 @@ TEST(CliAnalyze, UnitSquareLinearEnergyMatchesClosedForm) {
 }
 
 TEST(CliAnalyze, MeshWithoutUvIsAClearError) {
-  Run r = run("analyze " + data("nefertiti-low.glb") + " --json");
+  CliRun r = run("analyze " + data("nefertiti-low.glb") + " --json");
   EXPECT_NE(r.code, 0);
 }
 
 // A whole local bake of a real disk model, its outputs checked independently.
 TEST(CliBake, MushroomOutputsAreValidAndEvalAgrees) {
   fs::path dir = tempDir("bake");
-  Run r = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+  CliRun r = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
               " --size 128 -q -o " + (dir / "out").string());
   ASSERT_EQ(r.code, 0);
   nlohmann::json rep = nlohmann::json::parse(readAll(dir / "out" / "report.json"));
@@ -142,11 +142,12 @@ TEST(CliBake, MushroomOutputsAreValidAndEvalAgrees) {
   EXPECT_EQ(check.out_of_range_uvs, 0);
   EXPECT_EQ(res->mesh.numFaces(), 934);
 
-  Run e = run("eval " + (dir / "out" / "result.glb").string() + " --signal " + data("mushroom-high.glb") +
+  CliRun e = run("eval " + (dir / "out" / "result.glb").string() + " --signal " + data("mushroom-high.glb") +
               " --json");
   ASSERT_EQ(e.code, 0) << e.out;
   nlohmann::json ej = nlohmann::json::parse(e.out);
-  EXPECT_NEAR(ej["sae_rms"].get<double>(), measured, 1e-12);
+  // The same samples and texture; positions and UVs went through float32 in the GLB.
+  EXPECT_NEAR(ej["sae_rms"].get<double>(), measured, 1e-6 * measured);
   EXPECT_EQ(ej["samples"].get<int>(), 200000);
   EXPECT_TRUE(ej.contains("sae_max"));
   fs::remove_all(dir);
@@ -155,7 +156,7 @@ TEST(CliBake, MushroomOutputsAreValidAndEvalAgrees) {
 TEST(CliBake, DeterministicWhateverTheThreadCount) {
   fs::path dir = tempDir("det");
   for (int t : {1, 2}) {
-    Run r = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+    CliRun r = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
                 " --size 64 -q --threads " + std::to_string(t) + " -o " + (dir / std::to_string(t)).string());
     ASSERT_EQ(r.code, 0);
   }

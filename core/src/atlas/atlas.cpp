@@ -91,7 +91,7 @@ Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const&
 }
 
 Result<AtlasResult> packAtlas(Mesh const& mesh, ParameterizedCharts const& pcs, int width, int height,
-                              int gutter) {
+                              int gutter, ProgressCallback const& progress) {
   std::vector<PackChart> in;
   in.reserve(pcs.charts.size());
   for (auto const& pc : pcs.charts) {
@@ -105,7 +105,7 @@ Result<AtlasResult> packAtlas(Mesh const& mesh, ParameterizedCharts const& pcs, 
   po.width = width;
   po.height = height;
   po.gutter = gutter;
-  Result<PackResult> packed = packCharts(in, po);
+  Result<PackResult> packed = packCharts(in, po, progress);
   if (!packed) return packed.status();
 
   AtlasResult out;

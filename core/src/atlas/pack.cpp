@@ -157,12 +157,16 @@ bool firstFit(Occupancy const& occ, Footprint const& fp, int* out_x, int* out_y)
   int const xmin = -fp.sx0, xmax = W - 1 - fp.sx1;
   int const ymin = -fp.sy0, ymax = H - 1 - fp.sy1;
   if (xmin > xmax || ymin > ymax) return false;
+  size_t const nruns = fp.dilated.size();
+  size_t hint = 0;  // the run that blocked last: tested first (it usually blocks again)
   for (int y = ymin; y <= ymax; ++y) {
     int x = xmin;
     while (x <= xmax) {
       bool blocked = false;
       int next = x + 1;
-      for (Run const& r : fp.dilated) {
+      for (size_t k = 0; k < nruns; ++k) {
+        size_t const idx = k == 0 ? hint : (k <= hint ? k - 1 : k);
+        Run const& r = fp.dilated[idx];
         int const row = y + r.row;
         if (row < 0 || row >= H) continue;
         int const a = std::max(0, x + r.x0), b = std::min(W - 1, x + r.x1);
@@ -170,6 +174,7 @@ bool firstFit(Occupancy const& occ, Footprint const& fp, int* out_x, int* out_y)
         int const last = occ.lastOccupied(row, a, b);
         if (last >= 0) {
           blocked = true;
+          hint = idx;
           next = std::max(next, last - r.x0 + 1);  // the smallest shift that clears this run
           break;
         }
@@ -257,7 +262,8 @@ Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const&
 
 }  // namespace
 
-Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions const& o) {
+Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions const& o,
+                              ProgressCallback const& progress) {
   if (charts.empty()) return invalidArgument("pack: no charts");
   if (o.width <= 0 || o.height <= 0 || o.gutter < 0) {
     return invalidArgument("pack: texture size must be positive and gutter non-negative");
@@ -283,7 +289,15 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
   Attempt best;
   // Grow lo geometrically from a fraction of hi until something fits, then bisect.
   double g = hi * 0.5;
+  int tries = 0;
+  int const total_tries = o.search_steps + 2;
+  auto tick = [&]() {
+    ++tries;
+    return report(progress, {"pack", std::min(1.0, static_cast<double>(tries) / total_tries), tries, 0,
+                             ""});
+  };
   for (int k = 0; k < 30 && !best.ok; ++k, g *= 0.5) {
+    if (!tick()) return cancelled("pack: cancelled");
     Attempt a = tryPack(charts, rel, order, g, o);
     if (a.ok) {
       best = std::move(a);
@@ -298,6 +312,7 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
                              std::to_string(o.gutter));
   }
   for (int step = 0; step < o.search_steps; ++step) {
+    if (!tick()) return cancelled("pack: cancelled");
     double const mid = 0.5 * (lo + hi);
     Attempt a = tryPack(charts, rel, order, mid, o);
     if (a.ok) {

@@ -204,7 +204,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
       if (!report(progress, {"pack", 0, 0, 0, "trying " + std::to_string(size)})) {
         return cancelled("cancelled");
       }
-      atlas = packAtlas(mesh, *param, size, size, o.gutter);
+      atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
       if (!atlas) return atlas.status();
       predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
       if (predicted <= o.target_sae) {
@@ -216,7 +216,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     if (!met) warnings.push_back("target SAE is not predicted to be met within max_size " +
                                  std::to_string(o.max_size));
   } else {
-    atlas = packAtlas(mesh, *param, size, size, o.gutter);
+    atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
     if (!atlas) return atlas.status();
     predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
   }
@@ -254,7 +254,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     if (!by_target || sae.rms <= o.target_sae || attempt > 0 || size * 2 > o.max_size) break;
     // The measurement missed the target: one size up.
     size *= 2;
-    atlas = packAtlas(mesh, *param, size, size, o.gutter);
+    atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
     if (!atlas) return atlas.status();
     predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
     timer.lap("pack");

@@ -57,7 +57,8 @@ struct AtlasResult {
 };
 
 // Packs the charts into a width×height texture with `gutter` texels between charts.
+// Progress: stage "pack"; returning false cancels.
 Result<AtlasResult> packAtlas(Mesh const& mesh, ParameterizedCharts const& charts, int width,
-                              int height, int gutter);
+                              int height, int gutter, ProgressCallback const& progress = {});
 
 }  // namespace sigparam

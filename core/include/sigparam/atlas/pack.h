@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "sigparam/mesh/mesh.h"
+#include "sigparam/util/progress.h"
 #include "sigparam/util/status.h"
 
 namespace sigparam {
@@ -29,7 +30,7 @@ struct PackOptions {
   int height = 512;           // texture height in texels
   int gutter = 2;             // minimum number of empty texels between two charts' footprints
   bool allow_rotation = true; // try rotations by 90°, 180°, 270°
-  int search_steps = 18;      // binary-search steps on the global scale
+  int search_steps = 10;      // bisection steps on the global scale (10: within 0.1% of the best)
 };
 
 struct PackPlacement {
@@ -47,6 +48,8 @@ struct PackResult {
 
 // Precondition: every chart has at least one triangle with positive UV area; weights > 0.
 // Fails (RESOURCE_EXHAUSTED) only if not even a tiny scale fits (more charts than texels).
-Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions const& options);
+// Progress: stage "pack", one report per packing attempt; returning false cancels (CANCELLED).
+Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions const& options,
+                              ProgressCallback const& progress = {});
 
 }  // namespace sigparam
