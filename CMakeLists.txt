@@ -13,6 +13,7 @@ option(SIGPARAM_BUILD_TESTS "Build the tests" ON)
 option(SIGPARAM_BUILD_BENCH "Build the benchmarks" ON)
 option(SIGPARAM_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
 find_package(TinyGLTF REQUIRED)
@@ -101,6 +102,10 @@ if(SIGPARAM_BUILD_FUZZERS)
   endforeach()
 endif()
 
-add_subdirectory(proto)
-add_subdirectory(server)
-add_subdirectory(client)
+# ---------------------------------------------------------------------------- service
+option(SIGPARAM_BUILD_SERVICE "Build the gRPC server, the client SDK and the remote CLI" ON)
+if(SIGPARAM_BUILD_SERVICE)
+  add_subdirectory(proto)
+  add_subdirectory(server)
+  add_subdirectory(client)
+endif()

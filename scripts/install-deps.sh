@@ -36,3 +36,12 @@ fi
 if ! command -v npm >/dev/null 2>&1; then
   $SUDO apt-get install -y -q --no-install-recommends nodejs npm
 fi
+
+# The Khronos glTF validator (npm package gltf-validator), used by scripts/validate-gltf.sh.
+root=$(cd "$(dirname "$0")/.." && pwd)
+tools="$root/.tools/node"
+if [ ! -f "$tools/node_modules/gltf-validator/package.json" ]; then
+  echo "install-deps: installing gltf-validator into $tools"
+  mkdir -p "$tools"
+  npm install --no-audit --no-fund --loglevel=error --prefix "$tools" gltf-validator@2.0.0-dev.3.10
+fi

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Bakes the bundled samples with the CLI and validates every result.glb with the Khronos glTF
+# validator; fails on any validator error. Uses ${BUILD_DIR:-build}/sigparam.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cli=${BUILD_DIR:-$root/build}/sigparam
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+data="$root/tests/data"
+"$cli" bake "$data/mushroom-low.glb" --signal "$data/mushroom-high.glb" --size 256 -q -o "$out/mushroom"
+"$cli" bake "$data/nefertiti-low.glb" --signal "$data/nefertiti-high.glb" --size 256 --bits 16 -q -o "$out/nefertiti"
+"$cli" bake "$data/fandisk-low.glb" --signal "$data/fandisk-high.glb" --size 1024 -q -o "$out/fandisk"
+node "$root/scripts/validate-gltf.js" "$out"/*/result.glb
+echo "validate-gltf: 3 passed, 0 failed"
