@@ -29,6 +29,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+constexpr int kBakeFitPoints = 40;
+
 class StageTimer {
  public:
   explicit StageTimer(nlohmann::json& seconds) : seconds_(seconds), start_(Clock::now()), last_(start_) {}
@@ -177,6 +179,12 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   // ---- tensors
   TensorOptions to;
   to.threads = threads;
+  // The paper fits each quadratic to the 15 nearest subvertices. Shot signals are piecewise linear
+  // with kinks at the high-resolution mesh's edges (and jumps where rays switch sheets), and a
+  // 15-point fit amplifies those into large spurious Hessians, which the linear metric then spends
+  // texels on. 40 points (still within the face and its three neighbours) measured better on the
+  // bundled models: docs/RESULTS.md, "Fit size".
+  to.fit_points = kBakeFitPoints;
   Result<FaceTensors> tensors = computeFaceTensors(mesh, *signal, to, stageProgress(progress, "tensors"));
   if (!tensors) return tensors.status();
   timer.lap("tensors");
