@@ -1,0 +1,15 @@
+---
+# Voluntary disruptions (node drains, upgrades) take at most one replica at a time; the one that
+# goes drains its running jobs for --drain-seconds and its queue resumes when it comes back.
+apiVersion: policy/v1
+kind: PodDisruptionBudget
+metadata:
+  name: sigparam
+  namespace: sigparam
+  labels:
+    app.kubernetes.io/name: sigparam-server
+spec:
+  maxUnavailable: 1
+  selector:
+    matchLabels:
+      app.kubernetes.io/name: sigparam-server
