@@ -115,13 +115,15 @@ spec:
             periodSeconds: 10
             timeoutSeconds: 5
             failureThreshold: 6
+          # Sized in docs/DEPLOY.md, "Sizing": one core per worker; a job's peak RSS is about
+          # 85 MB + 52 bytes per texel (fandisk, measured), ~1 GB at --max-texture-size 4096.
           resources:
             requests:
               cpu: "2"
-              memory: 1Gi
+              memory: 2Gi
             limits:
               cpu: "2"
-              memory: 2Gi
+              memory: 3Gi
           securityContext:
             runAsNonRoot: true
             runAsUser: 10001

@@ -21,7 +21,7 @@ x-sigparam: &sigparam
     - --max-faces
     - "2000000"
     - --max-texture-size
-    - "8192"
+    - "4096"
     - --max-job-seconds
     - "1800"
     - --drain-seconds
