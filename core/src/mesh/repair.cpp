@@ -13,25 +13,7 @@
 namespace sigparam {
 namespace {
 
-struct PosKey {
-  uint64_t x, y, z;
-  bool operator==(PosKey const& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-struct PosKeyHash {
-  size_t operator()(PosKey const& k) const {
-    uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
-    h ^= k.y + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2);
-    h ^= k.z + 0x94D049BB133111EBull + (h << 6) + (h >> 2);
-    return static_cast<size_t>(h);
-  }
-};
-uint64_t bits(double v) {
-  if (v == 0.0) v = 0.0;  // -0.0 == +0.0, as weldByPosition
-  uint64_t b;
-  std::memcpy(&b, &v, sizeof b);
-  return b;
-}
-PosKey keyOf(double x, double y, double z) { return {bits(x), bits(y), bits(z)}; }
+PositionKey keyOf(double x, double y, double z) { return positionKey(x, y, z); }
 
 struct UnionFind {
   std::vector<int> parent;
@@ -127,7 +109,7 @@ class VertexAppender {
 
  private:
   Mesh& mesh_;
-  std::unordered_set<PosKey, PosKeyHash> used_;
+  std::unordered_set<PositionKey, PositionKeyHash> used_;
   bool used_ready_ = false;
   std::vector<int> sources_;
   std::vector<Eigen::Vector3d> positions_;
@@ -286,7 +268,7 @@ Result<RepairReport> repairMesh(Mesh& mesh, RepairOptions const& options) {
   {
     double const diag = boundingBoxDiagonal(mesh);
     double const tol = options.zero_area_tolerance * diag * diag;
-    std::unordered_set<PosKey, PosKeyHash> seen;  // sorted welded triples (reusing the key type)
+    std::unordered_set<PositionKey, PositionKeyHash> seen;  // sorted welded triples (reusing the key type)
     int const nf = mesh.numFaces();
     std::vector<int> keep;
     keep.reserve(nf);
@@ -306,7 +288,7 @@ Result<RepairReport> repairMesh(Mesh& mesh, RepairOptions const& options) {
       if (options.drop_duplicate_faces) {
         std::array<uint64_t, 3> t = {uint64_t(weld[a]), uint64_t(weld[b]), uint64_t(weld[c])};
         std::sort(t.begin(), t.end());
-        if (!seen.insert(PosKey{t[0], t[1], t[2]}).second) {
+        if (!seen.insert(PositionKey{t[0], t[1], t[2]}).second) {
           ++rep.duplicate_faces;
           continue;
         }

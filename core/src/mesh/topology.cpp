@@ -7,18 +7,6 @@
 namespace sigparam {
 namespace {
 
-struct PosKey {
-  uint64_t x, y, z;
-  bool operator==(PosKey const& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-struct PosKeyHash {
-  size_t operator()(PosKey const& k) const {
-    uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
-    h ^= k.y + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2);
-    h ^= k.z + 0x94D049BB133111EBull + (h << 6) + (h >> 2);
-    return static_cast<size_t>(h);
-  }
-};
 uint64_t bits(double v) {
   if (v == 0.0) v = 0.0;  // -0.0 == +0.0
   uint64_t b;
@@ -28,13 +16,22 @@ uint64_t bits(double v) {
 
 }  // namespace
 
+size_t PositionKeyHash::operator()(PositionKey const& k) const {
+  uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
+  h ^= k.y + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2);
+  h ^= k.z + 0x94D049BB133111EBull + (h << 6) + (h >> 2);
+  return static_cast<size_t>(h);
+}
+
+PositionKey positionKey(double x, double y, double z) { return {bits(x), bits(y), bits(z)}; }
+
 std::vector<int> weldByPosition(Mesh const& mesh) {
   int const n = mesh.numVertices();
   std::vector<int> rep(n);
-  std::unordered_map<PosKey, int, PosKeyHash> first;
+  std::unordered_map<PositionKey, int, PositionKeyHash> first;
   first.reserve(static_cast<size_t>(n) * 2);
   for (int v = 0; v < n; ++v) {
-    PosKey k{bits(mesh.V(v, 0)), bits(mesh.V(v, 1)), bits(mesh.V(v, 2))};
+    PositionKey const k = positionKey(mesh.V(v, 0), mesh.V(v, 1), mesh.V(v, 2));
     auto [it, inserted] = first.emplace(k, v);
     rep[v] = it->second;
   }

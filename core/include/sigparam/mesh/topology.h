@@ -3,11 +3,23 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "sigparam/mesh/mesh.h"
 
 namespace sigparam {
+
+// The identity of a position for welding: the bit patterns of x, y, z with -0.0 taken as +0.0.
+struct PositionKey {
+  uint64_t x, y, z;
+  bool operator==(PositionKey const& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct PositionKeyHash {
+  size_t operator()(PositionKey const& k) const;
+};
+PositionKey positionKey(double x, double y, double z);
 
 // Per vertex: the index of its welded representative (smallest original index with that position).
 std::vector<int> weldByPosition(Mesh const& mesh);
