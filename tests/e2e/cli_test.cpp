@@ -165,6 +165,31 @@ TEST(CliBake, DeterministicWhateverTheThreadCount) {
   fs::remove_all(dir);
 }
 
+// --target-sae: the smallest power-of-two size whose predicted SAE meets the target, one size up when
+// the measurement misses it.
+TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
+  fs::path dir = tempDir("target");
+  CliRun r = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+                 " --target-sae 0.02 --bits 16 -q -o " + dir.string());
+  ASSERT_EQ(r.code, 0);
+  nlohmann::json rep = nlohmann::json::parse(readAll(dir / "report.json"));
+  int const size = rep["size"][0].get<int>();
+  EXPECT_EQ(size & (size - 1), 0) << size;
+  EXPECT_GE(size, 64);
+  EXPECT_DOUBLE_EQ(rep["sae"]["target"].get<double>(), 0.02);
+  double const measured = rep["sae"]["measured"].get<double>();
+  // Either the target is met, or the bake says so.
+  bool const warned = !rep["warnings"].empty();
+  EXPECT_TRUE(measured <= 0.02 || warned) << measured;
+  // A smaller target never gives a smaller texture.
+  CliRun r2 = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+                  " --target-sae 0.005 --bits 16 -q -o " + (dir / "fine").string());
+  ASSERT_EQ(r2.code, 0);
+  nlohmann::json rep2 = nlohmann::json::parse(readAll(dir / "fine" / "report.json"));
+  EXPECT_GE(rep2["size"][0].get<int>(), size);
+  fs::remove_all(dir);
+}
+
 TEST(CliBake, BadOptionsAreRefused) {
   fs::path dir = tempDir("bad");
   EXPECT_NE(run("bake " + data("mushroom-low.glb") + " --bits 12 -q -o " + dir.string()).code, 0);
