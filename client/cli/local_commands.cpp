@@ -69,7 +69,6 @@ ProgressCallback stderrProgress(bool quiet) {
       std::fprintf(stderr, "\r%-8s [%s%s] %3d%% %s\033[K", p.stage.c_str(),
                    std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
                    static_cast<int>(p.fraction * 100), p.message.c_str());
-      if (p.stage != *last_stage && !last_stage->empty()) {}
       *last_stage = p.stage;
     } else if (p.stage != *last_stage || decile != *last_decile) {
       std::fprintf(stderr, "%s %d%%%s%s\n", p.stage.c_str(), static_cast<int>(p.fraction * 100),

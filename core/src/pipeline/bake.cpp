@@ -72,6 +72,10 @@ Status validateOptions(BakeOptions const& o) {
   if (!(o.target_sae >= 0) || !std::isfinite(o.target_sae)) {
     return invalidArgument("options.target_sae: must be a finite number >= 0");
   }
+  if (o.target_sae > 0 && o.max_size < 64) {
+    return invalidArgument("options.max_size: --target-sae searches sizes from 64 up; max_size is " +
+                           std::to_string(o.max_size));
+  }
   if (o.size > 0 && o.target_sae > 0) {
     return invalidArgument("options.size and options.target_sae: give one or the other");
   }
