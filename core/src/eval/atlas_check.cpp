@@ -10,16 +10,10 @@
 #include <unordered_map>
 
 #include "sigparam/bake/raster.h"
+#include "sigparam/mesh/topology.h"
 
 namespace sigparam {
 namespace {
-
-uint64_t bitsOf(double x) {
-  if (x == 0) x = 0.0;  // -0.0 == +0.0
-  uint64_t b;
-  std::memcpy(&b, &x, sizeof b);
-  return b;
-}
 
 struct Key {
   std::array<uint64_t, 5> v;
@@ -59,8 +53,8 @@ std::vector<int> uvVertexIds(Mesh const& mesh) {
   ids.reserve(size_t(mesh.numVertices()) * 2);
   std::vector<int> out(mesh.numVertices());
   for (int v = 0; v < mesh.numVertices(); ++v) {
-    Key k{{bitsOf(mesh.V(v, 0)), bitsOf(mesh.V(v, 1)), bitsOf(mesh.V(v, 2)), bitsOf(mesh.UV(v, 0)),
-           bitsOf(mesh.UV(v, 1))}};
+    Key k{{weldBits(mesh.V(v, 0)), weldBits(mesh.V(v, 1)), weldBits(mesh.V(v, 2)), weldBits(mesh.UV(v, 0)),
+           weldBits(mesh.UV(v, 1))}};
     auto [it, inserted] = ids.emplace(k, int(ids.size()));
     out[v] = it->second;
   }

@@ -5,16 +5,12 @@
 #include <unordered_map>
 
 namespace sigparam {
-namespace {
-
-uint64_t bits(double v) {
+uint64_t weldBits(double v) {
   if (v == 0.0) v = 0.0;  // -0.0 == +0.0
   uint64_t b;
   std::memcpy(&b, &v, sizeof b);
   return b;
 }
-
-}  // namespace
 
 size_t PositionKeyHash::operator()(PositionKey const& k) const {
   uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
@@ -23,7 +19,9 @@ size_t PositionKeyHash::operator()(PositionKey const& k) const {
   return static_cast<size_t>(h);
 }
 
-PositionKey positionKey(double x, double y, double z) { return {bits(x), bits(y), bits(z)}; }
+PositionKey positionKey(double x, double y, double z) {
+  return {weldBits(x), weldBits(y), weldBits(z)};
+}
 
 std::vector<int> weldByPosition(Mesh const& mesh) {
   int const n = mesh.numVertices();

@@ -11,6 +11,9 @@
 
 namespace sigparam {
 
+// The bit pattern of v with -0.0 taken as +0.0: bit-identical values (FORMAT §1, §2) compare equal.
+uint64_t weldBits(double v);
+
 // The identity of a position for welding: the bit patterns of x, y, z with -0.0 taken as +0.0.
 struct PositionKey {
   uint64_t x, y, z;
