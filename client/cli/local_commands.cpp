@@ -130,7 +130,7 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
       ->capture_default_str();
   c->add_option("--size", a.options.size, "Texture size N (N×N texels); default 512 unless --target-sae");
   c->add_option("--target-sae", a.options.target_sae,
-                "Choose the smallest power-of-two size whose SAE meets this RMS error");
+                "Choose the smallest power-of-two size whose SAE meets this RMS error (predicted, then measured: one size up while it misses)");
   c->add_option("--bits", a.options.bits, "8 or 16 bits per channel")->capture_default_str();
   c->add_option("--gutter", a.options.gutter, "Gutter between charts, in texels")->capture_default_str();
   c->add_option("--stretch-fraction", a.options.stretch_fraction,

@@ -165,8 +165,8 @@ TEST(CliBake, DeterministicWhateverTheThreadCount) {
   fs::remove_all(dir);
 }
 
-// --target-sae: the smallest power-of-two size whose predicted SAE meets the target, one size up when
-// the measurement misses it.
+// --target-sae: the smallest power-of-two size whose predicted SAE meets the target, then one size up
+// at a time while the measurement misses it (up to --max-size).
 TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
   fs::path dir = tempDir("target");
   CliRun r = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
@@ -177,16 +177,32 @@ TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
   EXPECT_EQ(size & (size - 1), 0) << size;
   EXPECT_GE(size, 64);
   EXPECT_DOUBLE_EQ(rep["sae"]["target"].get<double>(), 0.02);
-  double const measured = rep["sae"]["measured"].get<double>();
-  // Either the target is met, or the bake says so.
-  bool const warned = !rep["warnings"].empty();
-  EXPECT_TRUE(measured <= 0.02 || warned) << measured;
-  // A smaller target never gives a smaller texture.
+  EXPECT_LE(rep["sae"]["measured"].get<double>(), 0.02);
+  // A smaller target never gives a smaller texture, and is met too: the prediction alone undershoots
+  // on this model, so this also exercises the repeated step up.
   CliRun r2 = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
-                  " --target-sae 0.005 --bits 16 -q -o " + (dir / "fine").string());
+                  " --target-sae 0.002 --bits 16 -q -o " + (dir / "fine").string());
   ASSERT_EQ(r2.code, 0);
   nlohmann::json rep2 = nlohmann::json::parse(readAll(dir / "fine" / "report.json"));
   EXPECT_GE(rep2["size"][0].get<int>(), size);
+  EXPECT_LE(rep2["sae"]["measured"].get<double>(), 0.002);
+  EXPECT_GT(rep2["sae"]["measured"].get<double>(), rep2["sae"]["predicted"].get<double>());
+  EXPECT_TRUE(rep2["warnings"].empty()) << rep2["warnings"].dump();
+  fs::remove_all(dir);
+}
+
+// A target that cannot be met within --max-size: the largest allowed size, and a warning saying the
+// measurement misses the target (the bake still succeeds).
+TEST(CliBake, TargetSaeBeyondMaxSizeWarns) {
+  fs::path dir = tempDir("target-max");
+  CliRun r = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+                 " --target-sae 0.0001 --max-size 128 --bits 16 -q -o " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  nlohmann::json rep = nlohmann::json::parse(readAll(dir / "report.json"));
+  EXPECT_EQ(rep["size"][0].get<int>(), 128);
+  EXPECT_GT(rep["sae"]["measured"].get<double>(), 0.0001);
+  EXPECT_NE(rep["warnings"].dump().find("misses the target"), std::string::npos)
+      << rep["warnings"].dump();
   fs::remove_all(dir);
 }
 

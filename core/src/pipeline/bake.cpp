@@ -236,7 +236,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
   std::string png;
   SaeResult sae;
-  for (int attempt = 0;; ++attempt) {
+  for (;;) {
     if (!report(progress, {"bake", 0, 0, 0, std::to_string(size) + "x" + std::to_string(size)})) {
       return cancelled("cancelled");
     }
@@ -263,8 +263,10 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     if (!m) return m.status();
     sae = *m;
     timer.lap("eval");
-    if (!by_target || sae.rms <= o.target_sae || attempt > 0 || size * 2 > o.max_size) break;
-    // The measurement missed the target: one size up.
+    if (!by_target || sae.rms <= o.target_sae || size * 2 > o.max_size) break;
+    // The measurement missed the target: one size up, again until it is met or max_size is
+    // reached (the prediction leaves out chart borders and edge kinks, so on scanned models it
+    // can be several times below the measurement; docs/RESULTS.md).
     size *= 2;
     atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
     if (!atlas) return atlas.status();
