@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -259,6 +260,7 @@ void addEvalCommand(CLI::App& app) {
     int64_t samples = 200000;
     uint64_t seed = 1;
     bool json = false;
+    bool breakdown = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
@@ -270,6 +272,8 @@ void addEvalCommand(CLI::App& app) {
   c->add_option("--samples", a->samples, "Number of surface sample points")->capture_default_str();
   c->add_option("--seed", a->seed, "Seed of the sample points")->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");
+  c->add_flag("--breakdown", a->breakdown,
+              "Also split the error by distance (texels) to the nearest interior edge or chart border");
   c->callback([a]() {
     LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false);
     Mesh const& mesh = result.mesh;
@@ -324,6 +328,7 @@ void addEvalCommand(CLI::App& app) {
     SaeOptions so;
     so.samples = a->samples;
     so.seed = a->seed;
+    so.breakdown = a->breakdown;
     Result<SaeResult> sae = measureSae(mesh, *image, enc, *truth, so);
     if (!sae) fail(sae.status().toString());
     AtlasCheck check = checkAtlas(mesh, image->width, image->height);
@@ -341,6 +346,20 @@ void addEvalCommand(CLI::App& app) {
     out["utilization"] = check.utilization;
     out["stretch"] = check.stretch;
     out["valid"] = check.valid();
+    if (a->breakdown) {
+      nlohmann::json bands = nlohmann::json::array();
+      for (SaeBand const& b : sae->bands) {
+        nlohmann::json j;
+        j["edge"] = b.border ? "border" : "interior";
+        j["from"] = b.min_distance;
+        j["to"] = std::isfinite(b.max_distance) ? nlohmann::json(b.max_distance) : nlohmann::json();
+        j["area_fraction"] = b.area_fraction;
+        j["error_share"] = b.error_share;
+        j["rms"] = b.rms;
+        bands.push_back(j);
+      }
+      out["breakdown"] = bands;
+    }
     if (a->json) {
       std::cout << out.dump(2) << "\n";
     } else {
@@ -352,6 +371,18 @@ void addEvalCommand(CLI::App& app) {
                   static_cast<long long>(check.out_of_range_uvs));
       std::printf("coverage %.4f  utilization %.4f  L2 stretch %.4f  %s\n", check.coverage,
                   check.utilization, check.stretch, check.valid() ? "valid" : "INVALID");
+      if (a->breakdown) {
+        std::printf("nearest edge  distance (texels)  area    error share  rms\n");
+        for (SaeBand const& b : sae->bands) {
+          std::string const range =
+              std::isfinite(b.max_distance)
+                  ? std::to_string(b.min_distance).substr(0, 3) + " - " +
+                        std::to_string(b.max_distance).substr(0, 3)
+                  : std::to_string(b.min_distance).substr(0, 3) + " -    ";
+          std::printf("%-13s %-17s %6.3f  %6.3f       %.4g\n", b.border ? "chart border" : "interior",
+                      range.c_str(), b.area_fraction, b.error_share, b.rms);
+        }
+      }
     }
     if (!check.valid()) throw ExitCode{3};
   });

@@ -1,11 +1,14 @@
 #include "sigparam/eval/sae.h"
 
 #include <algorithm>
+#include <array>
+#include <iterator>
 #include <cmath>
 #include <limits>
 #include <vector>
 
 #include "sigparam/bake/parallel.h"
+#include "sigparam/mesh/topology.h"
 
 namespace sigparam {
 namespace {
@@ -80,6 +83,40 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
   int64_t const kChunk = 8192;
   int64_t const num_chunks = (options.samples + kChunk - 1) / kChunk;
   std::vector<double> chunk_sum(num_chunks, 0.0), chunk_max(num_chunks, 0.0);
+
+  // Breakdown: per chunk, squared error and count per band (deterministic order of summation).
+  constexpr int kBins = int(std::size(kSaeBandEdges)) + 1;
+  constexpr int kBands = 2 * kBins;
+  std::vector<std::array<int, 3>> across;  // per face and edge (opposite corner i): neighbour or -1
+  if (options.breakdown) {
+    std::vector<int> identity(size_t(result.numVertices()));
+    for (int v = 0; v < result.numVertices(); ++v) identity[size_t(v)] = v;
+    across = faceAdjacency(result, identity).neighbour;
+  }
+  std::vector<std::array<double, kBands>> band_sum(options.breakdown ? num_chunks : 0);
+  std::vector<std::array<int64_t, kBands>> band_count(options.breakdown ? num_chunks : 0);
+  double const W = texture.width, H = texture.height;
+  auto bandOf = [&](SurfacePoint const& p, double u, double v) {
+    Eigen::Vector2d const q(u * W, v * H);
+    double best = std::numeric_limits<double>::infinity();
+    bool border = false;
+    for (int i = 0; i < 3; ++i) {
+      int const a = result.F(p.face, (i + 1) % 3), b = result.F(p.face, (i + 2) % 3);
+      Eigen::Vector2d const pa(result.UV(a, 0) * W, result.UV(a, 1) * H);
+      Eigen::Vector2d const pb(result.UV(b, 0) * W, result.UV(b, 1) * H);
+      Eigen::Vector2d const d = pb - pa;
+      double const len2 = d.squaredNorm();
+      double const t = len2 > 0 ? std::clamp((q - pa).dot(d) / len2, 0.0, 1.0) : 0.0;
+      double const dist = (pa + t * d - q).norm();
+      if (dist < best) {
+        best = dist;
+        border = across[size_t(p.face)][size_t(i)] < 0;
+      }
+    }
+    int bin = 0;
+    while (bin < kBins - 1 && !(best < kSaeBandEdges[bin])) ++bin;
+    return (border ? kBins : 0) + bin;
+  };
   auto work = [&](int64_t c) {
     size_t const b = size_t(c * kChunk);
     size_t const e = std::min(pts.size(), size_t((c + 1) * kChunk));
@@ -87,6 +124,8 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
     Eigen::MatrixXd vals;
     truth.evaluateMany(chunk, vals);
     std::vector<double> rec(texture.channels);
+    std::array<double, kBands> bsum{};
+    std::array<int64_t, kBands> bcount{};
     double sum = 0, mx = 0;
     for (size_t r = 0; r < chunk.size(); ++r) {
       SurfacePoint const& p = chunk[r];
@@ -104,9 +143,18 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
       if (!std::isfinite(d2)) d2 = std::numeric_limits<double>::infinity();
       sum += d2;
       mx = std::max(mx, std::sqrt(d2));
+      if (options.breakdown) {
+        int const band = bandOf(p, u, v);
+        bsum[size_t(band)] += d2;
+        ++bcount[size_t(band)];
+      }
     }
     chunk_sum[c] = sum;
     chunk_max[c] = mx;
+    if (options.breakdown) {
+      band_sum[size_t(c)] = bsum;
+      band_count[size_t(c)] = bcount;
+    }
   };
   (void)parallelChunks(num_chunks, options.threads, work);
   SaeResult res;
@@ -117,6 +165,25 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
   }
   res.samples = options.samples;
   res.rms = std::sqrt(total / double(options.samples));
+  if (options.breakdown) {
+    for (int band = 0; band < kBands; ++band) {
+      double se = 0;
+      int64_t count = 0;
+      for (int64_t c = 0; c < num_chunks; ++c) {
+        se += band_sum[size_t(c)][size_t(band)];
+        count += band_count[size_t(c)][size_t(band)];
+      }
+      int const bin = band % kBins;
+      SaeBand b;
+      b.border = band >= kBins;
+      b.min_distance = bin == 0 ? 0.0 : kSaeBandEdges[bin - 1];
+      b.max_distance = bin < kBins - 1 ? kSaeBandEdges[bin] : std::numeric_limits<double>::infinity();
+      b.area_fraction = double(count) / double(options.samples);
+      b.error_share = total > 0 ? se / total : 0.0;
+      b.rms = count > 0 ? std::sqrt(se / double(count)) : 0.0;
+      res.bands.push_back(b);
+    }
+  }
   return res;
 }
 

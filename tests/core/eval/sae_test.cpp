@@ -141,5 +141,64 @@ TEST(Sae, ThreadCountDoesNotChangeTheResult) {
   EXPECT_GT(ra->rms, 1e-4);
 }
 
+// The breakdown on a kinked signal: g = |x - y| is linear on each triangle of the square and kinks
+// along the shared diagonal, an interior edge. Bilinear reconstruction is exact for the linear parts
+// (the extrapolated gutter is exact too), so all of the error lies in the bands within one texel of
+// the interior edge, and none at two texels or more from it.
+TEST(Sae, BreakdownPutsAKinkAlongAnInteriorEdgeInTheNearInteriorBands) {
+  Mesh m = square();
+  FnSignal kink(m, 1, [](Vector3d const& x, double* o) { o[0] = std::abs(x.x() - x.y()); });
+  SignalEncoding enc{"attribute:_T", {-1}, {1}};
+  TextureBakeOptions opt;
+  opt.width = opt.height = 64;
+  Image img = *bakeTexture(m, kink, enc, opt);
+  SaeOptions so;
+  so.samples = 100000;
+  so.breakdown = true;
+  Result<SaeResult> r = measureSae(m, img, enc, kink, so);
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  ASSERT_EQ(r->bands.size(), 8u);
+  double area = 0, share = 0, near_interior = 0;
+  for (size_t b = 0; b < r->bands.size(); ++b) {
+    SaeBand const& band = r->bands[b];
+    EXPECT_EQ(band.border, b >= 4);
+    area += band.area_fraction;
+    share += band.error_share;
+    if (!band.border && band.max_distance <= 1.0) near_interior += band.error_share;
+    std::printf("%s [%g, %g): area %.3f share %.4f rms %.3g\n", band.border ? "border  " : "interior",
+                band.min_distance, band.max_distance, band.area_fraction, band.error_share, band.rms);
+  }
+  EXPECT_NEAR(area, 1.0, 1e-12);
+  EXPECT_NEAR(share, 1.0, 1e-12);
+  EXPECT_GT(r->rms, 1e-4);
+  EXPECT_GT(near_interior, 0.9);
+  SaeBand const& far_interior = r->bands[3];
+  EXPECT_GT(far_interior.area_fraction, 0.2);  // most of the square is >= 2 texels from the diagonal
+  EXPECT_LT(far_interior.rms, 1e-9);
+  // Without breakdown, no bands and the same RMS.
+  so.breakdown = false;
+  Result<SaeResult> plain = measureSae(m, img, enc, kink, so);
+  EXPECT_TRUE(plain->bands.empty());
+  EXPECT_EQ(plain->rms, r->rms);
+  // A UV seam along the diagonal (the two triangles as two charts) turns it into a chart border.
+  Mesh seam = m;
+  seam.V.conservativeResize(6, 3);
+  seam.UV.conservativeResize(6, 2);
+  seam.V.row(4) = m.V.row(0);
+  seam.V.row(5) = m.V.row(2);
+  seam.UV.row(4) = m.UV.row(0);
+  seam.UV.row(5) = m.UV.row(2);
+  seam.F.row(1) << 4, 5, 3;
+  so.breakdown = true;
+  Result<SaeResult> rs = measureSae(seam, img, enc, kink, so);
+  ASSERT_TRUE(rs.isOk());
+  double near_border = 0;
+  for (SaeBand const& band : rs->bands) {
+    if (band.border && band.max_distance <= 1.0) near_border += band.error_share;
+  }
+  EXPECT_GT(near_border, 0.9);
+  EXPECT_NEAR(rs->rms, r->rms, 1e-12);
+}
+
 }  // namespace
 }  // namespace sigparam

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "sigparam/bake/image.h"
 #include "sigparam/mesh/mesh.h"
@@ -15,12 +16,36 @@ struct SaeOptions {
   int64_t samples = 200000;  // number of sample points; default 200000
   uint64_t seed = 1;         // PRNG seed (splitmix64); default 1
   int threads = 1;           // worker threads; the result does not depend on it; default 1
+  bool breakdown = false;    // also fill SaeResult::bands; default false
 };
+
+// Where the error is: the samples grouped by the distance from their texture position to the nearest
+// edge of their triangle, in texels (texel-proportional coordinates u*W, v*H), and by that edge's
+// kind. A chart-border edge has no triangle on its other side with the same two vertices (a UV seam,
+// where the result duplicates vertices, or a boundary of the mesh); an interior edge is shared by two
+// triangles of one chart. Across an interior edge the signal's texture-space gradient jumps whenever
+// the surface folds there or the two triangles' maps differ (a piecewise-linear UV map of a
+// piecewise-flat mesh), which bilinear reconstruction cannot follow; the paper's Taylor model (and
+// so the predicted SAE) assumes a smooth signal and leaves these kinks and the chart borders out.
+struct SaeBand {
+  bool border = false;        // the nearest edge is a chart border (else an interior edge)
+  double min_distance = 0;    // samples with min_distance <= distance < max_distance (texels)
+  double max_distance = 0;    // +infinity for the last band
+  double area_fraction = 0;   // fraction of the samples (= of the surface area) in the band
+  double error_share = 0;     // the band's share of the total squared error (0 when it is 0)
+  double rms = 0;             // RMS error of the band's samples (0 when empty)
+};
+
+// Upper distance bounds of the bands of SaeResult::bands, in texels (the last one is +infinity).
+inline constexpr double kSaeBandEdges[] = {0.5, 1.0, 2.0};
 
 struct SaeResult {
   double rms = 0;       // sqrt(mean |reconstruction - truth|^2), signal units
   double max = 0;       // max |reconstruction - truth| over the samples
   int64_t samples = 0;  // number of samples used
+  // With SaeOptions::breakdown: 8 bands, interior edges first, then chart borders, each in
+  // increasing distance [0, 0.5), [0.5, 1), [1, 2), [2, inf). Empty otherwise.
+  std::vector<SaeBand> bands;
 };
 
 // The sample points of measureSae: face chosen by the area CDF (binary search of r * total area),
