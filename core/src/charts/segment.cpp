@@ -136,6 +136,59 @@ std::vector<int> splitElongated(Mesh const& mesh, std::vector<int> const& weld, 
 
 }  // namespace
 
+// Moves every face that has two or three edge neighbours in one other chart into that chart (when
+// both charts stay disks), until nothing moves. Such a face is a one-face notch in the other chart's
+// border: its two sides are far apart on the surface but, with a free boundary, the parameterization
+// can close the notch to less than a texel, so bilinear reconstruction there mixes texels of
+// distant surface points. Median cuts (splitElongated) and Voronoi borders leave many of them.
+namespace {
+
+std::vector<int> fillNotches(Mesh const& mesh, std::vector<int> const& weld, FaceAdjacency const& adj,
+                             std::vector<int> fc) {
+  ChartSet cur = compactCharts(std::move(fc));
+  std::vector<std::vector<int>> lists = chartFaceLists(cur);
+  fc = cur.face_chart;
+  for (int pass = 0; pass < 8; ++pass) {
+    bool changed = false;
+    for (int f = 0; f < mesh.numFaces(); ++f) {
+      int const c = fc[f];
+      int d = -1;
+      for (int k = 0; k < 3 && d < 0; ++k) {
+        int const g = adj.neighbour[f][k];
+        if (g < 0 || fc[g] == c) continue;
+        for (int l = k + 1; l < 3; ++l) {
+          int const h = adj.neighbour[f][l];
+          if (h >= 0 && fc[h] == fc[g]) d = fc[g];
+        }
+      }
+      if (d < 0) continue;
+      std::vector<int> rest;
+      rest.reserve(lists[c].size());
+      for (int x : lists[c]) {
+        if (x != f) rest.push_back(x);
+      }
+      std::vector<int> grown = lists[d];
+      grown.insert(std::upper_bound(grown.begin(), grown.end(), f), f);
+      if (!diskTopology(extractChart(mesh, weld, grown)).isDisk()) continue;
+      if (!rest.empty() && !diskTopology(extractChart(mesh, weld, rest)).isDisk()) continue;
+      lists[c] = std::move(rest);
+      lists[d] = std::move(grown);
+      fc[f] = d;
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  return fc;
+}
+
+}  // namespace
+
+ChartSet fillChartNotches(Mesh const& mesh, ChartSet const& charts) {
+  std::vector<int> const weld = weldByPosition(mesh);
+  FaceAdjacency const adj = faceAdjacency(mesh, weld);
+  return compactCharts(fillNotches(mesh, weld, adj, charts.face_chart));
+}
+
 ChartSet segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOptions const& o,
                        ProgressCallback const& progress) {
   int const nf = mesh.numFaces();
@@ -281,6 +334,7 @@ ChartSet segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOptions co
     if (!changed) break;
   }
   if (o.max_elongation > 0) fc = splitElongated(mesh, weld, compactCharts(fc), area, o);
+  if (o.fill_notches) fc = fillNotches(mesh, weld, adj, std::move(fc));
   return compactCharts(fc);
 }
 

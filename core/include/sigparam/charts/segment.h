@@ -34,7 +34,17 @@ struct SegmentOptions {
   // principal axes (long strips pack badly: one of them can bound the whole atlas's scale) at the
   // median of the first axis. 0 disables. Default 3.
   double max_elongation = 3;
+  // Last step: a face with two or three edge neighbours in one other chart joins that chart (when
+  // both stay disks), repeated until nothing moves. Such one-face notches can be closed by the
+  // parameterization to less than a texel, and bilinear filtering then mixes the texels of distant
+  // surface points across them. Default true.
+  bool fill_notches = true;
 };
+
+// The notch filling of SegmentOptions::fill_notches on any chart set (charts must be disks; faces
+// move only when both charts stay disks). Faces are visited in index order, up to 8 passes.
+// Deterministic. Returns the charts renumbered by compactCharts.
+ChartSet fillChartNotches(Mesh const& mesh, ChartSet const& charts);
 
 // signal may be null (geometry only). Deterministic.
 ChartSet segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOptions const& options = {},
