@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -15,6 +16,8 @@
 
 namespace sigparam {
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 using Vec = Eigen::VectorXd;
 
@@ -104,6 +107,40 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
   double E = energy(uv, &grad);
   if (!std::isfinite(E)) return internalError("minimizeInjective: the start is not a valid embedding");
   result.energy = E;
+
+  // Exterior angles at the boundary vertices: 2π minus the sum of the UV corner angles there.
+  std::vector<int> boundary_slot(size_t(nv), -1);
+  for (size_t i = 0; i < boundary.size(); ++i) boundary_slot[size_t(boundary[i])] = int(i);
+  std::vector<std::array<int, 3>> boundary_corners;  // (slot, face, corner)
+  for (int f = 0; f < F.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      if (boundary_slot[size_t(F(f, k))] >= 0) boundary_corners.push_back({boundary_slot[size_t(F(f, k))], f, k});
+    }
+  }
+  auto exteriorAngles = [&](MatrixX2d const& x, std::vector<double>& ext) {
+    ext.assign(boundary.size(), 2 * kPi);
+    for (auto const& [slot, f, k] : boundary_corners) {
+      Eigen::Vector2d const a = x.row(F(f, k)).transpose();
+      Eigen::Vector2d const b = x.row(F(f, (k + 1) % 3)).transpose() - a;
+      Eigen::Vector2d const c = x.row(F(f, (k + 2) % 3)).transpose() - a;
+      ext[size_t(slot)] -= std::atan2(std::abs(b.x() * c.y() - b.y() * c.x()), b.dot(c));
+    }
+  };
+  double const min_angle = opt.min_boundary_angle_deg * kPi / 180;
+  std::vector<double> angle_floor, angle_trial;
+  bool const check_angles = min_angle > 0 && !boundary.empty();
+  if (check_angles) {
+    exteriorAngles(uv, angle_floor);
+    for (double& a : angle_floor) a = std::min(a, min_angle) - 1e-9;
+  }
+  auto anglesHold = [&](MatrixX2d const& x) {
+    if (!check_angles) return true;
+    exteriorAngles(x, angle_trial);
+    for (size_t i = 0; i < angle_trial.size(); ++i) {
+      if (angle_trial[i] < angle_floor[i]) return false;
+    }
+    return true;
+  };
 
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;       // Laplacian, per coordinate
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> hess_ldlt;  // Hessian proxy, interleaved
@@ -206,6 +243,7 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
       E_new = energy(x_new, &grad_new);
       if (!std::isfinite(E_new) || E_new > E + opt.armijo * t * slope) continue;
       if (opt.check_boundary && countBoundaryIntersections(x_new, boundary, 1) > 0) continue;
+      if (!anglesHold(x_new)) continue;
       accepted = true;
       break;
     }

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
 
 #include "core/param/param_test_support.h"
 #include "sigparam/param/chart_energy.h"
@@ -78,6 +80,69 @@ TEST(MinimizeInjective, StaysAnEmbeddingUnderAnEnergyThatWantsToFold) {
   ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv2, o).isOk());
   EXPECT_EQ(checkEmbedding(F, uv2, loop).non_positive_faces, 0);
   EXPECT_GT(countBoundaryIntersections(uv2, loop), 0);
+}
+
+// A fan of three triangles around vertex 0 covering 270°: its exterior angle at 0 is 90°. An energy
+// that pulls the two free arms (vertices 1 and 4) onto each other closes the notch; the descent
+// keeps the exterior angle at min_boundary_angle_deg (30°), and without the floor it closes to a few
+// degrees (still an embedding: no flip, no boundary crossing).
+TEST(MinimizeInjective, KeepsBoundaryNotchesOpenToTheMinimumAngle) {
+  MatrixX3d V(5, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0, -1, 0, 0, 0, -1, 0;
+  MatrixX3i F(3, 3);
+  F << 0, 1, 2, 0, 2, 3, 0, 3, 4;
+  std::vector<int> const loop = checkDiskTopology(F, V.rows()).value();
+  MatrixX2d const start = V.leftCols<2>();
+  // |uv1 - uv4|^2 plus a weak barrier 1e-3 * Σ 1/area that keeps the triangles from collapsing.
+  ChartObjective E = [&](MatrixX2d const& x, MatrixX2d* g) {
+    double e = (x.row(1) - x.row(4)).squaredNorm();
+    if (g) {
+      g->setZero(x.rows(), 2);
+      g->row(1) += 2 * (x.row(1) - x.row(4));
+      g->row(4) -= 2 * (x.row(1) - x.row(4));
+    }
+    for (int f = 0; f < F.rows(); ++f) {
+      Eigen::Vector2d const a = x.row(F(f, 0)), b = x.row(F(f, 1)), c = x.row(F(f, 2));
+      double const area = 0.5 * ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x());
+      if (!(area > 0)) return std::numeric_limits<double>::infinity();
+      e += 1e-3 / area;
+      if (g) {
+        // d(area)/d(a, b, c) = 0.5 * perp(c - b), perp(a - c), perp(b - a) with perp(x, y) = (y, -x).
+        auto perp = [](Eigen::Vector2d const& d) { return Eigen::Vector2d(d.y(), -d.x()); };
+        double const w = -1e-3 / (area * area) * 0.5;
+        g->row(F(f, 0)) += w * perp(c - b).transpose();
+        g->row(F(f, 1)) += w * perp(a - c).transpose();
+        g->row(F(f, 2)) += w * perp(b - a).transpose();
+      }
+    }
+    return e;
+  };
+  auto exteriorAngleAt0 = [&](MatrixX2d const& x) {
+    double sum = 0;
+    for (int f = 0; f < F.rows(); ++f) {
+      Eigen::Vector2d const u = x.row(F(f, 1)) - x.row(0), w = x.row(F(f, 2)) - x.row(0);
+      sum += std::atan2(std::abs(u.x() * w.y() - u.y() * w.x()), u.dot(w));
+    }
+    return (2 * M_PI - sum) * 180 / M_PI;
+  };
+  ASSERT_NEAR(exteriorAngleAt0(start), 90, 1e-9);
+  DescentOptions o;
+  o.max_iterations = 500;
+  MatrixX2d uv = start;
+  ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv, o).isOk());
+  EXPECT_TRUE(checkEmbedding(F, uv, loop).valid);
+  EXPECT_GE(exteriorAngleAt0(uv), 30 - 1e-6);
+  EXPECT_LT(exteriorAngleAt0(uv), 35);  // it did close as far as allowed
+  o.min_boundary_angle_deg = 0;
+  MatrixX2d uv2 = start;
+  ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv2, o).isOk());
+  EXPECT_TRUE(checkEmbedding(F, uv2, loop).valid);
+  EXPECT_LT(exteriorAngleAt0(uv2), 10);
+  // A start already below the floor is not rejected: the angle just may not shrink further.
+  o.min_boundary_angle_deg = 120;
+  MatrixX2d uv3 = start;
+  ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv3, o).isOk());
+  EXPECT_GE(exteriorAngleAt0(uv3), 90 - 1e-6);
 }
 
 TEST(MinimizeInjective, RejectsAnInvalidStart) {
