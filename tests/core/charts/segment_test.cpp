@@ -84,9 +84,9 @@ TEST(Segment, RespectsTheChartBound) {
   }
 }
 
-TEST(Segment, FlatDiskStaysOneChart) {
-  Mesh m = cube(3);
-  // Keep only the +z side: a flat square.
+// The +z side of cube(n): a flat n×n square (the other sides' vertices stay, unused).
+Mesh flatSquare(int n) {
+  Mesh m = cube(n);
   std::vector<int> keep;
   for (int f = 0; f < m.numFaces(); ++f) {
     double z = (m.V(m.F(f, 0), 2) + m.V(m.F(f, 1), 2) + m.V(m.F(f, 2), 2)) / 3;
@@ -95,8 +95,10 @@ TEST(Segment, FlatDiskStaysOneChart) {
   Mesh flat = m;
   flat.F.resize(keep.size(), 3);
   for (size_t k = 0; k < keep.size(); ++k) flat.F.row(k) = m.F.row(keep[k]);
-  EXPECT_EQ(segmentCharts(flat, nullptr).count, 1);
+  return flat;
 }
+
+TEST(Segment, FlatDiskStaysOneChart) { EXPECT_EQ(segmentCharts(flatSquare(3), nullptr).count, 1); }
 
 // Faces with two or three edge neighbours in one other chart.
 int countNotchFaces(Mesh const& m, ChartSet const& s) {
@@ -117,15 +119,7 @@ int countNotchFaces(Mesh const& m, ChartSet const& s) {
 // given to the right chart, where it is a one-face bump with two edges on the left chart: a notch in
 // the left chart. fillChartNotches gives it back and changes nothing else.
 TEST(Segment, FillNotchesReturnsAOneFaceBumpToTheChartItNotches) {
-  Mesh m = cube(6);
-  std::vector<int> keep;
-  for (int f = 0; f < m.numFaces(); ++f) {
-    double z = (m.V(m.F(f, 0), 2) + m.V(m.F(f, 1), 2) + m.V(m.F(f, 2), 2)) / 3;
-    if (z > 0.99) keep.push_back(f);
-  }
-  Mesh flat = m;
-  flat.F.resize(keep.size(), 3);
-  for (size_t k = 0; k < keep.size(); ++k) flat.F.row(k) = m.F.row(keep[k]);
+  Mesh const flat = flatSquare(6);
   ChartSet halves;
   halves.count = 2;
   for (int f = 0; f < flat.numFaces(); ++f) {
