@@ -1,5 +1,5 @@
-// libFuzzer target: loadGltf (GLB or glTF JSON) on arbitrary bytes, then repair and a write/read
-// round trip of whatever loaded. Any crash, leak, sanitizer report or broken invariant is a bug.
+// libFuzzer target: loadGltf (GLB or glTF JSON) on arbitrary bytes, then repair and write/read
+// round trips (one node, and the input's node hierarchy) of whatever loaded. Any crash, leak, sanitizer report or broken invariant is a bug.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -44,6 +44,15 @@ extern "C" int LLVMFuzzerTestOneInput(uint8_t const* data, size_t size) {
     GltfLoadOptions plain;
     plain.repair = false;
     Result<LoadedMesh> back = loadGltf(*glb, "back.glb", plain);
+    if (!back.isOk() || back->mesh.numFaces() != m.numFaces()) std::abort();
+  }
+  // ... also into the node hierarchy it came from (one node when that cannot be written), every
+  // face in some primitive of the output.
+  Result<std::string> scene = writeGlbWithScene(m, *r);
+  if (scene.isOk()) {
+    GltfLoadOptions plain;
+    plain.repair = false;
+    Result<LoadedMesh> back = loadGltf(*scene, "scene.glb", plain);
     if (!back.isOk() || back->mesh.numFaces() != m.numFaces()) std::abort();
   }
   return 0;

@@ -22,6 +22,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <unordered_map>
 
 namespace sigparam {
 namespace {
@@ -781,6 +782,96 @@ Status collectInstances(tinygltf::Model const& m, Errors const& e,
   return Status::ok();
 }
 
+// ------------------------------------------------------------------------------------- scene info
+
+std::string extrasOf(json const& obj) {
+  auto it = obj.find("extras");
+  if (it == obj.end()) return "";
+  return it->dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+std::string nameOf(json const& obj) {
+  auto it = obj.find("name");
+  return it != obj.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
+// The numbers of obj[key] when it is an array of `size` finite numbers (prevalidateJson checked
+// that it holds numbers only); empty otherwise.
+std::vector<double> numbersOf(json const& obj, char const* key, size_t size) {
+  auto it = obj.find(key);
+  if (it == obj.end() || it->size() != size) return {};
+  std::vector<double> out;
+  for (auto const& x : *it) {
+    double const v = x.get<double>();
+    if (!std::isfinite(v)) return {};
+    out.push_back(v);
+  }
+  return out;
+}
+
+// The hierarchy of the prevalidated document `root`, for writing it back. Returns "" and fills
+// `out`, or the reason it cannot be kept (indices out of range, a node with two parents, a cycle):
+// such a hierarchy could not be written as valid glTF.
+std::string readSceneInfo(json const& root, GltfSceneInfo& out) {
+  json const& nodes = arrayOrEmpty(root, "nodes");
+  int const nn = static_cast<int>(nodes.size());
+  std::vector<int> parent(size_t(nn), -1);
+  for (int i = 0; i < nn; ++i) {
+    json const& n = nodes[size_t(i)];
+    GltfNodeInfo info;
+    info.name = nameOf(n);
+    info.matrix = numbersOf(n, "matrix", 16);
+    if (info.matrix.empty()) {
+      info.translation = numbersOf(n, "translation", 3);
+      info.rotation = numbersOf(n, "rotation", 4);
+      info.scale = numbersOf(n, "scale", 3);
+    }
+    if (auto it = n.find("mesh"); it != n.end()) info.mesh = it->get<int>();
+    for (auto const& c : arrayOrEmpty(n, "children")) {
+      int const ci = c.get<int>();
+      if (ci >= nn) return "node " + std::to_string(i) + ": child " + std::to_string(ci) + " missing";
+      if (parent[size_t(ci)] >= 0) return "node " + std::to_string(ci) + " has two parents";
+      parent[size_t(ci)] = i;
+      info.children.push_back(ci);
+    }
+    info.extras_json = extrasOf(n);
+    out.nodes.push_back(std::move(info));
+  }
+  // No cycle: walking up from any node ends at a root (state 1 = on the current walk, 2 = done).
+  std::vector<char> state(size_t(nn), 0);
+  std::vector<int> walk;
+  for (int i = 0; i < nn; ++i) {
+    walk.clear();
+    int v = i;
+    while (v >= 0 && state[size_t(v)] == 0) {
+      state[size_t(v)] = 1;
+      walk.push_back(v);
+      v = parent[size_t(v)];
+    }
+    if (v >= 0 && state[size_t(v)] == 1) return "node " + std::to_string(v) + " is its own ancestor";
+    for (int w : walk) state[size_t(w)] = 2;
+  }
+  json const& scenes = arrayOrEmpty(root, "scenes");
+  for (size_t s = 0; s < scenes.size(); ++s) {
+    GltfSceneEntry entry;
+    entry.name = nameOf(scenes[s]);
+    for (auto const& r : arrayOrEmpty(scenes[s], "nodes")) {
+      int const ri = r.get<int>();
+      if (ri >= nn) return "scene " + std::to_string(s) + ": node " + std::to_string(ri) + " missing";
+      entry.nodes.push_back(ri);
+    }
+    entry.extras_json = extrasOf(scenes[s]);
+    out.scenes.push_back(std::move(entry));
+  }
+  if (auto it = root.find("scene"); it != root.end()) {
+    out.default_scene = it->get<int>();
+    if (size_t(out.default_scene) >= out.scenes.size())
+      return "scene " + std::to_string(out.default_scene) + " missing";
+  }
+  for (auto const& m : arrayOrEmpty(root, "meshes")) out.meshes.push_back({nameOf(m), extrasOf(m)});
+  return "";
+}
+
 // ------------------------------------------------------------------------------------- base64
 
 bool decodeBase64(std::string_view in, std::string& out) {
@@ -980,6 +1071,14 @@ Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
   std::vector<Instance> instances;
   if (options.apply_node_transforms && !model.nodes.empty()) {
     if (Status s = collectInstances(model, e, out.warnings, instances); !s) return s;
+    bool const from_nodes = std::all_of(instances.begin(), instances.end(),
+                                        [](Instance const& i) { return i.node >= 0; });
+    if (from_nodes) {
+      if (std::string const why = readSceneInfo(root, out.scene); !why.empty()) {
+        out.scene = GltfSceneInfo{};
+        out.warnings.push_back("node hierarchy not kept for writing: " + why);
+      }
+    }
   } else {
     for (int i = 0; i < static_cast<int>(model.meshes.size()); ++i)
       instances.push_back({i, -1, Eigen::Matrix4d::Identity()});
@@ -1223,10 +1322,12 @@ Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
 
 // ===================================================================================== writeGlb
 
-Result<std::string> writeGlb(Mesh const& mesh, GltfWriteOptions const& options) {
+namespace {
+
+// The checks every GLB write starts with; parses options.asset_extras_json into `extras`.
+Status checkWrite(Mesh const& mesh, GltfWriteOptions const& options, json& extras) {
   if (Status s = validateMesh(mesh, "writeGlb"); !s) return s;
   if (mesh.numFaces() == 0) return invalidArgument("writeGlb: the mesh has no faces");
-  json extras;
   if (!options.asset_extras_json.empty()) {
     try {
       extras = json::parse(options.asset_extras_json);
@@ -1237,129 +1338,327 @@ Result<std::string> writeGlb(Mesh const& mesh, GltfWriteOptions const& options) 
   }
   if (options.material_texture && !mesh.hasUV())
     return invalidArgument("writeGlb: material_texture needs TEXCOORD_0 (mesh.UV)");
-  int const nv = mesh.numVertices();
+  return Status::ok();
+}
 
-  std::vector<std::pair<std::string, Eigen::MatrixXd>> streams;
-  streams.emplace_back("POSITION", mesh.V);
-  if (auto it = mesh.attributes.find("NORMAL"); it != mesh.attributes.end()) {
-    if (it->second.cols() != 3) return invalidArgument("writeGlb: NORMAL must have 3 columns");
-    streams.emplace_back("NORMAL", it->second);
-  }
-  if (mesh.hasUV()) streams.emplace_back("TEXCOORD_0", mesh.UV);
-  if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end()) {
-    if (it->second.cols() != 3 && it->second.cols() != 4)
-      return invalidArgument("writeGlb: COLOR_0 must have 3 or 4 columns");
-    streams.emplace_back("COLOR_0", it->second);
-  }
-  for (auto const& [an, a] : mesh.attributes) {
-    if (an.empty() || an[0] != '_') continue;
-    if (a.cols() < 1 || a.cols() > 4)
-      return invalidArgument("writeGlb: attribute " + an + " has " + std::to_string(a.cols()) +
-                             " columns (1 to 4 supported)");
-    streams.emplace_back(an, a);
-  }
-  static char const* const kTypes[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
-
-  std::string bin;
-  json views = json::array(), accessors = json::array(), attributes = json::object();
-  auto pad4 = [&]() { bin.append((4 - bin.size() % 4) % 4, '\0'); };
-  for (auto const& [an, a] : streams) {
-    int const cols = static_cast<int>(a.cols());
-    size_t const offset = bin.size();
-    std::vector<float> mn(size_t(cols), std::numeric_limits<float>::infinity());
-    std::vector<float> mx(size_t(cols), -std::numeric_limits<float>::infinity());
-    for (int v = 0; v < nv; ++v) {
-      for (int k = 0; k < cols; ++k) {
-        float const f = static_cast<float>(a(v, k));
-        if (!std::isfinite(f))
-          return invalidArgument("writeGlb: " + an + " of vertex " + std::to_string(v) +
-                                 " is not finite in float32");
-        mn[size_t(k)] = std::min(mn[size_t(k)], f);
-        mx[size_t(k)] = std::max(mx[size_t(k)], f);
-        char b[4];
-        std::memcpy(b, &f, 4);
-        bin.append(b, 4);
-      }
+// Accumulates the BIN chunk, buffer views and accessors of a GLB, then assembles the file.
+class GlbBuilder {
+ public:
+  // Appends the vertex streams and indices of `mesh` (all its vertices, its faces in order) and
+  // returns the primitive's JSON (attributes, indices, mode).
+  Result<json> addPrimitive(Mesh const& mesh) {
+    std::vector<std::pair<std::string, Eigen::MatrixXd>> streams;
+    streams.emplace_back("POSITION", mesh.V);
+    if (auto it = mesh.attributes.find("NORMAL"); it != mesh.attributes.end()) {
+      if (it->second.cols() != 3) return invalidArgument("writeGlb: NORMAL must have 3 columns");
+      streams.emplace_back("NORMAL", it->second);
     }
-    views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin.size() - offset},
-                     {"target", 34962}});
-    json acc = {{"bufferView", views.size() - 1}, {"componentType", 5126}, {"count", nv},
-                {"type", kTypes[cols]}};
-    if (an == "POSITION") {
-      acc["min"] = json::array();
-      acc["max"] = json::array();
-      for (int k = 0; k < cols; ++k) {
-        acc["min"].push_back(double(mn[size_t(k)]));
-        acc["max"].push_back(double(mx[size_t(k)]));
-      }
+    if (mesh.hasUV()) streams.emplace_back("TEXCOORD_0", mesh.UV);
+    if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end()) {
+      if (it->second.cols() != 3 && it->second.cols() != 4)
+        return invalidArgument("writeGlb: COLOR_0 must have 3 or 4 columns");
+      streams.emplace_back("COLOR_0", it->second);
     }
-    accessors.push_back(acc);
-    attributes[an] = accessors.size() - 1;
-  }
-  {
-    size_t const offset = bin.size();
+    for (auto const& [an, a] : mesh.attributes) {
+      if (an.empty() || an[0] != '_') continue;
+      if (a.cols() < 1 || a.cols() > 4)
+        return invalidArgument("writeGlb: attribute " + an + " has " + std::to_string(a.cols()) +
+                               " columns (1 to 4 supported)");
+      streams.emplace_back(an, a);
+    }
+    static char const* const kTypes[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
+    int const nv = mesh.numVertices();
+    json attributes = json::object();
+    for (auto const& [an, a] : streams) {
+      int const cols = static_cast<int>(a.cols());
+      size_t const offset = bin_.size();
+      std::vector<float> mn(size_t(cols), std::numeric_limits<float>::infinity());
+      std::vector<float> mx(size_t(cols), -std::numeric_limits<float>::infinity());
+      for (int v = 0; v < nv; ++v) {
+        for (int k = 0; k < cols; ++k) {
+          float const f = static_cast<float>(a(v, k));
+          if (!std::isfinite(f))
+            return invalidArgument("writeGlb: " + an + " of vertex " + std::to_string(v) +
+                                   " is not finite in float32");
+          mn[size_t(k)] = std::min(mn[size_t(k)], f);
+          mx[size_t(k)] = std::max(mx[size_t(k)], f);
+          appendRaw(f);
+        }
+      }
+      views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset},
+                        {"target", 34962}});
+      json acc = {{"bufferView", views_.size() - 1}, {"componentType", 5126}, {"count", nv},
+                  {"type", kTypes[cols]}};
+      if (an == "POSITION") {
+        acc["min"] = json::array();
+        acc["max"] = json::array();
+        for (int k = 0; k < cols; ++k) {
+          acc["min"].push_back(double(mn[size_t(k)]));
+          acc["max"].push_back(double(mx[size_t(k)]));
+        }
+      }
+      accessors_.push_back(acc);
+      attributes[an] = accessors_.size() - 1;
+    }
+    size_t const offset = bin_.size();
     for (int f = 0; f < mesh.numFaces(); ++f)
-      for (int k = 0; k < 3; ++k) {
-        uint32_t const i = static_cast<uint32_t>(mesh.F(f, k));
-        char b[4];
-        std::memcpy(b, &i, 4);
-        bin.append(b, 4);
+      for (int k = 0; k < 3; ++k) appendRaw(static_cast<uint32_t>(mesh.F(f, k)));
+    views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset},
+                      {"target", 34963}});
+    accessors_.push_back({{"bufferView", views_.size() - 1}, {"componentType", 5125},
+                          {"count", mesh.numFaces() * 3}, {"type", "SCALAR"}});
+    return json{{"attributes", attributes}, {"indices", accessors_.size() - 1}, {"mode", 4}};
+  }
+
+  // The GLB of `doc` (its meshes, nodes, scenes and scene already set) with the asset, the
+  // material (options.material_texture: put on every primitive) and the buffers added.
+  Result<std::string> finish(json doc, json const& extras, GltfWriteOptions const& options) {
+    doc["asset"] = {{"version", "2.0"}, {"generator", options.generator}};
+    if (!extras.is_null()) doc["asset"]["extras"] = extras;
+    if (options.material_texture) {
+      json image;
+      if (!options.embedded_png.empty()) {
+        pad4();
+        size_t const offset = bin_.size();
+        bin_ += options.embedded_png;
+        views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset}});
+        image = {{"bufferView", views_.size() - 1}, {"mimeType", "image/png"}};
+      } else {
+        image = {{"uri", options.texture_uri}};
       }
-    views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin.size() - offset},
-                     {"target", 34963}});
-    accessors.push_back({{"bufferView", views.size() - 1}, {"componentType", 5125},
-                         {"count", mesh.numFaces() * 3}, {"type", "SCALAR"}});
-  }
-  json primitive = {{"attributes", attributes}, {"indices", accessors.size() - 1}, {"mode", 4}};
-  json doc;
-  doc["asset"] = {{"version", "2.0"}, {"generator", options.generator}};
-  if (!extras.is_null()) doc["asset"]["extras"] = extras;
-  if (options.material_texture) {
-    json image;
-    if (!options.embedded_png.empty()) {
-      pad4();
-      size_t const offset = bin.size();
-      bin += options.embedded_png;
-      views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin.size() - offset}});
-      image = {{"bufferView", views.size() - 1}, {"mimeType", "image/png"}};
-    } else {
-      image = {{"uri", options.texture_uri}};
+      doc["images"] = json::array({image});
+      doc["samplers"] = json::array(
+          {{{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}}});
+      doc["textures"] = json::array({{{"sampler", 0}, {"source", 0}}});
+      doc["materials"] = json::array({{{"pbrMetallicRoughness",
+                                        {{"baseColorTexture", {{"index", 0}}},
+                                         {"metallicFactor", 0.0},
+                                         {"roughnessFactor", 1.0}}}}});
+      for (auto& m : doc["meshes"])
+        for (auto& p : m["primitives"]) p["material"] = 0;
     }
-    doc["images"] = json::array({image});
-    doc["samplers"] = json::array(
-        {{{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}}});
-    doc["textures"] = json::array({{{"sampler", 0}, {"source", 0}}});
-    doc["materials"] = json::array({{{"pbrMetallicRoughness",
-                                      {{"baseColorTexture", {{"index", 0}}},
-                                       {"metallicFactor", 0.0},
-                                       {"roughnessFactor", 1.0}}}}});
-    primitive["material"] = 0;
+    pad4();
+    doc["buffers"] = json::array({{{"byteLength", bin_.size()}}});
+    doc["bufferViews"] = views_;
+    doc["accessors"] = accessors_;
+    std::string text = doc.dump(-1, ' ', false, json::error_handler_t::replace);
+    text.append((4 - text.size() % 4) % 4, ' ');
+    uint64_t const total = 12 + 8 + text.size() + 8 + bin_.size();
+    if (total > std::numeric_limits<uint32_t>::max())
+      return resourceExhausted("writeGlb: the GLB would exceed 4 GiB");
+    std::string glb;
+    glb.reserve(size_t(total));
+    appendU32(glb, kGlbMagic);
+    appendU32(glb, 2);
+    appendU32(glb, uint32_t(total));
+    appendU32(glb, uint32_t(text.size()));
+    appendU32(glb, kChunkJson);
+    glb += text;
+    appendU32(glb, uint32_t(bin_.size()));
+    appendU32(glb, kChunkBin);
+    glb += bin_;
+    return glb;
   }
-  pad4();
-  doc["buffers"] = json::array({{{"byteLength", bin.size()}}});
-  doc["bufferViews"] = views;
-  doc["accessors"] = accessors;
-  doc["meshes"] = json::array({{{"primitives", json::array({primitive})}}});
+
+ private:
+  template <typename T>
+  void appendRaw(T v) {
+    char b[sizeof(T)];
+    std::memcpy(b, &v, sizeof(T));
+    bin_.append(b, sizeof(T));
+  }
+  void pad4() { bin_.append((4 - bin_.size() % 4) % 4, '\0'); }
+
+  std::string bin_;
+  json views_ = json::array();
+  json accessors_ = json::array();
+};
+
+Result<std::string> writeSingleNode(Mesh const& mesh, json const& extras,
+                                    GltfWriteOptions const& options) {
+  GlbBuilder builder;
+  Result<json> primitive = builder.addPrimitive(mesh);
+  if (!primitive) return primitive.status();
+  json doc;
+  doc["meshes"] = json::array({{{"primitives", json::array({*primitive})}}});
   doc["nodes"] = json::array({{{"mesh", 0}}});
   doc["scenes"] = json::array({{{"nodes", json::array({0})}}});
   doc["scene"] = 0;
-  std::string text = doc.dump(-1, ' ', false, json::error_handler_t::replace);
-  text.append((4 - text.size() % 4) % 4, ' ');
-  uint64_t const total = 12 + 8 + text.size() + 8 + bin.size();
-  if (total > std::numeric_limits<uint32_t>::max())
-    return resourceExhausted("writeGlb: the GLB would exceed 4 GiB");
-  std::string glb;
-  glb.reserve(size_t(total));
-  appendU32(glb, kGlbMagic);
-  appendU32(glb, 2);
-  appendU32(glb, uint32_t(total));
-  appendU32(glb, uint32_t(text.size()));
-  appendU32(glb, kChunkJson);
-  glb += text;
-  appendU32(glb, uint32_t(bin.size()));
-  appendU32(glb, kChunkBin);
-  glb += bin;
-  return glb;
+  return builder.finish(std::move(doc), extras, options);
+}
+
+// A world matrix whose linear part can be inverted in double precision without losing the
+// positions (relative to its scale).
+bool invertible(Eigen::Matrix4d const& world) {
+  if (!world.allFinite()) return false;
+  Eigen::Matrix3d const a = world.topLeftCorner<3, 3>();
+  double const s = a.cwiseAbs().maxCoeff();
+  return s > 0 && std::abs(a.determinant()) > 1e-12 * s * s * s;
+}
+
+// Why `mesh` cannot be written into the hierarchy of `source`, or "".
+std::string sceneProblem(Mesh const& mesh, LoadedMesh const& source) {
+  GltfSceneInfo const& scene = source.scene;
+  if (scene.empty())
+    return "the input has no node hierarchy (no nodes, not glTF, or loaded without node "
+           "transforms)";
+  if (mesh.face_primitive.size() != size_t(mesh.numFaces()))
+    return "face_primitive does not have one entry per face";
+  std::vector<char> checked(source.primitives.size(), 0);
+  for (int f = 0; f < mesh.numFaces(); ++f) {
+    int const p = mesh.face_primitive[size_t(f)];
+    if (p < 0 || size_t(p) >= source.primitives.size())
+      return "face " + std::to_string(f) + ": face_primitive " + std::to_string(p) +
+             " is not a primitive instance of the input";
+    if (checked[size_t(p)]) continue;
+    checked[size_t(p)] = 1;
+    GltfPrimitiveSource const& src = source.primitives[size_t(p)];
+    if (src.node < 0 || size_t(src.node) >= scene.nodes.size())
+      return "primitive instance " + std::to_string(p) + " has no node";
+    if (src.mesh < 0 || size_t(src.mesh) >= scene.meshes.size())
+      return "primitive instance " + std::to_string(p) + " has no mesh";
+    if (!invertible(src.world))
+      return "node " + std::to_string(src.node) + ": singular world matrix";
+  }
+  return "";
+}
+
+// The faces `faces` of `mesh` as a self-contained mesh in the frame of a node whose world
+// matrix is `world` (the inverse of what loadGltf applied).
+Mesh primitiveInNodeFrame(Mesh const& mesh, std::vector<int> const& faces,
+                          Eigen::Matrix4d const& world) {
+  Eigen::Matrix3d const a = world.topLeftCorner<3, 3>();
+  Eigen::Vector3d const t = world.topRightCorner<3, 1>();
+  Eigen::Matrix3d const a_inv = a.inverse();
+  bool const mirror = a.determinant() < 0;
+  std::unordered_map<int, int> local;
+  std::vector<int> source;  // local vertex -> mesh vertex, in order of first use
+  Mesh out;
+  out.F.resize(Eigen::Index(faces.size()), 3);
+  for (size_t i = 0; i < faces.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      int const v = mesh.F(faces[i], k);
+      auto [it, inserted] = local.emplace(v, static_cast<int>(source.size()));
+      if (inserted) source.push_back(v);
+      out.F(Eigen::Index(i), k) = it->second;
+    }
+    if (mirror) std::swap(out.F(Eigen::Index(i), 1), out.F(Eigen::Index(i), 2));
+  }
+  Eigen::Index const nv = Eigen::Index(source.size());
+  out.V.resize(nv, 3);
+  for (Eigen::Index v = 0; v < nv; ++v)
+    out.V.row(v) = (a_inv * (mesh.V.row(source[size_t(v)]).transpose() - t)).transpose();
+  if (mesh.hasUV()) {
+    out.UV.resize(nv, 2);
+    for (Eigen::Index v = 0; v < nv; ++v) out.UV.row(v) = mesh.UV.row(source[size_t(v)]);
+  }
+  for (auto const& [name, values] : mesh.attributes) {
+    Eigen::MatrixXd x(nv, values.cols());
+    for (Eigen::Index v = 0; v < nv; ++v) x.row(v) = values.row(source[size_t(v)]);
+    if (name == "NORMAL" && values.cols() == 3) {
+      // loadGltf mapped normals by the inverse transpose of a; back by its transpose.
+      for (Eigen::Index v = 0; v < nv; ++v) {
+        Eigen::Vector3d n = a.transpose() * x.row(v).transpose();
+        double const len = n.norm();
+        if (len > 0 && std::isfinite(len)) n /= len;
+        else n.setZero();
+        x.row(v) = n.transpose();
+      }
+    }
+    out.attributes[name] = std::move(x);
+  }
+  return out;
+}
+
+// Sets obj[key] to the parsed extras_json when there is one.
+void putExtras(json& obj, std::string const& extras_json) {
+  if (extras_json.empty()) return;
+  json x = json::parse(extras_json, nullptr, /*allow_exceptions=*/false);
+  if (!x.is_discarded()) obj["extras"] = std::move(x);
+}
+
+}  // namespace
+
+Result<std::string> writeGlb(Mesh const& mesh, GltfWriteOptions const& options) {
+  json extras;
+  if (Status s = checkWrite(mesh, options, extras); !s) return s;
+  return writeSingleNode(mesh, extras, options);
+}
+
+Result<std::string> writeGlbWithScene(Mesh const& mesh, LoadedMesh const& source,
+                                      GltfWriteOptions const& options, std::string* fallback) {
+  json extras;
+  if (Status s = checkWrite(mesh, options, extras); !s) return s;
+  std::string const why = sceneProblem(mesh, source);
+  if (fallback) *fallback = why;
+  if (!why.empty()) return writeSingleNode(mesh, extras, options);
+  GltfSceneInfo const& scene = source.scene;
+
+  // Faces per primitive instance, in face order; instances grouped by node, in instance order.
+  std::vector<std::vector<int>> faces(source.primitives.size());
+  for (int f = 0; f < mesh.numFaces(); ++f) faces[size_t(mesh.face_primitive[size_t(f)])].push_back(f);
+  std::vector<int> node_mesh(scene.nodes.size(), -1);  // node -> output mesh
+  std::vector<std::vector<int>> mesh_instances;        // output mesh -> primitive instances
+  for (size_t p = 0; p < source.primitives.size(); ++p) {
+    if (faces[p].empty()) continue;
+    int const node = source.primitives[p].node;
+    if (node_mesh[size_t(node)] < 0) {
+      node_mesh[size_t(node)] = static_cast<int>(mesh_instances.size());
+      mesh_instances.emplace_back();
+    }
+    mesh_instances[size_t(node_mesh[size_t(node)])].push_back(static_cast<int>(p));
+  }
+
+  GlbBuilder builder;
+  json meshes = json::array();
+  std::vector<int> uses(scene.meshes.size(), 0);  // output meshes made of each input mesh so far
+  for (auto const& instances : mesh_instances) {
+    GltfPrimitiveSource const& first = source.primitives[size_t(instances[0])];
+    json primitives = json::array();
+    for (int p : instances) {
+      Mesh const local = primitiveInNodeFrame(mesh, faces[size_t(p)], source.primitives[size_t(p)].world);
+      Result<json> primitive = builder.addPrimitive(local);
+      if (!primitive) return primitive.status();
+      primitives.push_back(std::move(primitive).value());
+    }
+    json m = {{"primitives", std::move(primitives)}};
+    GltfMeshInfo const& info = scene.meshes[size_t(first.mesh)];
+    int const k = uses[size_t(first.mesh)]++;
+    if (!info.name.empty()) m["name"] = k == 0 ? info.name : info.name + "." + std::to_string(k);
+    putExtras(m, info.extras_json);
+    meshes.push_back(std::move(m));
+  }
+
+  json nodes = json::array();
+  for (size_t i = 0; i < scene.nodes.size(); ++i) {
+    GltfNodeInfo const& n = scene.nodes[i];
+    json node = json::object();
+    if (!n.name.empty()) node["name"] = n.name;
+    if (!n.matrix.empty()) node["matrix"] = n.matrix;
+    if (!n.translation.empty()) node["translation"] = n.translation;
+    if (!n.rotation.empty()) node["rotation"] = n.rotation;
+    if (!n.scale.empty()) node["scale"] = n.scale;
+    if (!n.children.empty()) node["children"] = n.children;
+    if (node_mesh[i] >= 0) node["mesh"] = node_mesh[i];
+    putExtras(node, n.extras_json);
+    nodes.push_back(std::move(node));
+  }
+  json doc;
+  doc["meshes"] = std::move(meshes);
+  doc["nodes"] = std::move(nodes);
+  if (!scene.scenes.empty()) {
+    json scenes = json::array();
+    for (GltfSceneEntry const& s : scene.scenes) {
+      json entry = json::object();
+      if (!s.name.empty()) entry["name"] = s.name;
+      if (!s.nodes.empty()) entry["nodes"] = s.nodes;
+      putExtras(entry, s.extras_json);
+      scenes.push_back(std::move(entry));
+    }
+    doc["scenes"] = std::move(scenes);
+  }
+  if (scene.default_scene >= 0) doc["scene"] = scene.default_scene;
+  return builder.finish(std::move(doc), extras, options);
 }
 
 }  // namespace sigparam

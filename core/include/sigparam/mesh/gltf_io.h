@@ -1,4 +1,6 @@
 // glTF 2.0 (.gltf JSON or .glb binary) reading and GLB writing, following shared/FORMAT.md §1.
+// A result can be written as one mesh in one node (writeGlb) or back into the loaded input's node
+// hierarchy (writeGlbWithScene).
 //
 // Reading works on bytes in memory. Every accessor, buffer view, buffer, index and GLB chunk is
 // checked against the given bytes before any data is read; errors are INVALID_ARGUMENT with a
@@ -53,6 +55,48 @@ struct GltfImageInfo {
   std::string bytes;      // encoded bytes when GltfLoadOptions::load_images, else empty
 };
 
+// One entry of the file's `nodes`, as given (shared/FORMAT.md §1: a result keeps the input's node
+// hierarchy). Transform fields hold exactly the numbers of the file; the ones absent are empty.
+struct GltfNodeInfo {
+  std::string name;                  // node.name, "" when absent
+  std::vector<double> matrix;        // 16 numbers, column-major as in glTF; empty when absent
+                                     // (a transform field of the wrong length counts as absent)
+  std::vector<double> translation;   // 3 numbers or empty
+  std::vector<double> rotation;      // 4 numbers (x, y, z, w quaternion) or empty
+  std::vector<double> scale;         // 3 numbers or empty
+  std::vector<int> children;         // node indices, in file order
+  int mesh = -1;                     // index in the file's meshes, -1 when the node has none
+  std::string extras_json;           // node.extras serialized as JSON, "" when absent
+};
+
+// One entry of the file's `scenes`.
+struct GltfSceneEntry {
+  std::string name;                  // scene.name, "" when absent
+  std::vector<int> nodes;            // root node indices, in file order
+  std::string extras_json;           // scene.extras serialized as JSON, "" when absent
+};
+
+// Name and extras of one entry of the file's `meshes` (its geometry is in LoadedMesh::mesh).
+struct GltfMeshInfo {
+  std::string name;                  // mesh.name, "" when absent
+  std::string extras_json;           // mesh.extras serialized as JSON, "" when absent
+};
+
+// The node hierarchy of a glTF file, kept so that writeGlbWithScene() can write a result with the
+// same nodes, scenes and mesh names. Filled by loadGltf only when it applied node transforms
+// (GltfLoadOptions::apply_node_transforms) and every primitive instance comes from a node of the
+// default scene; empty (no nodes) otherwise, and for OFF / OBJ / PLY input. Also empty, with a
+// warning, when the hierarchy could not be written as valid glTF: an index out of range, a node
+// with two parents, a cycle (outside the default scene; inside it they are load errors).
+// Cameras, skins, morph weights, animations and node/scene extensions are not recorded.
+struct GltfSceneInfo {
+  std::vector<GltfNodeInfo> nodes;    // all of the file's nodes, in file order
+  std::vector<GltfSceneEntry> scenes; // all of the file's scenes, in file order (may be empty)
+  int default_scene = -1;             // the root "scene" index, -1 when absent
+  std::vector<GltfMeshInfo> meshes;   // one per entry of the file's meshes, in file order
+  bool empty() const { return nodes.empty(); }
+};
+
 struct LoadedMesh {
   // The one surface. face_primitive[f] indexes `primitives`.
   Mesh mesh;
@@ -62,6 +106,7 @@ struct LoadedMesh {
   std::string asset_extras_json;      // asset.extras serialized as JSON, "" when absent
   std::string generator;              // asset.generator, "" when absent
   std::vector<GltfImageInfo> images;  // the file's images, in order
+  GltfSceneInfo scene;                // the node hierarchy (see GltfSceneInfo), or empty
 };
 
 // Loads a .gltf (JSON text) or .glb (detected by the magic "glTF") from memory. `name` is used in
@@ -70,7 +115,8 @@ struct LoadedMesh {
 // (float VEC3) is required; NORMAL (float VEC3), COLOR_0 (VEC3/VEC4, float or normalized
 // ubyte/ushort), TEXCOORD_0 (-> Mesh::UV; float or normalized ubyte/ushort) and attributes whose
 // name starts with '_' (any component type, normalized honoured) are kept when every triangle
-// primitive has them. Sparse accessors and byteStride are supported.
+// primitive has them. Sparse accessors and byteStride are supported. The node hierarchy is
+// recorded in LoadedMesh::scene (see GltfSceneInfo) for writeGlbWithScene().
 Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
                             GltfLoadOptions const& options = {});
 
@@ -92,5 +138,28 @@ struct GltfWriteOptions {
 // columns), uint32 indices. Other attribute names are skipped. INVALID_ARGUMENT when the mesh
 // fails validateMesh(), has no face, or an attribute has an unsupported column count.
 Result<std::string> writeGlb(Mesh const& mesh, GltfWriteOptions const& options = {});
+
+// Writes mesh (e.g. the atlas of a loaded surface: same faces, face_primitive kept) back into the
+// node hierarchy of `source`, the LoadedMesh it came from (source.scene and source.primitives; the
+// geometry of source.mesh is not used):
+//  - nodes and scenes as in source.scene: same order, names, transforms (the numbers as given),
+//    children, extras, the same default scene (a node whose mesh is not in `mesh` — outside the
+//    default scene, or without triangles — is written without one);
+//  - for every node that instanced a mesh with faces left in `mesh`, one output mesh (the input
+//    mesh's name and extras; the second and later instances of one input mesh get the name
+//    suffixed ".1", ".2", ... since their UVs differ), with one primitive per primitive instance
+//    (source.primitives[face_primitive[f]]) in input order, holding that instance's faces in
+//    face order;
+//  - positions brought back into the node's frame by the inverse of the instance's world matrix,
+//    NORMAL by the transpose of its linear part (renormalized), the winding flipped back where the
+//    world matrix mirrors; other attributes copied; each primitive has its own vertices (a vertex
+//    used by several primitives is duplicated), accessors as writeGlb (POSITION min/max each).
+// options as in writeGlb (the material goes on every primitive). When the hierarchy cannot be
+// written — source.scene empty, face_primitive not one valid entry per face, an instance without
+// node, a singular world matrix — the output is writeGlb(mesh, options) and *fallback (when given)
+// says why; *fallback is "" when the hierarchy was written. Errors as writeGlb.
+Result<std::string> writeGlbWithScene(Mesh const& mesh, LoadedMesh const& source,
+                                      GltfWriteOptions const& options = {},
+                                      std::string* fallback = nullptr);
 
 }  // namespace sigparam
