@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/mesh/gltf_test_util.h"
 #include "sigparam/eval/atlas_check.h"
 #include "sigparam/mesh/gltf_io.h"
 #include "sigparam/mesh/mesh_io.h"
@@ -187,6 +188,58 @@ TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
   ASSERT_EQ(r2.code, 0);
   nlohmann::json rep2 = nlohmann::json::parse(readAll(dir / "fine" / "report.json"));
   EXPECT_GE(rep2["size"][0].get<int>(), size);
+  fs::remove_all(dir);
+}
+
+// A glTF scene with a node hierarchy (gltf_test_util.h: parent TRS, children with a matrix and TRS,
+// a mesh instanced twice, one mirrored, a mesh of two primitives): result.glb keeps it.
+TEST(CliBake, GltfNodeHierarchyIsKeptInTheResult) {
+  fs::path dir = tempDir("hierarchy");
+  std::string const input = testing::hierarchyGlb();
+  writeAll(dir / "scene.glb", input);
+  for (int t : {1, 2}) {
+    CliRun r = run("bake " + (dir / "scene.glb").string() + " --size 128 -q --threads " +
+                   std::to_string(t) + " -o " + (dir / std::to_string(t)).string());
+    ASSERT_EQ(r.code, 0);
+  }
+  std::string const result = readAll(dir / "1" / "result.glb");
+  EXPECT_EQ(result, readAll(dir / "2" / "result.glb"));
+  nlohmann::json const rep = nlohmann::json::parse(readAll(dir / "1" / "report.json"));
+  for (auto const& w : rep["warnings"]) EXPECT_EQ(w.get<std::string>().find("hierarchy"), std::string::npos) << w;
+
+  nlohmann::json src, out;
+  std::string bin;
+  testing::splitGlb(input, src, bin);
+  testing::splitGlb(result, out, bin);
+  ASSERT_EQ(out["nodes"].size(), src["nodes"].size());
+  for (size_t i = 0; i < src["nodes"].size(); ++i)
+    for (char const* key : {"name", "matrix", "translation", "rotation", "scale", "children", "extras"})
+      EXPECT_EQ(out["nodes"][i].value(key, nlohmann::json()), src["nodes"][i].value(key, nlohmann::json()))
+          << "node " << i << " " << key;
+  EXPECT_EQ(out["scenes"], src["scenes"]);
+  EXPECT_EQ(out["scene"], src["scene"]);
+  std::vector<std::string> mesh_names;
+  for (int node : {1, 2, 3})
+    mesh_names.push_back(out["meshes"][out["nodes"][node]["mesh"].get<size_t>()]["name"].get<std::string>());
+  EXPECT_EQ(mesh_names, (std::vector<std::string>{"Pair", "Blob", "Blob.1"}));
+  EXPECT_EQ(out["asset"]["extras"]["signal"]["kind"], "normal");
+
+  // In world coordinates the result is the input's surface, face by face, with a valid atlas.
+  Result<LoadedMesh> in = loadMeshFile((dir / "scene.glb").string());
+  Result<LoadedMesh> res = loadMeshFile((dir / "1" / "result.glb").string());
+  ASSERT_TRUE(in.isOk() && res.isOk());
+  Mesh const& a = in->mesh;
+  Mesh const& b = res->mesh;
+  ASSERT_EQ(b.numFaces(), a.numFaces());
+  ASSERT_TRUE(b.hasUV());
+  double err = 0;
+  for (int f = 0; f < a.numFaces(); ++f)
+    for (int k = 0; k < 3; ++k) err = std::max(err, (a.V.row(a.F(f, k)) - b.V.row(b.F(f, k))).norm());
+  EXPECT_LT(err, 1e-5);
+  ASSERT_EQ(res->primitives.size(), in->primitives.size());
+  EXPECT_EQ(b.face_primitive, a.face_primitive);
+  AtlasCheck const check = checkAtlas(b, 128, 128);
+  EXPECT_TRUE(check.valid());
   fs::remove_all(dir);
 }
 

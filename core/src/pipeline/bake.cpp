@@ -298,8 +298,14 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   wo.asset_extras_json = extras.dump();
   wo.material_texture = spec.kind == SignalKind::kColor;
   wo.texture_uri = "texture.png";
-  Result<std::string> glb = writeGlb(atlas->mesh, wo);
+  // glTF input: the result keeps its node hierarchy (atlas->mesh has the input's faces, in order,
+  // with face_primitive); otherwise, or when it cannot be written, one mesh in one node.
+  std::string flat_reason;
+  Result<std::string> glb = writeGlbWithScene(atlas->mesh, *target, wo, &flat_reason);
   if (!glb) return glb.status();
+  if (!target->scene.empty() && !flat_reason.empty()) {
+    warnings.push_back("result.glb: node hierarchy not kept (" + flat_reason + ")");
+  }
   timer.lap("write");
   timer.total();
 
