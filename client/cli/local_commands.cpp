@@ -359,6 +359,11 @@ void addEvalCommand(CLI::App& app) {
         bands.push_back(j);
       }
       out["breakdown"] = bands;
+      nlohmann::json worst = nlohmann::json::array();
+      for (size_t i = 0; i < sae->worst_shares.size(); ++i) {
+        worst.push_back({{"fraction", kSaeWorstFractions[i]}, {"error_share", sae->worst_shares[i]}});
+      }
+      out["worst_samples"] = worst;
     }
     if (a->json) {
       std::cout << out.dump(2) << "\n";
@@ -381,6 +386,10 @@ void addEvalCommand(CLI::App& app) {
                   : std::to_string(b.min_distance).substr(0, 3) + " -    ";
           std::printf("%-13s %-17s %6.3f  %6.3f       %.4g\n", b.border ? "chart border" : "interior",
                       range.c_str(), b.area_fraction, b.error_share, b.rms);
+        }
+        for (size_t i = 0; i < sae->worst_shares.size(); ++i) {
+          std::printf("worst %g %% of the samples: %.3f of the squared error\n",
+                      100 * kSaeWorstFractions[i], sae->worst_shares[i]);
         }
       }
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <functional>
 #include <iterator>
 #include <cmath>
 #include <limits>
@@ -93,6 +94,7 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
     for (int v = 0; v < result.numVertices(); ++v) identity[size_t(v)] = v;
     across = faceAdjacency(result, identity).neighbour;
   }
+  std::vector<double> sample_error(options.breakdown ? pts.size() : 0);  // squared, per sample
   std::vector<std::array<double, kBands>> band_sum(options.breakdown ? num_chunks : 0);
   std::vector<std::array<int64_t, kBands>> band_count(options.breakdown ? num_chunks : 0);
   double const W = texture.width, H = texture.height;
@@ -144,6 +146,7 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
       sum += d2;
       mx = std::max(mx, std::sqrt(d2));
       if (options.breakdown) {
+        sample_error[b + r] = d2;
         int const band = bandOf(p, u, v);
         bsum[size_t(band)] += d2;
         ++bcount[size_t(band)];
@@ -182,6 +185,13 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
       b.error_share = total > 0 ? se / total : 0.0;
       b.rms = count > 0 ? std::sqrt(se / double(count)) : 0.0;
       res.bands.push_back(b);
+    }
+    std::sort(sample_error.begin(), sample_error.end(), std::greater<>());
+    for (double fraction : kSaeWorstFractions) {
+      size_t const k = std::max<size_t>(1, size_t(fraction * double(sample_error.size())));
+      double worst = 0;
+      for (size_t i = 0; i < k; ++i) worst += sample_error[i];
+      res.worst_shares.push_back(total > 0 ? worst / total : 0.0);
     }
   }
   return res;

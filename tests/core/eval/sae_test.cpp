@@ -170,6 +170,14 @@ TEST(Sae, BreakdownPutsAKinkAlongAnInteriorEdgeInTheNearInteriorBands) {
   }
   EXPECT_NEAR(area, 1.0, 1e-12);
   EXPECT_NEAR(share, 1.0, 1e-12);
+  // The error sits in a thin band (about 3 % of the area): the worst 1 % of the samples carry a
+  // large share of it, and the shares grow with the fraction.
+  ASSERT_EQ(r->worst_shares.size(), 3u);
+  EXPECT_GT(r->worst_shares[0], 0.0);
+  EXPECT_LT(r->worst_shares[0], r->worst_shares[1]);
+  EXPECT_LT(r->worst_shares[1], r->worst_shares[2]);
+  EXPECT_GT(r->worst_shares[2], 0.1);
+  EXPECT_LE(r->worst_shares[2], 1.0);
   EXPECT_GT(r->rms, 1e-4);
   EXPECT_GT(near_interior, 0.9);
   SaeBand const& far_interior = r->bands[3];
@@ -179,6 +187,7 @@ TEST(Sae, BreakdownPutsAKinkAlongAnInteriorEdgeInTheNearInteriorBands) {
   so.breakdown = false;
   Result<SaeResult> plain = measureSae(m, img, enc, kink, so);
   EXPECT_TRUE(plain->bands.empty());
+  EXPECT_TRUE(plain->worst_shares.empty());
   EXPECT_EQ(plain->rms, r->rms);
   // A UV seam along the diagonal (the two triangles as two charts) turns it into a chart border.
   Mesh seam = m;

@@ -46,7 +46,14 @@ struct SaeResult {
   // With SaeOptions::breakdown: 8 bands, interior edges first, then chart borders, each in
   // increasing distance [0, 0.5), [0.5, 1), [1, 2), [2, inf). Empty otherwise.
   std::vector<SaeBand> bands;
+  // With SaeOptions::breakdown: the share of the total squared error carried by the worst
+  // kSaeWorstFractions of the samples (at least one sample each): how much a few hot spots (for
+  // example a fold of a scan, where the signal turns by 90° inside one triangle) dominate the RMS.
+  std::vector<double> worst_shares;
 };
+
+// The sample fractions of SaeResult::worst_shares: the worst 0.01 %, 0.1 % and 1 %.
+inline constexpr double kSaeWorstFractions[] = {1e-4, 1e-3, 1e-2};
 
 // The sample points of measureSae: face chosen by the area CDF (binary search of r * total area),
 // barycentrics (1 - sqrt(r1), sqrt(r1) * (1 - r2), sqrt(r1) * r2); r, r1, r2 successive doubles of
