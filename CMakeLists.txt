@@ -11,6 +11,7 @@ endif()
 
 option(SIGPARAM_BUILD_TESTS "Build the tests" ON)
 option(SIGPARAM_BUILD_BENCH "Build the benchmarks" ON)
+option(SIGPARAM_BUILD_EXAMPLES "Build the example tools of examples/" ON)
 option(SIGPARAM_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
 
@@ -39,6 +40,12 @@ target_compile_definitions(sigparam_core PRIVATE CGAL_DISABLE_ROUNDING_MATH_CHEC
 file(GLOB SIGPARAM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/client/cli/*.cpp)
 add_executable(sigparam ${SIGPARAM_CLI_SOURCES})
 target_link_libraries(sigparam PRIVATE sigparam_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+# ---------------------------------------------------------------------------- examples
+if(SIGPARAM_BUILD_EXAMPLES)
+  add_executable(sigparam_smooth_signal examples/smooth_signal.cpp)
+  target_link_libraries(sigparam_smooth_signal PRIVATE sigparam_core)
+endif()
 
 # ---------------------------------------------------------------------------- tests
 if(SIGPARAM_BUILD_TESTS)

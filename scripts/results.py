@@ -2,7 +2,7 @@
 """Quality results: SAE versus texture size for the three metrics on the bundled models.
 
 Runs `sigparam bake` for every model, metric and size, reads report.json, and writes
-docs/RESULTS.md's tables (between the RESULTS markers) and docs/results.png (log-log plot).
+and prints the Markdown tables of docs/RESULTS.md; writes docs/results.png (log-log plot) and the raw numbers (--json).
 
   scripts/results.py [--cli build/sigparam] [--models lion-head,mushroom] [--sizes 64,128,256,512]
 """
