@@ -11,6 +11,7 @@
 // (default K = 6), linear only inside the N×N triangles, so its kinks are N times finer than LOW's.
 // Bake with: sigparam bake LOW.glb --signal OUT.glb --signal-kind attribute:_SIGNAL ...
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -61,6 +62,11 @@ int main(int argc, char** argv) {
   }
   Mesh const& m = low->mesh;
   int const per_face_vertices = (n + 1) * (n + 2) / 2;
+  if (int64_t(m.numFaces()) * per_face_vertices > 100'000'000) {
+    std::fprintf(stderr, "%s: %d faces x %d vertices per face is too large; lower --levels\n", argv[1],
+                 m.numFaces(), per_face_vertices);
+    return 2;
+  }
   Mesh out;
   out.V.resize(Eigen::Index(m.numFaces()) * per_face_vertices, 3);
   out.F.resize(Eigen::Index(m.numFaces()) * n * n, 3);
@@ -99,7 +105,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", glb.status().toString().c_str());
     return 1;
   }
-  std::ofstream(argv[2], std::ios::binary) << *glb;
+  std::ofstream out_file(argv[2], std::ios::binary);
+  out_file << *glb;
+  out_file.close();
+  if (!out_file) {
+    std::fprintf(stderr, "%s: cannot write\n", argv[2]);
+    return 1;
+  }
   std::printf("%s: %d faces, %d vertices\n", argv[2], out.numFaces(), out.numVertices());
   return 0;
 }

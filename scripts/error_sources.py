@@ -40,6 +40,7 @@ def breakdown(cli, out, high):
         if b["to"] is not None and b["to"] <= 1.0:
             near[b["edge"]][0] += b["area_fraction"]
             near[b["edge"]][1] += b["error_share"]
+    near["worst"] = {str(w["fraction"]): w["error_share"] for w in ev["worst_samples"]}
     return ev["sae_rms"], near
 
 
@@ -99,14 +100,16 @@ def main():
                       " | ".join(f"{r[m]['measured']:.3g}" for m in METRICS) + f" | {best} |")
     print(f"\n### Breakdown at {top} (`sigparam eval --breakdown`)\n")
     print("| model | signal | charts | metric | measured | predicted | measured / predicted |"
-          " within 1 texel of an interior edge: area, error | of a chart border: area, error |")
-    print("|---|---|---|---|---:|---:|---:|---|---|")
+          " within 1 texel of an interior edge: area, error | of a chart border: area, error |"
+          " error of the worst 0.01 %, 1 % of the samples |")
+    print("|---|---|---|---|---:|---:|---:|---|---|---|")
     for b in res["breakdown"]:
-        ni, nb = b["near"]["interior"], b["near"]["border"]
+        ni, nb, worst = b["near"]["interior"], b["near"]["border"], b["near"]["worst"]
         ratio = b["measured"] / b["predicted"] if b["predicted"] > 0 else float("inf")
         print(f"| {b['model']} | {b['signal']} | {b['charts']} | {b['metric']} | "
               f"{b['measured']:.3g} | {b['predicted']:.3g} | {ratio:.1f} | "
-              f"{ni[0]:.2f}, {ni[1]:.2f} | {nb[0]:.2f}, {nb[1]:.2f} |")
+              f"{ni[0]:.2f}, {ni[1]:.2f} | {nb[0]:.2f}, {nb[1]:.2f} | "
+              f"{worst['0.0001']:.2f}, {worst['0.01']:.2f} |")
 
 
 if __name__ == "__main__":

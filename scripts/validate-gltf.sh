@@ -13,5 +13,10 @@ data="$root/tests/data"
 "$cli" bake "$data/fandisk-low.glb" --signal "$data/fandisk-high.glb" --size 1024 -q -o "$out/fandisk"
 python3 "$root/scripts/make-hierarchy-sample.py" "$data/mushroom-low.glb" "$out/scene.glb"
 "$cli" bake "$out/scene.glb" --size 256 -q -o "$out/hierarchy"
-node "$root/scripts/validate-gltf.js" "$out/scene.glb" "$out"/*/result.glb
-echo "validate-gltf: 5 passed, 0 failed"
+if grep -q "node hierarchy not kept" "$out/hierarchy/report.json"; then
+  echo "validate-gltf: the hierarchy sample's result.glb lost its node hierarchy" >&2
+  exit 1
+fi
+files=("$out/scene.glb" "$out"/*/result.glb)
+node "$root/scripts/validate-gltf.js" "${files[@]}"
+echo "validate-gltf: ${#files[@]} passed, 0 failed"

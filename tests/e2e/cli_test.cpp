@@ -180,31 +180,81 @@ TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
   EXPECT_DOUBLE_EQ(rep["sae"]["target"].get<double>(), 0.02);
   EXPECT_LE(rep["sae"]["measured"].get<double>(), 0.02);
   // A smaller target never gives a smaller texture, and is met too: the prediction alone undershoots
-  // on this model, so this also exercises the repeated step up.
+  // on this model, so this also exercises the step up.
   CliRun r2 = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
                   " --target-sae 0.002 --bits 16 -q -o " + (dir / "fine").string());
   ASSERT_EQ(r2.code, 0);
   nlohmann::json rep2 = nlohmann::json::parse(readAll(dir / "fine" / "report.json"));
   EXPECT_GE(rep2["size"][0].get<int>(), size);
   EXPECT_LE(rep2["sae"]["measured"].get<double>(), 0.002);
-  EXPECT_GT(rep2["sae"]["measured"].get<double>(), rep2["sae"]["predicted"].get<double>());
   EXPECT_TRUE(rep2["warnings"].empty()) << rep2["warnings"].dump();
+  // The predicted size missed and the bake stepped up, doubling.
+  std::vector<int> const tried = rep2["sae"]["baked_sizes"].get<std::vector<int>>();
+  ASSERT_GE(tried.size(), 2u) << rep2["sae"].dump();
+  for (size_t i = 1; i < tried.size(); ++i) EXPECT_EQ(tried[i], 2 * tried[i - 1]);
+  EXPECT_EQ(tried.back(), rep2["size"][0].get<int>());
   fs::remove_all(dir);
 }
 
 // A target that cannot be met within --max-size: the largest allowed size, and a warning saying the
 // measurement misses the target (the bake still succeeds).
-TEST(CliBake, TargetSaeBeyondMaxSizeWarns) {
-  fs::path dir = tempDir("target-max");
-  CliRun r = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
-                 " --target-sae 0.0001 --max-size 128 --bits 16 -q -o " + dir.string());
-  ASSERT_EQ(r.code, 0) << r.out;
+// Bakes nefertiti with `options` into a fresh directory `name` and returns its report.json.
+nlohmann::json bakeNefertitiReport(std::string const& name, std::string const& options) {
+  fs::path dir = tempDir(name);
+  CliRun r = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") + " " +
+                 options + " -q -o " + dir.string());
+  EXPECT_EQ(r.code, 0) << r.out;
   nlohmann::json rep = nlohmann::json::parse(readAll(dir / "report.json"));
+  fs::remove_all(dir);
+  return rep;
+}
+
+TEST(CliBake, TargetSaeBeyondMaxSizeWarns) {
+  nlohmann::json rep = bakeNefertitiReport("target-max", "--target-sae 0.0001 --max-size 128 --bits 16");
   EXPECT_EQ(rep["size"][0].get<int>(), 128);
   EXPECT_GT(rep["sae"]["measured"].get<double>(), 0.0001);
   EXPECT_NE(rep["warnings"].dump().find("misses the target"), std::string::npos)
       << rep["warnings"].dump();
+}
+
+// eval --breakdown --json: 8 bands (interior, then border; the last of each open-ended) whose areas
+// and error shares sum to 1, and the worst-sample shares, growing with the fraction.
+TEST(CliEval, BreakdownJson) {
+  fs::path dir = tempDir("breakdown");
+  ASSERT_EQ(run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+                " --size 128 --bits 16 -q -o " + dir.string()).code, 0);
+  CliRun r = run("eval " + (dir / "result.glb").string() + " --signal " + data("nefertiti-high.glb") +
+                 " --breakdown --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  nlohmann::json ev = nlohmann::json::parse(r.out);
+  ASSERT_EQ(ev["breakdown"].size(), 8u);
+  double area = 0, share = 0;
+  for (size_t i = 0; i < 8; ++i) {
+    nlohmann::json const& b = ev["breakdown"][i];
+    EXPECT_EQ(b["edge"].get<std::string>(), i < 4 ? "interior" : "border");
+    EXPECT_EQ(b["to"].is_null(), i % 4 == 3);
+    area += b["area_fraction"].get<double>();
+    share += b["error_share"].get<double>();
+  }
+  EXPECT_NEAR(area, 1.0, 1e-9);
+  EXPECT_NEAR(share, 1.0, 1e-9);
+  ASSERT_EQ(ev["worst_samples"].size(), 3u);
+  EXPECT_LT(ev["worst_samples"][0]["error_share"].get<double>(),
+            ev["worst_samples"][2]["error_share"].get<double>());
   fs::remove_all(dir);
+}
+
+// 8-bit quantization bounds the SAE from below (on nefertiti's normals about 0.0026 at 512): a
+// target under it steps up more than once, then stops once a doubling no longer pays, with a
+// warning, instead of baking up to max_size.
+TEST(CliBake, TargetSaeStopsWhenDoublingNoLongerPays) {
+  nlohmann::json rep = bakeNefertitiReport("target-floor", "--target-sae 0.0015 --bits 8");
+  EXPECT_LT(rep["size"][0].get<int>(), 8192);
+  EXPECT_GT(rep["sae"]["measured"].get<double>(), 0.0015);
+  std::vector<int> const tried = rep["sae"]["baked_sizes"].get<std::vector<int>>();
+  EXPECT_GE(tried.size(), 3u) << rep["sae"].dump();
+  EXPECT_EQ(tried.back(), rep["size"][0].get<int>());
+  EXPECT_NE(rep["warnings"].dump().find("less than 1.3x"), std::string::npos) << rep["warnings"].dump();
 }
 
 // A glTF scene with a node hierarchy (gltf_test_util.h: parent TRS, children with a matrix and TRS,

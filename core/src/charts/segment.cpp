@@ -184,6 +184,7 @@ std::vector<int> fillNotches(Mesh const& mesh, std::vector<int> const& weld, Fac
 }  // namespace
 
 ChartSet fillChartNotches(Mesh const& mesh, ChartSet const& charts) {
+  if (static_cast<int>(charts.face_chart.size()) != mesh.numFaces()) return charts;  // caller bug
   std::vector<int> const weld = weldByPosition(mesh);
   FaceAdjacency const adj = faceAdjacency(mesh, weld);
   return compactCharts(fillNotches(mesh, weld, adj, charts.face_chart));

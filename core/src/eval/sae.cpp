@@ -6,6 +6,7 @@
 #include <iterator>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <vector>
 
 #include "sigparam/bake/parallel.h"
@@ -90,9 +91,17 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
   constexpr int kBands = 2 * kBins;
   std::vector<std::array<int, 3>> across;  // per face and edge (opposite corner i): neighbour or -1
   if (options.breakdown) {
-    std::vector<int> identity(size_t(result.numVertices()));
-    for (int v = 0; v < result.numVertices(); ++v) identity[size_t(v)] = v;
-    across = faceAdjacency(result, identity).neighbour;
+    // Vertices with the same position and UV are one (a glTF result duplicates vertices per
+    // primitive and per normal split too); only a UV seam or a mesh boundary is a chart border.
+    std::map<std::array<uint64_t, 5>, int> first;
+    std::vector<int> weld(size_t(result.numVertices()));
+    for (int v = 0; v < result.numVertices(); ++v) {
+      std::array<uint64_t, 5> const key = {weldBits(result.V(v, 0)), weldBits(result.V(v, 1)),
+                                           weldBits(result.V(v, 2)), weldBits(result.UV(v, 0)),
+                                           weldBits(result.UV(v, 1))};
+      weld[size_t(v)] = first.emplace(key, v).first->second;
+    }
+    across = faceAdjacency(result, weld).neighbour;
   }
   std::vector<double> sample_error(options.breakdown ? pts.size() : 0);  // squared, per sample
   std::vector<std::array<double, kBands>> band_sum(options.breakdown ? num_chunks : 0);

@@ -855,9 +855,15 @@ std::string readSceneInfo(json const& root, GltfSceneInfo& out) {
   for (size_t s = 0; s < scenes.size(); ++s) {
     GltfSceneEntry entry;
     entry.name = nameOf(scenes[s]);
+    std::vector<char> listed(size_t(nn), 0);
     for (auto const& r : arrayOrEmpty(scenes[s], "nodes")) {
       int const ri = r.get<int>();
-      if (ri >= nn) return "scene " + std::to_string(s) + ": node " + std::to_string(ri) + " missing";
+      std::string const where = "scene " + std::to_string(s) + ": node " + std::to_string(ri);
+      if (ri >= nn) return where + " missing";
+      if (parent[size_t(ri)] >= 0) return where + " is not a root (its parent is node " +
+                                          std::to_string(parent[size_t(ri)]) + ")";
+      if (listed[size_t(ri)]) return where + " listed twice";
+      listed[size_t(ri)] = 1;
       entry.nodes.push_back(ri);
     }
     entry.extras_json = extrasOf(scenes[s]);

@@ -240,10 +240,10 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
     double E_new = E;
     for (int k = 0; k < opt.max_backtracks && t > 0; ++k, t *= 0.5) {
       x_new = uv + t * dir;
+      if (!anglesHold(x_new)) continue;  // cheap, before the energy
       E_new = energy(x_new, &grad_new);
       if (!std::isfinite(E_new) || E_new > E + opt.armijo * t * slope) continue;
       if (opt.check_boundary && countBoundaryIntersections(x_new, boundary, 1) > 0) continue;
-      if (!anglesHold(x_new)) continue;
       accepted = true;
       break;
     }

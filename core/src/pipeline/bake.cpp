@@ -223,7 +223,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
         met = true;
         break;
       }
-      if (size * 2 > o.max_size) break;
+      if (size > o.max_size / 2) break;
     }
     if (!met) warnings.push_back("target SAE is not predicted to be met within max_size " +
                                  std::to_string(o.max_size));
@@ -236,6 +236,12 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
   std::string png;
   SaeResult sae;
+  std::vector<int> baked_sizes;  // every size baked and measured, in order
+  // A doubling that lowers the measured SAE by less than this factor stops the step up: the error
+  // is then dominated by something more texels do not fix (8-bit quantization, a signal
+  // discontinuity), and going on to max_size would only cost time and memory.
+  double const kMinGainPerDoubling = 1.3;
+  double previous_rms = 0;
   for (;;) {
     if (!report(progress, {"bake", 0, 0, 0, std::to_string(size) + "x" + std::to_string(size)})) {
       return cancelled("cancelled");
@@ -263,10 +269,17 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     if (!m) return m.status();
     sae = *m;
     timer.lap("eval");
-    if (!by_target || sae.rms <= o.target_sae || size * 2 > o.max_size) break;
-    // The measurement missed the target: one size up, again until it is met or max_size is
-    // reached (the prediction leaves out chart borders and edge kinks, so on scanned models it
-    // can be several times below the measurement; docs/RESULTS.md).
+    baked_sizes.push_back(size);
+    if (!by_target || sae.rms <= o.target_sae || size > o.max_size / 2) break;
+    if (baked_sizes.size() > 1 && sae.rms * kMinGainPerDoubling > previous_rms) {
+      warnings.push_back("doubling the size to " + std::to_string(size) +
+                         " lowered the measured SAE by less than 1.3x; stopped there");
+      break;
+    }
+    previous_rms = sae.rms;
+    // The measurement missed the target: one size up, again until it is met, max_size is reached
+    // or a doubling stops paying (the prediction leaves out chart borders and edge kinks, so on
+    // scanned models it can be several times below the measurement; docs/RESULTS.md).
     size *= 2;
     atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
     if (!atlas) return atlas.status();
@@ -328,7 +341,10 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   rj["energies"] = energies;
   rj["sae"] = {{"predicted", predicted}, {"measured", sae.rms}, {"max", sae.max},
                    {"samples", sae.samples}};
-  if (by_target) rj["sae"]["target"] = o.target_sae;
+  if (by_target) {
+    rj["sae"]["target"] = o.target_sae;
+    rj["sae"]["baked_sizes"] = baked_sizes;
+  }
   rj["utilization"] = check.utilization;
   rj["coverage"] = check.coverage;
   rj["stretch"] = check.stretch;

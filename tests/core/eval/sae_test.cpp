@@ -189,24 +189,35 @@ TEST(Sae, BreakdownPutsAKinkAlongAnInteriorEdgeInTheNearInteriorBands) {
   EXPECT_TRUE(plain->bands.empty());
   EXPECT_TRUE(plain->worst_shares.empty());
   EXPECT_EQ(plain->rms, r->rms);
-  // A UV seam along the diagonal (the two triangles as two charts) turns it into a chart border.
-  Mesh seam = m;
-  seam.V.conservativeResize(6, 3);
-  seam.UV.conservativeResize(6, 2);
-  seam.V.row(4) = m.V.row(0);
-  seam.V.row(5) = m.V.row(2);
-  seam.UV.row(4) = m.UV.row(0);
-  seam.UV.row(5) = m.UV.row(2);
-  seam.F.row(1) << 4, 5, 3;
+  // Duplicated vertices with the same position and UV (as a glTF result has per primitive) do not
+  // make the diagonal a border.
+  Mesh split = m;
+  split.V.conservativeResize(6, 3);
+  split.UV.conservativeResize(6, 2);
+  split.V.row(4) = m.V.row(0);
+  split.V.row(5) = m.V.row(2);
+  split.UV.row(4) = m.UV.row(0);
+  split.UV.row(5) = m.UV.row(2);
+  split.F.row(1) << 4, 5, 3;
   so.breakdown = true;
-  Result<SaeResult> rs = measureSae(seam, img, enc, kink, so);
+  Result<SaeResult> rd = measureSae(split, img, enc, kink, so);
+  ASSERT_TRUE(rd.isOk());
+  EXPECT_EQ(rd->rms, r->rms);
+  for (size_t b = 0; b < r->bands.size(); ++b) EXPECT_EQ(rd->bands[b].error_share, r->bands[b].error_share);
+  // A real UV seam along the diagonal (the upper triangle moved apart in UV, its own chart) turns it
+  // into a chart border: the error now sits next to the border.
+  Mesh seam = split;
+  for (int v : {3, 4, 5}) seam.UV.row(v) += Eigen::RowVector2d(-0.05, 0.05);
+  Image seam_img = *bakeTexture(seam, kink, enc, opt);
+  Result<SaeResult> rs = measureSae(seam, seam_img, enc, kink, so);
   ASSERT_TRUE(rs.isOk());
   double near_border = 0;
   for (SaeBand const& band : rs->bands) {
+    std::printf("seam %s [%g, %g): area %.3f share %.4f\n", band.border ? "border  " : "interior",
+                band.min_distance, band.max_distance, band.area_fraction, band.error_share);
     if (band.border && band.max_distance <= 1.0) near_border += band.error_share;
   }
   EXPECT_GT(near_border, 0.9);
-  EXPECT_NEAR(rs->rms, r->rms, 1e-12);
 }
 
 }  // namespace

@@ -285,6 +285,20 @@ TEST(GltfScene, HierarchyThatCannotBeWrittenIsDroppedWithAWarning) {
   EXPECT_TRUE(cyc.scene.empty());
   // The surface is loaded all the same.
   EXPECT_EQ(cyc.mesh.numFaces(), load(hierarchyGlb()).mesh.numFaces());
+  // A scene listing a child node as a root, or a root twice (glTF requires unique roots).
+  for (int variant = 0; variant < 2; ++variant) {
+    splitGlb(hierarchyGlb(), doc, bin);
+    int const child = doc["nodes"][0]["children"][0].get<int>();
+    if (variant == 0) doc["scenes"][1]["nodes"].push_back(child);
+    else doc["scenes"][1]["nodes"].push_back(doc["scenes"][1]["nodes"][0]);
+    LoadedMesh const bad = load(makeGlb(doc, bin));
+    EXPECT_TRUE(bad.scene.empty()) << variant;
+    bool said = false;
+    for (auto const& w : bad.warnings) {
+      said |= w.find(variant == 0 ? "is not a root" : "listed twice") != std::string::npos;
+    }
+    EXPECT_TRUE(said) << variant;
+  }
 }
 
 }  // namespace

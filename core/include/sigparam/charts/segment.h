@@ -35,7 +35,7 @@ struct SegmentOptions {
   // median of the first axis. 0 disables. Default 3.
   double max_elongation = 3;
   // Last step: a face with two or three edge neighbours in one other chart joins that chart (when
-  // both stay disks), repeated until nothing moves. Such one-face notches can be closed by the
+  // both stay disks), repeated until nothing moves (at most 8 passes). Such one-face notches can be closed by the
   // parameterization to less than a texel, and bilinear filtering then mixes the texels of distant
   // surface points across them. Default true.
   bool fill_notches = true;
@@ -43,7 +43,8 @@ struct SegmentOptions {
 
 // The notch filling of SegmentOptions::fill_notches on any chart set (charts must be disks; faces
 // move only when both charts stay disks). Faces are visited in index order, up to 8 passes.
-// Deterministic. Returns the charts renumbered by compactCharts.
+// Deterministic. Returns the charts renumbered by compactCharts (the input unchanged when it does
+// not have one label per face).
 ChartSet fillChartNotches(Mesh const& mesh, ChartSet const& charts);
 
 // signal may be null (geometry only). Deterministic.

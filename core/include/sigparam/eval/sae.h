@@ -21,9 +21,9 @@ struct SaeOptions {
 
 // Where the error is: the samples grouped by the distance from their texture position to the nearest
 // edge of their triangle, in texels (texel-proportional coordinates u*W, v*H), and by that edge's
-// kind. A chart-border edge has no triangle on its other side with the same two vertices (a UV seam,
-// where the result duplicates vertices, or a boundary of the mesh); an interior edge is shared by two
-// triangles of one chart. Across an interior edge the signal's texture-space gradient jumps whenever
+// kind. A chart-border edge has no triangle on its other side with the same two vertices, vertices
+// with equal position and UV counting as one (a UV seam or a boundary of the mesh); an interior edge
+// is shared by two triangles of one chart. Only the sample's own triangle's edges are considered. Across an interior edge the signal's texture-space gradient jumps whenever
 // the surface folds there or the two triangles' maps differ (a piecewise-linear UV map of a
 // piecewise-flat mesh), which bilinear reconstruction cannot follow; the paper's Taylor model (and
 // so the predicted SAE) assumes a smooth signal and leaves these kinks and the chart borders out.

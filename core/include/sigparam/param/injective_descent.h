@@ -34,9 +34,11 @@ struct DescentOptions {
   bool check_boundary = true;        // reject steps that make the boundary self-intersect; default true
   // Reject steps that make a boundary vertex's exterior angle in UV (360° minus the sum of its corner
   // angles) smaller than this, or than its value at the start where that is smaller already. A
-  // boundary closing onto itself (a notch pressed shut by an anisotropic signal metric) puts distant
-  // surface points next to each other in the texture, where bilinear filtering mixes them. 0 disables.
-  // Default 30 (degrees).
+  // boundary closing onto itself at a vertex (a notch pressed shut by an anisotropic signal metric)
+  // puts distant surface points next to each other in the texture, where bilinear filtering mixes
+  // them. This keeps such notches open at their tip; it does not bound how close two longer stretches
+  // of boundary may come. Enforced by rejecting steps (no barrier): a descent whose direction keeps
+  // closing a vertex at its floor ends early. 0 disables. Default 30 (degrees).
   double min_boundary_angle_deg = 30;
   // With a Hessian proxy (see minimizeInjective): refactor it every this many iterations and use it as
   // the L-BFGS initial inverse Hessian (1 = projected Newton with an L-BFGS correction). Default 10.

@@ -17,7 +17,9 @@ struct BakeOptions {
   std::string charts = "auto";         // "auto", "uv", "components" or "attribute:NAME"
   int size = 0;               // texture width = height in texels; 0 = choose (target_sae or 512)
   double target_sae = 0;      // > 0: smallest power-of-two size whose predicted SAE meets it, then
-                              // one size up while the measured SAE misses it (up to max_size)
+                              // one size up while the measured SAE misses it (up to max_size, and
+                              // only while each doubling lowers it by at least 1.3x); the sizes
+                              // tried are report.json's sae.baked_sizes
   int bits = 8;               // 8 or 16 bits per channel
   int gutter = 2;             // gutter width in texels
   double stretch_fraction = -1;  // < 0: the documented default of the metric
