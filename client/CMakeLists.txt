@@ -15,7 +15,7 @@ target_include_directories(sigparam_client PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sdk/include>
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/core/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(sigparam_client PRIVATE sigparam_proto gRPC::grpc++ OpenSSL::Crypto)
+target_link_libraries(sigparam_client PRIVATE sigparam_proto_convert gRPC::grpc++ OpenSSL::Crypto)
 target_compile_features(sigparam_client PUBLIC cxx_std_20)
 target_compile_options(sigparam_client PRIVATE -Wall -Wextra -Wno-unused-parameter)
 

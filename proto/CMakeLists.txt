@@ -45,3 +45,11 @@ target_include_directories(sigparam_proto PUBLIC $<BUILD_INTERFACE:${SIGPARAM_PR
 target_link_libraries(sigparam_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
 add_custom_target(sigparam_proto_python ALL DEPENDS ${gen_py})
+
+# sigparam_proto_convert: BakeOptions <-> sigparam.v1.BakeOptions, the one conversion the server and
+# the client SDK share (uses only the header-only BakeOptions struct of the core).
+add_library(sigparam_proto_convert STATIC convert/bake_options.cpp)
+target_include_directories(sigparam_proto_convert PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/convert/include>
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/core/include>)
+target_link_libraries(sigparam_proto_convert PUBLIC sigparam_proto)

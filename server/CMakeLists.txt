@@ -11,7 +11,7 @@ add_library(sigparam_server_lib STATIC
   src/rpc_service.cpp src/sha256.cpp src/sqlite_job_store.cpp)
 target_include_directories(sigparam_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(sigparam_server_lib
-  PUBLIC sigparam_core sigparam_proto gRPC::grpc++ spdlog::spdlog
+  PUBLIC sigparam_core sigparam_proto_convert gRPC::grpc++ spdlog::spdlog
   PRIVATE prometheus-cpp::pull SQLite::SQLite3 OpenSSL::Crypto nlohmann_json::nlohmann_json)
 target_compile_options(sigparam_server_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # The core pieces the server calls are written concurrently; use them once their sources exist.

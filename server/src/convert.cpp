@@ -30,21 +30,6 @@ SubmitParams fromProto(v1::SubmitJobRequest const& r) {
   return p;
 }
 
-void toProto(BakeOptions const& o, v1::BakeOptions* out) {
-  out->set_signal_kind(o.signal_kind);
-  out->set_metric(o.metric);
-  out->set_charts(o.charts);
-  out->set_size(o.size);
-  out->set_target_sae(o.target_sae);
-  out->set_bits(o.bits);
-  out->set_gutter(o.gutter);
-  out->set_stretch_fraction(o.stretch_fraction);
-  out->set_threads(o.threads);
-  out->set_seed(o.seed);
-  out->set_max_faces(o.max_faces);
-  out->set_max_size(o.max_size);
-}
-
 v1::JobState toProto(JobState s) {
   switch (s) {
     case JobState::kQueued: return v1::JOB_STATE_QUEUED;

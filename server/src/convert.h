@@ -4,12 +4,13 @@
 
 #include "job_service.h"
 #include "sigparam/v1/sigparam.pb.h"
+#include "sigparam/wire/bake_options.h"
 
 namespace sigparam::server {
 
 SubmitOptions fromProto(v1::BakeOptions const& o);
 SubmitParams fromProto(v1::SubmitJobRequest const& r);
-void toProto(BakeOptions const& o, v1::BakeOptions* out);
+using wire::toProto;  // BakeOptions -> v1::BakeOptions, shared with the client SDK
 void toProto(JobSnapshot const& j, v1::Job* out);
 v1::JobState toProto(JobState s);
 

@@ -1,0 +1,37 @@
+#include "sigparam/wire/bake_options.h"
+
+namespace sigparam::wire {
+
+void toProto(BakeOptions const& o, v1::BakeOptions* out) {
+  out->set_signal_kind(o.signal_kind);
+  out->set_metric(o.metric);
+  out->set_charts(o.charts);
+  out->set_size(o.size);
+  out->set_target_sae(o.target_sae);
+  out->set_bits(o.bits);
+  out->set_gutter(o.gutter);
+  out->set_stretch_fraction(o.stretch_fraction);
+  out->set_threads(o.threads);
+  out->set_seed(o.seed);
+  out->set_max_faces(o.max_faces);
+  out->set_max_size(o.max_size);
+}
+
+BakeOptions fromProto(v1::BakeOptions const& o) {
+  BakeOptions b;
+  if (o.has_signal_kind()) b.signal_kind = o.signal_kind();
+  if (o.has_metric()) b.metric = o.metric();
+  if (o.has_charts()) b.charts = o.charts();
+  if (o.has_size()) b.size = o.size();
+  if (o.has_target_sae()) b.target_sae = o.target_sae();
+  if (o.has_bits()) b.bits = o.bits();
+  if (o.has_gutter()) b.gutter = o.gutter();
+  if (o.has_stretch_fraction()) b.stretch_fraction = o.stretch_fraction();
+  if (o.has_threads()) b.threads = o.threads();
+  if (o.has_seed()) b.seed = o.seed();
+  if (o.has_max_faces()) b.max_faces = o.max_faces();
+  if (o.has_max_size()) b.max_size = o.max_size();
+  return b;
+}
+
+}  // namespace sigparam::wire
