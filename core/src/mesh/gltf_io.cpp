@@ -468,38 +468,37 @@ char const* typeName(int type) {
   }
 }
 
+// The little-endian value of type T at p (glTF buffers are little-endian, as is every target).
+template <typename T>
+T loadAs(unsigned char const* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
 double decodeComponent(unsigned char const* p, int ct, bool normalized) {
   switch (ct) {
     case TINYGLTF_COMPONENT_TYPE_BYTE: {
-      int8_t v;
-      std::memcpy(&v, p, 1);
+      double const v = loadAs<int8_t>(p);
       return normalized ? std::max(v / 127.0, -1.0) : v;
     }
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
-      uint8_t v;
-      std::memcpy(&v, p, 1);
+      double const v = loadAs<uint8_t>(p);
       return normalized ? v / 255.0 : v;
     }
     case TINYGLTF_COMPONENT_TYPE_SHORT: {
-      int16_t v;
-      std::memcpy(&v, p, 2);
+      double const v = loadAs<int16_t>(p);
       return normalized ? std::max(v / 32767.0, -1.0) : v;
     }
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-      uint16_t v;
-      std::memcpy(&v, p, 2);
+      double const v = loadAs<uint16_t>(p);
       return normalized ? v / 65535.0 : v;
     }
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
-      uint32_t v;
-      std::memcpy(&v, p, 4);
+      double const v = loadAs<uint32_t>(p);
       return normalized ? v / 4294967295.0 : v;
     }
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
-      float v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: return loadAs<float>(p);
     default: return 0;
   }
 }
