@@ -458,6 +458,18 @@ TEST(Server, MetricsEndpointServesPrometheusText) {
     EXPECT_NE(body.find(m), std::string::npos) << m << "\n" << body.substr(0, 2000);
 }
 
+// Uploads lion-head-low/high and fills a request baking them at `size`; false if an upload failed.
+bool lionHeadRequest(Conn& c, int size, v1::SubmitJobRequest* req) {
+  std::string low, high;
+  if (!c.upload(readAll(dataPath("lion-head-low.glb")), &low).ok()) return false;
+  if (!c.upload(readAll(dataPath("lion-head-high.glb")), &high).ok()) return false;
+  req->set_mesh_blob_id(low);
+  req->set_mesh_name("lion-head-low.glb");
+  req->set_signal_blob_id(high);
+  req->mutable_options()->set_size(size);
+  return true;
+}
+
 TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
 #ifndef SIGPARAM_TEST_HAVE_BAKE
   GTEST_SKIP() << "needs the core bake to have a running job";
@@ -465,14 +477,8 @@ TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
   TempDir dir;
   ServerProcess server(dir.path + "/data", {"--drain-seconds", "20"});
   Conn c(server.address());
-  std::string low, high;
-  ASSERT_TRUE(c.upload(readAll(dataPath("lion-head-low.glb")), &low).ok());
-  ASSERT_TRUE(c.upload(readAll(dataPath("lion-head-high.glb")), &high).ok());
   v1::SubmitJobRequest req;
-  req.set_mesh_blob_id(low);
-  req.set_mesh_name("lion-head-low.glb");
-  req.set_signal_blob_id(high);
-  req.mutable_options()->set_size(256);
+  ASSERT_TRUE(lionHeadRequest(c, 256, &req));
   v1::SubmitJobResponse resp;
   ASSERT_TRUE(c.submit(req, &resp).ok());
   std::string id = resp.job().id();
@@ -514,13 +520,8 @@ TEST(Server, WatchSendsASnapshotThenHeartbeats) {
   TempDir dir;
   ServerProcess server(dir.path + "/data", {"--heartbeat-seconds", "0.2"});
   Conn c(server.address());
-  std::string low, high;
-  ASSERT_TRUE(c.upload(readAll(dataPath("lion-head-low.glb")), &low).ok());
-  ASSERT_TRUE(c.upload(readAll(dataPath("lion-head-high.glb")), &high).ok());
   v1::SubmitJobRequest req;
-  req.set_mesh_blob_id(low);
-  req.set_signal_blob_id(high);
-  req.mutable_options()->set_size(1024);
+  ASSERT_TRUE(lionHeadRequest(c, 1024, &req));
   v1::SubmitJobResponse busy, queued;
   ASSERT_TRUE(c.submit(req, &busy).ok());
   ASSERT_TRUE(c.submit(req, &queued).ok());

@@ -9,38 +9,36 @@
 #include "sigparam/bake/png_io.h"
 #include "sigparam/bake/raster.h"
 #include "sigparam/eval/sae.h"
+#include "sigparam/signal/analytic_signal.h"
 
 namespace sigparam {
 namespace {
 
 using Eigen::Vector3d;
 
-// An analytic signal of the surface point p = sum_i bary_i V(F(face, i)) (extrapolated
-// barycentrics give points on the face's plane).
+// An analytic signal of the surface point (core's AnalyticSignal: extrapolated barycentrics give
+// points on the face's plane) that also records how far outside its triangles it was evaluated.
 class FnSignal : public Signal {
  public:
-  FnSignal(Mesh const& m, int ch, std::function<void(Vector3d const&, double*)> fn)
-      : m_(m), ch_(ch), fn_(std::move(fn)) {}
-  int channels() const override { return ch_; }
+  FnSignal(Mesh const& m, int ch, AnalyticSignal::Function fn)
+      : m_(m), inner_(m, ch, std::move(fn), SignalEncoding{"attribute:_T", {0}, {1}}) {}
+  int channels() const override { return inner_.channels(); }
   void evaluate(SurfacePoint const& p, double* out) const override {
-    Vector3d x = Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) x += p.bary[k] * m_.V.row(m_.F(p.face, k)).transpose();
     min_bary_ = std::min(min_bary_.load(), p.bary.minCoeff());
     Vector3d const centroid =
         (m_.V.row(m_.F(p.face, 0)) + m_.V.row(m_.F(p.face, 1)) + m_.V.row(m_.F(p.face, 2)))
             .transpose() /
         3;
-    max_dist_ = std::max(max_dist_.load(), (x - centroid).norm());
-    fn_(x, out);
+    max_dist_ = std::max(max_dist_.load(), (inner_.position(p) - centroid).norm());
+    inner_.evaluate(p, out);
   }
-  SignalEncoding encoding() const override { return {"attribute:_T", {0}, {1}}; }
+  SignalEncoding encoding() const override { return inner_.encoding(); }
   double minBary() const { return min_bary_; }
   double maxDistanceFromCentroid() const { return max_dist_; }
 
  private:
   Mesh const& m_;
-  int ch_;
-  std::function<void(Vector3d const&, double*)> fn_;
+  AnalyticSignal inner_;
   mutable std::atomic<double> min_bary_{1.0};
   mutable std::atomic<double> max_dist_{0.0};
 };

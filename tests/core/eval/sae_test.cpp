@@ -5,29 +5,17 @@
 #include <functional>
 
 #include "sigparam/bake/bake.h"
+#include "sigparam/signal/analytic_signal.h"
 
 namespace sigparam {
 namespace {
 
 using Eigen::Vector3d;
 
-class FnSignal : public Signal {
- public:
-  FnSignal(Mesh const& m, int ch, std::function<void(Vector3d const&, double*)> fn)
-      : m_(m), ch_(ch), fn_(std::move(fn)) {}
-  int channels() const override { return ch_; }
-  void evaluate(SurfacePoint const& p, double* out) const override {
-    Vector3d x = Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) x += p.bary[k] * m_.V.row(m_.F(p.face, k)).transpose();
-    fn_(x, out);
-  }
-  SignalEncoding encoding() const override { return {"attribute:_T", {0}, {1}}; }
-
- private:
-  Mesh const& m_;
-  int ch_;
-  std::function<void(Vector3d const&, double*)> fn_;
-};
+// Analytic test signals of the 3-D point, encoded lo 0 hi 1.
+AnalyticSignal fnSignal(Mesh const& m, int channels, AnalyticSignal::Function fn) {
+  return AnalyticSignal(m, channels, std::move(fn), SignalEncoding{"attribute:_T", {}, {}});
+}
 
 // Unit square in 3-D (z = 0) with UV = (0.1 + 0.8 x, 0.1 + 0.8 y), two faces of areas 1/2 each,
 // or (uneven) faces of areas 1/4 and 3/4.
@@ -70,7 +58,7 @@ TEST(Sae, SamplesAreUniformByAreaAndDeterministic) {
 // A constant texture against a constant truth: the SAE is known exactly (3 channels, decoded).
 TEST(Sae, ConstantOffsetGivesTheExactNorm) {
   Mesh m = square();
-  FnSignal truth(m, 3, [](Vector3d const&, double* o) { o[0] = 0.2, o[1] = -0.1, o[2] = 0.5; });
+  AnalyticSignal const truth = fnSignal(m, 3, [](Vector3d const&, double* o) { o[0] = 0.2, o[1] = -0.1, o[2] = 0.5; });
   SignalEncoding enc{"normal", {-1, -1, -1}, {1, 1, 1}};
   Image tex(8, 8, 3);
   for (int t = 0; t < 64; ++t)
@@ -82,14 +70,14 @@ TEST(Sae, ConstantOffsetGivesTheExactNorm) {
   EXPECT_NEAR(r->max, expect, 1e-12);
   EXPECT_EQ(r->samples, 1000);
   // A scalar signal is read from R of an RGB texture; a 4-channel signal cannot be read from RGB.
-  FnSignal scalar(m, 1, [](Vector3d const&, double* o) { o[0] = 0.25; });
+  AnalyticSignal const scalar = fnSignal(m, 1, [](Vector3d const&, double* o) { o[0] = 0.25; });
   SignalEncoding scalar_enc{"attribute:_T", {-1}, {1}};
   Result<SaeResult> rs = measureSae(m, tex, scalar_enc, scalar);
   ASSERT_TRUE(rs.isOk()) << rs.status().toString();
   EXPECT_NEAR(rs->rms, 0.25, 1e-12);
   // The encoding must have one lo/hi per signal channel (or a single one).
   EXPECT_EQ(measureSae(m, tex, enc, scalar).status().code(), StatusCode::kInvalidArgument);
-  FnSignal four(m, 4, [](Vector3d const&, double* o) { o[0] = o[1] = o[2] = o[3] = 0; });
+  AnalyticSignal const four = fnSignal(m, 4, [](Vector3d const&, double* o) { o[0] = o[1] = o[2] = o[3] = 0; });
   EXPECT_EQ(measureSae(m, tex, SignalEncoding{"x", {0}, {1}}, four).status().code(),
             StatusCode::kInvalidArgument);
   Mesh no_uv = m;
@@ -100,7 +88,7 @@ TEST(Sae, ConstantOffsetGivesTheExactNorm) {
 // A baked linear signal reconstructs exactly up to quantization: SAE ~ the quantization level.
 TEST(Sae, PerfectTextureOfLinearSignalIsAtQuantizationLevel) {
   Mesh m = square();
-  FnSignal sig(m, 3, [](Vector3d const& x, double* o) {
+  AnalyticSignal const sig = fnSignal(m, 3, [](Vector3d const& x, double* o) {
     o[0] = 0.3 * x.x() - 0.2 * x.y();
     o[1] = 0.5 * x.y() + 0.1;
     o[2] = -0.4 + 0.3 * x.x() + 0.2 * x.y();
@@ -128,7 +116,7 @@ TEST(Sae, PerfectTextureOfLinearSignalIsAtQuantizationLevel) {
 
 TEST(Sae, ThreadCountDoesNotChangeTheResult) {
   Mesh m = square(true);
-  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = std::sin(7 * x.x()) * x.y(); });
+  AnalyticSignal const sig = fnSignal(m, 1, [](Vector3d const& x, double* o) { o[0] = std::sin(7 * x.x()) * x.y(); });
   SignalEncoding enc{"attribute:_T", {-1}, {1}};
   TextureBakeOptions opt;
   opt.width = opt.height = 32;
@@ -147,7 +135,7 @@ TEST(Sae, ThreadCountDoesNotChangeTheResult) {
 // the interior edge, and none at two texels or more from it.
 TEST(Sae, BreakdownPutsAKinkAlongAnInteriorEdgeInTheNearInteriorBands) {
   Mesh m = square();
-  FnSignal kink(m, 1, [](Vector3d const& x, double* o) { o[0] = std::abs(x.x() - x.y()); });
+  AnalyticSignal const kink = fnSignal(m, 1, [](Vector3d const& x, double* o) { o[0] = std::abs(x.x() - x.y()); });
   SignalEncoding enc{"attribute:_T", {-1}, {1}};
   TextureBakeOptions opt;
   opt.width = opt.height = 64;
