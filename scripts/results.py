@@ -4,8 +4,15 @@
 Runs `sigparam bake` for every model, metric and size, reads report.json, and writes
 and prints the Markdown tables of docs/RESULTS.md; writes docs/results.png (log-log plot) and the raw numbers (--json).
 
-  scripts/results.py [--cli build/sigparam] [--models lion-head,mushroom] [--sizes 64,128,256,512]
+  scripts/results.py [--cli build/sigparam] [--models lion-head,mushroom] [--sizes 64,128,256,512] [--jobs 2]
+
+With --stretch-fractions L1,L2,... it instead bakes the two signal metrics at every λ of the list (on
+lion-head and mushroom at 64-512 and fandisk at 256-1024 unless --models/--sizes say otherwise), prints
+the table of docs/RESULTS.md "Stretch fraction" and, per metric and λ, the geometric mean over models
+and sizes of SAE(λ) / SAE(best λ of that model and size): the defaults of
+core/include/sigparam/param/parameterize_chart.h are the λ with the lowest mean.
 """
+import concurrent.futures
 import argparse
 import json
 import math
@@ -32,6 +39,57 @@ def bake(cli, model, metric, size, out, extra):
         return json.load(f)
 
 
+def sweep_stretch_fractions(args):
+    lambdas = [float(x) for x in args.stretch_fractions.split(",")]
+    models = args.models.split(",") if args.models_given else ["lion-head", "mushroom", "fandisk"]
+    def sizes_of(model):
+        if args.sizes_given:
+            return [int(s) for s in args.sizes.split(",")]
+        return [256, 512, 1024] if model == "fandisk" else [64, 128, 256, 512]
+    signal_metrics = ["linear", "constant"]
+    cells = [(m, met, s, lam) for m in models for met in signal_metrics for s in sizes_of(m)
+             for lam in lambdas]
+    sae = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        def run(cell):
+            m, met, s, lam = cell
+            out = os.path.join(tmp, f"{m}-{met}-{s}-{lam}")
+            r = bake(args.cli, m, met, s, out, ["--stretch-fraction", repr(lam)])
+            if r["flipped_triangles"] or r["overlapping_texels"]:
+                raise RuntimeError(f"{cell}: invalid atlas")
+            print(f"{m} {met} {s} λ={lam}: SAE {r['sae']['measured']:.6g}", file=sys.stderr)
+            return cell, r["sae"]["measured"]
+        with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+            for cell, v in pool.map(run, cells):
+                sae[cell] = v
+    with open(args.json, "w") as f:
+        json.dump([{"model": c[0], "metric": c[1], "size": c[2], "stretch_fraction": c[3], "sae": v}
+                   for c, v in sae.items()], f, indent=1)
+    lines = ["| model | size | metric | " + " | ".join(f"λ = {lam:g}" for lam in lambdas) + " |",
+             "|---|---:|---|" + "---:|" * len(lambdas)]
+    for m in models:
+        for s in sizes_of(m):
+            for met in signal_metrics:
+                vals = [sae[(m, met, s, lam)] for lam in lambdas]
+                lines.append(f"| {m} | {s} | {met} | " +
+                             " | ".join((f"**{v:.4g}**" if v == min(vals) else f"{v:.4g}") for v in vals) + " |")
+    lines.append("")
+    lines.append("| metric | " + " | ".join(f"λ = {lam:g}" for lam in lambdas) + " |")
+    lines.append("|---|" + "---:|" * len(lambdas))
+    for met in signal_metrics:
+        means = []
+        for lam in lambdas:
+            logs = []
+            for m in models:
+                for s in sizes_of(m):
+                    best = min(sae[(m, met, s, l)] for l in lambdas)
+                    logs.append(math.log(sae[(m, met, s, lam)] / best))
+            means.append(math.exp(sum(logs) / len(logs)))
+        lines.append(f"| {met} | " + " | ".join((f"**{v:.3f}**" if v == min(means) else f"{v:.3f}")
+                                              for v in means) + " |")
+    print("\n".join(lines))
+
+
 def area_to_reach(sizes, sae, target):
     """Texture area (texels) at which the log-log SAE curve reaches `target` (interpolated)."""
     pts = list(zip([s * s for s in sizes], sae))
@@ -51,27 +109,37 @@ def main():
     ap.add_argument("--models", default="lion-head,mushroom")
     ap.add_argument("--sizes", default="64,128,256,512")
     ap.add_argument("--plot", default=os.path.join(ROOT, "docs", "results.png"))
-    ap.add_argument("--json", default=os.path.join(ROOT, "docs", "results.json"))
+    ap.add_argument("--json", default=None,
+                    help="raw numbers (default docs/results.json, or docs/stretch-fractions.json)")
+    ap.add_argument("--jobs", type=int, default=1, help="bakes run at once")
+    ap.add_argument("--stretch-fractions", default=None, help="sweep these λ instead (see above)")
     args = ap.parse_args()
+    args.models_given = "--models" in sys.argv
+    args.sizes_given = "--sizes" in sys.argv
+    if args.stretch_fractions:
+        args.json = args.json or os.path.join(ROOT, "docs", "stretch-fractions.json")
+        sweep_stretch_fractions(args)
+        return
+    args.json = args.json or os.path.join(ROOT, "docs", "results.json")
     sizes = [int(s) for s in args.sizes.split(",")]
     models = args.models.split(",")
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for model in models:
-            results[model] = {}
-            for metric in METRICS:
-                rows = []
-                for size in sizes:
-                    out = os.path.join(tmp, f"{model}-{metric}-{size}")
-                    r = bake(args.cli, model, metric, size, out, [])
-                    rows.append({"size": size, "sae": r["sae"]["measured"], "predicted": r["sae"]["predicted"],
-                                 "charts": r["charts"], "utilization": r["utilization"],
-                                 "flipped": r["flipped_triangles"], "overlap": r["overlapping_texels"],
-                                 "seconds": r["seconds"]["total"]})
-                    print(f"{model} {metric} {size}: SAE {rows[-1]['sae']:.6g} "
-                          f"(predicted {rows[-1]['predicted']:.6g}), util {rows[-1]['utilization']:.3f}",
-                          file=sys.stderr)
-                results[model][metric] = rows
+        def run(cell):
+            model, metric, size = cell
+            r = bake(args.cli, model, metric, size, os.path.join(tmp, f"{model}-{metric}-{size}"), [])
+            row = {"size": size, "sae": r["sae"]["measured"], "predicted": r["sae"]["predicted"],
+                   "charts": r["charts"], "utilization": r["utilization"],
+                   "flipped": r["flipped_triangles"], "overlap": r["overlapping_texels"],
+                   "seconds": r["seconds"]["total"], "stretch_fraction": r["stretch_fraction"]}
+            print(f"{model} {metric} {size}: SAE {row['sae']:.6g} (predicted {row['predicted']:.6g}), "
+                  f"util {row['utilization']:.3f}", file=sys.stderr)
+            return row
+        cells = [(model, metric, size) for model in models for metric in METRICS for size in sizes]
+        with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+            rows = list(pool.map(run, cells))
+        for (model, metric, size), row in zip(cells, rows):
+            results.setdefault(model, {}).setdefault(metric, []).append(row)
     with open(args.json, "w") as f:
         json.dump(results, f, indent=1)
 

@@ -16,6 +16,7 @@ SubmitOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_seed()) s.seed = o.seed();
   if (o.has_max_faces()) s.max_faces = o.max_faces();
   if (o.has_max_size()) s.max_size = o.max_size();
+  if (o.has_tune_stretch_fraction()) s.tune_stretch_fraction = o.tune_stretch_fraction();
   return s;
 }
 

@@ -33,12 +33,6 @@ std::string newJobId() {
   return buf;
 }
 
-bool validKindWithName(std::string const& v, std::initializer_list<char const*> plain) {
-  for (char const* p : plain)
-    if (v == p) return true;
-  return v.rfind("attribute:", 0) == 0 && v.size() > 10;
-}
-
 }  // namespace
 
 Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const& cfg) {
@@ -53,33 +47,15 @@ Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const&
   if (in.stretch_fraction) o.stretch_fraction = *in.stretch_fraction;
   if (in.threads) o.threads = *in.threads;
   if (in.seed) o.seed = *in.seed;
+  if (in.tune_stretch_fraction) o.tune_stretch_fraction = *in.tune_stretch_fraction;
   o.max_faces = std::min<int64_t>(in.max_faces.value_or(cfg.max_faces), cfg.max_faces);
   o.max_size = std::min(in.max_size.value_or(cfg.max_texture_size), cfg.max_texture_size);
 
-  if (!validKindWithName(o.signal_kind, {"normal", "color"}))
-    return invalidArgument("options.signal_kind: '" + o.signal_kind +
-                           "' is not normal, color or attribute:NAME");
-  if (o.metric != "linear" && o.metric != "constant" && o.metric != "stretch")
-    return invalidArgument("options.metric: '" + o.metric + "' is not linear, constant or stretch");
-  if (!validKindWithName(o.charts, {"auto", "uv", "components"}))
-    return invalidArgument("options.charts: '" + o.charts +
-                           "' is not auto, uv, components or attribute:NAME");
-  if (o.size < 0) return invalidArgument("options.size: must be >= 0, got " + std::to_string(o.size));
-  if (o.size > o.max_size)
-    return resourceExhausted("options.size: " + std::to_string(o.size) +
-                             " exceeds the texture size limit " + std::to_string(o.max_size));
-  if (!(o.target_sae >= 0) || !std::isfinite(o.target_sae))
-    return invalidArgument("options.target_sae: must be a finite number >= 0");
-  if (o.bits != 8 && o.bits != 16)
-    return invalidArgument("options.bits: must be 8 or 16, got " + std::to_string(o.bits));
-  if (o.gutter < 0 || o.gutter > 64)
-    return invalidArgument("options.gutter: must be in 0..64, got " + std::to_string(o.gutter));
-  if (!std::isfinite(o.stretch_fraction) || o.stretch_fraction > 1)
-    return invalidArgument("options.stretch_fraction: must be < 0 (default) or in [0, 1]");
+  // Server-only rules first: a job runs on the worker's threads, 0 ("all cores") is a local choice.
   if (o.threads < 1 || o.threads > 256)
     return invalidArgument("options.threads: must be in 1..256, got " + std::to_string(o.threads));
-  if (o.max_faces < 1) return invalidArgument("options.max_faces: must be >= 1");
-  if (o.max_size < 1) return invalidArgument("options.max_size: must be >= 1");
+  // Everything else exactly as the bake itself checks it, so a job that is accepted can run.
+  if (Status s = validateBakeOptions(o); !s) return s;
   return o;
 }
 

@@ -48,6 +48,7 @@ struct SubmitOptions {
   std::optional<double> target_sae, stretch_fraction;
   std::optional<uint64_t> seed;
   std::optional<int64_t> max_faces;
+  std::optional<bool> tune_stretch_fraction;
 };
 
 struct SubmitParams {

@@ -29,7 +29,7 @@ json optionsToJson(BakeOptions const& o) {
               {"size", o.size},               {"target_sae", o.target_sae}, {"bits", o.bits},
               {"gutter", o.gutter},           {"stretch_fraction", o.stretch_fraction},
               {"threads", o.threads},         {"seed", o.seed},           {"max_faces", o.max_faces},
-              {"max_size", o.max_size}};
+              {"max_size", o.max_size},       {"tune_stretch_fraction", o.tune_stretch_fraction}};
 }
 
 BakeOptions optionsFromJson(json const& j) {
@@ -46,6 +46,7 @@ BakeOptions optionsFromJson(json const& j) {
   o.seed = j.value("seed", o.seed);
   o.max_faces = j.value("max_faces", o.max_faces);
   o.max_size = j.value("max_size", o.max_size);
+  o.tune_stretch_fraction = j.value("tune_stretch_fraction", o.tune_stretch_fraction);
   return o;
 }
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -114,6 +115,43 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
   EXPECT_EQ(cancel.status().code(), sigparam::StatusCode::kFailedPrecondition);
   EXPECT_EQ(c->cancel("j-unknown").status().code(), sigparam::StatusCode::kNotFound);
   EXPECT_EQ(c->getJob("j-unknown").status().code(), sigparam::StatusCode::kNotFound);
+}
+
+// tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite
+// job record, and the tuned bake is the same on the server as locally.
+TEST(Client, TunedStretchFractionRemoteEqualsLocal) {
+  NEEDS_BAKE();
+  auto in = mushroom();
+  sigparam::BakeOptions o = small();
+  o.size = 128;
+  o.tune_stretch_fraction = true;
+  auto local = sigparam::bake(in, o);
+  ASSERT_TRUE(local.isOk()) << local.status().toString();
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  std::string id;
+  std::vector<std::string> stages;
+  auto remote = c->bake(in, o, [&](sigparam::Progress const& p) {
+    if (stages.empty() || stages.back() != p.stage) stages.push_back(p.stage);
+    return true;
+  }, &id);
+  ASSERT_TRUE(remote.isOk()) << remote.status().toString();
+  EXPECT_EQ(remote->texture_png, local->texture_png);
+  EXPECT_EQ(remote->result_glb, local->result_glb);
+  nlohmann::json rep = nlohmann::json::parse(remote->report_json);
+  ASSERT_TRUE(rep.contains("stretch_fraction_tuning"));
+  EXPECT_EQ(rep["stretch_fraction_tuning"]["tries"].size(), std::size(sigparam::kTuneStretchFractions));
+  EXPECT_NE(std::find(stages.begin(), stages.end(), "tune"), stages.end());
+  auto j = c->getJob(id);
+  ASSERT_TRUE(j.isOk());
+  EXPECT_TRUE(j->options.tune_stretch_fraction);
+  // Refused at submit when combined with an explicit λ.
+  o.stretch_fraction = 0.05;
+  auto refused = c->bake(in, o);
+  EXPECT_EQ(refused.status().code(), sigparam::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.status().message().find("tune_stretch_fraction"), std::string::npos)
+      << refused.status().message();
 }
 
 TEST(Client, FourClientsFortyJobsTwoWorkersSmallQueue) {

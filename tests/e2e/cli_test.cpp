@@ -12,6 +12,8 @@
 #include "sigparam/eval/atlas_check.h"
 #include "sigparam/mesh/gltf_io.h"
 #include "sigparam/mesh/mesh_io.h"
+#include "sigparam/param/parameterize_chart.h"
+#include "sigparam/pipeline/bake.h"
 
 namespace fs = std::filesystem;
 
@@ -23,8 +25,9 @@ struct CliRun {
   std::string out;
 };
 
-CliRun run(std::string const& args) {
-  std::string cmd = std::string(SIGPARAM_CLI_PATH) + " " + args + " 2>/dev/null";
+// Runs the CLI; `out` is its stdout, and also its stderr with `with_stderr`.
+CliRun run(std::string const& args, bool with_stderr = false) {
+  std::string cmd = std::string(SIGPARAM_CLI_PATH) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   CliRun r{0, ""};
   FILE* p = popen(cmd.c_str(), "r");
   char buf[4096];
@@ -128,6 +131,7 @@ TEST(CliBake, MushroomOutputsAreValidAndEvalAgrees) {
   nlohmann::json rep = nlohmann::json::parse(readAll(dir / "out" / "report.json"));
   EXPECT_EQ(rep["metric"], "linear");
   EXPECT_EQ(rep["size"][0].get<int>(), 128);
+  EXPECT_EQ(rep["stretch_fraction"].get<double>(), defaultStretchFraction(ParamMetric::kLinear));
   for (char const* k : {"charts", "energy", "utilization", "seconds"}) EXPECT_TRUE(rep.contains(k)) << k;
   EXPECT_TRUE(rep["seconds"].contains("total"));
   double const measured = rep["sae"]["measured"].get<double>();
@@ -309,11 +313,56 @@ TEST(CliBake, GltfNodeHierarchyIsKeptInTheResult) {
   fs::remove_all(dir);
 }
 
+// --tune-stretch-fraction bakes with every candidate λ, keeps the lowest measured try, and its
+// outputs are those of a plain bake with that λ (byte for byte: the choice changes nothing else).
+TEST(CliBake, TuneStretchFractionKeepsTheLowestTry) {
+  fs::path dir = tempDir("tune");
+  std::string const base = "bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                           " --size 128 --bits 16 -q -o ";
+  ASSERT_EQ(run(base + (dir / "tuned").string() + " --tune-stretch-fraction").code, 0);
+  nlohmann::json rep = nlohmann::json::parse(readAll(dir / "tuned" / "report.json"));
+  auto const& tries = rep["stretch_fraction_tuning"]["tries"];
+  ASSERT_EQ(tries.size(), std::size(kTuneStretchFractions));
+  EXPECT_EQ(rep["stretch_fraction_tuning"]["samples"].get<int64_t>(), kTuneSamples);
+  double best = 1e300, best_lambda = -1, worst = 0;
+  for (size_t i = 0; i < tries.size(); ++i) {
+    EXPECT_EQ(tries[i]["stretch_fraction"].get<double>(), kTuneStretchFractions[i]);
+    double const e = tries[i]["sae"].get<double>();
+    EXPECT_GT(e, 0);
+    worst = std::max(worst, e);
+    if (e < best) best = e, best_lambda = kTuneStretchFractions[i];
+  }
+  EXPECT_LT(best, worst);  // λ matters on this model (docs/RESULTS.md, Stretch fraction)
+  EXPECT_EQ(rep["stretch_fraction"].get<double>(), best_lambda);
+  EXPECT_TRUE(rep["seconds"].contains("tune"));
+  // The reported SAE is measured on other points than the tries (200,000 with the bake's seed).
+  EXPECT_EQ(rep["sae"]["samples"].get<int64_t>(), 200000);
+  std::ostringstream lambda;
+  lambda << best_lambda;
+  ASSERT_EQ(run(base + (dir / "plain").string() + " --stretch-fraction " + lambda.str()).code, 0);
+  EXPECT_EQ(readAll(dir / "tuned" / "texture.png"), readAll(dir / "plain" / "texture.png"));
+  EXPECT_EQ(readAll(dir / "tuned" / "result.glb"), readAll(dir / "plain" / "result.glb"));
+  nlohmann::json plain = nlohmann::json::parse(readAll(dir / "plain" / "report.json"));
+  EXPECT_EQ(plain["sae"]["measured"], rep["sae"]["measured"]);
+  // Not with an explicit λ, nor with the stretch metric.
+  CliRun both = run(base + (dir / "x").string() + " --tune-stretch-fraction --stretch-fraction 0.1", true);
+  EXPECT_NE(both.code, 0);
+  EXPECT_NE(both.out.find("tune_stretch_fraction"), std::string::npos) << both.out;
+  EXPECT_NE(run(base + (dir / "x").string() + " --tune-stretch-fraction --metric stretch").code, 0);
+  fs::remove_all(dir);
+}
+
 TEST(CliBake, BadOptionsAreRefused) {
   fs::path dir = tempDir("bad");
   EXPECT_NE(run("bake " + data("mushroom-low.glb") + " --bits 12 -q -o " + dir.string()).code, 0);
   EXPECT_NE(run("bake " + data("mushroom-low.glb") + " --metric cubic -q -o " + dir.string()).code, 0);
   EXPECT_NE(run("bake /nonexistent.glb -q -o " + dir.string()).code, 0);
+  // λ = 0 lets flat-signal triangles collapse (the constant metric left 12 flipped triangles on
+  // fandisk): refused before any work, with the field named.
+  CliRun z = run("bake " + data("mushroom-low.glb") + " --stretch-fraction 0 -q -o " + dir.string(), true);
+  EXPECT_NE(z.code, 0);
+  EXPECT_NE(z.out.find("options.stretch_fraction"), std::string::npos) << z.out;
+  EXPECT_FALSE(fs::exists(dir / "report.json"));
   fs::remove_all(dir);
 }
 

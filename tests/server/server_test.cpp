@@ -349,6 +349,21 @@ TEST(Server, StatusCodesForUnknownAndBadRequests) {
   st = c.submit(req, &resp);
   EXPECT_NE(st.error_message().find("options.metric"), std::string::npos) << st.error_message();
   req.mutable_options()->clear_metric();
+  // The server applies the bake's own rules (validateBakeOptions): a λ that would let flat-signal
+  // triangles collapse is refused at submit time, not after a worker has run the job.
+  for (double lambda : {0.0, 0.0005, 101.0}) {
+    req.mutable_options()->set_stretch_fraction(lambda);
+    st = c.submit(req, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << lambda;
+    EXPECT_NE(st.error_message().find("options.stretch_fraction"), std::string::npos)
+        << st.error_message();
+  }
+  req.mutable_options()->clear_stretch_fraction();
+  req.mutable_options()->set_threads(0);  // "all cores" is a local choice; a job needs a count
+  st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("options.threads"), std::string::npos) << st.error_message();
+  req.mutable_options()->clear_threads();
   req.mutable_options()->set_size(4096);
   st = c.submit(req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();

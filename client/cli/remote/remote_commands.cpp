@@ -117,7 +117,8 @@ std::string jobJson(sc::JobInfo const& j) {
     << ", \"bits\": " << j.options.bits << ", \"gutter\": " << j.options.gutter
     << ", \"stretch_fraction\": " << j.options.stretch_fraction << ", \"threads\": " << j.options.threads
     << ", \"seed\": " << j.options.seed << ", \"max_faces\": " << j.options.max_faces
-    << ", \"max_size\": " << j.options.max_size << "},\n"
+    << ", \"max_size\": " << j.options.max_size
+    << ", \"tune_stretch_fraction\": " << (j.options.tune_stretch_fraction ? "true" : "false") << "},\n"
     << "  \"progress\": {\"stage\": \"" << jsonEscape(j.progress.stage) << "\", \"fraction\": " << j.progress.fraction
     << ", \"iteration\": " << j.progress.iteration << ", \"energy\": " << j.progress.energy << "},\n"
     << "  \"attempt\": " << j.attempt << ",\n"

@@ -33,8 +33,10 @@ Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const&
   ParameterizedCharts out;
   ParamOptions po;
   po.metric = toParamMetric(o.metric);
-  if (o.stretch_fraction >= 0) po.stretch_fraction = o.stretch_fraction;
-  out.stretch_fraction = po.metric == ParamMetric::kStretch ? 0 : po.stretch_fraction;
+  po.stretch_fraction = o.stretch_fraction;
+  out.stretch_fraction = po.metric == ParamMetric::kStretch ? 0
+                         : o.stretch_fraction < 0       ? defaultStretchFraction(po.metric)
+                                                        : o.stretch_fraction;
   int const n = static_cast<int>(lists.size());
   for (int c = 0; c < n; ++c) {
     ParameterizedChart pc;

@@ -28,12 +28,23 @@ MatrixX2d normalized(MatrixX2d const& uv, MatrixX3i const& F, double target_area
 
 }  // namespace
 
+double defaultStretchFraction(ParamMetric metric) {
+  switch (metric) {
+    case ParamMetric::kLinear: return 0.005;
+    case ParamMetric::kConstant: return 0.05;
+    case ParamMetric::kStretch: return 0;
+  }
+  return 0;
+}
+
 Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOptions const& options,
                                            ProgressCallback const& progress) {
   ParamMetric const metric = options.metric;
   if (Status s = validateChartProblem(problem, metric); !s) return s;
-  if (!(options.stretch_fraction >= 0) || !std::isfinite(options.stretch_fraction))
-    return invalidArgument("param: stretch_fraction must be finite and >= 0");
+  if (!std::isfinite(options.stretch_fraction))
+    return invalidArgument("param: stretch_fraction must be finite");
+  double const lambda =
+      options.stretch_fraction < 0 ? defaultStretchFraction(metric) : options.stretch_fraction;
   if (options.levels < 1) return invalidArgument("param: levels must be >= 1");
   if (!(options.level_factor >= 1)) return invalidArgument("param: level_factor must be >= 1");
   int const nv = static_cast<int>(problem.V.rows());
@@ -104,12 +115,12 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
   // 3. Signal-specialized optimization, normalized at the stretch optimum.
   EnergyOptions eo = stretch_eo;
   if (metric != ParamMetric::kStretch) {
-    eo = normalizedEnergyOptions(problem, uv, metric, options.stretch_fraction);
+    eo = normalizedEnergyOptions(problem, uv, metric, lambda);
     bool const flat_signal = !(result.stretch_optimum_energy > 0);
     if (!flat_signal) {
       for (int level = signal_levels - 1; level >= 0; --level) {
         EnergyOptions lo = eo;
-        lo.stretch_fraction = options.stretch_fraction * std::pow(options.level_factor, level);
+        lo.stretch_fraction = lambda * std::pow(options.level_factor, level);
         // Intermediate levels only need to bring the chart near the next level's basin.
         int const budget = level == 0 ? options.signal_iterations
                                       : std::max(1, options.signal_iterations / 4);

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -47,7 +49,9 @@ class StageTimer {
   Clock::time_point start_, last_;
 };
 
-Status validateOptions(BakeOptions const& o) {
+}  // namespace
+
+Status validateBakeOptions(BakeOptions const& o) {
   if (!parseMetric(o.metric)) {
     return invalidArgument("options.metric: '" + o.metric + "' is not linear, constant or stretch");
   }
@@ -81,13 +85,26 @@ Status validateOptions(BakeOptions const& o) {
   }
   if (o.bits != 8 && o.bits != 16) return invalidArgument("options.bits: must be 8 or 16");
   if (o.gutter < 0 || o.gutter > 64) return invalidArgument("options.gutter: must be in 0..64");
-  if (!std::isfinite(o.stretch_fraction) || o.stretch_fraction > 100) {
-    return invalidArgument("options.stretch_fraction: must be < 0 (default) or in [0, 100]");
+  if (!std::isfinite(o.stretch_fraction) || o.stretch_fraction > kMaxStretchFraction ||
+      (o.stretch_fraction >= 0 && o.stretch_fraction < kMinStretchFraction)) {
+    return invalidArgument(
+        "options.stretch_fraction: must be < 0 (the metric's default) or in [0.001, 100]; below "
+        "0.001 triangles where the signal is flat collapse (docs/RESULTS.md, Stretch fraction)");
+  }
+  if (o.tune_stretch_fraction && o.stretch_fraction >= 0) {
+    return invalidArgument(
+        "options.tune_stretch_fraction and options.stretch_fraction: give one or the other");
+  }
+  if (o.tune_stretch_fraction && o.metric == "stretch") {
+    return invalidArgument(
+        "options.tune_stretch_fraction: the stretch metric has no stretch fraction to tune");
   }
   if (o.threads < 0 || o.threads > 256) return invalidArgument("options.threads: must be in 0..256");
   if (o.max_faces < 1) return invalidArgument("options.max_faces: must be positive");
   return Status::ok();
 }
+
+namespace {
 
 // Wraps the caller's callback so a stage reports its own fraction.
 ProgressCallback stageProgress(ProgressCallback const& cb, std::string const& stage) {
@@ -97,6 +114,23 @@ ProgressCallback stageProgress(ProgressCallback const& cb, std::string const& st
     q.stage = stage;
     return cb(q);
   };
+}
+
+TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
+  TextureBakeOptions bo;
+  bo.width = bo.height = size;
+  bo.gutter = o.gutter;
+  bo.threads = o.threads;
+  bo.max_size = std::max(o.max_size, 1);
+  return bo;
+}
+
+// The SAE of what is stored: `png` decoded again, measured on `mesh`.
+Result<SaeResult> measureStored(std::string const& png, Mesh const& mesh, SignalEncoding const& encoding,
+                                Signal const& signal, SaeOptions const& so) {
+  Result<Image> stored = decodePng(png);
+  if (!stored) return internalError("eval: the baked PNG does not decode: " + stored.status().message());
+  return measureSae(mesh, *stored, encoding, signal, so);
 }
 
 Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, std::string const& what,
@@ -117,7 +151,7 @@ Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, 
 }  // namespace
 
 Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCallback const& progress) {
-  if (Status s = validateOptions(o); !s) return s;
+  if (Status s = validateBakeOptions(o); !s) return s;
   nlohmann::json rj;
   nlohmann::json seconds = nlohmann::json::object();
   StageTimer timer(seconds);
@@ -234,6 +268,54 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   }
   timer.lap("pack");
 
+  // ---- tune: λ chosen by measured SAE at this size (BakeOptions::tune_stretch_fraction)
+  nlohmann::json tune_tries = nlohmann::json::array();
+  if (o.tune_stretch_fraction) {
+    SaeOptions so;
+    so.samples = kTuneSamples;
+    so.seed = o.seed ^ 0x9E3779B97F4A7C15ull;  // not the reported measurement's points
+    so.threads = threads;
+    size_t const n = std::size(kTuneStretchFractions);
+    double best_rms = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < n; ++i) {
+      double const lambda = kTuneStretchFractions[i];
+      std::string const label = "stretch fraction " + std::to_string(lambda);
+      if (!report(progress, {"tune", double(i) / n, 0, 0, label})) return cancelled("cancelled");
+      // The default λ's parameterization exists already.
+      Result<ParameterizedCharts> p = internalError("no parameterization");
+      if (lambda == param->stretch_fraction) {
+        p = *param;
+      } else {
+        ao.stretch_fraction = lambda;
+        ProgressCallback pp;
+        if (progress) {
+          pp = [&progress, i, n, &label](Progress const& q) {
+            return progress({"tune", (i + std::clamp(q.fraction, 0.0, 1.0)) / n, q.iteration, q.energy,
+                             label + ", " + q.message});
+          };
+        }
+        p = parameterizeCharts(mesh, charts, *tensors, ao, pp);
+        if (!p) return p.status();
+      }
+      Result<AtlasResult> a = packAtlas(mesh, *p, size, size, o.gutter, {});
+      if (!a) return a.status();
+      Result<Image> image = bakeTexture(a->mesh, *signal, encoding, textureOptions(o, size), {});
+      if (!image) return image.status();
+      Result<std::string> encoded = encodePng(*image, o.bits);  // measure what would be stored
+      if (!encoded) return encoded.status();
+      Result<SaeResult> m = measureStored(*encoded, a->mesh, encoding, *signal, so);
+      if (!m) return m.status();
+      tune_tries.push_back({{"stretch_fraction", lambda}, {"sae", m->rms}});
+      if (m->rms < best_rms) {  // the first of equals wins: deterministic
+        best_rms = m->rms;
+        param = std::move(p);
+        atlas = std::move(a);
+      }
+    }
+    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+    timer.lap("tune");
+  }
+
   std::string png;
   SaeResult sae;
   std::vector<int> baked_sizes;  // every size baked and measured, in order
@@ -246,12 +328,8 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     if (!report(progress, {"bake", 0, 0, 0, std::to_string(size) + "x" + std::to_string(size)})) {
       return cancelled("cancelled");
     }
-    TextureBakeOptions bo;
-    bo.width = bo.height = size;
-    bo.gutter = o.gutter;
-    bo.threads = threads;
-    bo.max_size = std::max(o.max_size, 1);
-    Result<Image> image = bakeTexture(atlas->mesh, *signal, encoding, bo, stageProgress(progress, "bake"));
+    Result<Image> image =
+        bakeTexture(atlas->mesh, *signal, encoding, textureOptions(o, size), stageProgress(progress, "bake"));
     if (!image) return image.status();
     Result<std::string> encoded = encodePng(*image, o.bits);
     if (!encoded) return encoded.status();
@@ -260,12 +338,10 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
     // Measure what is stored: the PNG decoded again.
     if (!report(progress, {"eval", 0, 0, 0, ""})) return cancelled("cancelled");
-    Result<Image> stored = decodePng(png);
-    if (!stored) return internalError("eval: the baked PNG does not decode: " + stored.status().message());
     SaeOptions eo;
     eo.seed = o.seed;
     eo.threads = threads;
-    Result<SaeResult> m = measureSae(atlas->mesh, *stored, encoding, *signal, eo);
+    Result<SaeResult> m = measureStored(png, atlas->mesh, encoding, *signal, eo);
     if (!m) return m.status();
     sae = *m;
     timer.lap("eval");
@@ -351,6 +427,9 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   rj["flipped_triangles"] = check.flipped_triangles;
   rj["overlapping_texels"] = check.overlapping_texels;
   rj["stretch_fraction"] = param->stretch_fraction;
+  if (o.tune_stretch_fraction) {
+    rj["stretch_fraction_tuning"] = {{"samples", kTuneSamples}, {"tries", tune_tries}};
+  }
   nlohmann::json per_chart = nlohmann::json::array();
   for (size_t c = 0; c < param->charts.size(); ++c) {
     auto const& pc = param->charts[c];

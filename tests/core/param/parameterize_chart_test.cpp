@@ -118,7 +118,7 @@ TEST_P(BundledChart, OptimizedEmbeddingIsValidAndLowersTheEnergy) {
   EXPECT_LE(r->energy, r->stretch_optimum_energy * (1 + 1e-12));
   // The objective starts at 1 + λ at the stretch optimum.
   if (c.metric != ParamMetric::kStretch) {
-    EXPECT_LE(r->objective, 1 + o.stretch_fraction);
+    EXPECT_LE(r->objective, 1 + defaultStretchFraction(c.metric));
   }
   // Reported numbers are consistent with chartEnergy.
   EXPECT_NEAR(r->energy, chartMetricEnergy(p, r->uv, c.metric), 1e-9 * r->energy);
@@ -285,7 +285,7 @@ TEST(ParameterizeChart, StretchFractionKeepsFlatSignalRegionsFromDegenerating) {
   ASSERT_TRUE(with.isOk() && without.isOk());
   double const d_with = minFlatDensity(with->uv), d_without = minFlatDensity(without->uv);
   std::printf("  min flat-face texel density: lambda=%.3g: %.4g, lambda=0: %.4g\n",
-              ParamOptions{}.stretch_fraction, d_with, d_without);
+              defaultStretchFraction(ParamMetric::kLinear), d_with, d_without);
   EXPECT_GT(d_with, 0.1);
   EXPECT_LT(d_without, 1e-3);
   EXPECT_LT(with->energy, with->stretch_optimum_energy);  // the signal still drives the result

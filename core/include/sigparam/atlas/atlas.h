@@ -22,7 +22,7 @@ namespace sigparam {
 
 struct AtlasBuildOptions {
   Metric metric = Metric::kLinear;  // energy optimized and used for allocation; default linear
-  double stretch_fraction = -1;     // λ of param/parameterize_chart.h; < 0 = its default (0.1)
+  double stretch_fraction = -1;     // λ of param/parameterize_chart.h; < 0 = defaultStretchFraction
   double area_floor = 0.05;         // share of the texture allocated by 3-D area; default 0.05
 };
 

@@ -11,7 +11,7 @@
 // signal) is optimized for stretch only.
 //
 // Multilevel (ParamOptions::multilevel): a continuation in λ. The signal stage is run first with a large
-// stretch fraction (λ·16^k, k = levels−1 … 0), each level starting from the previous optimum, so the
+// stretch fraction (λ·f^k, k = levels−1 … 0, f = level_factor), each level starting from the previous optimum, so the
 // chart moves from the stretch optimum to the signal optimum through a sequence of nearby minima instead
 // of jumping there in one descent (the paper's progressive-mesh hierarchy serves the same purpose;
 // DESIGN.md allows any scheme that reaches an equal or lower energy — tests/core/param compare both).
@@ -28,16 +28,21 @@ namespace sigparam {
 struct ParamOptions {
   ParamMetric metric = ParamMetric::kLinear;  // energy of the signal stage; default kLinear
   // λ: weight of normalized stretch added to the signal metric (see the normalization above).
-  // Default 0.1. Measured (linear metric, analytic signal with H̃ = 0 on half of the chart, final
-  // E_s / E_s(u*) on nefertiti-low | mushroom-low; worst flat face's texel density vs the mean):
+  // < 0 (default): defaultStretchFraction(metric). Measured (linear metric, analytic
+  // signal with H̃ = 0 on half of the chart, final E_s / E_s(u*) on nefertiti-low | mushroom-low; worst
+  // flat face's texel density vs the mean):
   //   λ = 0: 1e19 | 1e18, 5e-12 (degenerate)    λ = 0.001: 13.8 | 15.7, 0.04
   //   λ = 0.01: 3.9 | 4.0, 0.14                  λ = 0.1: 1.66 | 1.66, 0.36      λ = 1: 1.12 | 1.11, 0.56
   // while E_sig / E_sig(u*) was 0.23 | 0.19 at λ = 0.01 and 0.30 | 0.27 at λ = 0.1: the same λ gives
   // the same trade-off on both models. Smaller λ buys lower signal energy with more distortion.
-  double stretch_fraction = 0.1;
+  double stretch_fraction = -1;
   bool multilevel = true;          // λ continuation before the final signal stage; default true
   int levels = 3;                  // continuation levels including the final one; default 3
-  double level_factor = 16;        // λ ratio between consecutive levels; default 16
+  // λ ratio between consecutive levels; default 4 (levels λ·16, λ·4, λ). With the defaults of
+  // defaultStretchFraction, 16 (levels from 256·λ) ended 0.04 % above the single-level objective on
+  // mushroom-low's linear chart; 4 is at or below it on every bundled chart (test_core_param
+  // ParameterizeChart.MultilevelReachesNoHigherEnergyThanSingleLevel).
+  double level_factor = 4;
   int stretch_iterations = 500;    // max L-BFGS iterations of the stretch stage; default 500
   int signal_iterations = 1000;    // max L-BFGS iterations of the final signal level (intermediate
                                    // multilevel levels get a quarter each); default 1000
@@ -52,6 +57,15 @@ struct ParamOptions {
   // UVs are returned scaled so that Σ areaUV = Σ area3D and centred at the origin. Default true.
   bool normalize_scale = true;
 };
+
+// The default λ of each metric: 0.005 for kLinear, 0.05 for kConstant (0 for kStretch, which has no
+// signal term). Chosen by measured SAE: `scripts/results.py --stretch-fractions` bakes lion-head,
+// mushroom and fandisk at every size of docs/RESULTS.md for λ in {0.001 … 0.1}; these two values have
+// the lowest SAE over all of them relative to the best λ of each model and size (geometric mean
+// 1.025× for both; docs/RESULTS.md "Stretch fraction"). The linear metric
+// wants ten times less stretch than the constant one: the paper (§6) also finds that the fraction
+// needed depends on the metric and that it matters for the SAE.
+double defaultStretchFraction(ParamMetric metric);
 
 struct ChartParamResult {
   MatrixX2d uv;                 // #V by 2, a valid embedding (all faces counter-clockwise)

@@ -22,12 +22,35 @@ struct BakeOptions {
                               // tried are report.json's sae.baked_sizes
   int bits = 8;               // 8 or 16 bits per channel
   int gutter = 2;             // gutter width in texels
-  double stretch_fraction = -1;  // < 0: the documented default of the metric
+  double stretch_fraction = -1;  // < 0: the metric's default (param/parameterize_chart.h
+                                 // defaultStretchFraction: linear 0.005, constant 0.05); else in
+                                 // [kMinStretchFraction, kMaxStretchFraction]
+  // Choose λ by measurement instead (the paper's §6 protocol: "for each model there is some value of
+  // the fraction of geometric stretch that produces a parameterization with the lowest SAE"): bake
+  // at the chosen size (with target_sae: the first size baked) with every λ of
+  // kTuneStretchFractions, measure each on kTuneSamples points drawn with a seed other than `seed`
+  // (so the reported SAE is not the one the choice was made on), keep the lowest. About six times
+  // the param, pack and bake time. Not with an explicit stretch_fraction or the stretch metric.
+  bool tune_stretch_fraction = false;
   int threads = 1;            // worker threads inside this bake (results do not depend on it)
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)
   int max_size = 8192;               // refuse larger textures (RESOURCE_EXHAUSTED)
 };
+
+// Bounds of an explicit BakeOptions::stretch_fraction. Below the minimum the optimizer is free to
+// shrink triangles whose signal is flat to (near) zero area, and the atlas check then refuses the
+// result: the constant metric at λ = 0 left 12 flipped triangles on fandisk at 256.
+inline constexpr double kMinStretchFraction = 0.001;
+inline constexpr double kMaxStretchFraction = 100;
+
+// The λ tried by BakeOptions::tune_stretch_fraction, and the number of SAE samples of each try.
+inline constexpr double kTuneStretchFractions[] = {0.002, 0.005, 0.01, 0.02, 0.05, 0.1};
+inline constexpr int64_t kTuneSamples = 200000;
+
+// INVALID_ARGUMENT naming the field (RESOURCE_EXHAUSTED for a size over max_size) when `options`
+// cannot be baked; bake() calls it first, the server when a job is submitted.
+Status validateBakeOptions(BakeOptions const& options);
 
 struct BakeInputs {
   std::string mesh_bytes;    // the target mesh (GLB/glTF bytes; OFF/OBJ/PLY by name)
@@ -43,7 +66,8 @@ struct BakeOutputs {
 };
 
 // Validates options (INVALID_ARGUMENT naming the field), then runs every stage. Progress stages:
-// "load", "signal", "charts", "tensors", "param", "pack", "bake", "eval".
+// "load", "signal", "charts", "tensors", "param", "pack", "tune" (with tune_stretch_fraction),
+// "bake", "eval".
 Result<BakeOutputs> bake(BakeInputs const& inputs, BakeOptions const& options,
                          ProgressCallback const& progress = {});
 
