@@ -4,7 +4,7 @@
 Runs `sigparam bake` for every model, metric and size, reads report.json, and writes
 and prints the Markdown tables of docs/RESULTS.md; writes docs/results.png (log-log plot) and the raw numbers (--json).
 
-  scripts/results.py [--cli build/sigparam] [--models lion-head,mushroom] [--sizes 64,128,256,512] [--jobs 2]
+  scripts/results.py [--cli build/sigparam] [--models lion-head,mushroom] [--sizes 64,128,256,512] [--jobs 2] [--seed 1]
 
 With --stretch-fractions L1,L2,... it instead bakes the two signal metrics at every λ of the list (on
 lion-head and mushroom at 64-512 and fandisk at 256-1024 unless --models/--sizes say otherwise), prints
@@ -27,23 +27,38 @@ import matplotlib.pyplot as plt
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 METRICS = ["linear", "constant", "stretch"]
+SEED = 1  # --seed: the SAE sample points of every bake
 
 
 def bake(cli, model, metric, size, out, extra):
     data = os.path.join(ROOT, "tests", "data")
     cmd = [cli, "bake", os.path.join(data, model + "-low.glb"), "--signal",
            os.path.join(data, model + "-high.glb"), "--metric", metric, "--size", str(size),
-           "--bits", "16", "-q", "-o", out] + extra
+           "--bits", "16", "--seed", str(SEED), "-q", "-o", out] + extra
     subprocess.run(cmd, check=True)
     with open(os.path.join(out, "report.json")) as f:
         return json.load(f)
 
 
+def run_all(fn, cells, jobs):
+    """fn over cells, `jobs` at a time, results in the order of cells; the first failure cancels
+    the bakes not yet started and is raised."""
+    with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
+        futures = [pool.submit(fn, c) for c in cells]
+        try:
+            for f in concurrent.futures.as_completed(futures):
+                f.result()
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        return [(c, f.result()) for c, f in zip(cells, futures)]
+
+
 def sweep_stretch_fractions(args):
     lambdas = [float(x) for x in args.stretch_fractions.split(",")]
-    models = args.models.split(",") if args.models_given else ["lion-head", "mushroom", "fandisk"]
+    models = args.models.split(",") if args.models else ["lion-head", "mushroom", "fandisk"]
     def sizes_of(model):
-        if args.sizes_given:
+        if args.sizes:
             return [int(s) for s in args.sizes.split(",")]
         return [256, 512, 1024] if model == "fandisk" else [64, 128, 256, 512]
     signal_metrics = ["linear", "constant"]
@@ -59,9 +74,8 @@ def sweep_stretch_fractions(args):
                 raise RuntimeError(f"{cell}: invalid atlas")
             print(f"{m} {met} {s} λ={lam}: SAE {r['sae']['measured']:.6g}", file=sys.stderr)
             return cell, r["sae"]["measured"]
-        with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
-            for cell, v in pool.map(run, cells):
-                sae[cell] = v
+        for cell, v in run_all(run, cells, args.jobs):
+            sae[cell] = v
     with open(args.json, "w") as f:
         json.dump([{"model": c[0], "metric": c[1], "size": c[2], "stretch_fraction": c[3], "sae": v}
                    for c, v in sae.items()], f, indent=1)
@@ -106,21 +120,27 @@ def area_to_reach(sizes, sae, target):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cli", default=os.path.join(ROOT, "build", "sigparam"))
-    ap.add_argument("--models", default="lion-head,mushroom")
-    ap.add_argument("--sizes", default="64,128,256,512")
+    ap.add_argument("--models", default=None, help="default lion-head,mushroom")
+    ap.add_argument("--sizes", default=None, help="default 64,128,256,512")
+    ap.add_argument("--seed", type=int, default=1, help="SAE sample seed of every bake (default 1)")
     ap.add_argument("--plot", default=os.path.join(ROOT, "docs", "results.png"))
     ap.add_argument("--json", default=None,
                     help="raw numbers (default docs/results.json, or docs/stretch-fractions.json)")
-    ap.add_argument("--jobs", type=int, default=1, help="bakes run at once")
+    ap.add_argument("--jobs", type=int, default=1, help="bakes run at once (>= 1); seconds in the JSON "
+                    "are then measured under load")
     ap.add_argument("--stretch-fractions", default=None, help="sweep these λ instead (see above)")
     args = ap.parse_args()
-    args.models_given = "--models" in sys.argv
-    args.sizes_given = "--sizes" in sys.argv
+    if args.jobs < 1:
+        ap.error("--jobs must be at least 1")
+    global SEED
+    SEED = args.seed
     if args.stretch_fractions:
         args.json = args.json or os.path.join(ROOT, "docs", "stretch-fractions.json")
         sweep_stretch_fractions(args)
         return
     args.json = args.json or os.path.join(ROOT, "docs", "results.json")
+    args.models = args.models or "lion-head,mushroom"
+    args.sizes = args.sizes or "64,128,256,512"
     sizes = [int(s) for s in args.sizes.split(",")]
     models = args.models.split(",")
     results = {}
@@ -136,8 +156,7 @@ def main():
                   f"util {row['utilization']:.3f}", file=sys.stderr)
             return row
         cells = [(model, metric, size) for model in models for metric in METRICS for size in sizes]
-        with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
-            rows = list(pool.map(run, cells))
+        rows = [row for _, row in run_all(run, cells, args.jobs)]
         for (model, metric, size), row in zip(cells, rows):
             results.setdefault(model, {}).setdefault(metric, []).append(row)
     with open(args.json, "w") as f:

@@ -137,7 +137,7 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
   c->add_option("--stretch-fraction", a.options.stretch_fraction,
                 "Weight of normalized geometric stretch in the signal metrics, 0.001..100 (default: 0.005 linear, 0.05 constant)");
   c->add_flag("--tune-stretch-fraction", a.options.tune_stretch_fraction,
-              "Choose the stretch fraction by measured SAE: bake with each of 0.002..0.1, keep the lowest (~6x slower)");
+              "Choose the stretch fraction by measured SAE: bake with each of 0.002..0.1, keep the lowest (2-6x slower)");
   c->add_option("--threads", a.options.threads, "Worker threads (0 = all cores); results do not depend on it")
       ->capture_default_str();
   c->add_option("--seed", a.options.seed, "Seed of the SAE sample points")->capture_default_str();

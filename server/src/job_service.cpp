@@ -291,10 +291,11 @@ Result<SubmitOutcome> JobService::submit(SubmitParams const& p, std::string cons
   }
   cv_.notify_one();
   metrics_.jobSubmitted();
-  spdlog::info("job={} submitted by {} (request_id '{}', mesh {} '{}', signal {}, size {}, metric {})",
-               rec.id, client_id, rec.request_id, rec.mesh_blob_id.substr(0, 12), rec.mesh_name,
-               rec.signal_blob_id.empty() ? "self" : rec.signal_blob_id.substr(0, 12), rec.options.size,
-               rec.options.metric);
+  spdlog::info(
+      "job={} submitted by {} (request_id '{}', mesh {} '{}', signal {}, size {}, metric {}{})", rec.id,
+      client_id, rec.request_id, rec.mesh_blob_id.substr(0, 12), rec.mesh_name,
+      rec.signal_blob_id.empty() ? "self" : rec.signal_blob_id.substr(0, 12), rec.options.size,
+      rec.options.metric, rec.options.tune_stretch_fraction ? ", stretch fraction tuned" : "");
   return SubmitOutcome{JobSnapshot{rec, 1}, false};
 }
 

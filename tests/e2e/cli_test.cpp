@@ -315,10 +315,12 @@ TEST(CliBake, GltfNodeHierarchyIsKeptInTheResult) {
 
 // --tune-stretch-fraction bakes with every candidate λ, keeps the lowest measured try, and its
 // outputs are those of a plain bake with that λ (byte for byte: the choice changes nothing else).
+// The constant metric on mushroom at 128 is a bake where the default λ (0.05) is not the best
+// (docs/RESULTS.md, Stretch fraction), so keeping the default would fail here.
 TEST(CliBake, TuneStretchFractionKeepsTheLowestTry) {
   fs::path dir = tempDir("tune");
   std::string const base = "bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
-                           " --size 128 --bits 16 -q -o ";
+                           " --metric constant --size 128 --bits 16 -q -o ";
   ASSERT_EQ(run(base + (dir / "tuned").string() + " --tune-stretch-fraction").code, 0);
   nlohmann::json rep = nlohmann::json::parse(readAll(dir / "tuned" / "report.json"));
   auto const& tries = rep["stretch_fraction_tuning"]["tries"];
@@ -327,16 +329,20 @@ TEST(CliBake, TuneStretchFractionKeepsTheLowestTry) {
   double best = 1e300, best_lambda = -1, worst = 0;
   for (size_t i = 0; i < tries.size(); ++i) {
     EXPECT_EQ(tries[i]["stretch_fraction"].get<double>(), kTuneStretchFractions[i]);
+    ASSERT_TRUE(tries[i]["sae"].is_number()) << tries[i].dump();
     double const e = tries[i]["sae"].get<double>();
     EXPECT_GT(e, 0);
     worst = std::max(worst, e);
     if (e < best) best = e, best_lambda = kTuneStretchFractions[i];
   }
-  EXPECT_LT(best, worst);  // λ matters on this model (docs/RESULTS.md, Stretch fraction)
+  EXPECT_LT(best, worst);  // λ matters on this model
   EXPECT_EQ(rep["stretch_fraction"].get<double>(), best_lambda);
+  EXPECT_NE(best_lambda, defaultStretchFraction(ParamMetric::kConstant)) << "tuning kept the default";
   EXPECT_TRUE(rep["seconds"].contains("tune"));
-  // The reported SAE is measured on other points than the tries (200,000 with the bake's seed).
+  // The reported SAE is measured on other points than the tries: the same atlas and texture, so
+  // equal values would mean equal points.
   EXPECT_EQ(rep["sae"]["samples"].get<int64_t>(), 200000);
+  EXPECT_NE(rep["sae"]["measured"].get<double>(), best);
   std::ostringstream lambda;
   lambda << best_lambda;
   ASSERT_EQ(run(base + (dir / "plain").string() + " --stretch-fraction " + lambda.str()).code, 0);
@@ -348,7 +354,11 @@ TEST(CliBake, TuneStretchFractionKeepsTheLowestTry) {
   CliRun both = run(base + (dir / "x").string() + " --tune-stretch-fraction --stretch-fraction 0.1", true);
   EXPECT_NE(both.code, 0);
   EXPECT_NE(both.out.find("tune_stretch_fraction"), std::string::npos) << both.out;
-  EXPECT_NE(run(base + (dir / "x").string() + " --tune-stretch-fraction --metric stretch").code, 0);
+  CliRun st = run("bake " + data("mushroom-low.glb") + " --metric stretch --tune-stretch-fraction -q -o " +
+                      (dir / "y").string(),
+                  true);
+  EXPECT_NE(st.code, 0);
+  EXPECT_NE(st.out.find("the stretch metric has no stretch fraction"), std::string::npos) << st.out;
   fs::remove_all(dir);
 }
 
@@ -358,11 +368,10 @@ TEST(CliBake, BadOptionsAreRefused) {
   EXPECT_NE(run("bake " + data("mushroom-low.glb") + " --metric cubic -q -o " + dir.string()).code, 0);
   EXPECT_NE(run("bake /nonexistent.glb -q -o " + dir.string()).code, 0);
   // λ = 0 lets flat-signal triangles collapse (the constant metric left 12 flipped triangles on
-  // fandisk): refused before any work, with the field named.
+  // fandisk): refused with the field named.
   CliRun z = run("bake " + data("mushroom-low.glb") + " --stretch-fraction 0 -q -o " + dir.string(), true);
   EXPECT_NE(z.code, 0);
   EXPECT_NE(z.out.find("options.stretch_fraction"), std::string::npos) << z.out;
-  EXPECT_FALSE(fs::exists(dir / "report.json"));
   fs::remove_all(dir);
 }
 

@@ -358,6 +358,28 @@ TEST(Server, StatusCodesForUnknownAndBadRequests) {
     EXPECT_NE(st.error_message().find("options.stretch_fraction"), std::string::npos)
         << st.error_message();
   }
+  req.mutable_options()->set_stretch_fraction(0.05);
+  req.mutable_options()->set_tune_stretch_fraction(true);
+  st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("tune_stretch_fraction"), std::string::npos) << st.error_message();
+  req.mutable_options()->clear_stretch_fraction();
+  req.mutable_options()->set_metric("stretch");
+  st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("tune_stretch_fraction"), std::string::npos) << st.error_message();
+  req.mutable_options()->clear_metric();
+  req.mutable_options()->clear_tune_stretch_fraction();
+  // The bounds themselves are accepted (the server's own rule used to stop at 1).
+  for (double lambda : {0.001, 1.5, 100.0}) {
+    req.mutable_options()->set_stretch_fraction(lambda);
+    req.mutable_options()->set_size(64);
+    req.set_request_id("lambda-" + std::to_string(lambda));
+    st = c.submit(req, &resp);
+    EXPECT_TRUE(st.ok()) << lambda << ": " << st.error_message();
+  }
+  req.clear_request_id();
+  req.mutable_options()->clear_size();
   req.mutable_options()->clear_stretch_fraction();
   req.mutable_options()->set_threads(0);  // "all cores" is a local choice; a job needs a count
   st = c.submit(req, &resp);

@@ -1,12 +1,15 @@
-// The whole bake (pipeline/bake.h): load → signal → charts → tensors → param → pack → bake → eval.
+// The whole bake (pipeline/bake.h): load → signal → charts → tensors → param → pack → [tune →] bake
+// → eval.
 #include "sigparam/pipeline/bake.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <iterator>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "sigparam/atlas/atlas.h"
@@ -114,6 +117,15 @@ ProgressCallback stageProgress(ProgressCallback const& cb, std::string const& st
     q.stage = stage;
     return cb(q);
   };
+}
+
+// The seed of the tuning's SAE points: splitmix64's output function of seed + 1, so the points are
+// not those of the reported measurement (seeded with `seed`) nor a shifted copy of them.
+uint64_t tuneSeed(uint64_t seed) {
+  uint64_t z = seed + 1 + 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
 }
 
 TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
@@ -273,34 +285,66 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (o.tune_stretch_fraction) {
     SaeOptions so;
     so.samples = kTuneSamples;
-    so.seed = o.seed ^ 0x9E3779B97F4A7C15ull;  // not the reported measurement's points
+    so.seed = tuneSeed(o.seed);  // not the reported measurement's points
     so.threads = threads;
+    AtlasCheckOptions tco;
+    tco.threads = threads;
     size_t const n = std::size(kTuneStretchFractions);
+    double const default_lambda = param->stretch_fraction;
     double best_rms = std::numeric_limits<double>::infinity();
+    double best_lambda = -1;
+    std::optional<ParameterizedCharts> best_param;  // empty while the best is the default λ's
+    std::optional<AtlasResult> best_atlas;
     for (size_t i = 0; i < n; ++i) {
       double const lambda = kTuneStretchFractions[i];
-      std::string const label = "stretch fraction " + std::to_string(lambda);
+      char label[64];
+      std::snprintf(label, sizeof label, "stretch fraction %g", lambda);
+      // Progress of try i: its param, pack and bake fill slices of [i/n, (i+1)/n).
+      auto slice = [&progress, i, n, &label](double lo, double hi) -> ProgressCallback {
+        if (!progress) return {};
+        return [&progress, i, n, lo, hi, &label](Progress const& q) {
+          double const f = lo + (hi - lo) * std::clamp(q.fraction, 0.0, 1.0);
+          return progress({"tune", (double(i) + f) / double(n), q.iteration, q.energy,
+                           std::string(label) + (q.message.empty() ? "" : ", " + q.message)});
+        };
+      };
       if (!report(progress, {"tune", double(i) / n, 0, 0, label})) return cancelled("cancelled");
-      // The default λ's parameterization exists already.
-      Result<ParameterizedCharts> p = internalError("no parameterization");
-      if (lambda == param->stretch_fraction) {
-        p = *param;
-      } else {
+      // One λ that cannot be baked is skipped (the others, and the default, may still be fine);
+      // a cancellation ends the bake.
+      auto skip = [&](Status const& s) {
+        warnings.push_back(std::string("tune: ") + label + " skipped: " + s.toString());
+        tune_tries.push_back({{"stretch_fraction", lambda}, {"sae", nullptr}, {"error", s.toString()}});
+      };
+      Result<ParameterizedCharts> computed = internalError("unused");
+      ParameterizedCharts const* p = &*param;  // the default λ's parameterization exists already
+      if (lambda != default_lambda) {
         ao.stretch_fraction = lambda;
-        ProgressCallback pp;
-        if (progress) {
-          pp = [&progress, i, n, &label](Progress const& q) {
-            return progress({"tune", (i + std::clamp(q.fraction, 0.0, 1.0)) / n, q.iteration, q.energy,
-                             label + ", " + q.message});
-          };
+        computed = parameterizeCharts(mesh, charts, *tensors, ao, slice(0.0, 0.5));
+        if (!computed) {
+          if (computed.status().code() == StatusCode::kCancelled) return computed.status();
+          skip(computed.status());
+          continue;
         }
-        p = parameterizeCharts(mesh, charts, *tensors, ao, pp);
-        if (!p) return p.status();
+        p = &*computed;
       }
-      Result<AtlasResult> a = packAtlas(mesh, *p, size, size, o.gutter, {});
-      if (!a) return a.status();
-      Result<Image> image = bakeTexture(a->mesh, *signal, encoding, textureOptions(o, size), {});
-      if (!image) return image.status();
+      Result<AtlasResult> a = packAtlas(mesh, *p, size, size, o.gutter, slice(0.5, 0.7));
+      if (!a) {
+        if (a.status().code() == StatusCode::kCancelled) return a.status();
+        skip(a.status());
+        continue;
+      }
+      if (AtlasCheck const ck = checkAtlas(a->mesh, size, size, tco); !ck.valid()) {
+        skip(internalError("atlas check failed: " + std::to_string(ck.flipped_triangles) +
+                           " flipped triangles, " + std::to_string(ck.overlapping_texels) +
+                           " overlapping texels"));
+        continue;
+      }
+      Result<Image> image = bakeTexture(a->mesh, *signal, encoding, textureOptions(o, size), slice(0.7, 0.9));
+      if (!image) {
+        if (image.status().code() == StatusCode::kCancelled) return image.status();
+        skip(image.status());
+        continue;
+      }
       Result<std::string> encoded = encodePng(*image, o.bits);  // measure what would be stored
       if (!encoded) return encoded.status();
       Result<SaeResult> m = measureStored(*encoded, a->mesh, encoding, *signal, so);
@@ -308,11 +352,22 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
       tune_tries.push_back({{"stretch_fraction", lambda}, {"sae", m->rms}});
       if (m->rms < best_rms) {  // the first of equals wins: deterministic
         best_rms = m->rms;
-        param = std::move(p);
-        atlas = std::move(a);
+        best_lambda = lambda;
+        if (lambda == default_lambda) {
+          best_param.reset();
+        } else {
+          best_param = std::move(*computed);
+        }
+        best_atlas = std::move(*a);
       }
     }
-    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+    if (!best_atlas) {
+      warnings.push_back("tune: no stretch fraction could be baked; kept the default");
+    } else {
+      if (best_lambda != default_lambda) param = std::move(*best_param);
+      atlas = std::move(*best_atlas);
+      predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+    }
     timer.lap("tune");
   }
 

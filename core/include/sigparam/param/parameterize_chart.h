@@ -40,8 +40,8 @@ struct ParamOptions {
   int levels = 3;                  // continuation levels including the final one; default 3
   // λ ratio between consecutive levels; default 4 (levels λ·16, λ·4, λ). With the defaults of
   // defaultStretchFraction, 16 (levels from 256·λ) ended 0.04 % above the single-level objective on
-  // mushroom-low's linear chart; 4 is at or below it on every bundled chart (test_core_param
-  // ParameterizeChart.MultilevelReachesNoHigherEnergyThanSingleLevel).
+  // mushroom-low's linear chart; 4 is at or below it for mushroom-low and nefertiti-low, linear and
+  // constant (test_core_param ParameterizeChart.MultilevelReachesNoHigherEnergyThanSingleLevel).
   double level_factor = 4;
   int stretch_iterations = 500;    // max L-BFGS iterations of the stretch stage; default 500
   int signal_iterations = 1000;    // max L-BFGS iterations of the final signal level (intermediate

@@ -27,10 +27,13 @@ struct BakeOptions {
                                  // [kMinStretchFraction, kMaxStretchFraction]
   // Choose λ by measurement instead (the paper's §6 protocol: "for each model there is some value of
   // the fraction of geometric stretch that produces a parameterization with the lowest SAE"): bake
-  // at the chosen size (with target_sae: the first size baked) with every λ of
-  // kTuneStretchFractions, measure each on kTuneSamples points drawn with a seed other than `seed`
-  // (so the reported SAE is not the one the choice was made on), keep the lowest. About six times
-  // the param, pack and bake time. Not with an explicit stretch_fraction or the stretch metric.
+  // at the chosen size (with target_sae: the first size, chosen by the default λ's prediction) with
+  // every λ of kTuneStretchFractions, measure each on kTuneSamples points drawn with a seed other
+  // than `seed` (so the reported SAE is not the one the choice was made on), keep the lowest. A λ
+  // whose try fails (or fails the atlas check) is skipped with a warning. Costs five more param
+  // and six more pack, bake and SAE passes. Unreliable where a few samples carry most of the error
+  // (docs/RESULTS.md, "Tuning λ per bake"). Not with an explicit stretch_fraction or the stretch
+  // metric.
   bool tune_stretch_fraction = false;
   int threads = 1;            // worker threads inside this bake (results do not depend on it)
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points

@@ -7,7 +7,7 @@
 namespace sigparam {
 
 struct Progress {
-  std::string stage;     // e.g. "load", "signal", "tensors", "param", "pack", "bake", "eval"
+  std::string stage;     // e.g. "load", "signal", "tensors", "param", "pack", "tune", "bake", "eval"
   double fraction = 0;   // 0..1 within the stage
   int iteration = 0;     // optimizer iteration, 0 when not iterating
   double energy = 0;     // current energy when optimizing, 0 otherwise
