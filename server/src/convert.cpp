@@ -4,19 +4,9 @@ namespace sigparam::server {
 
 SubmitOptions fromProto(v1::BakeOptions const& o) {
   SubmitOptions s;
-  if (o.has_signal_kind()) s.signal_kind = o.signal_kind();
-  if (o.has_metric()) s.metric = o.metric();
-  if (o.has_charts()) s.charts = o.charts();
-  if (o.has_size()) s.size = o.size();
-  if (o.has_target_sae()) s.target_sae = o.target_sae();
-  if (o.has_bits()) s.bits = o.bits();
-  if (o.has_gutter()) s.gutter = o.gutter();
-  if (o.has_stretch_fraction()) s.stretch_fraction = o.stretch_fraction();
-  if (o.has_threads()) s.threads = o.threads();
-  if (o.has_seed()) s.seed = o.seed();
+  s.bake = wire::fromProto(o);
   if (o.has_max_faces()) s.max_faces = o.max_faces();
   if (o.has_max_size()) s.max_size = o.max_size();
-  if (o.has_tune_stretch_fraction()) s.tune_stretch_fraction = o.tune_stretch_fraction();
   return s;
 }
 

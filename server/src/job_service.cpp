@@ -36,18 +36,7 @@ std::string newJobId() {
 }  // namespace
 
 Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const& cfg) {
-  BakeOptions o;
-  if (in.signal_kind) o.signal_kind = *in.signal_kind;
-  if (in.metric) o.metric = *in.metric;
-  if (in.charts) o.charts = *in.charts;
-  if (in.size) o.size = *in.size;
-  if (in.target_sae) o.target_sae = *in.target_sae;
-  if (in.bits) o.bits = *in.bits;
-  if (in.gutter) o.gutter = *in.gutter;
-  if (in.stretch_fraction) o.stretch_fraction = *in.stretch_fraction;
-  if (in.threads) o.threads = *in.threads;
-  if (in.seed) o.seed = *in.seed;
-  if (in.tune_stretch_fraction) o.tune_stretch_fraction = *in.tune_stretch_fraction;
+  BakeOptions o = in.bake;
   o.max_faces = std::min<int64_t>(in.max_faces.value_or(cfg.max_faces), cfg.max_faces);
   o.max_size = std::min(in.max_size.value_or(cfg.max_texture_size), cfg.max_texture_size);
 

@@ -41,14 +41,12 @@ struct ServiceConfig {
 using BakeFunction =
     std::function<Result<BakeOutputs>(BakeInputs const&, BakeOptions const&, ProgressCallback const&)>;
 
-// Options as the client sent them: unset fields take the core defaults.
+// Options as the client sent them: `bake` with the core defaults for unset fields
+// (wire::fromProto), and the two limits whose absence means "the server's limit".
 struct SubmitOptions {
-  std::optional<std::string> signal_kind, metric, charts;
-  std::optional<int> size, bits, gutter, threads, max_size;
-  std::optional<double> target_sae, stretch_fraction;
-  std::optional<uint64_t> seed;
+  BakeOptions bake;
   std::optional<int64_t> max_faces;
-  std::optional<bool> tune_stretch_fraction;
+  std::optional<int> max_size;
 };
 
 struct SubmitParams {

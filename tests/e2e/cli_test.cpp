@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/mesh/gltf_test_util.h"
+#include "sigparam/bake/png_io.h"
 #include "sigparam/eval/atlas_check.h"
 #include "sigparam/mesh/gltf_io.h"
 #include "sigparam/mesh/mesh_io.h"
@@ -359,6 +360,31 @@ TEST(CliBake, TuneStretchFractionKeepsTheLowestTry) {
                   true);
   EXPECT_NE(st.code, 0);
   EXPECT_NE(st.out.find("the stretch metric has no stretch fraction"), std::string::npos) << st.out;
+  fs::remove_all(dir);
+}
+
+// With --target-sae the tuned bake steps up in size like an untuned one; each step bakes its own
+// texture (the tuning's texture is reused only at the size it was made for): the stored texture has
+// the final size and eval of the outputs gives the reported SAE.
+TEST(CliBake, TuneWithTargetSaeBakesEachSteppedSizeAfresh) {
+  fs::path dir = tempDir("tune-target");
+  ASSERT_EQ(run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+                " --target-sae 0.002 --bits 16 --tune-stretch-fraction -q -o " + dir.string())
+                .code,
+            0);
+  nlohmann::json rep = nlohmann::json::parse(readAll(dir / "report.json"));
+  std::vector<int> const tried = rep["sae"]["baked_sizes"].get<std::vector<int>>();
+  ASSERT_GE(tried.size(), 2u) << rep["sae"].dump();
+  Result<Image> png = decodePng(readAll(dir / "texture.png"));
+  ASSERT_TRUE(png.isOk()) << png.status().toString();
+  EXPECT_EQ(png->width, tried.back());
+  EXPECT_EQ(png->height, tried.back());
+  CliRun e = run("eval " + (dir / "result.glb").string() + " --signal " + data("nefertiti-high.glb") +
+                 " --json");
+  ASSERT_EQ(e.code, 0) << e.out;
+  nlohmann::json ej = nlohmann::json::parse(e.out);
+  double const measured = rep["sae"]["measured"].get<double>();
+  EXPECT_NEAR(ej["sae_rms"].get<double>(), measured, 1e-6 * measured);
   fs::remove_all(dir);
 }
 

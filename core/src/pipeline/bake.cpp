@@ -282,6 +282,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
   // ---- tune: λ chosen by measured SAE at this size (BakeOptions::tune_stretch_fraction)
   nlohmann::json tune_tries = nlohmann::json::array();
+  std::string png;  // with tuning: the winning try's texture, which the first bake below reuses
   if (o.tune_stretch_fraction) {
     SaeOptions so;
     so.samples = kTuneSamples;
@@ -295,6 +296,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     double best_lambda = -1;
     std::optional<ParameterizedCharts> best_param;  // empty while the best is the default λ's
     std::optional<AtlasResult> best_atlas;
+    std::string best_png;
     for (size_t i = 0; i < n; ++i) {
       double const lambda = kTuneStretchFractions[i];
       char label[64];
@@ -359,6 +361,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
           best_param = std::move(*computed);
         }
         best_atlas = std::move(*a);
+        best_png = std::move(*encoded);
       }
     }
     if (!best_atlas) {
@@ -367,11 +370,11 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
       if (best_lambda != default_lambda) param = std::move(*best_param);
       atlas = std::move(*best_atlas);
       predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+      png = std::move(best_png);
     }
     timer.lap("tune");
   }
 
-  std::string png;
   SaeResult sae;
   std::vector<int> baked_sizes;  // every size baked and measured, in order
   // A doubling that lowers the measured SAE by less than this factor stops the step up: the error
@@ -383,12 +386,14 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     if (!report(progress, {"bake", 0, 0, 0, std::to_string(size) + "x" + std::to_string(size)})) {
       return cancelled("cancelled");
     }
-    Result<Image> image =
-        bakeTexture(atlas->mesh, *signal, encoding, textureOptions(o, size), stageProgress(progress, "bake"));
-    if (!image) return image.status();
-    Result<std::string> encoded = encodePng(*image, o.bits);
-    if (!encoded) return encoded.status();
-    png = std::move(encoded).value();
+    if (png.empty()) {
+      Result<Image> image = bakeTexture(atlas->mesh, *signal, encoding, textureOptions(o, size),
+                                        stageProgress(progress, "bake"));
+      if (!image) return image.status();
+      Result<std::string> encoded = encodePng(*image, o.bits);
+      if (!encoded) return encoded.status();
+      png = std::move(encoded).value();
+    }
     timer.lap("bake");
 
     // Measure what is stored: the PNG decoded again.
@@ -412,6 +417,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     // or a doubling stops paying (the prediction leaves out chart borders and edge kinks, so on
     // scanned models it can be several times below the measurement; docs/RESULTS.md).
     size *= 2;
+    png.clear();  // a new atlas: bake again
     atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
     if (!atlas) return atlas.status();
     predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
