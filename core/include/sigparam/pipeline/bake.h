@@ -31,7 +31,7 @@ struct BakeOptions {
   // every λ of kTuneStretchFractions, measure each on kTuneSamples points drawn with a seed other
   // than `seed` (so the reported SAE is not the one the choice was made on), keep the lowest. A λ
   // whose try fails (or fails the atlas check) is skipped with a warning. Costs five more param
-  // and six more pack, bake and SAE passes. Unreliable where a few samples carry most of the error
+  // and five more pack, bake and SAE passes (the winner's texture is kept). Unreliable where a few samples carry most of the error
   // (docs/RESULTS.md, "Tuning λ per bake"). Not with an explicit stretch_fraction or the stretch
   // metric.
   bool tune_stretch_fraction = false;
