@@ -381,13 +381,14 @@ void addEvalCommand(CLI::App& app) {
       if (a->breakdown) {
         std::printf("nearest edge  distance (texels)  area    error share  rms\n");
         for (SaeBand const& b : sae->bands) {
-          std::string const range =
-              std::isfinite(b.max_distance)
-                  ? std::to_string(b.min_distance).substr(0, 3) + " - " +
-                        std::to_string(b.max_distance).substr(0, 3)
-                  : std::to_string(b.min_distance).substr(0, 3) + " -    ";
+          char range[48];
+          if (std::isfinite(b.max_distance)) {
+            std::snprintf(range, sizeof range, "%.1f - %.1f", b.min_distance, b.max_distance);
+          } else {
+            std::snprintf(range, sizeof range, "%.1f -", b.min_distance);
+          }
           std::printf("%-13s %-17s %6.3f  %6.3f       %.4g\n", b.border ? "chart border" : "interior",
-                      range.c_str(), b.area_fraction, b.error_share, b.rms);
+                      range, b.area_fraction, b.error_share, b.rms);
         }
         for (size_t i = 0; i < sae->worst_shares.size(); ++i) {
           std::printf("worst %g %% of the samples: %.3f of the squared error\n",

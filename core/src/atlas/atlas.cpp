@@ -34,9 +34,7 @@ Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const&
   ParamOptions po;
   po.metric = toParamMetric(o.metric);
   po.stretch_fraction = o.stretch_fraction;
-  out.stretch_fraction = po.metric == ParamMetric::kStretch ? 0
-                         : o.stretch_fraction < 0       ? defaultStretchFraction(po.metric)
-                                                        : o.stretch_fraction;
+  out.stretch_fraction = effectiveStretchFraction(po.metric, o.stretch_fraction);
   int const n = static_cast<int>(lists.size());
   for (int c = 0; c < n; ++c) {
     ParameterizedChart pc;

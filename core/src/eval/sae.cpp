@@ -6,10 +6,10 @@
 #include <iterator>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <vector>
 
 #include "sigparam/bake/parallel.h"
+#include "sigparam/eval/atlas_check.h"
 #include "sigparam/mesh/topology.h"
 
 namespace sigparam {
@@ -93,15 +93,7 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
   if (options.breakdown) {
     // Vertices with the same position and UV are one (a glTF result duplicates vertices per
     // primitive and per normal split too); only a UV seam or a mesh boundary is a chart border.
-    std::map<std::array<uint64_t, 5>, int> first;
-    std::vector<int> weld(size_t(result.numVertices()));
-    for (int v = 0; v < result.numVertices(); ++v) {
-      std::array<uint64_t, 5> const key = {weldBits(result.V(v, 0)), weldBits(result.V(v, 1)),
-                                           weldBits(result.V(v, 2)), weldBits(result.UV(v, 0)),
-                                           weldBits(result.UV(v, 1))};
-      weld[size_t(v)] = first.emplace(key, v).first->second;
-    }
-    across = faceAdjacency(result, weld).neighbour;
+    across = faceAdjacency(result, uvVertexIds(result)).neighbour;
   }
   std::vector<double> sample_error(options.breakdown ? pts.size() : 0);  // squared, per sample
   std::vector<std::array<double, kBands>> band_sum(options.breakdown ? num_chunks : 0);
@@ -195,7 +187,13 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
       b.rms = count > 0 ? std::sqrt(se / double(count)) : 0.0;
       res.bands.push_back(b);
     }
-    std::sort(sample_error.begin(), sample_error.end(), std::greater<>());
+    // Only the largest errors are needed: the worst of the largest fraction, in decreasing order.
+    size_t const top = std::min(
+        sample_error.size(),
+        std::max<size_t>(1, size_t(*std::max_element(std::begin(kSaeWorstFractions), std::end(kSaeWorstFractions)) *
+                                   double(sample_error.size()))));
+    std::partial_sort(sample_error.begin(), sample_error.begin() + std::ptrdiff_t(top), sample_error.end(),
+                      std::greater<>());
     for (double fraction : kSaeWorstFractions) {
       size_t const k = std::max<size_t>(1, size_t(fraction * double(sample_error.size())));
       double worst = 0;

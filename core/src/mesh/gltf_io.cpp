@@ -970,8 +970,7 @@ Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
 
   // Metadata and images from the checked JSON; images never reach tinygltf.
   if (auto a = root.find("asset"); a != root.end()) {
-    if (auto x = a->find("extras"); x != a->end())
-      out.asset_extras_json = x->dump(-1, ' ', false, json::error_handler_t::replace);
+    out.asset_extras_json = extrasOf(*a);
     if (auto g = a->find("generator"); g != a->end() && g->is_string())
       out.generator = g->get<std::string>();
   }
@@ -1525,6 +1524,16 @@ std::string sceneProblem(Mesh const& mesh, LoadedMesh const& source) {
     if (!invertible(src.world))
       return "node " + std::to_string(src.node) + ": singular world matrix";
   }
+  // Extras are written back as parsed JSON (putExtras); text that is not JSON cannot be.
+  auto badExtras = [](std::string const& x) {
+    return !x.empty() && json::parse(x, nullptr, /*allow_exceptions=*/false).is_discarded();
+  };
+  for (size_t n = 0; n < scene.nodes.size(); ++n)
+    if (badExtras(scene.nodes[n].extras_json)) return "node " + std::to_string(n) + ": extras are not JSON";
+  for (size_t s = 0; s < scene.scenes.size(); ++s)
+    if (badExtras(scene.scenes[s].extras_json)) return "scene " + std::to_string(s) + ": extras are not JSON";
+  for (size_t m = 0; m < scene.meshes.size(); ++m)
+    if (badExtras(scene.meshes[m].extras_json)) return "mesh " + std::to_string(m) + ": extras are not JSON";
   return "";
 }
 
@@ -1575,11 +1584,10 @@ Mesh primitiveInNodeFrame(Mesh const& mesh, std::vector<int> const& faces,
   return out;
 }
 
-// Sets obj[key] to the parsed extras_json when there is one.
+// Sets obj["extras"] to the parsed extras_json when there is one (sceneProblem has checked that
+// every one parses).
 void putExtras(json& obj, std::string const& extras_json) {
-  if (extras_json.empty()) return;
-  json x = json::parse(extras_json, nullptr, /*allow_exceptions=*/false);
-  if (!x.is_discarded()) obj["extras"] = std::move(x);
+  if (!extras_json.empty()) obj["extras"] = json::parse(extras_json);
 }
 
 }  // namespace

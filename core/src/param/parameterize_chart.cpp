@@ -37,14 +37,18 @@ double defaultStretchFraction(ParamMetric metric) {
   return 0;
 }
 
+double effectiveStretchFraction(ParamMetric metric, double requested) {
+  if (metric == ParamMetric::kStretch) return 0;
+  return requested < 0 ? defaultStretchFraction(metric) : requested;
+}
+
 Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOptions const& options,
                                            ProgressCallback const& progress) {
   ParamMetric const metric = options.metric;
   if (Status s = validateChartProblem(problem, metric); !s) return s;
   if (!std::isfinite(options.stretch_fraction))
     return invalidArgument("param: stretch_fraction must be finite");
-  double const lambda =
-      options.stretch_fraction < 0 ? defaultStretchFraction(metric) : options.stretch_fraction;
+  double const lambda = effectiveStretchFraction(metric, options.stretch_fraction);
   if (options.levels < 1) return invalidArgument("param: levels must be >= 1");
   if (!(options.level_factor >= 1)) return invalidArgument("param: level_factor must be >= 1");
   int const nv = static_cast<int>(problem.V.rows());

@@ -254,6 +254,12 @@ TEST(GltfScene, FallsBackToOneNodeWithoutAUsableHierarchy) {
   stray.face_primitive[3] = 99;
   expectOneNode(writeGlbWithScene(stray, in, {}, &why));
   EXPECT_NE(why.find("face 3"), std::string::npos) << why;
+  // Extras that are not JSON (GltfSceneInfo is public: a caller can fill it) are not dropped
+  // silently: the hierarchy is not written and the reason says why.
+  LoadedMesh bad_extras = in;
+  bad_extras.scene.nodes[1].extras_json = "{not json";
+  expectOneNode(writeGlbWithScene(in.mesh, bad_extras, {}, &why));
+  EXPECT_NE(why.find("node 1: extras are not JSON"), std::string::npos) << why;
   // Errors of the mesh itself are errors, as for writeGlb.
   Mesh bad = in.mesh;
   bad.F(0, 0) = bad.numVertices();

@@ -67,6 +67,10 @@ struct ParamOptions {
 // needed depends on the metric and that it matters for the SAE.
 double defaultStretchFraction(ParamMetric metric);
 
+// The λ a parameterization with ParamOptions::stretch_fraction = `requested` uses: 0 for kStretch
+// (no signal term), defaultStretchFraction(metric) when `requested` < 0, else `requested`.
+double effectiveStretchFraction(ParamMetric metric, double requested);
+
 struct ChartParamResult {
   MatrixX2d uv;                 // #V by 2, a valid embedding (all faces counter-clockwise)
   double energy = 0;            // raw metric energy of options.metric at uv (E_s, E_c or E_lin)
