@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -17,6 +18,7 @@
 #include "sigparam/mesh/mesh_io.h"
 #include "sigparam/metric/energy.h"
 #include "sigparam/metric/face_tensors.h"
+#include "sigparam/mesh/topology.h"
 #include "sigparam/pipeline/bake.h"
 #include "sigparam/signal/normal_shooting.h"
 #include "sigparam/signal/signal_spec.h"
@@ -222,7 +224,11 @@ void addAnalyzeCommand(CLI::App& app) {
       for (Metric m : {Metric::kLinear, Metric::kConstant, Metric::kStretch}) {
         j["energy"][metricName(m)] = chartEnergy(m, *t, mesh, faces).energy;
       }
-      for (int n : sizes) j["predicted_sae"][std::to_string(n)] = predictedSae(*t, mesh, faces, n, n).rms;
+      for (int n : sizes) {
+        SaePrediction const p = predictedSae(*t, mesh, faces, n, n);
+        j["predicted_sae"][std::to_string(n)] = p.rms;
+        j["predicted_sae_with_kinks"][std::to_string(n)] = p.rms_with_kinks;
+      }
       return j;
     };
     std::vector<int> all(mesh.numFaces());
@@ -256,6 +262,45 @@ void addAnalyzeCommand(CLI::App& app) {
 }
 
 // ------------------------------------------------------------------------------------ eval
+namespace {
+
+// eval --per-face: per face its area, texel area, samples, measured ∫ error² dA, and the two
+// predicted terms in texel coordinates (metric/energy.h): the Taylor term R_f/16 and its half of
+// the kink term of its interior edges.
+void writePerFaceCsv(std::string const& path, Mesh const& mesh, Signal const& truth, Image const& image,
+                     SaeResult const& sae) {
+  TensorOptions to;
+  to.fit_points = kBakeFitPoints;
+  Result<FaceTensors> t = computeFaceTensors(mesh, truth, to);
+  if (!t) fail("--per-face: " + t.status().toString());
+  std::vector<int> all(mesh.numFaces());
+  for (int f = 0; f < mesh.numFaces(); ++f) all[f] = f;
+  double const W = image.width, H = image.height;
+  std::vector<double> kink;
+  kinkEnergy(*t, mesh, all, W, H, &kink);
+  std::ostringstream csv;
+  csv.precision(9);
+  FaceAdjacency const adj = faceAdjacency(mesh, {}, /*uv_seams=*/true);
+  csv << "face,area,texel_area,anisotropy,border_edges,samples,measured,taylor,kink\n";
+  for (int f = 0; f < mesh.numFaces(); ++f) {
+    Eigen::Matrix2d const U = faceUvEdges(mesh, f, W, H);
+    double anisotropy = 0;
+    if (U.determinant() != 0 && t->area[f] > 0) {
+      Eigen::JacobiSVD<Eigen::Matrix2d> svd(t->X[f] * U.inverse());
+      anisotropy = svd.singularValues()[0] / svd.singularValues()[1];
+    }
+    int border = 0;
+    for (int i = 0; i < 3; ++i) border += adj.neighbour[f][i] < 0;
+    csv << f << ',' << t->area[f] << ',' << 0.5 * std::abs(U.determinant()) << ',' << anisotropy << ','
+        << border << ',' << sae.face_samples[f] << ',' << sae.face_error[f] << ','
+        << faceEnergyTerm(Metric::kLinear, *t, f, U) / 16 << ',' << kink[f] << '\n';
+  }
+  std::string err;
+  if (!writeFile(path, csv.str(), err)) fail(err);
+}
+
+}  // namespace
+
 void addEvalCommand(CLI::App& app) {
   struct Args {
     std::string result, texture, signal, kind;
@@ -263,6 +308,7 @@ void addEvalCommand(CLI::App& app) {
     uint64_t seed = 1;
     bool json = false;
     bool breakdown = false;
+    std::string per_face;
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
@@ -276,6 +322,8 @@ void addEvalCommand(CLI::App& app) {
   c->add_flag("--json", a->json, "Print JSON");
   c->add_flag("--breakdown", a->breakdown,
               "Also split the error by distance (texels) to the nearest interior edge or chart border");
+  c->add_option("--per-face", a->per_face,
+                "Write a CSV with one row per face: measured and predicted integrated squared error");
   c->callback([a]() {
     LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false);
     Mesh const& mesh = result.mesh;
@@ -331,8 +379,10 @@ void addEvalCommand(CLI::App& app) {
     so.samples = a->samples;
     so.seed = a->seed;
     so.breakdown = a->breakdown;
+    so.per_face = !a->per_face.empty();
     Result<SaeResult> sae = measureSae(mesh, *image, enc, *truth, so);
     if (!sae) fail(sae.status().toString());
+    if (!a->per_face.empty()) writePerFaceCsv(a->per_face, mesh, *truth, *image, *sae);
     AtlasCheck check = checkAtlas(mesh, image->width, image->height);
     nlohmann::json out;
     out["sae_rms"] = sae->rms;

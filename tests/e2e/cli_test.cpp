@@ -249,6 +249,52 @@ TEST(CliEval, BreakdownJson) {
   fs::remove_all(dir);
 }
 
+// eval --per-face: a CSV with a header and one row per face; the measured column sums to
+// rms² · area (the Monte-Carlo estimate of ∫ error² dA), the predicted columns are non-negative.
+TEST(CliEval, PerFaceCsv) {
+  fs::path dir = tempDir("per-face");
+  ASSERT_EQ(run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                " --size 128 --bits 16 -q -o " + dir.string()).code, 0);
+  fs::path const csv = dir / "faces.csv";
+  CliRun r = run("eval " + (dir / "result.glb").string() + " --signal " + data("mushroom-high.glb") +
+                 " --per-face " + csv.string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  nlohmann::json ev = nlohmann::json::parse(r.out);
+  std::ifstream in(csv);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "face,area,texel_area,anisotropy,border_edges,samples,measured,taylor,kink");
+  int rows = 0;
+  long long samples = 0;
+  double area = 0, measured = 0, kink = 0;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::vector<double> v;
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 9u) << line;
+    EXPECT_EQ(v[0], rows);
+    area += v[1];
+    samples += static_cast<long long>(v[5]);
+    measured += v[6];
+    EXPECT_GE(v[7], 0.0);
+    EXPECT_GE(v[8], 0.0);
+    kink += v[8];
+    ++rows;
+  }
+  std::ifstream rep_in(dir / "report.json");
+  nlohmann::json const rep = nlohmann::json::parse(rep_in);
+  EXPECT_EQ(rows, rep["faces"].get<int>());
+  EXPECT_EQ(samples, ev["samples"].get<long long>());
+  double const rms = ev["sae_rms"].get<double>();
+  EXPECT_NEAR(measured, rms * rms * area, 1e-6 * rms * rms * area);
+  EXPECT_GT(kink, 0.0);
+  // A path that cannot be written fails with a message.
+  CliRun bad = run("eval " + (dir / "result.glb").string() + " --signal " + data("mushroom-high.glb") +
+                   " --per-face " + (dir / "no/such/dir/faces.csv").string(), true);
+  EXPECT_NE(bad.code, 0);
+  fs::remove_all(dir);
+}
+
 // 8-bit quantization bounds the SAE from below (on nefertiti's normals about 0.0026 at 512): a
 // target under it steps up more than once, then stops once a doubling no longer pays, with a
 // warning, instead of baking up to max_size.

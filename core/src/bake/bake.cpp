@@ -187,13 +187,15 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
   std::vector<TexelTri> tris(mesh.numFaces());
   for (int f = 0; f < mesh.numFaces(); ++f) tris[f] = texelTriangle(mesh, f, W, H);
   double const M = options.max_extrapolation;
-  auto pointOf = [&](size_t e) -> SurfacePoint {
+  bool const linear = options.fill == GutterFill::kLinear;
+  // The point of evaluation entry e: a covered texel's own point; a gutter texel's point on the face's
+  // plane, pulled back toward the nearest point bq of the triangle so that it is at most M times the
+  // face's longest 3-D edge away from it.
+  auto pointOf = [&](size_t e, Vector3d* nearest) -> SurfacePoint {
     int const t = texel[e], f = face[e];
     int const i = t % W, j = t / W;
     Vector3d b = uvBarycentric(mesh, f, texelCentre(i, j, W, H));
     if (e < num_covered) return {f, b};
-    // Gutter texel: its point on the face's plane, pulled back toward the nearest point of the
-    // triangle so that it is at most M times the face's longest 3-D edge away from it.
     TexelTri const& tr = tris[f];
     Vector2d q;
     triangleDist2(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c, tr.sgn, &q);
@@ -205,10 +207,18 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     double const limit = M * std::max({(p1 - p0).norm(), (p2 - p1).norm(), (p0 - p2).norm()});
     double const len = offset.norm();
     if (len > limit && std::isfinite(len)) b = bq + (limit / len) * (b - bq);
+    if (nearest) *nearest = bq;
     return {f, b};
   };
+  // kLinear: the scale β of the copy of face f about bq whose corners are sampled: its longest texel
+  // edge about one texel (β ≤ 1 keeps it inside the triangle).
+  auto linearScale = [&](int f) {
+    TexelTri const& tr = tris[f];
+    double const longest = std::max({(tr.b - tr.a).norm(), (tr.c - tr.b).norm(), (tr.a - tr.c).norm()});
+    return longest > 1 ? 1 / longest : 1.0;
+  };
 
-  if (options.fill == GutterFill::kExtrapolate) {
+  if (options.fill != GutterFill::kNearest) {
     // Nearest chart triangle of every uncovered texel within radius R (texel units).
     double const R = std::max<double>(options.gutter, std::sqrt(2.0));
     double const R2 = R * R;
@@ -267,13 +277,46 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
   auto work = [&](int64_t c) {
     size_t const b = size_t(c * kChunk);
     size_t const e = std::min(texel.size(), size_t((c + 1) * kChunk));
-    std::vector<SurfacePoint> chunk(e - b);
-    for (size_t k = b; k < e; ++k) chunk[k - b] = pointOf(k);
+    // Per entry: its first row in vals and its combination weights (one row, or three for kLinear's
+    // gutter texels: the corners q_k = bq + β(e_k − bq) of the scaled copy, weights λ = bq + (b − bq)/β,
+    // the barycentrics of the extrapolated point b with respect to it).
+    std::vector<SurfacePoint> chunk;
+    chunk.reserve(e - b);
+    std::vector<size_t> first(e - b);
+    std::vector<Vector3d> weights(e - b, Vector3d(1, 0, 0));
+    std::vector<char> three(e - b, 0);
+    for (size_t k = b; k < e; ++k) {
+      first[k - b] = chunk.size();
+      Vector3d bq;
+      SurfacePoint const p = pointOf(k, &bq);
+      if (!linear || k < num_covered) {
+        chunk.push_back(p);
+        continue;
+      }
+      double const beta = linearScale(p.face);
+      for (int c = 0; c < 3; ++c) {
+        Vector3d corner = (1 - beta) * bq;
+        corner[c] += beta;
+        chunk.push_back({p.face, corner});
+      }
+      weights[k - b] = bq + (p.bary - bq) / beta;
+      three[k - b] = 1;
+    }
     Eigen::MatrixXd vals;
     signal.evaluateMany(chunk, vals);
-    for (size_t r = 0; r < chunk.size(); ++r) {
+    for (size_t r = 0; r < e - b; ++r) {
       double* dst = &img.data[size_t(texel[b + r]) * nc];
-      for (int k = 0; k < nc; ++k) dst[k] = encodeChannel(vals(Eigen::Index(r), k), encoding, k);
+      Eigen::Index const row = Eigen::Index(first[r]);
+      for (int k = 0; k < nc; ++k) {
+        double v = vals(row, k);
+        if (three[r]) {
+          Vector3d const& w = weights[r];
+          // Σ w_c v_c with Σ w_c = 1, written so that equal corner values are reproduced exactly.
+          v = vals(row, k) + w[1] * (vals(row + 1, k) - vals(row, k)) +
+              w[2] * (vals(row + 2, k) - vals(row, k));
+        }
+        dst[k] = encodeChannel(v, encoding, k);
+      }
     }
   };
   bool const ok = parallelChunks(num_chunks, threads, work, [&](double fr) {

@@ -95,7 +95,8 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
     // primitive and per normal split too); only a UV seam or a mesh boundary is a chart border.
     across = faceAdjacency(result, uvVertexIds(result)).neighbour;
   }
-  std::vector<double> sample_error(options.breakdown ? pts.size() : 0);  // squared, per sample
+  bool const keep_samples = options.breakdown || options.per_face;
+  std::vector<double> sample_error(keep_samples ? pts.size() : 0);  // squared, per sample
   std::vector<std::array<double, kBands>> band_sum(options.breakdown ? num_chunks : 0);
   std::vector<std::array<int64_t, kBands>> band_count(options.breakdown ? num_chunks : 0);
   double const W = texture.width, H = texture.height;
@@ -146,8 +147,8 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
       if (!std::isfinite(d2)) d2 = std::numeric_limits<double>::infinity();
       sum += d2;
       mx = std::max(mx, std::sqrt(d2));
+      if (keep_samples) sample_error[b + r] = d2;
       if (options.breakdown) {
-        sample_error[b + r] = d2;
         int const band = bandOf(p, u, v);
         bsum[size_t(band)] += d2;
         ++bcount[size_t(band)];
@@ -169,6 +170,15 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
   }
   res.samples = options.samples;
   res.rms = std::sqrt(total / double(options.samples));
+  if (options.per_face) {
+    double const area = surfaceArea(result);
+    res.face_error.assign(result.numFaces(), 0.0);
+    res.face_samples.assign(result.numFaces(), 0);
+    for (size_t i = 0; i < pts.size(); ++i) {
+      res.face_error[size_t(pts[i].face)] += sample_error[i] * area / double(options.samples);
+      ++res.face_samples[size_t(pts[i].face)];
+    }
+  }
   if (options.breakdown) {
     for (int band = 0; band < kBands; ++band) {
       double se = 0;

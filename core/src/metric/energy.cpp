@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "sigparam/metric/affine_rule.h"
+#include "sigparam/mesh/topology.h"
 
 namespace sigparam {
 
@@ -72,6 +73,50 @@ double scaleInvariantEnergy(Metric m, FaceTensors const& t, Mesh const& mesh,
 
 double allocationExponent(Metric m) { return m == Metric::kLinear ? 1.0 / 3.0 : 0.5; }
 
+KinkEnergy kinkEnergy(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
+                      double su, double sv, std::vector<double>* per_face) {
+  KinkEnergy k;
+  if (per_face) per_face->assign(mesh.numFaces(), 0.0);
+  if (t.edge_gradient.size() != 3 * static_cast<size_t>(t.numFaces())) return k;
+  FaceAdjacency const adj = faceAdjacency(mesh, {}, /*uv_seams=*/true);
+  std::vector<char> in(mesh.numFaces(), 0);
+  for (int f : faces) in[f] = 1;
+  Eigen::Vector2d const s(su, sv);
+  auto uvOf = [&](int v) { return Eigen::Vector2d(mesh.UV.row(v).transpose().cwiseProduct(s)); };
+  // One-sided texture-space gradient of face f at its edge opposite corner i, and ρ = A/areaUV.
+  auto side = [&](int f, int i, Eigen::MatrixX2d* G, double* rho) {
+    Eigen::Matrix2d const U = faceUvEdges(mesh, f, su, sv);
+    double const d = U.determinant();
+    if (!(std::abs(d) > 0) || !(t.area[f] > 0)) return false;
+    *G = t.edge_gradient[3 * static_cast<size_t>(f) + i] * textureToCanonical(t.X[f], U);
+    *rho = t.area[f] / (0.5 * std::abs(d));
+    return true;
+  };
+  Eigen::MatrixX2d Gf, Gg;
+  for (int f : faces) {
+    for (int i = 0; i < 3; ++i) {
+      int const g = adj.neighbour[f][i];
+      if (g < f || !in[g]) continue;  // each interior edge once, from its lower face
+      int const j = adj.neighbour_edge[f][i];
+      double rf, rg;
+      if (!side(f, i, &Gf, &rf) || !side(g, j, &Gg, &rg)) continue;
+      Eigen::Vector2d const e = uvOf(mesh.F(f, (i + 2) % 3)) - uvOf(mesh.F(f, (i + 1) % 3));
+      double const len = e.norm();
+      if (!(len > 0)) continue;
+      Eigen::Vector2d const p(-e.y(), e.x());
+      double const jump2 = ((Gf - Gg) * p).squaredNorm();
+      double const ke = (1.0 / 90.0) * 0.5 * (rf + rg) * jump2 / len;
+      k.sum += ke;
+      if (per_face) {
+        (*per_face)[f] += 0.5 * ke;
+        (*per_face)[g] += 0.5 * ke;
+      }
+      ++k.edges;
+    }
+  }
+  return k;
+}
+
 SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
                            int width, int height) {
   SaePrediction p;
@@ -83,6 +128,8 @@ SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<i
   double const d4 = delta * delta * delta * delta;
   p.integrated_squared_error = d4 * p.sum_r;
   p.rms = p.area > 0 ? delta * delta * std::sqrt(p.sum_r / p.area) : 0.0;
+  p.kink = kinkEnergy(t, mesh, faces, width, height).sum;
+  p.rms_with_kinks = p.area > 0 ? std::sqrt((p.integrated_squared_error + p.kink) / p.area) : 0.0;
   return p;
 }
 

@@ -140,6 +140,34 @@ double hessianOperator(int k, double const* px, double const* py, double* w, dou
   return cond;
 }
 
+// Gradient (n by 2, rows are channels) of the linear interpolant of one subface, added to out.
+inline void addLinearGradient(Eigen::Vector2d const& pa, Eigen::Vector2d const& pb,
+                              Eigen::Vector2d const& pc, double const* va, double const* vb,
+                              double const* vc, int n, Eigen::MatrixX2d& out) {
+  Eigen::Matrix2d E;
+  E.col(0) = pb - pa;
+  E.col(1) = pc - pa;
+  Eigen::Matrix2d const Einv = E.inverse();
+  for (int c = 0; c < n; ++c) {
+    double const d1 = vb[c] - va[c], d2 = vc[c] - va[c];
+    out(c, 0) += d1 * Einv(0, 0) + d2 * Einv(1, 0);
+    out(c, 1) += d1 * Einv(0, 1) + d2 * Einv(1, 1);
+  }
+}
+
+// The edges of the face that the point at canonical position p lies on: bit k set for the edge
+// opposite corner k (its barycentric coordinate k is 0). X = [x1 - x0 | x2 - x0], x0 at the origin.
+inline int edgeMask(Eigen::Matrix2d const& Xinv, Eigen::Vector2d const& p) {
+  Eigen::Vector2d const b = Xinv * p;  // barycentrics of corners 1 and 2
+  double const b0 = 1 - b[0] - b[1];
+  constexpr double kTol = 1e-9;
+  int m = 0;
+  if (std::abs(b0) < kTol) m |= 1;
+  if (std::abs(b[0]) < kTol) m |= 2;
+  if (std::abs(b[1]) < kTol) m |= 4;
+  return m;
+}
+
 // IMT of one subface: area * G^T G with G (n by 2) the gradient of the linear interpolant.
 inline void addLinearGradientImt(Eigen::Vector2d const& pa, Eigen::Vector2d const& pb,
                                  Eigen::Vector2d const& pc, double const* va, double const* vb,
@@ -550,6 +578,7 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
   t.imt.assign(nf, Eigen::Matrix2d::Zero());
   t.X.assign(nf, Eigen::Matrix2d::Zero());
   t.area.assign(nf, 0.0);
+  t.edge_gradient.assign(3 * static_cast<size_t>(nf), Eigen::MatrixX2d::Zero(n, 2));
   int const nsub = sampling.numSubfaces();
   constexpr int kChunk = 256;
   int const chunks = (nf + kChunk - 1) / kChunk;
@@ -565,6 +594,9 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
       double const sub_area = st.area / nsub;
       Eigen::Matrix3d hsum = Eigen::Matrix3d::Zero();
       Eigen::Matrix2d imt = Eigen::Matrix2d::Zero();
+      Eigen::Matrix2d const Xinv = st.X.inverse();
+      int edge_count[3] = {0, 0, 0};
+      Eigen::MatrixX2d grad(n, 2);
       for (int sf = 0; sf < nsub; ++sf) {
         std::fill(h.begin(), h.end(), 0.0);
         for (int e = st.fit_offset[sf]; e < st.fit_offset[sf + 1]; ++e) {
@@ -590,7 +622,26 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
                              &values[static_cast<size_t>(st.sample[cr[0]]) * n],
                              &values[static_cast<size_t>(st.sample[cr[1]]) * n],
                              &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, sub_area, imt);
+        // A subface has a side on edge k when two of its corners lie on it.
+        int const m0 = edgeMask(Xinv, st.position[cr[0]]), m1 = edgeMask(Xinv, st.position[cr[1]]),
+                  m2 = edgeMask(Xinv, st.position[cr[2]]);
+        int const side = (m0 & m1) | (m1 & m2) | (m2 & m0);
+        if (side != 0) {
+          grad.setZero();
+          addLinearGradient(st.position[cr[0]], st.position[cr[1]], st.position[cr[2]],
+                            &values[static_cast<size_t>(st.sample[cr[0]]) * n],
+                            &values[static_cast<size_t>(st.sample[cr[1]]) * n],
+                            &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, grad);
+          for (int k = 0; k < 3; ++k) {
+            if (side & (1 << k)) {
+              t.edge_gradient[3 * static_cast<size_t>(f) + k] += grad;
+              ++edge_count[k];
+            }
+          }
+        }
       }
+      for (int k = 0; k < 3; ++k)
+        if (edge_count[k] > 0) t.edge_gradient[3 * static_cast<size_t>(f) + k] /= edge_count[k];
       hsum(1, 0) = hsum(0, 1);
       hsum(2, 0) = hsum(0, 2);
       hsum(2, 1) = hsum(1, 2);

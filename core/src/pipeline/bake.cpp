@@ -34,7 +34,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr int kBakeFitPoints = 40;
 
 class StageTimer {
  public:
@@ -253,7 +252,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   for (int f = 0; f < mesh.numFaces(); ++f) all_faces[f] = f;
   int size = o.size > 0 ? o.size : 512;
   bool const by_target = o.target_sae > 0;
-  double predicted = 0;
+  SaePrediction predicted;
   Result<AtlasResult> atlas = internalError("no atlas");
   if (by_target) {
     // Smallest power of two whose predicted SAE meets the target.
@@ -264,8 +263,8 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
       }
       atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
       if (!atlas) return atlas.status();
-      predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
-      if (predicted <= o.target_sae) {
+      predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size);
+      if (predicted.rms <= o.target_sae) {
         met = true;
         break;
       }
@@ -276,7 +275,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   } else {
     atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
     if (!atlas) return atlas.status();
-    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size);
   }
   timer.lap("pack");
 
@@ -369,7 +368,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     } else {
       if (best_lambda != default_lambda) param = std::move(*best_param);
       atlas = std::move(*best_atlas);
-      predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+      predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size);
       png = std::move(best_png);
     }
     timer.lap("tune");
@@ -420,7 +419,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     png.clear();  // a new atlas: bake again
     atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
     if (!atlas) return atlas.status();
-    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size).rms;
+    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size);
     timer.lap("pack");
   }
   if (by_target && sae.rms > o.target_sae) {
@@ -476,8 +475,11 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   }
   rj["energy"] = energies[metricName(metric)];
   rj["energies"] = energies;
-  rj["sae"] = {{"predicted", predicted}, {"measured", sae.rms}, {"max", sae.max},
-                   {"samples", sae.samples}};
+  rj["sae"] = {{"predicted", predicted.rms},
+               {"predicted_with_kinks", predicted.rms_with_kinks},
+               {"measured", sae.rms},
+               {"max", sae.max},
+               {"samples", sae.samples}};
   if (by_target) {
     rj["sae"]["target"] = o.target_sae;
     rj["sae"]["baked_sizes"] = baked_sizes;

@@ -70,7 +70,7 @@ SignalEncoding unitEncoding() { return {"attribute:_T", {0}, {1}}; }
 TEST(Bake, LinearSignalIsExactAtCoveredTexels) {
   Mesh m = diskChart();
   FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = linearFn(x); });
-  for (GutterFill fill : {GutterFill::kExtrapolate, GutterFill::kNearest}) {
+  for (GutterFill fill : {GutterFill::kLinear, GutterFill::kExtrapolate, GutterFill::kNearest}) {
     TextureBakeOptions opt;
     opt.width = 64;
     opt.height = 48;
@@ -116,14 +116,18 @@ double maxErrorInBand(Mesh const& m, Image const& img, std::function<double(Vect
   return worst;
 }
 
-// Linear signal: with extrapolated gutters the bilinear reconstruction is exact up to the border;
-// with nearest-texel copies the last texel before the border carries a first-order error, about
-// |grad| * (up to a texel) — here |grad| = |(0.2, 0.1)| / 0.3 = 0.745 per UV unit, a texel 1/64.
+// Linear signal: with extrapolated gutters (either kind) the bilinear reconstruction is exact up to
+// the border; with nearest-texel copies the last texel before the border carries a first-order
+// error, about |grad| * (up to a texel) — here |grad| = |(0.2, 0.1)| / 0.3 = 0.745 per UV unit, a
+// texel 1/64.
 TEST(Bake, ExtrapolatedGutterRemovesFirstOrderBorderError) {
   Mesh m = diskChart();
   FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = linearFn(x); });
   TextureBakeOptions opt;
   opt.width = opt.height = 64;
+  Image lin = *bakeTexture(m, sig, unitEncoding(), opt);
+  EXPECT_LT(maxErrorInBand(m, lin, linearFn, 0.0, 1.5), 1e-12);
+  opt.fill = GutterFill::kExtrapolate;
   Image ext = *bakeTexture(m, sig, unitEncoding(), opt);
   opt.fill = GutterFill::kNearest;
   Image nea = *bakeTexture(m, sig, unitEncoding(), opt);
@@ -149,17 +153,20 @@ TEST(Bake, ExtrapolatedGutterRemovesFirstOrderBorderError) {
 // step/sqrt(12), less after bilinear averaging) in quadrature; with the disk of UV radius 0.3 it
 // took the 256 -> 512 ratio down to 3.49, so the disk has UV radius 0.2 (curvature per texel
 // x 2.25): expected ratios ~3.95 and ~3.9 with extrapolation, ~2.9 and ~2.8 with nearest copies.
+// The one-sided linear continuation (kLinear) drops the quadratic term over at most ~1.5 texels
+// outside the border: an O(h^2) error on a band of width O(h), so it converges like extrapolation.
 TEST(Bake, SaeConvergesQuadraticallyOnlyWithExtrapolatedGutter) {
   Mesh m = diskChart(64, 0.2);
   FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = quadraticFn(x); });
   SignalEncoding enc{"attribute:_T", {-0.1}, {1.0}};
-  double sae[2][3];
+  double sae[3][3];
   int const sizes[3] = {128, 256, 512};
-  for (int mode = 0; mode < 2; ++mode) {
+  GutterFill const fills[3] = {GutterFill::kExtrapolate, GutterFill::kNearest, GutterFill::kLinear};
+  for (int mode = 0; mode < 3; ++mode) {
     for (int s = 0; s < 3; ++s) {
       TextureBakeOptions opt;
       opt.width = opt.height = sizes[s];
-      opt.fill = mode == 0 ? GutterFill::kExtrapolate : GutterFill::kNearest;
+      opt.fill = fills[mode];
       Image img = *bakeTexture(m, sig, enc, opt);
       quantizeImage(img, 16);
       Result<SaeResult> r = measureSae(m, img, enc, sig, SaeOptions{});
@@ -173,11 +180,43 @@ TEST(Bake, SaeConvergesQuadraticallyOnlyWithExtrapolatedGutter) {
               sae[0][2], re1, re2);
   std::printf("SAE nearest:     %.4g %.4g %.4g (ratios %.3f %.3f)\n", sae[1][0], sae[1][1],
               sae[1][2], rn1, rn2);
+  double const rl1 = sae[2][0] / sae[2][1], rl2 = sae[2][1] / sae[2][2];
+  std::printf("SAE linear:      %.4g %.4g %.4g (ratios %.3f %.3f)\n", sae[2][0], sae[2][1],
+              sae[2][2], rl1, rl2);
+  EXPECT_GT(rl1, 3.6);
+  EXPECT_GT(rl2, 3.5);
+  EXPECT_LT(sae[2][2], sae[1][2] / 2);
   EXPECT_GT(re1, 3.6);
   EXPECT_GT(re2, 3.5);
   EXPECT_LT(rn1, 3.2);
   EXPECT_LT(rn2, 3.2);
   EXPECT_LT(sae[0][2], sae[1][2] / 2);
+}
+
+// A chart whose border is a crease of the signal (the signal jumps there, as the normal does at a
+// sharp edge of fandisk): the gutter texels of kExtrapolate evaluate the signal past the border
+// and read the other side's value, which bilinear filtering then mixes into the chart's last half
+// texel; kLinear continues the chart side's own signal and keeps the reconstruction exact.
+TEST(Bake, LinearGutterDoesNotReadAcrossACreaseAtTheBorder) {
+  Mesh m = diskChart();
+  // Inside the disk (|x| <= 1) a linear function; outside it, 1 higher.
+  auto fn = [](Vector3d const& x) { return linearFn(x) + (x.norm() > 1.0 + 1e-9 ? 1.0 : 0.0); };
+  FnSignal sig(m, 1, [&](Vector3d const& x, double* o) { o[0] = fn(x); });
+  SignalEncoding const enc{"attribute:_T", {0}, {2}};
+  TextureBakeOptions opt;
+  opt.width = opt.height = 64;
+  opt.fill = GutterFill::kLinear;
+  Image lin = *bakeTexture(m, sig, enc, opt);
+  opt.fill = GutterFill::kExtrapolate;
+  Image ext = *bakeTexture(m, sig, enc, opt);
+  for (Image* img : {&lin, &ext})
+    for (double& v : img->data) v = decodeChannel(v, enc, 0);
+  double const e_lin = maxErrorInBand(m, lin, linearFn, 0.0, 1.5);
+  double const e_ext = maxErrorInBand(m, ext, linearFn, 0.0, 1.5);
+  std::printf("crease at the border, max error within 1.5 texels: linear %.3g, extrapolate %.3g\n",
+              e_lin, e_ext);
+  EXPECT_LT(e_lin, 1e-9);
+  EXPECT_GT(e_ext, 0.3);  // a good part of the jump of 1
 }
 
 TEST(Bake, NearestChartWinsInTheGapAndEveryTexelIsFilled) {
@@ -199,7 +238,8 @@ TEST(Bake, NearestChartWinsInTheGapAndEveryTexelIsFilled) {
   EXPECT_NEAR(img.at(29, j, 0), 0.25, 1e-12);  // centre u = .461: .7 texels from A, 2.5 from B
   EXPECT_NEAR(img.at(30, j, 0), 0.75, 1e-12);  // u = .477: 1.70 texels from A, 1.50 from B
   EXPECT_NEAR(img.at(31, j, 0), 0.75, 1e-12);  // u = .492: 0.5 from B
-  for (double c : img.data) EXPECT_TRUE(c == 0.25 || c == 0.75) << c;  // all filled, no blend
+  for (double c : img.data)  // all filled, no blend (up to rounding of the linear continuation)
+    EXPECT_TRUE(std::abs(c - 0.25) < 1e-12 || std::abs(c - 0.75) < 1e-12) << c;
 }
 
 TEST(Bake, FarExtrapolationIsClampedAndThreadsDoNotChangeTheImage) {
@@ -215,6 +255,7 @@ TEST(Bake, FarExtrapolationIsClampedAndThreadsDoNotChangeTheImage) {
   TextureBakeOptions opt;
   opt.width = opt.height = 64;
   opt.gutter = 8;
+  opt.fill = GutterFill::kExtrapolate;
   Image img = *bakeTexture(m, sig, SignalEncoding{"attribute:_T", {-1}, {1}}, opt);
   // Longest edge L = 0.4 * sqrt(2) (3-D units = texels here), centroid-to-vertex <= 0.3: every
   // point is within L + 0.3 of the centroid although gutter texels reach 8 texels away.
@@ -223,6 +264,14 @@ TEST(Bake, FarExtrapolationIsClampedAndThreadsDoNotChangeTheImage) {
   EXPECT_GT(sig.maxDistanceFromCentroid(), 0.9 * L);  // extrapolation did happen, up to the limit
   EXPECT_LT(sig.minBary(), -1.0);
   for (double c : img.data) EXPECT_TRUE(std::isfinite(c));
+  // kLinear samples inside the triangle only and continues linearly to the same pulled-back
+  // points: for this linear signal, the same image.
+  FnSignal sig2(m, 1, [](Vector3d const& x, double* o) { o[0] = 0.1 * x.x() - 3.0; });
+  opt.fill = GutterFill::kLinear;
+  Image lin = *bakeTexture(m, sig2, SignalEncoding{"attribute:_T", {-1}, {1}}, opt);
+  EXPECT_GE(sig2.minBary(), -1e-12);
+  ASSERT_EQ(lin.data.size(), img.data.size());
+  for (size_t i = 0; i < img.data.size(); ++i) EXPECT_NEAR(lin.data[i], img.data[i], 1e-9);
 
   Mesh d = diskChart();
   FnSignal q(d, 1, [](Vector3d const& x, double* o) { o[0] = quadraticFn(x); });

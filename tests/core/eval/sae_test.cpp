@@ -129,6 +129,38 @@ TEST(Sae, ThreadCountDoesNotChangeTheResult) {
   EXPECT_GT(ra->rms, 1e-4);
 }
 
+// Per-face errors: one entry per face, the samples split by face, Σ of the estimates = rms² · area;
+// a texture that is exact on one face and off by a constant on the other puts all the error there.
+TEST(Sae, PerFaceErrorsSumToTheTotalAndLandOnTheirFace) {
+  Mesh m = square(true);  // face 0 area 1/2, face 1 area 1/4
+  AnalyticSignal const sig = fnSignal(m, 1, [](Vector3d const& x, double* o) { o[0] = std::sin(7 * x.x()) * x.y(); });
+  SignalEncoding enc{"attribute:_T", {-1}, {1}};
+  TextureBakeOptions opt;
+  opt.width = opt.height = 32;
+  Image img = *bakeTexture(m, sig, enc, opt);
+  SaeOptions so;
+  so.per_face = true;
+  Result<SaeResult> r = measureSae(m, img, enc, sig, so);
+  ASSERT_TRUE(r.isOk());
+  ASSERT_EQ(r->face_error.size(), 2u);
+  ASSERT_EQ(r->face_samples.size(), 2u);
+  EXPECT_EQ(r->face_samples[0] + r->face_samples[1], so.samples);
+  EXPECT_NEAR(r->face_samples[1] / double(so.samples), 1.0 / 3, 0.005);
+  EXPECT_NEAR(r->face_error[0] + r->face_error[1], r->rms * r->rms * 0.75, 1e-12);
+  EXPECT_GT(r->face_error[0], 0.0);
+  EXPECT_GT(r->face_error[1], 0.0);
+  // Without per_face nothing is filled.
+  EXPECT_TRUE(measureSae(m, img, enc, sig)->face_error.empty());
+  // Truth constant 0 and a constant texture: error 0.1 everywhere, ∫ = 0.01 · area per face.
+  AnalyticSignal const zero = fnSignal(m, 1, [](Vector3d const&, double* o) { o[0] = 0; });
+  Image flat(8, 8, 1);
+  for (double& v : flat.data) v = 0.55;  // decodes to 0.1
+  Result<SaeResult> f = measureSae(m, flat, enc, zero, so);
+  ASSERT_TRUE(f.isOk());
+  EXPECT_NEAR(f->face_error[0], 0.01 * 0.75 * f->face_samples[0] / double(so.samples), 1e-12);
+  EXPECT_NEAR(f->face_error[0] + f->face_error[1], 0.01 * 0.75, 1e-12);
+}
+
 // The breakdown on a kinked signal: g = |x - y| is linear on each triangle of the square and kinks
 // along the shared diagonal, an interior edge. Bilinear reconstruction is exact for the linear parts
 // (the extrapolated gutter is exact too), so all of the error lies in the bands within one texel of

@@ -270,5 +270,50 @@ TEST(Energy, PredictedSaeFollowsTheDocumentedFormula) {
   EXPECT_NEAR(p.rms / p2.rms, 4.0, 1e-9);
 }
 
+// A kink of slope jump Δ = 2s along the line x = 1/2 of the unit square (identity UV over a W x H
+// texture): in texel coordinates the jump is 2s/W per texel, the line is H texels long and
+// ρ = area / texel area = 1/(WH), so K = (1/90) · ρ · (2s/W)² · H = 4s²/(90 W³), independent of H. Every
+// other interior edge (the signal is linear on each side) adds nothing; a UV seam along the kink
+// removes it (chart borders are not kinks).
+TEST(Energy, KinkEnergyOfAStraightKinkMatchesTheFormula) {
+  Mesh m = testing_metric::unitSquare(8);
+  double const s = 0.7;
+  PositionSignal const sig(m, 1, [&](Eigen::Vector3d const& p, double* o) {
+    o[0] = s * std::abs(p.x() - 0.5) + 0.3 * p.y() - 0.1 * p.x();
+  });
+  Result<FaceTensors> t = computeFaceTensors(m, sig);
+  ASSERT_TRUE(t.isOk());
+  for (auto [W, H] : {std::pair{64, 32}, std::pair{128, 64}, std::pair{64, 64}}) {
+    KinkEnergy const k = kinkEnergy(t.value(), m, allFaces(m), W, H);
+    double const expected = 4 * s * s / (90.0 * W * W * W);
+    EXPECT_NEAR(k.sum, expected, 1e-9 * expected) << W << "x" << H;
+    EXPECT_EQ(k.edges, 176);  // (3·128 + 32)/2 edges, 32 of them on the boundary
+  }
+  // predictedSae adds it to the Taylor term, which is 0 here.
+  SaePrediction const p = predictedSae(t.value(), m, allFaces(m), 64, 64);
+  EXPECT_NEAR(p.kink, 4 * s * s / (90.0 * 64 * 64 * 64), 1e-12);
+  EXPECT_NEAR(p.rms_with_kinks, std::sqrt((p.integrated_squared_error + p.kink) / p.area), 1e-15);
+  // Only the faces listed count: without the right half, no edge on the kink is interior.
+  std::vector<int> left;
+  for (int f = 0; f < m.numFaces(); ++f)
+    if (m.V(m.F(f, 0), 0) + m.V(m.F(f, 1), 0) + m.V(m.F(f, 2), 0) < 1.5) left.push_back(f);
+  EXPECT_LT(kinkEnergy(t.value(), m, left, 64, 64).sum, 1e-20);
+  // A UV seam along x = 1/2: the right half's faces get their own copies of their vertices, the
+  // whole half translated in UV (so no Jacobian changes).
+  Mesh cut = m;
+  int const nv = m.numVertices();
+  cut.V.conservativeResize(2 * nv, 3);
+  cut.UV.conservativeResize(2 * nv, 2);
+  for (int v = 0; v < nv; ++v) {
+    cut.V.row(nv + v) = m.V.row(v);
+    cut.UV.row(nv + v) = m.UV.row(v) + Eigen::RowVector2d(0.01, 0);
+  }
+  for (int f = 0; f < cut.numFaces(); ++f) {
+    if (m.V(m.F(f, 0), 0) + m.V(m.F(f, 1), 0) + m.V(m.F(f, 2), 0) < 1.5) continue;
+    for (int c = 0; c < 3; ++c) cut.F(f, c) += nv;
+  }
+  EXPECT_LT(kinkEnergy(t.value(), cut, allFaces(cut), 64, 64).sum, 1e-20);
+}
+
 }  // namespace
 }  // namespace sigparam

@@ -72,6 +72,11 @@ TEST(FaceTensors, QuadraticSignalHessiansAreExactOnIrregularTiltedPatch) {
   RecordProperty("worst_relative_error", std::to_string(worst));
 }
 
+CanonicalFrame faceFrame(Mesh const& m, int f) {
+  return canonicalTriangle(m.V.row(m.F(f, 0)).transpose(), m.V.row(m.F(f, 1)).transpose(),
+                           m.V.row(m.F(f, 2)).transpose());
+}
+
 TEST(FaceTensors, LinearSignalImtIsExactAndHessianVanishes) {
   Mesh const m = testing_metric::tiltedJitteredPatch(7, 0.3, 3);
   Eigen::Vector3d const w0(0.7, -1.3, 0.4), w1(-0.2, 0.5, 2.0);
@@ -82,15 +87,41 @@ TEST(FaceTensors, LinearSignalImtIsExactAndHessianVanishes) {
   Result<FaceTensors> r = computeFaceTensors(m, sig);
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   for (int f = 0; f < m.numFaces(); ++f) {
-    CanonicalFrame const fr = canonicalTriangle(m.V.row(m.F(f, 0)).transpose(),
-                                                m.V.row(m.F(f, 1)).transpose(),
-                                                m.V.row(m.F(f, 2)).transpose());
+    CanonicalFrame const fr = faceFrame(m, f);
     // Gradient in canonical coordinates: [w . axis0, w . axis1].
     Eigen::Vector2d const g0(w0.dot(fr.axis[0]), w0.dot(fr.axis[1]));
     Eigen::Vector2d const g1(w1.dot(fr.axis[0]), w1.dot(fr.axis[1]));
     Eigen::Matrix2d const expected = r->area[f] * (g0 * g0.transpose() + g1 * g1.transpose());
     EXPECT_LT(relErr(r->imt[f], expected), 1e-10) << "face " << f;
     EXPECT_LT(r->htilde[f].norm(), 1e-8 * r->area[f]) << "face " << f;
+    // The one-sided gradients at the three edges are the gradient itself (rows are channels).
+    ASSERT_EQ(r->edge_gradient.size(), 3u * m.numFaces());
+    for (int k = 0; k < 3; ++k) {
+      Eigen::MatrixX2d const& g = r->edge_gradient[3 * f + k];
+      ASSERT_EQ(g.rows(), 2);
+      EXPECT_LT((g.row(0).transpose() - g0).norm(), 1e-9 * g0.norm()) << "face " << f << " edge " << k;
+      EXPECT_LT((g.row(1).transpose() - g1).norm(), 1e-9 * g1.norm()) << "face " << f << " edge " << k;
+    }
+  }
+}
+
+// The edge gradients are one-sided: with a kink along a line of mesh edges, the faces on either side
+// see their own side's slope at that edge (not a blend across it).
+TEST(FaceTensors, EdgeGradientsAreOneSidedAtAKink) {
+  Mesh const m = testing_metric::unitSquare(8);  // x = 0.5 is a line of vertical edges
+  PositionSignal const sig(m, 1, [](Eigen::Vector3d const& p, double* o) {
+    o[0] = std::abs(p.x() - 0.5) + 0.25 * p.y();
+  });
+  Result<FaceTensors> r = computeFaceTensors(m, sig);
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  for (int f = 0; f < m.numFaces(); ++f) {
+    CanonicalFrame const fr = faceFrame(m, f);
+    double const cx = (m.V(m.F(f, 0), 0) + m.V(m.F(f, 1), 0) + m.V(m.F(f, 2), 0)) / 3;
+    Eigen::Vector3d const w(cx < 0.5 ? -1.0 : 1.0, 0.25, 0.0);
+    Eigen::Vector2d const g(w.dot(fr.axis[0]), w.dot(fr.axis[1]));
+    for (int k = 0; k < 3; ++k)
+      EXPECT_LT((r->edge_gradient[3 * f + k].row(0).transpose() - g).norm(), 1e-9)
+          << "face " << f << " edge " << k;
   }
 }
 

@@ -19,6 +19,11 @@
 namespace sigparam {
 
 enum class GutterFill {
+  // gutter texels: the chart side's signal continued linearly from the nearest point q of the
+  // nearest chart triangle: g(q) + ∇g·(p − q), ∇g the gradient of the signal sampled at the corners
+  // of a copy of the triangle scaled about q to about one texel (inside the triangle, so the
+  // signal across a crease at the chart border is never sampled)
+  kLinear,
   kExtrapolate,  // gutter texels: signal at the extrapolated point of the nearest chart triangle
   kNearest,      // gutter texels: copy of the nearest covered texel (the classic dilation)
 };
@@ -33,7 +38,7 @@ struct TextureBakeOptions {
   // point touches). All other uncovered texels get the nearest filled texel's value (exact
   // Euclidean).
   int gutter = 2;
-  GutterFill fill = GutterFill::kExtrapolate;  // default kExtrapolate
+  GutterFill fill = GutterFill::kLinear;  // default kLinear
   // A gutter texel's extrapolated point (on the nearest face's plane, barycentrics outside the
   // triangle) is pulled back toward the nearest point of the triangle so that it lies at most
   // max_extrapolation x (the face's longest 3-D edge) from it: a far texel of a small face must not

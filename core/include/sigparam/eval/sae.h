@@ -17,6 +17,7 @@ struct SaeOptions {
   uint64_t seed = 1;         // PRNG seed (splitmix64); default 1
   int threads = 1;           // worker threads; the result does not depend on it; default 1
   bool breakdown = false;    // also fill SaeResult::bands; default false
+  bool per_face = false;     // also fill SaeResult::face_error; default false
 };
 
 // Where the error is: the samples grouped by the distance from their texture position to the nearest
@@ -50,6 +51,11 @@ struct SaeResult {
   // kSaeWorstFractions of the samples (at least one sample each): how much a few hot spots (for
   // example a fold of a scan, where the signal turns by 90° inside one triangle) dominate the RMS.
   std::vector<double> worst_shares;
+  // With SaeOptions::per_face: per face of the mesh, the Monte-Carlo estimate of its integrated
+  // squared error ∫_f |error|² dA (its samples' squared errors · total area / samples; Σ = rms² · area),
+  // and its number of samples.
+  std::vector<double> face_error;
+  std::vector<int64_t> face_samples;
 };
 
 // The sample fractions of SaeResult::worst_shares: the worst 0.01 %, 0.1 % and 1 %.

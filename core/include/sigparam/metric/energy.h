@@ -61,6 +61,29 @@ double scaleInvariantEnergy(Metric m, FaceTensors const& t, Mesh const& mesh,
 // K_c ≈ 2 A_c^2 for a near-isometric chart, so this is area-proportional allocation).
 double allocationExponent(Metric m);
 
+// Edge-kink term of bilinear reconstruction (not in the paper's Taylor model, which assumes a smooth
+// signal): across an edge interior to a chart the signal's texture-space gradient jumps, because
+// the truth lives on the piecewise-flat mesh and the piecewise-linear map changes its Jacobian
+// there. Linear interpolation at spacing h of a function whose derivative normal to a line jumps by
+// Δ has a squared error integrated across the line of Δ²·h³/90 on average over the line's offset
+// from the grid (∫₀ʰ a²(h−a)²/(3h) da / h), per unit length. Per interior edge e between faces f
+// and g, in texture coordinates scaled by (su, sv) (texel units: h = 1):
+//   K_e = (1/90) · ρ_e · |(G_f − G_g)·p_e|² / |p_e|,
+// G = edge_gradient · J (channels by 2, the one-sided gradient in texture coordinates),
+// p_e = the edge vector rotated by 90° (so (G_f − G_g)·p_e/|p_e| is the jump Δ), and
+// ρ_e = ½(A_f/areaUV_f + A_g/areaUV_g) converting texture area to surface area. Scaling the UVs by s
+// scales K by s⁻³ (the Taylor term Σ R_f by s⁻⁴): the kinks dominate at high resolution.
+// Interior edges: shared by two faces of `faces` with the same POSITION and TEXCOORD_0 on both ends
+// (faceAdjacency with uv_seams). Needs t.edge_gradient; faces with a degenerate UV triangle are
+// skipped.
+struct KinkEnergy {
+  double sum = 0;  // Σ_e K_e
+  int edges = 0;   // interior edges counted
+};
+// per_face (optional): resized to #F, each K_e split evenly between its two faces.
+KinkEnergy kinkEnergy(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
+                      double su = 1.0, double sv = 1.0, std::vector<double>* per_face = nullptr);
+
 // Predicted signal approximation error of an atlas (paper §4.1 prediction, DESIGN.md):
 // UVs in [0,1]^2 over a W x H texture are measured in texel-proportional coordinates (u·W, v·H), in
 // which the texel spacing is 2δ = 1, so δ = 1/2. The squared error integrated over the surface is
@@ -72,6 +95,8 @@ struct SaePrediction {
   double area = 0;                      // Σ_f A_f (3-D)
   double integrated_squared_error = 0;  // δ^4 Σ_f R_f = Σ_f R_f / 16
   double rms = 0;                       // δ^2 sqrt(Σ_f R_f / Σ_f A_f)
+  double kink = 0;                      // kinkEnergy in texel coordinates (integrated squared error)
+  double rms_with_kinks = 0;            // sqrt((δ^4 Σ_f R_f + kink) / Σ_f A_f)
 };
 SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
                            int width, int height);

@@ -47,6 +47,10 @@ struct BakeOptions {
 inline constexpr double kMinStretchFraction = 0.001;
 inline constexpr double kMaxStretchFraction = 100;
 
+// Subvertices per least-squares quadratic of the bake's tensors (TensorOptions::fit_points; the
+// paper's 15 amplifies the kinks of shot signals, docs/RESULTS.md "Fit size").
+inline constexpr int kBakeFitPoints = 40;
+
 // The λ tried by BakeOptions::tune_stretch_fraction, and the number of SAE samples of each try.
 inline constexpr double kTuneStretchFractions[] = {0.002, 0.005, 0.01, 0.02, 0.05, 0.1};
 inline constexpr int64_t kTuneSamples = 200000;
