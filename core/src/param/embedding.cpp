@@ -243,19 +243,35 @@ Result<MatrixX2d> tutteEmbedding(MatrixX3i const& F, MatrixX3d const& V) {
   return uv;
 }
 
-int countBoundaryIntersections(MatrixX2d const& uv, std::vector<int> const& b, int max_count) {
+namespace {
+
+// The bounding box of boundary edge k (from b[k] to b[k+1]), for sweeps over x.
+struct BoundarySeg {
+  double x0, x1, y0, y1;
+  int k;
+};
+
+// The boundary edges' boxes sorted by x0 (ties: by edge index).
+std::vector<BoundarySeg> boundarySegments(MatrixX2d const& uv, std::vector<int> const& b) {
   int const nb = static_cast<int>(b.size());
-  if (nb < 3) return 0;
-  struct Seg {
-    double x0, x1, y0, y1;
-    int k;
-  };
-  std::vector<Seg> seg(nb);
+  std::vector<BoundarySeg> seg(nb);
   for (int k = 0; k < nb; ++k) {
     int const a = b[k], c = b[(k + 1) % nb];
     seg[k] = {std::min(uv(a, 0), uv(c, 0)), std::max(uv(a, 0), uv(c, 0)),
               std::min(uv(a, 1), uv(c, 1)), std::max(uv(a, 1), uv(c, 1)), k};
   }
+  std::sort(seg.begin(), seg.end(), [](BoundarySeg const& s, BoundarySeg const& t) {
+    return s.x0 < t.x0 || (s.x0 == t.x0 && s.k < t.k);
+  });
+  return seg;
+}
+
+}  // namespace
+
+int countBoundaryIntersections(MatrixX2d const& uv, std::vector<int> const& b, int max_count) {
+  int const nb = static_cast<int>(b.size());
+  if (nb < 3) return 0;
+  std::vector<BoundarySeg> seg = boundarySegments(uv, b);
   int count = 0;
   // Adjacent edges: fold-back (collinear and pointing the same way from the shared vertex).
   for (int k = 0; k < nb; ++k) {
@@ -265,13 +281,10 @@ int countBoundaryIntersections(MatrixX2d const& uv, std::vector<int> const& b, i
                        (uv(a, 1) - uv(c, 1)) * (uv(d, 1) - uv(c, 1));
     if (o == 0 && dot > 0 && ++count >= max_count) return count;
   }
-  std::sort(seg.begin(), seg.end(), [](Seg const& s, Seg const& t) {
-    return s.x0 < t.x0 || (s.x0 == t.x0 && s.k < t.k);
-  });
   for (int i = 0; i < nb; ++i) {
-    Seg const& s = seg[i];
+    BoundarySeg const& s = seg[i];
     for (int j = i + 1; j < nb && seg[j].x0 <= s.x1; ++j) {
-      Seg const& t = seg[j];
+      BoundarySeg const& t = seg[j];
       int const dk = std::abs(s.k - t.k);
       if (dk == 1 || dk == nb - 1) continue;  // adjacent: handled above
       if (t.y0 > s.y1 || s.y0 > t.y1) continue;
@@ -291,6 +304,89 @@ int countBoundaryIntersections(MatrixX2d const& uv, std::vector<int> const& b, i
     }
   }
   return count;
+}
+
+namespace {
+
+// Distance between the segments [p0, p1] and [q0, q1] (any dimension): the closest points of the two
+// lines clamped to the segments (Ericson, "Real-Time Collision Detection", §5.1.9).
+template <typename Vec>
+double segmentDistance(Vec const& p0, Vec const& p1, Vec const& q0, Vec const& q1) {
+  Vec const d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  double const a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  double sv = 0, tv = 0;
+  if (a <= 0 && e <= 0) return r.norm();
+  if (a <= 0) {
+    tv = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    double const c = d1.dot(r);
+    if (e <= 0) {
+      sv = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      double const b = d1.dot(d2), denom = a * e - b * b;
+      sv = denom > 0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      tv = (b * sv + f) / e;
+      if (tv < 0) {
+        tv = 0;
+        sv = std::clamp(-c / a, 0.0, 1.0);
+      } else if (tv > 1) {
+        tv = 1;
+        sv = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return ((p0 + sv * d1) - (q0 + tv * d2)).norm();
+}
+
+}  // namespace
+
+double boundaryClearance(MatrixX3i const& F, MatrixX3d const& V, MatrixX2d const& uv,
+                         std::vector<int> const& b, double fraction, std::vector<int>* below,
+                         double floor) {
+  if (below) below->clear();
+  // A pair counts only where the texture puts the two edges this many times closer than the surface
+  // does (measured with their own scale).
+  constexpr double kClearanceFactor = 4;
+  int const nb = static_cast<int>(b.size());
+  if (!(fraction > 0) || nb < 4) return 1.0;
+  double area3 = 0, area_uv = 0;
+  for (int f = 0; f < F.rows(); ++f) {
+    Eigen::Vector3d const p0 = V.row(F(f, 0)).transpose();
+    area3 += 0.5 * (V.row(F(f, 1)).transpose() - p0).cross(V.row(F(f, 2)).transpose() - p0).norm();
+    area_uv += 0.5 * orient(uv(F(f, 0), 0), uv(F(f, 0), 1), uv(F(f, 1), 0), uv(F(f, 1), 1),
+                            uv(F(f, 2), 0), uv(F(f, 2), 1));
+  }
+  if (!(area_uv > 0) || !(area3 > 0)) return 1.0;
+  double const scale = std::sqrt(area3 / area_uv);
+  double const want = fraction * std::sqrt(area3);  // 3-D units
+  double const reach = want / scale;                  // UV distance below which a pair can count
+  std::vector<BoundarySeg> seg = boundarySegments(uv, b);
+  double worst = 1.0;
+  for (int i = 0; i < nb; ++i) {
+    BoundarySeg const& s = seg[i];
+    for (int j = i + 1; j < nb && seg[j].x0 <= s.x1 + reach; ++j) {
+      BoundarySeg const& t = seg[j];
+      int const dk = std::abs(s.k - t.k);
+      if (dk <= 1 || dk == nb - 1) continue;  // the same or adjacent edges (a shared vertex)
+      if (t.y0 > s.y1 + reach || s.y0 > t.y1 + reach) continue;
+      int const p1 = b[s.k], p2 = b[(s.k + 1) % nb], p3 = b[t.k], p4 = b[(t.k + 1) % nb];
+      double const duv = segmentDistance<Eigen::Vector2d>(uv.row(p1).transpose(), uv.row(p2).transpose(),
+                                                          uv.row(p3).transpose(), uv.row(p4).transpose());
+      if (duv >= reach) continue;
+      double const d3 = segmentDistance<Eigen::Vector3d>(V.row(p1).transpose(), V.row(p2).transpose(),
+                                                         V.row(p3).transpose(), V.row(p4).transpose());
+      // The two edges' own UV-to-3-D scale: a region the map compresses (fewer texels where the
+      // signal is flat) brings nearby boundary edges together in UV as much as the rest of it.
+      double const len_uv = (uv.row(p2) - uv.row(p1)).norm() + (uv.row(p4) - uv.row(p3)).norm();
+      double const len_3d = (V.row(p2) - V.row(p1)).norm() + (V.row(p4) - V.row(p3)).norm();
+      if (!(len_uv > 0) || !(d3 > 0)) continue;
+      double const local = len_3d / len_uv;
+      double const r = std::max(duv * scale / want, kClearanceFactor * duv * local / d3);
+      worst = std::min(worst, r);
+      if (below && r < floor) below->insert(below->end(), {p1, p2, p3, p4});
+    }
+  }
+  return worst;
 }
 
 EmbeddingCheck checkEmbedding(MatrixX3i const& F, MatrixX2d const& uv, std::vector<int> const& boundary,

@@ -142,6 +142,20 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
     return true;
   };
 
+  // Boundary clearance: a step may not lower it while it is below 1.
+  bool const check_clearance = opt.min_boundary_clearance > 0 && boundary.size() >= 4;
+  double clearance = check_clearance
+                         ? boundaryClearance(F, V, uv, boundary, opt.min_boundary_clearance)
+                         : 1.0;
+  double clearance_trial = clearance;
+  std::vector<int> closing;  // vertices of the pairs a rejected trial step brought too close
+  auto clearanceHolds = [&](MatrixX2d const& x) {
+    if (!check_clearance) return true;
+    double const floor = std::min(1.0, clearance) - 1e-12;
+    clearance_trial = boundaryClearance(F, V, x, boundary, opt.min_boundary_clearance, &closing, floor);
+    return clearance_trial >= floor;
+  };
+
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;       // Laplacian, per coordinate
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> hess_ldlt;  // Hessian proxy, interleaved
   bool precondition = opt.precondition && !hessian;
@@ -238,12 +252,27 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
     t = std::min(t, opt.step_fraction * tmax);
     bool accepted = false;
     double E_new = E;
+    int freezes = 0;  // clearance active-set retries of this iteration
+    constexpr int kMaxFreezes = 8;
     for (int k = 0; k < opt.max_backtracks && t > 0; ++k, t *= 0.5) {
       x_new = uv + t * dir;
       if (!anglesHold(x_new)) continue;  // cheap, before the energy
       E_new = energy(x_new, &grad_new);
       if (!std::isfinite(E_new) || E_new > E + opt.armijo * t * slope) continue;
       if (opt.check_boundary && countBoundaryIntersections(x_new, boundary, 1) > 0) continue;
+      if (!clearanceHolds(x_new)) {
+        // Hold the vertices that close the gap and retry the same step length with the rest of the
+        // direction (an active set): the chart goes on descending instead of ending at the wall.
+        if (freezes < kMaxFreezes) {
+          ++freezes;
+          for (int v : closing) dir.row(v).setZero();
+          slope = cflat(grad).dot(cflat(dir));
+          if (!(slope < 0)) break;
+          // The new direction has its own inversion-free bound; the loop halves t again.
+          t = 2 * std::min(t, opt.step_fraction * maxInjectiveStep(F, uv, dir));
+        }
+        continue;
+      }
       accepted = true;
       break;
     }
@@ -275,6 +304,7 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
     double const rel = (E - E_new) / std::max(std::abs(E), 1e-300);
     uv.swap(x_new);
     grad.swap(grad_new);
+    clearance = clearance_trial;
     E = E_new;
     result.energy = E;
     ++result.iterations;

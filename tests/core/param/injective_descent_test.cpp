@@ -74,12 +74,86 @@ TEST(MinimizeInjective, StaysAnEmbeddingUnderAnEnergyThatWantsToFold) {
   MatrixX2d uv = start;
   ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv, o).isOk());
   EXPECT_TRUE(checkEmbedding(F, uv, loop).valid);
-  // Without the boundary test the same descent overlaps the boundary (no triangle flips, though).
+  // The clearance floor alone (no boundary test) stops the strip's ends before they meet: the
+  // clearance, 1 at the start, ends at 1 or within rounding of it.
   o.check_boundary = false;
+  MatrixX2d uv1 = start;
+  ASSERT_DOUBLE_EQ(boundaryClearance(F, V, start, loop, o.min_boundary_clearance), 1.0);
+  ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv1, o).isOk());
+  EXPECT_TRUE(checkEmbedding(F, uv1, loop).valid);
+  EXPECT_GT(boundaryClearance(F, V, uv1, loop, o.min_boundary_clearance), 1.0 - 1e-9);
+  // Without either the same descent overlaps the boundary (no triangle flips, though).
+  o.min_boundary_clearance = 0;
   MatrixX2d uv2 = start;
   ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv2, o).isOk());
   EXPECT_EQ(checkEmbedding(F, uv2, loop).non_positive_faces, 0);
   EXPECT_GT(countBoundaryIntersections(uv2, loop), 0);
+}
+
+// The 40×3 strip (10 × 0.5 in 3-D) bent in UV into an arc of `turns` turns, radii 1 to 1.5: its two
+// ends, 10 apart on the surface, come within 2π(1 − turns) of each other in UV.
+struct BentStrip {
+  MatrixX3i F;
+  MatrixX3d V;
+  std::vector<int> loop;
+  MatrixX2d arc(double turns) const {
+    MatrixX2d uv(V.rows(), 2);
+    for (int v = 0; v < V.rows(); ++v) {
+      double const phi = -2 * M_PI * turns * V(v, 0) / 10.0, r = 1 + V(v, 1);
+      uv.row(v) << r * std::cos(phi), r * std::sin(phi);
+    }
+    return uv;
+  }
+};
+BentStrip bentStrip() {
+  BentStrip s;
+  int const nx = 40, ny = 3;
+  s.V.resize((nx + 1) * (ny + 1), 3);
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) s.V.row(j * (nx + 1) + i) << 10.0 * i / nx, 0.5 * j / ny, 0;
+  s.F.resize(2 * nx * ny, 3);
+  for (int j = 0, f = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      int const a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
+      s.F.row(f++) << a, b, d;
+      s.F.row(f++) << a, d, c;
+    }
+  s.loop = checkDiskTopology(s.F, s.V.rows()).value();
+  return s;
+}
+
+// boundaryClearance on the bent strip: 1 while the ends are apart; once their UV gap g is under
+// fraction·sqrt(A) in 3-D units, g·s / (fraction·sqrt(A)) with s = sqrt(A / UV area) (the ends are
+// 10 apart on the surface, so only the first term counts), shrinking with the gap. A narrow strip that
+// is only compressed across (UV = (x, y / 2)) does not count: its sides are as close on the surface
+// as their own scale says. The measure does not depend on the scale of the UVs.
+TEST(BoundaryClearance, FallsBelowOneOnlyWhenDistantPartsMeetInUv) {
+  BentStrip const s = bentStrip();
+  double const fraction = 0.03, area = 5.0;
+  EXPECT_EQ(boundaryClearance(s.F, s.V, s.arc(0.9), s.loop, fraction), 1.0);
+  double previous = 1.0;
+  for (double turns : {0.9985, 0.999, 0.9995}) {
+    double const c = boundaryClearance(s.F, s.V, s.arc(turns), s.loop, fraction);
+    double const gap = 2 * M_PI * (1 - turns);  // at radius 1: the inner corners are the closest
+    double const uv_area = turns * M_PI * (1.5 * 1.5 - 1);
+    double const expected = gap * std::sqrt(area / uv_area) / (fraction * std::sqrt(area));
+    EXPECT_NEAR(c, expected, 0.02 * expected) << turns;
+    EXPECT_LT(c, previous);
+    previous = c;
+  }
+  MatrixX2d squeezed = s.V.leftCols<2>();
+  squeezed.col(1) *= 0.5;
+  EXPECT_EQ(boundaryClearance(s.F, s.V, squeezed, s.loop, fraction), 1.0);
+  MatrixX2d const bent = s.arc(0.999);
+  EXPECT_NEAR(boundaryClearance(s.F, s.V, 0.01 * bent, s.loop, fraction),
+              boundaryClearance(s.F, s.V, bent, s.loop, fraction), 1e-12);
+  // The pairs below a floor are reported by their endpoints: here the strip's two end edges (and
+  // their neighbours), at the ends x = 0 and x = 10.
+  std::vector<int> below;
+  boundaryClearance(s.F, s.V, bent, s.loop, fraction, &below, 1.0);
+  ASSERT_FALSE(below.empty());
+  for (int v : below) EXPECT_TRUE(s.V(v, 0) < 1.0 || s.V(v, 0) > 9.0) << v;
+  EXPECT_EQ(boundaryClearance(s.F, s.V, s.arc(0.9995), s.loop, 0.0), 1.0);  // disabled
 }
 
 // A fan of three triangles around vertex 0 covering 270°: its exterior angle at 0 is 90°. An energy

@@ -40,6 +40,13 @@ struct DescentOptions {
   // of boundary may come. Enforced by rejecting steps (no barrier): a descent whose direction keeps
   // closing a vertex at its floor ends early. 0 disables. Default 30 (degrees).
   double min_boundary_angle_deg = 30;
+  // Reject steps that lower the boundary clearance (embedding.h boundaryClearance, with this fraction)
+  // when it is below 1: two stretches of boundary that are apart on the surface may not come closer
+  // in UV than this fraction of sqrt(3-D area) (or than they are on the surface). Longer stretches
+  // pressed together the way the angle floor stops at a vertex: on fandisk at 256 the linear metric
+  // closed a 40-face strip chart onto itself, putting a crease's two sides in adjacent texels (the
+  // worst sample's error 0.21). 0 disables. Default 0.03.
+  double min_boundary_clearance = 0.03;
   // With a Hessian proxy (see minimizeInjective): refactor it every this many iterations and use it as
   // the L-BFGS initial inverse Hessian (1 = projected Newton with an L-BFGS correction). Default 10.
   int hessian_period = 10;
