@@ -110,6 +110,9 @@ class JobService {
     Status append(std::string const& chunk, bool is_last_hint);
     Result<UploadDone> finish();
     bool begun() const { return begun_; }
+    // Closes the upload (what arrived stays on disk for a resume) and releases its claim on the
+    // blob, so a resume sent right after this stream's status finds it. Idempotent.
+    void release() { upload_.reset(); }
 
    private:
     JobService& svc_;

@@ -103,27 +103,27 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
 
   void OnReadDone(bool ok) override {
     if (!ok) {  // client half-closed: the upload is complete
-      if (!stream_.begun()) return Finish(toGrpcStatus(invalidArgument("header: the stream carried no header")));
+      if (!stream_.begun()) return end(toGrpcStatus(invalidArgument("header: the stream carried no header")));
       auto done = stream_.finish();
-      if (!done) return Finish(toGrpcStatus(done.status()));
+      if (!done) return end(toGrpcStatus(done.status()));
       fill(*done);
-      return Finish(grpc::Status::OK);
+      return end(grpc::Status::OK);
     }
     if (!stream_.begun()) {
       if (!req_.has_header())
-        return Finish(toGrpcStatus(invalidArgument("header: the first message must carry the header")));
+        return end(toGrpcStatus(invalidArgument("header: the first message must carry the header")));
       UploadHeaderParams h{req_.header().size(), req_.header().sha256(), req_.header().offset()};
       auto present = stream_.begin(h);
-      if (!present) return Finish(toGrpcStatus(present.status()));
+      if (!present) return end(toGrpcStatus(present.status()));
       if (*present) {  // already stored: answer at once, ignore the rest of the stream
         fill(**present);
-        return Finish(grpc::Status::OK);
+        return end(grpc::Status::OK);
       }
     } else {
       if (req_.has_header())
-        return Finish(toGrpcStatus(invalidArgument("header: sent twice")));
+        return end(toGrpcStatus(invalidArgument("header: sent twice")));
       Status st = stream_.append(req_.chunk(), false);
-      if (!st) return Finish(toGrpcStatus(st));
+      if (!st) return end(toGrpcStatus(st));
     }
     StartRead(&req_);
   }
@@ -131,6 +131,12 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
   void OnDone() override { delete this; }
 
  private:
+  // The upload is closed before the status goes out: a client that resumes as soon as it sees an
+  // error must find the bytes this stream kept (and no claim of this stream on the blob).
+  void end(grpc::Status const& st) {
+    stream_.release();
+    Finish(st);
+  }
   void fill(UploadDone const& d) {
     resp_->set_blob_id(d.blob_id);
     resp_->set_size(d.size);
