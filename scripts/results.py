@@ -73,7 +73,7 @@ def sweep_stretch_fractions(args):
             if r["flipped_triangles"] or r["overlapping_texels"]:
                 raise RuntimeError(f"{cell}: invalid atlas")
             print(f"{m} {met} {s} λ={lam}: SAE {r['sae']['measured']:.6g}", file=sys.stderr)
-            return cell, r["sae"]["measured"]
+            return r["sae"]["measured"]
         for cell, v in run_all(run, cells, args.jobs):
             sae[cell] = v
     with open(args.json, "w") as f:

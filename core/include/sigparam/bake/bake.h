@@ -1,13 +1,15 @@
 // Texture baking (DESIGN.md "Bake"): the signal sampled at texel centres inside charts, a gutter
-// filled by extrapolating the nearest chart triangle's map, the rest by nearest-texel dilation.
+// filled by continuing the nearest chart triangle's signal past the border, the rest by
+// nearest-texel dilation.
 //
 // Why extrapolation: bilinear reconstruction (shared/FORMAT.md §3) near a chart border mixes in
 // texels whose centres lie outside the chart. Copying the nearest texel there ("Voronoi dilation")
 // makes the reconstructed signal constant across the last half texel, a band of first-order error:
 // on a smooth signal the SAE then falls ~2.8x (h^1.5) per doubling of the resolution instead of 4x
-// (h^2). Evaluating the signal at the gutter texel's centre expressed in barycentrics of the
-// nearest chart triangle (its plane extended) keeps the reconstruction second-order up to the
-// border.
+// (h^2). Continuing the chart's signal into the gutter keeps the reconstruction second-order up to
+// the border. The default continues it linearly from inside the triangle (kLinear) rather than
+// evaluating the signal past the border (kExtrapolate): chart borders follow creases, and past a
+// crease the signal is the other side's (docs/RESULTS.md, "fandisk at 256").
 #pragma once
 
 #include "sigparam/bake/image.h"
