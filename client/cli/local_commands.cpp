@@ -218,6 +218,7 @@ void addAnalyzeCommand(CLI::App& app) {
     if (!islands) fail(islands.status().toString());
     std::vector<int> sizes;
     for (int n = 64; n <= 4096; n *= 2) sizes.push_back(n);
+    FaceAdjacency const adjacency = faceAdjacency(mesh, {}, /*uv_seams=*/true);
     auto describe = [&](std::vector<int> const& faces) {
       nlohmann::json j;
       j["faces"] = faces.size();
@@ -225,7 +226,7 @@ void addAnalyzeCommand(CLI::App& app) {
         j["energy"][metricName(m)] = chartEnergy(m, *t, mesh, faces).energy;
       }
       for (int n : sizes) {
-        SaePrediction const p = predictedSae(*t, mesh, faces, n, n);
+        SaePrediction const p = predictedSae(*t, mesh, faces, n, n, &adjacency);
         j["predicted_sae"][std::to_string(n)] = p.rms;
         j["predicted_sae_with_kinks"][std::to_string(n)] = p.rms_with_kinks;
       }
@@ -276,11 +277,11 @@ void writePerFaceCsv(std::string const& path, Mesh const& mesh, Signal const& tr
   std::vector<int> all(mesh.numFaces());
   for (int f = 0; f < mesh.numFaces(); ++f) all[f] = f;
   double const W = image.width, H = image.height;
+  FaceAdjacency const adj = faceAdjacency(mesh, {}, /*uv_seams=*/true);
   std::vector<double> kink;
-  kinkEnergy(*t, mesh, all, W, H, &kink);
+  kinkEnergy(*t, mesh, all, W, H, &kink, &adj);
   std::ostringstream csv;
   csv.precision(9);
-  FaceAdjacency const adj = faceAdjacency(mesh, {}, /*uv_seams=*/true);
   csv << "face,area,texel_area,anisotropy,border_edges,samples,measured,taylor,kink\n";
   for (int f = 0; f < mesh.numFaces(); ++f) {
     Eigen::Matrix2d const U = faceUvEdges(mesh, f, W, H);
@@ -288,6 +289,7 @@ void writePerFaceCsv(std::string const& path, Mesh const& mesh, Signal const& tr
     if (U.determinant() != 0 && t->area[f] > 0) {
       Eigen::JacobiSVD<Eigen::Matrix2d> svd(t->X[f] * U.inverse());
       anisotropy = svd.singularValues()[0] / svd.singularValues()[1];
+      if (!std::isfinite(anisotropy)) anisotropy = 0;  // a degenerate canonical frame
     }
     int border = 0;
     for (int i = 0; i < 3; ++i) border += adj.neighbour[f][i] < 0;

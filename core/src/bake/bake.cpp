@@ -210,12 +210,20 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     if (nearest) *nearest = bq;
     return {f, b};
   };
-  // kLinear: the scale β of the copy of face f about bq whose corners are sampled: its longest texel
-  // edge about one texel (β ≤ 1 keeps it inside the triangle).
+  // kLinear: the scale β of the copy of face f about bq whose corners are sampled (β ≤ 1 keeps it
+  // inside the triangle): its longest edge one texel, so the slope is the signal's next to the
+  // border (a copy one texel thick instead, 1/smallest altitude, raised fandisk's SAE at 256 from
+  // 0.0027 to 0.0035: the fillets along its creases bend within a triangle) — but at least a
+  // quarter of a texel thick, so that a sliver's slope across it is not a difference over a tiny
+  // distance.
   auto linearScale = [&](int f) {
     TexelTri const& tr = tris[f];
     double const longest = std::max({(tr.b - tr.a).norm(), (tr.c - tr.b).norm(), (tr.a - tr.c).norm()});
-    return longest > 1 ? 1 / longest : 1.0;
+    double const area2 = std::abs(edgeFunction(tr.a, tr.b, tr.c));
+    double const min_altitude = longest > 0 ? area2 / longest : 0.0;
+    double beta = longest > 1 ? 1 / longest : 1.0;
+    if (min_altitude > 0) beta = std::max(beta, 0.25 / min_altitude);
+    return std::min(beta, 1.0);
   };
 
   if (options.fill != GutterFill::kNearest) {
@@ -294,9 +302,9 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
         continue;
       }
       double const beta = linearScale(p.face);
-      for (int c = 0; c < 3; ++c) {
+      for (int corner_index = 0; corner_index < 3; ++corner_index) {
         Vector3d corner = (1 - beta) * bq;
-        corner[c] += beta;
+        corner[corner_index] += beta;
         chunk.push_back({p.face, corner});
       }
       weights[k - b] = bq + (p.bary - bq) / beta;
@@ -307,15 +315,15 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     for (size_t r = 0; r < e - b; ++r) {
       double* dst = &img.data[size_t(texel[b + r]) * nc];
       Eigen::Index const row = Eigen::Index(first[r]);
-      for (int k = 0; k < nc; ++k) {
-        double v = vals(row, k);
+      for (int ch = 0; ch < nc; ++ch) {
+        double v = vals(row, ch);
         if (three[r]) {
           Vector3d const& w = weights[r];
           // Σ w_c v_c with Σ w_c = 1, written so that equal corner values are reproduced exactly.
-          v = vals(row, k) + w[1] * (vals(row + 1, k) - vals(row, k)) +
-              w[2] * (vals(row + 2, k) - vals(row, k));
+          v = vals(row, ch) + w[1] * (vals(row + 1, ch) - vals(row, ch)) +
+              w[2] * (vals(row + 2, ch) - vals(row, ch));
         }
-        dst[k] = encodeChannel(v, encoding, k);
+        dst[ch] = encodeChannel(v, encoding, ch);
       }
     }
   };

@@ -74,11 +74,14 @@ double scaleInvariantEnergy(Metric m, FaceTensors const& t, Mesh const& mesh,
 double allocationExponent(Metric m) { return m == Metric::kLinear ? 1.0 / 3.0 : 0.5; }
 
 KinkEnergy kinkEnergy(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
-                      double su, double sv, std::vector<double>* per_face) {
+                      double su, double sv, std::vector<double>* per_face,
+                      FaceAdjacency const* adjacency) {
   KinkEnergy k;
   if (per_face) per_face->assign(mesh.numFaces(), 0.0);
-  if (t.edge_gradient.size() != 3 * static_cast<size_t>(t.numFaces())) return k;
-  FaceAdjacency const adj = faceAdjacency(mesh, {}, /*uv_seams=*/true);
+  if (!t.hasEdgeGradients()) return k;
+  FaceAdjacency own;
+  if (!adjacency) own = faceAdjacency(mesh, {}, /*uv_seams=*/true);
+  FaceAdjacency const& adj = adjacency ? *adjacency : own;
   std::vector<char> in(mesh.numFaces(), 0);
   for (int f : faces) in[f] = 1;
   Eigen::Vector2d const s(su, sv);
@@ -88,7 +91,7 @@ KinkEnergy kinkEnergy(FaceTensors const& t, Mesh const& mesh, std::vector<int> c
     Eigen::Matrix2d const U = faceUvEdges(mesh, f, su, sv);
     double const d = U.determinant();
     if (!(std::abs(d) > 0) || !(t.area[f] > 0)) return false;
-    *G = t.edge_gradient[3 * static_cast<size_t>(f) + i] * textureToCanonical(t.X[f], U);
+    *G = t.edgeGradient(f, i) * textureToCanonical(t.X[f], U);
     *rho = t.area[f] / (0.5 * std::abs(d));
     return true;
   };
@@ -118,7 +121,7 @@ KinkEnergy kinkEnergy(FaceTensors const& t, Mesh const& mesh, std::vector<int> c
 }
 
 SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
-                           int width, int height) {
+                           int width, int height, FaceAdjacency const* adjacency) {
   SaePrediction p;
   for (int f : faces) {
     p.sum_r += faceEnergyTerm(Metric::kLinear, t, f, faceUvEdges(mesh, f, width, height));
@@ -128,7 +131,7 @@ SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<i
   double const d4 = delta * delta * delta * delta;
   p.integrated_squared_error = d4 * p.sum_r;
   p.rms = p.area > 0 ? delta * delta * std::sqrt(p.sum_r / p.area) : 0.0;
-  p.kink = kinkEnergy(t, mesh, faces, width, height).sum;
+  p.kink = kinkEnergy(t, mesh, faces, width, height, nullptr, adjacency).sum;
   p.rms_with_kinks = p.area > 0 ? std::sqrt((p.integrated_squared_error + p.kink) / p.area) : 0.0;
   return p;
 }

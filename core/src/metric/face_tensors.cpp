@@ -578,7 +578,8 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
   t.imt.assign(nf, Eigen::Matrix2d::Zero());
   t.X.assign(nf, Eigen::Matrix2d::Zero());
   t.area.assign(nf, 0.0);
-  t.edge_gradient.assign(3 * static_cast<size_t>(nf), Eigen::MatrixX2d::Zero(n, 2));
+  t.channels = n;
+  t.edge_gradient.setZero(3 * static_cast<Eigen::Index>(nf) * n, 2);
   int const nsub = sampling.numSubfaces();
   constexpr int kChunk = 256;
   int const chunks = (nf + kChunk - 1) / kChunk;
@@ -634,14 +635,15 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
                             &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, grad);
           for (int k = 0; k < 3; ++k) {
             if (side & (1 << k)) {
-              t.edge_gradient[3 * static_cast<size_t>(f) + k] += grad;
+              t.edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * n, n) += grad;
               ++edge_count[k];
             }
           }
         }
       }
       for (int k = 0; k < 3; ++k)
-        if (edge_count[k] > 0) t.edge_gradient[3 * static_cast<size_t>(f) + k] /= edge_count[k];
+        if (edge_count[k] > 0)
+          t.edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * n, n) /= edge_count[k];
       hsum(1, 0) = hsum(0, 1);
       hsum(2, 0) = hsum(0, 2);
       hsum(2, 1) = hsum(1, 2);

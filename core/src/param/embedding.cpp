@@ -340,15 +340,7 @@ double segmentDistance(Vec const& p0, Vec const& p1, Vec const& q0, Vec const& q
 
 }  // namespace
 
-double boundaryClearance(MatrixX3i const& F, MatrixX3d const& V, MatrixX2d const& uv,
-                         std::vector<int> const& b, double fraction, std::vector<int>* below,
-                         double floor) {
-  if (below) below->clear();
-  // A pair counts only where the texture puts the two edges this many times closer than the surface
-  // does (measured with their own scale).
-  constexpr double kClearanceFactor = 4;
-  int const nb = static_cast<int>(b.size());
-  if (!(fraction > 0) || nb < 4) return 1.0;
+ClearanceFrame clearanceFrame(MatrixX3i const& F, MatrixX3d const& V, MatrixX2d const& uv) {
   double area3 = 0, area_uv = 0;
   for (int f = 0; f < F.rows(); ++f) {
     Eigen::Vector3d const p0 = V.row(F(f, 0)).transpose();
@@ -356,9 +348,25 @@ double boundaryClearance(MatrixX3i const& F, MatrixX3d const& V, MatrixX2d const
     area_uv += 0.5 * orient(uv(F(f, 0), 0), uv(F(f, 0), 1), uv(F(f, 1), 0), uv(F(f, 1), 1),
                             uv(F(f, 2), 0), uv(F(f, 2), 1));
   }
-  if (!(area_uv > 0) || !(area3 > 0)) return 1.0;
-  double const scale = std::sqrt(area3 / area_uv);
-  double const want = fraction * std::sqrt(area3);  // 3-D units
+  ClearanceFrame fr;
+  fr.area3d = area3;
+  fr.scale = area_uv > 0 && area3 > 0 ? std::sqrt(area3 / area_uv) : 0.0;
+  return fr;
+}
+
+double boundaryClearance(MatrixX3i const& F, MatrixX3d const& V, MatrixX2d const& uv,
+                         std::vector<int> const& b, double fraction, std::vector<int>* below,
+                         double floor, ClearanceFrame const* frame) {
+  if (below) below->clear();
+  // A pair counts only where the texture puts the two edges this many times closer than the surface
+  // does (measured with their own scale).
+  constexpr double kClearanceFactor = 4;
+  int const nb = static_cast<int>(b.size());
+  if (!(fraction > 0) || nb < 4) return 1.0;
+  ClearanceFrame const fr = frame ? *frame : clearanceFrame(F, V, uv);
+  if (!(fr.scale > 0) || !(fr.area3d > 0)) return 1.0;
+  double const scale = fr.scale;
+  double const want = fraction * std::sqrt(fr.area3d);  // 3-D units
   double const reach = want / scale;                  // UV distance below which a pair can count
   std::vector<BoundarySeg> seg = boundarySegments(uv, b);
   double worst = 1.0;

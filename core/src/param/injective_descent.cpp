@@ -149,10 +149,14 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
                          : 1.0;
   double clearance_trial = clearance;
   std::vector<int> closing;  // vertices of the pairs a rejected trial step brought too close
+  // Trial steps are measured with the accepted state's scale: a step that grows the chart does not
+  // close a gap by that alone, and holding a pair's vertices then keeps that pair where it is.
+  ClearanceFrame clearance_frame;
   auto clearanceHolds = [&](MatrixX2d const& x) {
     if (!check_clearance) return true;
     double const floor = std::min(1.0, clearance) - 1e-12;
-    clearance_trial = boundaryClearance(F, V, x, boundary, opt.min_boundary_clearance, &closing, floor);
+    clearance_trial = boundaryClearance(F, V, x, boundary, opt.min_boundary_clearance, &closing, floor,
+                                        &clearance_frame);
     return clearance_trial >= floor;
   };
 
@@ -254,6 +258,12 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
     double E_new = E;
     int freezes = 0;  // clearance active-set retries of this iteration
     constexpr int kMaxFreezes = 8;
+    if (check_clearance) {
+      clearance_frame = clearanceFrame(F, V, uv);
+      // The accepted state's clearance, in the same frame the trials use.
+      clearance = boundaryClearance(F, V, uv, boundary, opt.min_boundary_clearance, nullptr, 1.0,
+                                    &clearance_frame);
+    }
     for (int k = 0; k < opt.max_backtracks && t > 0; ++k, t *= 0.5) {
       x_new = uv + t * dir;
       if (!anglesHold(x_new)) continue;  // cheap, before the energy
@@ -263,8 +273,11 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
       if (!clearanceHolds(x_new)) {
         // Hold the vertices that close the gap and retry the same step length with the rest of the
         // direction (an active set): the chart goes on descending instead of ending at the wall.
-        if (freezes < kMaxFreezes) {
+        bool moved = false;  // does the direction still move a vertex of a closing pair?
+        for (int v : closing) moved = moved || !dir.row(v).isZero(0.0);
+        if (freezes < kMaxFreezes && moved) {
           ++freezes;
+          ++result.clearance_holds;
           for (int v : closing) dir.row(v).setZero();
           slope = cflat(grad).dot(cflat(dir));
           if (!(slope < 0)) break;
@@ -304,7 +317,6 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
     double const rel = (E - E_new) / std::max(std::abs(E), 1e-300);
     uv.swap(x_new);
     grad.swap(grad_new);
-    clearance = clearance_trial;
     E = E_new;
     result.energy = E;
     ++result.iterations;

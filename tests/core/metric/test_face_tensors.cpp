@@ -95,13 +95,61 @@ TEST(FaceTensors, LinearSignalImtIsExactAndHessianVanishes) {
     EXPECT_LT(relErr(r->imt[f], expected), 1e-10) << "face " << f;
     EXPECT_LT(r->htilde[f].norm(), 1e-8 * r->area[f]) << "face " << f;
     // The one-sided gradients at the three edges are the gradient itself (rows are channels).
-    ASSERT_EQ(r->edge_gradient.size(), 3u * m.numFaces());
+    ASSERT_TRUE(r->hasEdgeGradients());
     for (int k = 0; k < 3; ++k) {
-      Eigen::MatrixX2d const& g = r->edge_gradient[3 * f + k];
+      Eigen::MatrixX2d const g = r->edgeGradient(f, k);
       ASSERT_EQ(g.rows(), 2);
       EXPECT_LT((g.row(0).transpose() - g0).norm(), 1e-9 * g0.norm()) << "face " << f << " edge " << k;
       EXPECT_LT((g.row(1).transpose() - g1).norm(), 1e-9 * g1.norm()) << "face " << f << " edge " << k;
     }
+  }
+}
+
+// With a quadratic signal the three edge gradients of a face differ, and each is the mean gradient
+// of the linear interpolants on the 8 subfaces (level 3) with a side on that edge: built here from
+// the barycentric grid of the face, independently of the stencil code. A mix-up of the edge index
+// convention (edge opposite corner k) would put another edge's gradient there.
+TEST(FaceTensors, EdgeGradientIsTheMeanOfTheSubfacesAlongThatEdge) {
+  Mesh const m = testing_metric::tiltedJitteredPatch(5, 0.3, 7);
+  Eigen::Matrix3d A;
+  A << 1.0, 0.3, -0.2, 0.3, -0.5, 0.4, -0.2, 0.4, 0.8;
+  Eigen::Vector3d const b(0.2, -0.1, 0.5);
+  auto q = [&](Eigen::Vector3d const& p) { return p.dot(A * p) + b.dot(p); };
+  PositionSignal const sig(m, 1, [&](Eigen::Vector3d const& p, double* o) { o[0] = q(p); });
+  Result<FaceTensors> r = computeFaceTensors(m, sig);
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  int const N = 8;
+  for (int f = 0; f < m.numFaces(); ++f) {
+    CanonicalFrame const fr = faceFrame(m, f);
+    Eigen::Vector3d const p0 = m.V.row(m.F(f, 0)).transpose();
+    auto canon = [&](Eigen::Vector3d const& p) {
+      return Eigen::Vector2d((p - p0).dot(fr.axis[0]), (p - p0).dot(fr.axis[1]));
+    };
+    double spread = 0;
+    std::array<Eigen::Vector2d, 3> expected;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d const xa = m.V.row(m.F(f, (k + 1) % 3)).transpose();
+      Eigen::Vector3d const xb = m.V.row(m.F(f, (k + 2) % 3)).transpose();
+      Eigen::Vector3d const xk = m.V.row(m.F(f, k)).transpose();
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (int i = 0; i < N; ++i) {
+        Eigen::Vector3d const c0 = xa + (xb - xa) * (double(i) / N);
+        Eigen::Vector3d const c1 = xa + (xb - xa) * (double(i + 1) / N);
+        Eigen::Vector3d const c2 = c0 + (xk - xa) / N;
+        Eigen::Matrix2d E;
+        E.col(0) = canon(c1) - canon(c0);
+        E.col(1) = canon(c2) - canon(c0);
+        Eigen::RowVector2d const d(q(c1) - q(c0), q(c2) - q(c0));
+        mean += (d * E.inverse()).transpose();
+      }
+      expected[k] = mean / N;
+    }
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LT((r->edgeGradient(f, k).row(0).transpose() - expected[k]).norm(), 1e-9)
+          << "face " << f << " edge " << k;
+      spread = std::max(spread, (expected[k] - expected[(k + 1) % 3]).norm());
+    }
+    EXPECT_GT(spread, 1e-3) << "face " << f;  // the edges are told apart
   }
 }
 
@@ -120,7 +168,7 @@ TEST(FaceTensors, EdgeGradientsAreOneSidedAtAKink) {
     Eigen::Vector3d const w(cx < 0.5 ? -1.0 : 1.0, 0.25, 0.0);
     Eigen::Vector2d const g(w.dot(fr.axis[0]), w.dot(fr.axis[1]));
     for (int k = 0; k < 3; ++k)
-      EXPECT_LT((r->edge_gradient[3 * f + k].row(0).transpose() - g).norm(), 1e-9)
+      EXPECT_LT((r->edgeGradient(f, k).row(0).transpose() - g).norm(), 1e-9)
           << "face " << f << " edge " << k;
   }
 }

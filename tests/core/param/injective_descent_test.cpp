@@ -79,9 +79,16 @@ TEST(MinimizeInjective, StaysAnEmbeddingUnderAnEnergyThatWantsToFold) {
   o.check_boundary = false;
   MatrixX2d uv1 = start;
   ASSERT_DOUBLE_EQ(boundaryClearance(F, V, start, loop, o.min_boundary_clearance), 1.0);
-  ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv1, o).isOk());
+  auto held = minimizeInjective(F, V, loop, E, {}, uv1, o);
+  ASSERT_TRUE(held.isOk());
   EXPECT_TRUE(checkEmbedding(F, uv1, loop).valid);
   EXPECT_GT(boundaryClearance(F, V, uv1, loop, o.min_boundary_clearance), 1.0 - 1e-9);
+  // Rejected steps were retried with the closing pair's vertices held (the active set), and the
+  // descent still lowered the energy (this target pulls the whole strip round, so it ends near the
+  // wall: 28 iterations, 2 holds, 0.76 of the start's energy when this was written).
+  EXPECT_GT(held->clearance_holds, 0);
+  EXPECT_LT(held->energy, 0.9 * E(start, nullptr))
+      << held->iterations << " iterations, " << held->clearance_holds << " holds";
   // Without either the same descent overlaps the boundary (no triangle flips, though).
   o.min_boundary_clearance = 0;
   MatrixX2d uv2 = start;
@@ -141,9 +148,18 @@ TEST(BoundaryClearance, FallsBelowOneOnlyWhenDistantPartsMeetInUv) {
     EXPECT_LT(c, previous);
     previous = c;
   }
+  // With fraction 0.3 the reach (0.3·sqrt(A) in 3-D) spans the strip's width, so the pairs across
+  // it are measured, and only the second term can keep them at 1: their own scale says they are
+  // as close on the surface as in UV.
   MatrixX2d squeezed = s.V.leftCols<2>();
   squeezed.col(1) *= 0.5;
-  EXPECT_EQ(boundaryClearance(s.F, s.V, squeezed, s.loop, fraction), 1.0);
+  EXPECT_EQ(boundaryClearance(s.F, s.V, squeezed, s.loop, 0.3), 1.0);
+  // Folded in UV instead (the strip's far end laid back over its start, 0.05 beside it): the
+  // pairs across the fold are up to 10 apart on the surface, and count.
+  MatrixX2d folded = s.V.leftCols<2>();
+  for (int v = 0; v < folded.rows(); ++v)
+    if (s.V(v, 0) > 5.0) folded.row(v) << 10.0 - s.V(v, 0), 0.55 + 0.5 - s.V(v, 1);
+  EXPECT_LT(boundaryClearance(s.F, s.V, folded, s.loop, 0.3), 1.0);
   MatrixX2d const bent = s.arc(0.999);
   EXPECT_NEAR(boundaryClearance(s.F, s.V, 0.01 * bent, s.loop, fraction),
               boundaryClearance(s.F, s.V, bent, s.loop, fraction), 1e-12);

@@ -80,9 +80,12 @@ struct KinkEnergy {
   double sum = 0;  // Σ_e K_e
   int edges = 0;   // interior edges counted
 };
-// per_face (optional): resized to #F, each K_e split evenly between its two faces.
+// per_face (optional): resized to #F, each K_e split evenly between its two faces. adjacency
+// (optional): faceAdjacency(mesh, {}, true), for callers that evaluate many face sets or sizes.
+struct FaceAdjacency;
 KinkEnergy kinkEnergy(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
-                      double su = 1.0, double sv = 1.0, std::vector<double>* per_face = nullptr);
+                      double su = 1.0, double sv = 1.0, std::vector<double>* per_face = nullptr,
+                      FaceAdjacency const* adjacency = nullptr);
 
 // Predicted signal approximation error of an atlas (paper §4.1 prediction, DESIGN.md):
 // UVs in [0,1]^2 over a W x H texture are measured in texel-proportional coordinates (u·W, v·H), in
@@ -99,6 +102,6 @@ struct SaePrediction {
   double rms_with_kinks = 0;            // sqrt((δ^4 Σ_f R_f + kink) / Σ_f A_f)
 };
 SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
-                           int width, int height);
+                           int width, int height, FaceAdjacency const* adjacency = nullptr);
 
 }  // namespace sigparam

@@ -47,10 +47,18 @@ struct FaceTensors {
   std::vector<Eigen::Matrix2d> X;       // canonical edge matrix [x1-x0 | x2-x0]
   std::vector<double> area;             // 3-D area of f
   // One-sided signal gradients at the edges, for the edge-kink term (metric/energy.h kinkEnergy):
-  // edge_gradient[3f + k] (channels by 2, canonical frame of f) is the mean gradient ∇g of the
-  // subfaces of f with a side on f's edge opposite corner k (the FaceAdjacency convention), each subface's
+  // edgeGradient(f, k) (channels by 2, canonical frame of f) is the mean gradient ∇g of the subfaces
+  // of f with a side on f's edge opposite corner k (the FaceAdjacency convention), each subface's
   // gradient that of the linear interpolant of its three corner samples. Zero for a degenerate face.
-  std::vector<Eigen::MatrixX2d> edge_gradient;
+  // Stored flat: rows (3f + k)·channels .. + channels of edge_gradient (3·#F·channels by 2).
+  Eigen::MatrixX2d edge_gradient;
+  int channels = 0;
+  Eigen::MatrixX2d edgeGradient(int f, int k) const {
+    return edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * channels, channels);
+  }
+  bool hasEdgeGradients() const {
+    return channels > 0 && edge_gradient.rows() == 3 * static_cast<Eigen::Index>(numFaces()) * channels;
+  }
   int numFaces() const { return static_cast<int>(area.size()); }
 };
 

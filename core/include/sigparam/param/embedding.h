@@ -52,10 +52,19 @@ struct EmbeddingCheck {
 // V: #V by 3 positions of the chart; F its faces (for the areas). Returns 1 when fraction <= 0, the UV
 // area is not positive, or the boundary has fewer than 4 edges. O(B log B + k) (sweep over x).
 // below (optional): filled with the vertices of the pairs whose value is below `floor` (each pair's
-// four endpoints; unsorted, may repeat).
+// four endpoints; unsorted, may repeat). frame (optional): the chart's 3-D area and the UV-to-3-D
+// scale s to use instead of computing them from F, V and uv (see clearanceFrame) — an optimizer
+// compares trial steps against the scale of its accepted state, so that growing the chart does not
+// count as closing a gap.
+struct ClearanceFrame {
+  double area3d = 0;  // Σ 3-D triangle areas
+  double scale = 0;   // sqrt(area3d / UV area); 0 when the UV area is not positive
+};
+ClearanceFrame clearanceFrame(MatrixX3i const& F, MatrixX3d const& V, MatrixX2d const& uv);
 double boundaryClearance(MatrixX3i const& F, MatrixX3d const& V, MatrixX2d const& uv,
                          std::vector<int> const& boundary, double fraction,
-                         std::vector<int>* below = nullptr, double floor = 1.0);
+                         std::vector<int>* below = nullptr, double floor = 1.0,
+                         ClearanceFrame const* frame = nullptr);
 
 EmbeddingCheck checkEmbedding(MatrixX3i const& F, MatrixX2d const& uv, std::vector<int> const& boundary,
                               double min_relative_area = 1e-12);

@@ -55,6 +55,7 @@ struct DescentOptions {
 struct DescentResult {
   double energy = 0;     // at the returned UVs
   int iterations = 0;    // accepted steps
+  int clearance_holds = 0;  // trial steps retried with the vertices of a closing pair held
 };
 
 // energy(uv, gradient*) returns the objective at uv (#V by 2) and, if gradient is non-null, fills it
