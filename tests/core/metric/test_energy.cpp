@@ -287,7 +287,7 @@ TEST(Energy, KinkEnergyOfAStraightKinkMatchesTheFormula) {
     KinkEnergy const k = kinkEnergy(t.value(), m, allFaces(m), W, H);
     double const expected = 4 * s * s / (90.0 * W * W * W);
     EXPECT_NEAR(k.sum, expected, 1e-9 * expected) << W << "x" << H;
-    EXPECT_EQ(k.edges, 176);  // (3·128 + 32)/2 edges, 32 of them on the boundary
+    EXPECT_EQ(k.edges, 176);  // (3·128 − 32)/2 interior edges (32 of the 208 are on the boundary)
   }
   // predictedSae adds it to the Taylor term, which is 0 here.
   SaePrediction const p = predictedSae(t.value(), m, allFaces(m), 64, 64);

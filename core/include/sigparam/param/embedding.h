@@ -36,14 +36,11 @@ struct EmbeddingCheck {
                                      // fold back onto each other)
 };
 
-// uv is #V by 2; boundary is the loop from checkDiskTopology. With all faces positively oriented and a
-// simple boundary curve the map is a bijection onto the region the boundary encloses (degree argument).
 // Clearance between the boundary's distant parts: the smallest, over pairs of boundary edges that
 // share no vertex, of max(d_uv·s / (fraction·sqrt(A)), 4·d_uv·l / d_3d), capped at 1 — d_uv and d_3d the
 // distances between the two edges in UV and in 3-D, A the chart's 3-D area, s = sqrt(A / UV area)
 // the chart's UV-to-3-D scale and l the two edges' own scale (their 3-D length over their UV
-// length). Below 1, two
-// stretches of boundary have come closer in the texture than fraction·sqrt(A) of the chart while
+// length). Below 1, two stretches of boundary have come closer in the texture than fraction·sqrt(A) of the chart while
 // they are more than 4 times farther apart on the surface than their own scale explains: a pinch,
 // where bilinear filtering mixes the texels of distant surface points. A region the map merely
 // compresses does not count, unless the compression is so anisotropic that an edge along it and one
@@ -66,6 +63,8 @@ double boundaryClearance(MatrixX3i const& F, MatrixX3d const& V, MatrixX2d const
                          std::vector<int>* below = nullptr, double floor = 1.0,
                          ClearanceFrame const* frame = nullptr);
 
+// uv is #V by 2; boundary is the loop from checkDiskTopology. With all faces positively oriented and a
+// simple boundary curve the map is a bijection onto the region the boundary encloses (degree argument).
 EmbeddingCheck checkEmbedding(MatrixX3i const& F, MatrixX2d const& uv, std::vector<int> const& boundary,
                               double min_relative_area = 1e-12);
 
