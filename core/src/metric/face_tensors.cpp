@@ -168,28 +168,9 @@ inline int edgeMask(Eigen::Matrix2d const& Xinv, Eigen::Vector2d const& p) {
   return m;
 }
 
-// IMT of one subface: area * G^T G with G (n by 2) the gradient of the linear interpolant.
-inline void addLinearGradientImt(Eigen::Vector2d const& pa, Eigen::Vector2d const& pb,
-                                 Eigen::Vector2d const& pc, double const* va, double const* vb,
-                                 double const* vc, int n, double area, Eigen::Matrix2d& imt) {
-  Eigen::Matrix2d E;
-  E.col(0) = pb - pa;
-  E.col(1) = pc - pa;
-  Eigen::Matrix2d const Einv = E.inverse();
-  double m00 = 0, m01 = 0, m11 = 0;
-  for (int c = 0; c < n; ++c) {
-    double const d1 = vb[c] - va[c], d2 = vc[c] - va[c];
-    // Row gradient [gx gy] = [d1 d2] E^-1.
-    double const gx = d1 * Einv(0, 0) + d2 * Einv(1, 0);
-    double const gy = d1 * Einv(0, 1) + d2 * Einv(1, 1);
-    m00 += gx * gx;
-    m01 += gx * gy;
-    m11 += gy * gy;
-  }
-  imt(0, 0) += area * m00;
-  imt(0, 1) += area * m01;
-  imt(1, 0) += area * m01;
-  imt(1, 1) += area * m11;
+// IMT of one subface from its gradient G (n by 2): area * G^T G.
+inline void addImt(Eigen::MatrixX2d const& grad, double area, Eigen::Matrix2d& imt) {
+  imt.noalias() += area * (grad.transpose() * grad);
 }
 
 Status validateOptions(TensorOptions const& o) {
@@ -262,10 +243,11 @@ Eigen::Matrix2d linearGradientImt(Eigen::Matrix<double, 3, 2> const& corners,
   assert(values.rows() == 3);
   int const n = static_cast<int>(values.cols());
   Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> v = values;
+  Eigen::MatrixX2d grad = Eigen::MatrixX2d::Zero(n, 2);
+  addLinearGradient(corners.row(0).transpose(), corners.row(1).transpose(), corners.row(2).transpose(),
+                    v.row(0).data(), v.row(1).data(), v.row(2).data(), n, grad);
   Eigen::Matrix2d imt = Eigen::Matrix2d::Zero();
-  addLinearGradientImt(corners.row(0).transpose(), corners.row(1).transpose(),
-                       corners.row(2).transpose(), v.row(0).data(), v.row(1).data(),
-                       v.row(2).data(), n, area, imt);
+  addImt(grad, area, imt);
   return imt;
 }
 
@@ -618,21 +600,19 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
           hsum(1, 2) += b * d;
           hsum(2, 2) += d * d;
         }
+        // The subface's linear gradient: its IMT, and the edge gradients of the edges it sits on.
         auto const& cr = st.corners[sf];
-        addLinearGradientImt(st.position[cr[0]], st.position[cr[1]], st.position[cr[2]],
-                             &values[static_cast<size_t>(st.sample[cr[0]]) * n],
-                             &values[static_cast<size_t>(st.sample[cr[1]]) * n],
-                             &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, sub_area, imt);
+        grad.setZero();
+        addLinearGradient(st.position[cr[0]], st.position[cr[1]], st.position[cr[2]],
+                          &values[static_cast<size_t>(st.sample[cr[0]]) * n],
+                          &values[static_cast<size_t>(st.sample[cr[1]]) * n],
+                          &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, grad);
+        addImt(grad, sub_area, imt);
         // A subface has a side on edge k when two of its corners lie on it.
         int const m0 = edgeMask(Xinv, st.position[cr[0]]), m1 = edgeMask(Xinv, st.position[cr[1]]),
                   m2 = edgeMask(Xinv, st.position[cr[2]]);
         int const side = (m0 & m1) | (m1 & m2) | (m2 & m0);
         if (side != 0) {
-          grad.setZero();
-          addLinearGradient(st.position[cr[0]], st.position[cr[1]], st.position[cr[2]],
-                            &values[static_cast<size_t>(st.sample[cr[0]]) * n],
-                            &values[static_cast<size_t>(st.sample[cr[1]]) * n],
-                            &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, grad);
           for (int k = 0; k < 3; ++k) {
             if (side & (1 << k)) {
               t.edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * n, n) += grad;

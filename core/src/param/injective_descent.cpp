@@ -142,12 +142,11 @@ Result<DescentResult> minimizeInjective(MatrixX3i const& F, MatrixX3d const& V,
     return true;
   };
 
-  // Boundary clearance: a step may not lower it while it is below 1.
+  // Boundary clearance: a step may not lower it while it is below 1. `clearance` is the accepted
+  // state's, set at the start of each iteration.
   bool const check_clearance = opt.min_boundary_clearance > 0 && boundary.size() >= 4;
-  double clearance = check_clearance
-                         ? boundaryClearance(F, V, uv, boundary, opt.min_boundary_clearance)
-                         : 1.0;
-  double clearance_trial = clearance;
+  double clearance = 1.0;
+  double clearance_trial = 1.0;
   std::vector<int> closing;  // vertices of the pairs a rejected trial step brought too close
   // Trial steps are measured with the accepted state's scale: a step that grows the chart does not
   // close a gap by that alone, and holding a pair's vertices then keeps that pair where it is.

@@ -15,6 +15,38 @@
 namespace sigparam {
 namespace {
 
+// The 40×3 strip (10 × 0.5 in 3-D) bent in UV into an arc of `turns` turns, radii 1 to 1.5: its two
+// ends, 10 apart on the surface, come within 2π(1 − turns) of each other in UV.
+struct BentStrip {
+  MatrixX3i F;
+  MatrixX3d V;
+  std::vector<int> loop;
+  MatrixX2d arc(double turns) const {
+    MatrixX2d uv(V.rows(), 2);
+    for (int v = 0; v < V.rows(); ++v) {
+      double const phi = -2 * M_PI * turns * V(v, 0) / 10.0, r = 1 + V(v, 1);
+      uv.row(v) << r * std::cos(phi), r * std::sin(phi);
+    }
+    return uv;
+  }
+};
+BentStrip bentStrip() {
+  BentStrip s;
+  int const nx = 40, ny = 3;
+  s.V.resize((nx + 1) * (ny + 1), 3);
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) s.V.row(j * (nx + 1) + i) << 10.0 * i / nx, 0.5 * j / ny, 0;
+  s.F.resize(2 * nx * ny, 3);
+  for (int j = 0, f = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      int const a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
+      s.F.row(f++) << a, b, d;
+      s.F.row(f++) << a, d, c;
+    }
+  s.loop = checkDiskTopology(s.F, s.V.rows()).value();
+  return s;
+}
+
 TEST(MinimizeInjective, StaysAnEmbeddingUnderAnEnergyThatWantsToFold) {
   // Part 1: pull the left half of a real chart onto its right half (needs flips to get there).
   {
@@ -41,26 +73,11 @@ TEST(MinimizeInjective, StaysAnEmbeddingUnderAnEnergyThatWantsToFold) {
   }
   // Part 2: a 40×3 strip pulled onto a locally injective arc of 1.2 turns (from 0.9 turns), so
   // its boundary overlaps without any triangle flipping: only the boundary test can stop it.
-  int const nx = 40, ny = 3;
-  MatrixX3d V((nx + 1) * (ny + 1), 3);
-  MatrixX2d target(V.rows(), 2), start(V.rows(), 2);
-  for (int j = 0; j <= ny; ++j)
-    for (int i = 0; i <= nx; ++i) {
-      double const x = 10.0 * i / nx, y = 0.5 * j / ny;
-      int const v = j * (nx + 1) + i;
-      V.row(v) << x, y, 0;
-      double const phi = -2.4 * M_PI * x / 10.0, phi0 = -1.8 * M_PI * x / 10.0;
-      target.row(v) << (1 + y) * std::cos(phi), (1 + y) * std::sin(phi);
-      start.row(v) << (1 + y) * std::cos(phi0), (1 + y) * std::sin(phi0);
-    }
-  MatrixX3i F(2 * nx * ny, 3);
-  for (int j = 0, f = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) {
-      int const a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
-      F.row(f++) << a, b, d;
-      F.row(f++) << a, d, c;
-    }
-  std::vector<int> const loop = checkDiskTopology(F, V.rows()).value();
+  BentStrip const strip = bentStrip();
+  MatrixX3d const& V = strip.V;
+  MatrixX3i const& F = strip.F;
+  std::vector<int> const& loop = strip.loop;
+  MatrixX2d const target = strip.arc(1.2), start = strip.arc(0.9);
   ChartObjective E = [&](MatrixX2d const& x, MatrixX2d* g) {
     MatrixX2d const d = x - target;
     if (g) *g = 2 * d;
@@ -95,38 +112,6 @@ TEST(MinimizeInjective, StaysAnEmbeddingUnderAnEnergyThatWantsToFold) {
   ASSERT_TRUE(minimizeInjective(F, V, loop, E, {}, uv2, o).isOk());
   EXPECT_EQ(checkEmbedding(F, uv2, loop).non_positive_faces, 0);
   EXPECT_GT(countBoundaryIntersections(uv2, loop), 0);
-}
-
-// The 40×3 strip (10 × 0.5 in 3-D) bent in UV into an arc of `turns` turns, radii 1 to 1.5: its two
-// ends, 10 apart on the surface, come within 2π(1 − turns) of each other in UV.
-struct BentStrip {
-  MatrixX3i F;
-  MatrixX3d V;
-  std::vector<int> loop;
-  MatrixX2d arc(double turns) const {
-    MatrixX2d uv(V.rows(), 2);
-    for (int v = 0; v < V.rows(); ++v) {
-      double const phi = -2 * M_PI * turns * V(v, 0) / 10.0, r = 1 + V(v, 1);
-      uv.row(v) << r * std::cos(phi), r * std::sin(phi);
-    }
-    return uv;
-  }
-};
-BentStrip bentStrip() {
-  BentStrip s;
-  int const nx = 40, ny = 3;
-  s.V.resize((nx + 1) * (ny + 1), 3);
-  for (int j = 0; j <= ny; ++j)
-    for (int i = 0; i <= nx; ++i) s.V.row(j * (nx + 1) + i) << 10.0 * i / nx, 0.5 * j / ny, 0;
-  s.F.resize(2 * nx * ny, 3);
-  for (int j = 0, f = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) {
-      int const a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
-      s.F.row(f++) << a, b, d;
-      s.F.row(f++) << a, d, c;
-    }
-  s.loop = checkDiskTopology(s.F, s.V.rows()).value();
-  return s;
 }
 
 // boundaryClearance on the bent strip: 1 while the ends are apart; once their UV gap g is under
