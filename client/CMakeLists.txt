@@ -29,7 +29,7 @@ install(FILES sdk/include/sigparam/client/client.h
 install(FILES ${CMAKE_SOURCE_DIR}/core/include/sigparam/util/status.h
               ${CMAKE_SOURCE_DIR}/core/include/sigparam/util/progress.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/sigparam/util COMPONENT sdk)
-install(FILES ${CMAKE_SOURCE_DIR}/core/include/sigparam/pipeline/bake.h
+install(FILES ${CMAKE_SOURCE_DIR}/core/include/sigparam/pipeline/bake_types.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/sigparam/pipeline COMPONENT sdk)
 install(EXPORT sigparamTargets NAMESPACE sigparam:: COMPONENT sdk
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sigparam)

@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "sigparam/pipeline/bake.h"
+#include "sigparam/pipeline/bake_types.h"
 
 namespace sigparam::cli {
 

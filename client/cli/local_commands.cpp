@@ -172,13 +172,12 @@ int runLocalBake(BakeCliArgs const& a) {
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec) fail("cannot create " + a.out_dir + ": " + ec.message());
   namespace fs = std::filesystem;
-  if (!writeFile((fs::path(a.out_dir) / "texture.png").string(), out->texture_png, err) ||
-      !writeFile((fs::path(a.out_dir) / "result.glb").string(), out->result_glb, err) ||
-      !writeFile((fs::path(a.out_dir) / "report.json").string(), out->report_json, err)) {
-    fail(err);
+  for (BakeArtifact const& art : out->artifacts) {
+    if (!writeFile((fs::path(a.out_dir) / art.name).string(), art.bytes, err)) fail(err);
   }
-  if (!a.quiet) {
-    nlohmann::json r = nlohmann::json::parse(out->report_json);
+  std::string const* report = out->find("report.json");
+  if (!a.quiet && report) {
+    nlohmann::json r = nlohmann::json::parse(*report);
     std::fprintf(stderr, "wrote %s/{result.glb,texture.png,report.json}: %d charts, %dx%d, SAE %.6g (predicted %.6g), %.2f s\n",
                  a.out_dir.c_str(), r["charts"].get<int>(), r["size"][0].get<int>(),
                  r["size"][1].get<int>(), r["sae"]["measured"].get<double>(),

@@ -491,15 +491,13 @@ void JobService::runJob(std::shared_ptr<Active> const& a) {
   // Store the artifacts first: a SUCCEEDED record always points at durable blobs.
   std::vector<ArtifactRecord> artifacts;
   if (out) {
-    for (auto const& [name, bytes] : {std::pair<char const*, std::string const*>{"result.glb", &out->result_glb},
-                                      {"texture.png", &out->texture_png},
-                                      {"report.json", &out->report_json}}) {
-      auto sha = blobs_.put(*bytes);
+    for (BakeArtifact const& a : out->artifacts) {
+      auto sha = blobs_.put(a.bytes);
       if (!sha) {
-        out = Status(StatusCode::kInternal, std::string("storing ") + name + ": " + sha.status().message());
+        out = Status(StatusCode::kInternal, "storing " + a.name + ": " + sha.status().message());
         break;
       }
-      artifacts.push_back({name, *sha, bytes->size()});
+      artifacts.push_back({a.name, *sha, a.bytes.size()});
     }
   }
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "sigparam/pipeline/bake.h"
+#include "sigparam/pipeline/bake_types.h"
 #include "sigparam/util/progress.h"
 #include "sigparam/util/status.h"
 

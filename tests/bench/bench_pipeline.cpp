@@ -33,7 +33,7 @@ void runBake(benchmark::State& state, std::string const& model, int size) {
       state.SkipWithError(out.status().toString().c_str());
       return;
     }
-    report = out->report_json;
+    report = *out->find("report.json");
   }
   nlohmann::json r = nlohmann::json::parse(report);
   for (auto const& [stage, seconds] : r["seconds"].items()) state.counters[stage] = seconds.get<double>();

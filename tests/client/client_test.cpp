@@ -33,6 +33,14 @@ std::unique_ptr<sc::Client> connect(std::string const& addr) {
   return std::move(*c);
 }
 
+// The bytes of one artifact of a bake; a missing artifact fails the test (and compares as empty).
+std::string const& artifact(sigparam::BakeOutputs const& out, std::string const& name) {
+  static std::string const kNone;
+  std::string const* b = out.find(name);
+  if (!b) ADD_FAILURE() << "no artifact " << name;
+  return b ? *b : kNone;
+}
+
 sigparam::BakeInputs mushroom() {
   sigparam::BakeInputs in;
   in.mesh_bytes = readAll(dataPath("mushroom-low.glb"));
@@ -96,15 +104,15 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
     return true;
   }, &id);
   ASSERT_TRUE(remote.isOk()) << remote.status().toString();
-  EXPECT_EQ(remote->result_glb, local->result_glb);
-  EXPECT_EQ(remote->texture_png, local->texture_png);
+  EXPECT_EQ(artifact(*remote, "result.glb"), artifact(*local, "result.glb"));
+  EXPECT_EQ(artifact(*remote, "texture.png"), artifact(*local, "texture.png"));
   // The reports agree but for the measured stage durations.
   auto withoutSeconds = [](std::string const& r) {
     nlohmann::json j = nlohmann::json::parse(r);
     j.erase("seconds");
     return j.dump();
   };
-  EXPECT_EQ(withoutSeconds(remote->report_json), withoutSeconds(local->report_json));
+  EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")));
   EXPECT_GE(stages.size(), 3u);
   // The job record carries the artifacts' hashes; a finished job cannot be cancelled.
   auto j = c->getJob(id);
@@ -137,9 +145,9 @@ TEST(Client, TunedStretchFractionRemoteEqualsLocal) {
     return true;
   }, &id);
   ASSERT_TRUE(remote.isOk()) << remote.status().toString();
-  EXPECT_EQ(remote->texture_png, local->texture_png);
-  EXPECT_EQ(remote->result_glb, local->result_glb);
-  nlohmann::json rep = nlohmann::json::parse(remote->report_json);
+  EXPECT_EQ(artifact(*remote, "texture.png"), artifact(*local, "texture.png"));
+  EXPECT_EQ(artifact(*remote, "result.glb"), artifact(*local, "result.glb"));
+  nlohmann::json rep = nlohmann::json::parse(artifact(*remote, "report.json"));
   ASSERT_TRUE(rep.contains("stretch_fraction_tuning"));
   EXPECT_EQ(rep["stretch_fraction_tuning"]["tries"].size(), std::size(sigparam::kTuneStretchFractions));
   EXPECT_NE(std::find(stages.begin(), stages.end(), "tune"), stages.end());
@@ -274,9 +282,9 @@ TEST(Client, KillDashNineThenRestartLosesNothing) {
   auto png = c2->fetch(done_id, "texture.png");
   auto rep = c2->fetch(done_id, "report.json");
   ASSERT_TRUE(glb.isOk() && png.isOk() && rep.isOk());
-  EXPECT_EQ(*glb, first->result_glb);
-  EXPECT_EQ(*png, first->texture_png);
-  EXPECT_EQ(*rep, first->report_json);
+  EXPECT_EQ(*glb, artifact(*first, "result.glb"));
+  EXPECT_EQ(*png, artifact(*first, "texture.png"));
+  EXPECT_EQ(*rep, artifact(*first, "report.json"));
 }
 
 TEST(Client, WatchReconnectsAcrossAServerRestartOnTheSamePort) {

@@ -444,12 +444,10 @@ Result<BakeOutputs> Client::bake(BakeInputs const& inputs, BakeOptions const& op
     return Status(codeFromName(fin->error_code), "job " + id + " " + jobStateName(fin->state) + ": " +
                                                      fin->error_message);
   BakeOutputs out;
-  for (auto [name, dst] : {std::pair<char const*, std::string*>{"result.glb", &out.result_glb},
-                           {"texture.png", &out.texture_png},
-                           {"report.json", &out.report_json}}) {
-    auto bytes = fetch(id, name);
+  for (ArtifactInfo const& a : fin->artifacts) {
+    auto bytes = fetch(id, a.name);
     if (!bytes) return bytes.status();
-    *dst = std::move(*bytes);
+    out.add(a.name, std::move(*bytes));
   }
   return out;
 }

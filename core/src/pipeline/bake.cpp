@@ -506,9 +506,9 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   rj["warnings"] = warnings;
   rj["seconds"] = seconds;
   BakeOutputs out;
-  out.result_glb = std::move(glb).value();
-  out.texture_png = std::move(png);
-  out.report_json = rj.dump(2) + "\n";
+  out.add("result.glb", std::move(glb).value());
+  out.add("texture.png", std::move(png));
+  out.add("report.json", rj.dump(2) + "\n");
   return out;
 }
 

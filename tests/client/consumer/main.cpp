@@ -41,9 +41,13 @@ int main(int argc, char** argv) {
   }
   std::string dir = argv[4];
   std::system(("mkdir -p " + dir).c_str());
-  std::ofstream(dir + "/result.glb", std::ios::binary) << out->result_glb;
-  std::ofstream(dir + "/texture.png", std::ios::binary) << out->texture_png;
-  std::ofstream(dir + "/report.json", std::ios::binary) << out->report_json;
-  std::cout << "job " << id << ": " << out->result_glb.size() << " bytes of GLB\n";
+  for (sigparam::BakeArtifact const& a : out->artifacts)
+    std::ofstream(dir + "/" + a.name, std::ios::binary) << a.bytes;
+  std::string const* glb = out->find("result.glb");
+  if (!glb) {
+    std::cerr << "no result.glb among the artifacts\n";
+    return 1;
+  }
+  std::cout << "job " << id << ": " << glb->size() << " bytes of GLB\n";
   return 0;
 }

@@ -3,74 +3,19 @@
 // The CLI's local `sigparam bake` and the server's workers both call this.
 #pragma once
 
-#include <cstdint>
-#include <string>
-
+#include "sigparam/pipeline/bake_types.h"
 #include "sigparam/util/progress.h"
 #include "sigparam/util/status.h"
 
 namespace sigparam {
 
-struct BakeOptions {
-  std::string signal_kind = "normal";  // "normal", "color" or "attribute:NAME"
-  std::string metric = "linear";       // "linear", "constant" or "stretch"
-  std::string charts = "auto";         // "auto", "uv", "components" or "attribute:NAME"
-  int size = 0;               // texture width = height in texels; 0 = choose (target_sae or 512)
-  double target_sae = 0;      // > 0: smallest power-of-two size whose predicted SAE meets it, then
-                              // one size up while the measured SAE misses it (up to max_size, and
-                              // only while each doubling lowers it by at least 1.3x); the sizes
-                              // tried are report.json's sae.baked_sizes
-  int bits = 8;               // 8 or 16 bits per channel
-  int gutter = 2;             // gutter width in texels
-  double stretch_fraction = -1;  // < 0: the metric's default (param/parameterize_chart.h
-                                 // defaultStretchFraction: linear 0.005, constant 0.05); else in
-                                 // [kMinStretchFraction, kMaxStretchFraction]
-  // Choose λ by measurement instead (the paper's §6 protocol: "for each model there is some value of
-  // the fraction of geometric stretch that produces a parameterization with the lowest SAE"): bake
-  // at the chosen size (with target_sae: the first size, chosen by the default λ's prediction) with
-  // every λ of kTuneStretchFractions, measure each on kTuneSamples points drawn with a seed other
-  // than `seed` (so the reported SAE is not the one the choice was made on), keep the lowest. A λ
-  // whose try fails (or fails the atlas check) is skipped with a warning. Costs five more param
-  // and five more pack, bake and SAE passes (the winner's texture is kept). Unreliable where a few samples carry most of the error
-  // (docs/RESULTS.md, "Tuning λ per bake"). Not with an explicit stretch_fraction or the stretch
-  // metric.
-  bool tune_stretch_fraction = false;
-  int threads = 1;            // worker threads inside this bake (results do not depend on it)
-  uint64_t seed = 1;          // seed of the SAE evaluation's sample points
-  int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)
-  int max_size = 8192;               // refuse larger textures (RESOURCE_EXHAUSTED)
-};
-
-// Bounds of an explicit BakeOptions::stretch_fraction. Below the minimum the optimizer is free to
-// shrink triangles whose signal is flat to (near) zero area, and the atlas check then refuses the
-// result: the constant metric at λ = 0 left 12 flipped triangles on fandisk at 256.
-inline constexpr double kMinStretchFraction = 0.001;
-inline constexpr double kMaxStretchFraction = 100;
-
 // Subvertices per least-squares quadratic of the bake's tensors (TensorOptions::fit_points; the
 // paper's 15 amplifies the kinks of shot signals, docs/RESULTS.md "Fit size").
 inline constexpr int kBakeFitPoints = 40;
 
-// The λ tried by BakeOptions::tune_stretch_fraction, and the number of SAE samples of each try.
-inline constexpr double kTuneStretchFractions[] = {0.002, 0.005, 0.01, 0.02, 0.05, 0.1};
-inline constexpr int64_t kTuneSamples = 200000;
-
 // INVALID_ARGUMENT naming the field (RESOURCE_EXHAUSTED for a size over max_size) when `options`
 // cannot be baked; bake() calls it first, the server when a job is submitted.
 Status validateBakeOptions(BakeOptions const& options);
-
-struct BakeInputs {
-  std::string mesh_bytes;    // the target mesh (GLB/glTF bytes; OFF/OBJ/PLY by name)
-  std::string mesh_name;     // file name, used for error messages and the format
-  std::string signal_bytes;  // the high-resolution mesh carrying the signal; empty = target itself
-  std::string signal_name;
-};
-
-struct BakeOutputs {
-  std::string result_glb;   // glTF binary with TEXCOORD_0 and asset.extras.signal
-  std::string texture_png;  // the baked texture
-  std::string report_json;  // report.json (see README)
-};
 
 // Validates options (INVALID_ARGUMENT naming the field), then runs every stage. Progress stages:
 // "load", "signal", "charts", "tensors", "param", "pack", "tune" (with tune_stretch_fraction),

@@ -2,7 +2,7 @@
 // sigparam.v1.BakeOptions, shared by the server and the client SDK so the two sides cannot drift.
 #pragma once
 
-#include "sigparam/pipeline/bake.h"
+#include "sigparam/pipeline/bake_types.h"
 #include "sigparam/v1/sigparam.pb.h"
 
 namespace sigparam::wire {
