@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "sigparam/bake/png_io.h"
+#include "sigparam/image/png_io.h"
 #include "sigparam/charts/chart.h"
 #include "sigparam/eval/atlas_check.h"
 #include "sigparam/eval/sae.h"
@@ -21,6 +21,7 @@
 #include "sigparam/mesh/topology.h"
 #include "sigparam/pipeline/bake.h"
 #include "sigparam/signal/normal_shooting.h"
+#include "sigparam/signal/signal_extras.h"
 #include "sigparam/signal/signal_spec.h"
 #include "sigparam/signal/vertex_attribute_signal.h"
 
@@ -313,7 +314,7 @@ void addEvalCommand(CLI::App& app) {
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
-      "eval", "Measure the SAE of a result (glTF + PNG) against the signal (shared FORMAT §6)");
+      "eval", "Measure the SAE of a result (glTF + PNG) against the signal (docs/FORMAT.md §6)");
   c->add_option("RESULT", a->result, "Result mesh with TEXCOORD_0 (GLB/glTF)")->required();
   c->add_option("--texture", a->texture, "PNG; default: asset.extras.signal.texture next to RESULT");
   c->add_option("--signal", a->signal, "Mesh carrying the signal; default: the result's own attribute");
@@ -329,28 +330,16 @@ void addEvalCommand(CLI::App& app) {
     LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false);
     Mesh const& mesh = result.mesh;
     if (!mesh.hasUV()) fail("result " + a->result + " has no TEXCOORD_0");
-    nlohmann::json extras;
-    if (!result.asset_extras_json.empty()) {
-      extras = nlohmann::json::parse(result.asset_extras_json, nullptr, false);
-      if (extras.is_discarded()) extras = nlohmann::json::object();
-    }
-    nlohmann::json const sig = extras.is_object() && extras.contains("signal") ? extras["signal"]
-                                                                                : nlohmann::json::object();
-    std::string kind = a->kind;
-    std::string name;
-    if (kind.empty() && sig.is_object()) {
-      kind = sig.value("kind", std::string("normal"));
-      name = sig.value("name", std::string());
-    }
-    if (kind.empty()) kind = "normal";
-    Result<SignalSpec> spec = parseSignalSpec(kind, name);
+    Result<std::optional<SignalExtras>> declared = readSignalExtras(result.asset_extras_json);
+    if (!declared) fail("result " + a->result + ": " + declared.status().message(), 2);
+    SignalExtras const sig = declared->value_or(SignalExtras{});
+    std::string kind = a->kind.empty() ? sig.spec.kindString() : a->kind;
+    Result<SignalSpec> spec = parseSignalSpec(kind);
     if (!spec) fail("signal kind: " + spec.status().message(), 2);
     std::string texture = a->texture;
     if (texture.empty()) {
-      if (!sig.is_object() || !sig.contains("texture") || !sig["texture"].is_string()) {
-        fail("no --texture and no asset.extras.signal.texture in " + a->result, 2);
-      }
-      texture = (std::filesystem::path(a->result).parent_path() / sig["texture"].get<std::string>()).string();
+      if (sig.texture.empty()) fail("no --texture and no asset.extras.signal.texture in " + a->result, 2);
+      texture = (std::filesystem::path(a->result).parent_path() / sig.texture).string();
     }
     std::string png, err;
     if (!readFile(texture, png, err)) fail(err);
@@ -358,30 +347,14 @@ void addEvalCommand(CLI::App& app) {
     if (!image) fail("texture " + texture + ": " + image.status().message());
     LoadedMesh high;
     std::unique_ptr<Signal> truth = makeSignalOrFail(mesh, a->signal, *spec, &high);
-    SignalEncoding enc = defaultEncoding(*spec, truth->channels());
-    auto readRange = [&](char const* key, std::vector<double>& dst) {
-      if (!sig.is_object() || !sig.contains(key)) return;
-      nlohmann::json const& v = sig[key];
-      if (v.is_number()) {
-        dst.assign(truth->channels(), v.get<double>());
-      } else if (v.is_array() && static_cast<int>(v.size()) == truth->channels()) {
-        dst.clear();
-        for (auto const& x : v) {
-          if (!x.is_number()) fail(std::string("asset.extras.signal.") + key + ": not a number", 2);
-          dst.push_back(x.get<double>());
-        }
-      } else {
-        fail(std::string("asset.extras.signal.") + key + ": needs one number or one per channel", 2);
-      }
-    };
-    readRange("lo", enc.lo);
-    readRange("hi", enc.hi);
+    Result<SignalEncoding> enc = declaredEncoding(sig, *spec, truth->channels());
+    if (!enc) fail("result " + a->result + ": " + enc.status().message(), 2);
     SaeOptions so;
     so.samples = a->samples;
     so.seed = a->seed;
     so.breakdown = a->breakdown;
     so.per_face = !a->per_face.empty();
-    Result<SaeResult> sae = measureSae(mesh, *image, enc, *truth, so);
+    Result<SaeResult> sae = measureSae(mesh, *image, *enc, *truth, so);
     if (!sae) fail(sae.status().toString());
     if (!a->per_face.empty()) writePerFaceCsv(a->per_face, mesh, *truth, *image, *sae);
     AtlasCheck check = checkAtlas(mesh, image->width, image->height);

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "core/mesh/gltf_test_util.h"
-#include "sigparam/bake/png_io.h"
+#include "sigparam/image/png_io.h"
 #include "sigparam/eval/atlas_check.h"
 #include "sigparam/mesh/gltf_io.h"
 #include "sigparam/mesh/mesh_io.h"

@@ -6,10 +6,9 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include <thread>
 
-#include "sigparam/bake/parallel.h"
-#include "sigparam/bake/raster.h"
+#include "sigparam/image/raster.h"
+#include "sigparam/util/parallel.h"
 
 namespace sigparam {
 namespace {
@@ -162,7 +161,7 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
       if (!mesh.UV.row(vi).allFinite()) return invalidArgument("mesh: non-finite TEXCOORD_0");
     }
   }
-  int const threads = std::clamp(options.threads, 1, 64);
+  int const threads = std::min(resolveThreads(options.threads), 64);
   auto cancelled_status = [] { return cancelled("bake cancelled"); };
   if (!report(progress, {"bake", 0.0, 0, 0, "rasterizing"})) return cancelled_status();
 
@@ -232,9 +231,11 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     double const R2 = R * R;
     std::vector<double> best_d2(n, std::numeric_limits<double>::infinity());
     std::vector<int> best_f(n, -1);
+    // Bands of rows: each texel is decided by its band only, so any band count gives the same.
+    int const nb = std::min(threads, H);
     auto band = [&](int bt) {
-      int const row_begin = int(int64_t(H) * bt / threads);
-      int const row_end = int(int64_t(H) * (bt + 1) / threads);
+      int const row_begin = int(int64_t(H) * bt / nb);
+      int const row_end = int(int64_t(H) * (bt + 1) / nb);
       for (int f = 0; f < mesh.numFaces(); ++f) {
         TexelTri const& tr = tris[f];
         if (tr.sgn == 0) continue;
@@ -262,14 +263,7 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
         }
       }
     };
-    int const nb = std::min(threads, H);
-    if (nb <= 1) {
-      band(0);
-    } else {
-      std::vector<std::thread> pool;
-      for (int bt = 0; bt < nb; ++bt) pool.emplace_back(band, bt);
-      for (auto& th : pool) th.join();
-    }
+    (void)parallelFor(nb, threads, [&](int64_t bt) { band(int(bt)); });
     for (size_t t = 0; t < n; ++t) {
       if (best_f[t] < 0) continue;
       texel.push_back(int(t));
@@ -327,7 +321,7 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
       }
     }
   };
-  bool const ok = parallelChunks(num_chunks, threads, work, [&](double fr) {
+  bool const ok = parallelFor(num_chunks, threads, work, [&](double fr) {
     return report(progress, {"bake", 0.05 + 0.9 * fr, 0, 0, "evaluating the signal"});
   });
   if (!ok) return cancelled_status();

@@ -5,11 +5,11 @@
 #include <array>
 #include <cmath>
 #include <numeric>
-#include <thread>
 #include <unordered_map>
 
-#include "sigparam/bake/raster.h"
+#include "sigparam/image/raster.h"
 #include "sigparam/mesh/topology.h"
+#include "sigparam/util/parallel.h"
 
 namespace sigparam {
 namespace {
@@ -197,7 +197,8 @@ AtlasCheck checkAtlas(Mesh const& mesh, int W, int H, AtlasCheckOptions const& o
   // 0 uncovered, 1 covered, 2 covered and overlapped.
   std::vector<char> state(n, 0);
   std::vector<int> owner(n, -1);  // first face strictly containing the centre
-  int const nthreads = std::max(1, std::min(options.threads, H));
+  // Bands of rows; the extra pairs of all bands are sorted below, so any band count gives the same.
+  int const nthreads = std::min(resolveThreads(options.threads), H);
   // (texel, face): further strict owners that do not overlap the first one (rare: same chart,
   // sharing a UV vertex); all pairs of those texels are checked at the end.
   std::vector<std::vector<std::pair<int, int>>> extra(nthreads);
@@ -221,13 +222,7 @@ AtlasCheck checkAtlas(Mesh const& mesh, int W, int H, AtlasCheckOptions const& o
       });
     }
   };
-  if (nthreads == 1) {
-    band(0);
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < nthreads; ++t) pool.emplace_back(band, t);
-    for (auto& th : pool) th.join();
-  }
+  (void)parallelFor(nthreads, nthreads, [&](int64_t t) { band(int(t)); });
   std::vector<std::pair<int, int>> all;
   for (auto& e : extra) all.insert(all.end(), e.begin(), e.end());
   std::sort(all.begin(), all.end());

@@ -8,9 +8,9 @@
 #include <limits>
 #include <vector>
 
-#include "sigparam/bake/parallel.h"
 #include "sigparam/eval/atlas_check.h"
 #include "sigparam/mesh/topology.h"
+#include "sigparam/util/parallel.h"
 
 namespace sigparam {
 namespace {
@@ -161,7 +161,7 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
       band_count[size_t(c)] = bcount;
     }
   };
-  (void)parallelChunks(num_chunks, options.threads, work);
+  (void)parallelFor(num_chunks, options.threads, work);
   SaeResult res;
   double total = 0;
   for (int64_t c = 0; c < num_chunks; ++c) {

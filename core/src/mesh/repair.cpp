@@ -32,30 +32,6 @@ struct UnionFind {
   }
 };
 
-// Edge records of the welded mesh: (min weld, max weld) key, face, corner opposite.
-struct EdgeRec {
-  uint64_t key;
-  int face;
-  int corner;
-};
-std::vector<EdgeRec> sortedEdges(Mesh const& mesh, std::vector<int> const& weld) {
-  std::vector<EdgeRec> he;
-  he.reserve(static_cast<size_t>(mesh.numFaces()) * 3);
-  for (int f = 0; f < mesh.numFaces(); ++f) {
-    for (int i = 0; i < 3; ++i) {
-      uint32_t a = static_cast<uint32_t>(weld[mesh.F(f, (i + 1) % 3)]);
-      uint32_t b = static_cast<uint32_t>(weld[mesh.F(f, (i + 2) % 3)]);
-      if (a > b) std::swap(a, b);
-      he.push_back({(static_cast<uint64_t>(a) << 32) | b, f, i});
-    }
-  }
-  std::sort(he.begin(), he.end(), [](EdgeRec const& l, EdgeRec const& r) {
-    return l.key != r.key ? l.key < r.key
-                          : (l.face != r.face ? l.face < r.face : l.corner < r.corner);
-  });
-  return he;
-}
-
 // Appends vertex copies to the mesh: row src of V/UV/attributes copied, position replaced.
 class VertexAppender {
  public:
@@ -121,7 +97,7 @@ class VertexAppender {
 int splitFans(Mesh& mesh, int* nm_edges, int* added, std::vector<int> const* weld_in = nullptr) {
   int const nf = mesh.numFaces();
   std::vector<int> const weld = weld_in ? *weld_in : weldByPosition(mesh);
-  std::vector<EdgeRec> he = sortedEdges(mesh, weld);
+  std::vector<EdgeSide> he = sortedEdgeSides(mesh, weld);
   UnionFind uf(3 * nf);
   size_t i = 0;
   while (i < he.size()) {
@@ -209,7 +185,7 @@ int splitFans(Mesh& mesh, int* nm_edges, int* added, std::vector<int> const* wel
 // Faces that sit on an edge with more than two faces, beyond the first two of that edge.
 std::vector<int> excessFaces(Mesh const& mesh) {
   std::vector<int> weld = weldByPosition(mesh);
-  std::vector<EdgeRec> he = sortedEdges(mesh, weld);
+  std::vector<EdgeSide> he = sortedEdgeSides(mesh, weld);
   std::vector<int> out;
   size_t i = 0;
   while (i < he.size()) {

@@ -36,22 +36,10 @@ std::vector<int> weldByPosition(Mesh const& mesh) {
   return rep;
 }
 
-FaceAdjacency faceAdjacency(Mesh const& mesh, std::vector<int> const& weld_in, bool uv_seams) {
-  std::vector<int> const weld = weld_in.empty() ? weldByPosition(mesh) : weld_in;
-  int const nf = mesh.numFaces();
-  FaceAdjacency adj;
-  adj.neighbour.assign(nf, {-1, -1, -1});
-  adj.neighbour_edge.assign(nf, {-1, -1, -1});
-
-  // Half-edges keyed by the welded (min, max) vertex pair.
-  struct HalfEdge {
-    uint64_t key;
-    int face;
-    int corner;
-  };
-  std::vector<HalfEdge> he;
-  he.reserve(static_cast<size_t>(nf) * 3);
-  for (int f = 0; f < nf; ++f) {
+std::vector<EdgeSide> sortedEdgeSides(Mesh const& mesh, std::vector<int> const& weld) {
+  std::vector<EdgeSide> he;
+  he.reserve(static_cast<size_t>(mesh.numFaces()) * 3);
+  for (int f = 0; f < mesh.numFaces(); ++f) {
     for (int i = 0; i < 3; ++i) {
       uint32_t a = static_cast<uint32_t>(weld[mesh.F(f, (i + 1) % 3)]);
       uint32_t b = static_cast<uint32_t>(weld[mesh.F(f, (i + 2) % 3)]);
@@ -59,9 +47,20 @@ FaceAdjacency faceAdjacency(Mesh const& mesh, std::vector<int> const& weld_in, b
       he.push_back({(static_cast<uint64_t>(a) << 32) | b, f, i});
     }
   }
-  std::sort(he.begin(), he.end(), [](HalfEdge const& l, HalfEdge const& r) {
+  std::sort(he.begin(), he.end(), [](EdgeSide const& l, EdgeSide const& r) {
     return l.key != r.key ? l.key < r.key : (l.face != r.face ? l.face < r.face : l.corner < r.corner);
   });
+  return he;
+}
+
+FaceAdjacency faceAdjacency(Mesh const& mesh, std::vector<int> const& weld_in, bool uv_seams) {
+  std::vector<int> const weld = weld_in.empty() ? weldByPosition(mesh) : weld_in;
+  int const nf = mesh.numFaces();
+  FaceAdjacency adj;
+  adj.neighbour.assign(nf, {-1, -1, -1});
+  adj.neighbour_edge.assign(nf, {-1, -1, -1});
+
+  std::vector<EdgeSide> const he = sortedEdgeSides(mesh, weld);
   bool const use_uv = uv_seams && mesh.hasUV();
   auto sameUv = [&](int fa, int ca, int fb, int cb) {
     // Edge of fa opposite corner ca versus edge of fb opposite cb, matched by welded position.
@@ -78,8 +77,8 @@ FaceAdjacency faceAdjacency(Mesh const& mesh, std::vector<int> const& weld_in, b
     if (count == 1) {
       ++adj.boundary_edges;
     } else if (count == 2) {
-      HalfEdge const& p = he[i];
-      HalfEdge const& q = he[i + 1];
+      EdgeSide const& p = he[i];
+      EdgeSide const& q = he[i + 1];
       if (p.face != q.face && (!use_uv || sameUv(p.face, p.corner, q.face, q.corner))) {
         adj.neighbour[p.face][p.corner] = q.face;
         adj.neighbour_edge[p.face][p.corner] = q.corner;

@@ -38,6 +38,17 @@ double welsum(Eigen::Matrix3d const& M) {
   return M(0, 0) / 5.0 + 2.0 * M(0, 2) / 9.0 + 4.0 * M(1, 1) / 9.0 + M(2, 2) / 5.0;
 }
 
+Eigen::Matrix3d const& welsumWeights() {
+  static Eigen::Matrix3d const W = [] {
+    Eigen::Matrix3d w;
+    w << 1.0 / 5, 0, 1.0 / 9,  //
+        0, 4.0 / 9, 0,         //
+        1.0 / 9, 0, 1.0 / 5;
+    return w;
+  }();
+  return W;
+}
+
 double faceLinearError(Eigen::Matrix3d const& htilde_transformed) {
   return welsum(htilde_transformed) / 4.0;
 }

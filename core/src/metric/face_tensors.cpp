@@ -8,12 +8,12 @@
 #include <atomic>
 #include <cmath>
 #include <mutex>
-#include <thread>
 #include <unordered_map>
 
 #include "sigparam/mesh/topology.h"
 #include "sigparam/metric/affine_rule.h"
 #include "sigparam/metric/canonical_frame.h"
+#include "sigparam/util/parallel.h"
 
 namespace sigparam {
 namespace {
@@ -183,37 +183,6 @@ Status validateOptions(TensorOptions const& o) {
   if (o.threads < 0) return invalidArgument("threads: must be >= 0");
   if (o.batch_size < 1) return invalidArgument("batch_size: must be >= 1");
   return Status::ok();
-}
-
-int resolveThreads(int t) {
-  if (t > 0) return t;
-  unsigned const h = std::thread::hardware_concurrency();
-  return h > 0 ? static_cast<int>(h) : 1;
-}
-
-// Runs body(chunk) for chunk = 0..chunks-1 on `threads` threads (the caller is one of them). After
-// each chunk done by the calling thread, tick(done_so_far) is called on the calling thread; if it
-// returns false, the remaining chunks are skipped and false is returned.
-template <typename Body, typename Tick>
-bool parallelChunks(int chunks, int threads, Body const& body, Tick const& tick) {
-  std::atomic<int> next{0};
-  std::atomic<int> done{0};
-  std::atomic<bool> stop{false};
-  auto worker = [&](bool caller) {
-    while (!stop.load(std::memory_order_relaxed)) {
-      int const c = next.fetch_add(1);
-      if (c >= chunks) break;
-      body(c);
-      int const d = done.fetch_add(1) + 1;
-      if (caller && !tick(d)) stop.store(true);
-    }
-  };
-  int const extra = std::min(threads, chunks) - 1;
-  std::vector<std::thread> pool;
-  for (int t = 0; t < extra; ++t) pool.emplace_back(worker, false);
-  worker(true);
-  for (auto& th : pool) th.join();
-  return !stop.load();
 }
 
 }  // namespace
@@ -531,7 +500,7 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
   size_t const batch = static_cast<size_t>(options.batch_size);
   int const batches = static_cast<int>((np + batch - 1) / batch);
   std::atomic<bool> bad_value{false};
-  auto evalBatch = [&](int bi) {
+  auto evalBatch = [&](int64_t bi) {
     size_t const begin = static_cast<size_t>(bi) * batch, end = std::min(np, begin + batch);
     std::vector<SurfacePoint> const part(points.begin() + static_cast<ptrdiff_t>(begin),
                                          points.begin() + static_cast<ptrdiff_t>(end));
@@ -547,8 +516,8 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
   };
   if (!report(progress, {"tensors", 0.0, 0, 0, "sampling signal"}))
     return cancelled("tensors: cancelled");
-  bool const sampled = parallelChunks(batches, threads, evalBatch, [&](int done) {
-    return report(progress, {"tensors", 0.8 * done / batches, 0, 0, "sampling signal"});
+  bool const sampled = parallelFor(batches, threads, evalBatch, [&](double done) {
+    return report(progress, {"tensors", 0.8 * done, 0, 0, "sampling signal"});
   });
   if (!sampled) return cancelled("tensors: cancelled");
   if (bad_value.load())
@@ -565,7 +534,8 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
   int const nsub = sampling.numSubfaces();
   constexpr int kChunk = 256;
   int const chunks = (nf + kChunk - 1) / kChunk;
-  auto fitChunk = [&](int ci) {
+  auto fitChunk = [&](int64_t chunk) {
+    int const ci = static_cast<int>(chunk);
     TensorSampling::Stencil st;
     std::vector<double> h(3 * static_cast<size_t>(n));
     int const fbegin = ci * kChunk, fend = std::min(nf, fbegin + kChunk);
@@ -631,8 +601,8 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
       t.imt[f] = imt;
     }
   };
-  bool const fitted = parallelChunks(chunks, threads, fitChunk, [&](int done) {
-    return report(progress, {"tensors", 0.8 + 0.2 * done / chunks, 0, 0, "fitting"});
+  bool const fitted = parallelFor(chunks, threads, fitChunk, [&](double done) {
+    return report(progress, {"tensors", 0.8 + 0.2 * done, 0, 0, "fitting"});
   });
   if (!fitted) return cancelled("tensors: cancelled");
   return t;

@@ -9,30 +9,13 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "sigparam/metric/affine_rule.h"
+
 namespace sigparam {
 namespace {
 
 using Mat2 = Eigen::Matrix2d;
 using Mat3 = Eigen::Matrix3d;
-
-// welsum(M) = M00/5 + 2·M02/9 + 4·M11/9 + M22/5 = tr(W·M), W symmetric.
-Mat3 welsumWeights() {
-  Mat3 W;
-  W << 1.0 / 5, 0, 1.0 / 9,  //
-      0, 4.0 / 9, 0,         //
-      1.0 / 9, 0, 1.0 / 5;
-  return W;
-}
-
-// Q(J) of DESIGN.md for J = [[p, q], [r, s]].
-Mat3 qMatrix(Mat2 const& J) {
-  double const p = J(0, 0), q = J(0, 1), r = J(1, 0), s = J(1, 1);
-  Mat3 Q;
-  Q << p * p, 2 * p * r, r * r,   //
-      p * q, p * s + q * r, r * s,  //
-      q * q, 2 * q * s, s * s;
-  return Q;
-}
 
 // Given K = ∂e/∂Q, returns ∂e/∂J by the chain rule through Q(J).
 Mat2 chainQ(Mat2 const& J, Mat3 const& K) {
@@ -58,7 +41,7 @@ inline void scatter(MatrixX2d& g, int v0, int v1, int v2, Mat2 const& GU, double
 // Gradient with respect to U (2×2) of the face term φ = c_sig·sig_f(U) + c_s·s_f(U); false if det U <= 0.
 bool faceTermGradient(ChartProblem const& problem, int f, ParamMetric metric, Mat2 const& U,
                       double c_sig, double c_s, Mat2* GU) {
-  static Mat3 const W = welsumWeights();
+  Mat3 const& W = welsumWeights();
   double const d = U.determinant();
   if (!(d > 0)) return false;
   Mat2 cof;
@@ -70,7 +53,7 @@ bool faceTermGradient(ChartProblem const& problem, int f, ParamMetric metric, Ma
     Mat2 const& M = problem.imt[f];
     G += c_sig * (M * J + M.transpose() * J);
   } else if (metric == ParamMetric::kLinear) {
-    Mat3 const Q = qMatrix(J);
+    Mat3 const Q = hessianTransform(J);
     Mat3 const& H = problem.htilde[f];
     Mat3 const K = 0.25 * (W * Q * H + W * Q * H.transpose());
     G += c_sig * chainQ(J, K);
@@ -90,7 +73,7 @@ double chartEnergy(ChartProblem const& problem, MatrixX2d const& uv, ParamMetric
   bool const want_stretch = metric == ParamMetric::kStretch || options.stretch_fraction != 0;
   assert(!(metric == ParamMetric::kLinear) || static_cast<int>(problem.htilde.size()) == nf);
   assert(!(metric == ParamMetric::kConstant) || static_cast<int>(problem.imt.size()) == nf);
-  static Mat3 const W = welsumWeights();
+  Mat3 const& W = welsumWeights();
 
   double sum_area = 0, sum_stretch = 0, sum_signal = 0;
   MatrixX2d g_area, g_stretch, g_signal;
@@ -133,7 +116,7 @@ double chartEnergy(ChartProblem const& problem, MatrixX2d const& uv, ParamMetric
         scatter(g_signal, v0, v1, v2, -J.transpose() * G * Uinv_t);
       }
     } else if (metric == ParamMetric::kLinear) {
-      Mat3 const Q = qMatrix(J);
+      Mat3 const Q = hessianTransform(J);
       Mat3 const& H = problem.htilde[f];
       Mat3 const QH = Q * H;
       sum_signal += 0.25 * (W * QH * Q.transpose()).trace();

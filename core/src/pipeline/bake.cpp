@@ -14,7 +14,7 @@
 
 #include "sigparam/atlas/atlas.h"
 #include "sigparam/bake/bake.h"
-#include "sigparam/bake/png_io.h"
+#include "sigparam/image/png_io.h"
 #include "sigparam/charts/chart.h"
 #include "sigparam/charts/segment.h"
 #include "sigparam/eval/atlas_check.h"
@@ -26,6 +26,7 @@
 #include "sigparam/metric/face_tensors.h"
 #include "sigparam/param/parameterize_chart.h"
 #include "sigparam/signal/normal_shooting.h"
+#include "sigparam/signal/signal_extras.h"
 #include "sigparam/signal/signal_spec.h"
 #include "sigparam/signal/vertex_attribute_signal.h"
 
@@ -438,15 +439,8 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   }
 
   // ---- result glb
-  nlohmann::json sig;
-  sig["kind"] = spec.kindString();
-  sig["lo"] = encoding.lo;
-  sig["hi"] = encoding.hi;
-  sig["texture"] = "texture.png";
-  nlohmann::json extras;
-  extras["signal"] = sig;
   GltfWriteOptions wo;
-  wo.asset_extras_json = extras.dump();
+  wo.asset_extras_json = writeSignalExtras(spec, encoding, "texture.png");
   wo.material_texture = spec.kind == SignalKind::kColor;
   wo.texture_uri = "texture.png";
   // glTF input: the result keeps its node hierarchy (atlas->mesh has the input's faces, in order,

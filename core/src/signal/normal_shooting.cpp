@@ -3,9 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
+#include <cstdint>
 
 #include "sigparam/mesh/normals.h"
+#include "sigparam/util/parallel.h"
 #include "triangle_bvh.h"
 #include "vertex_values.h"
 
@@ -72,28 +73,16 @@ class ShotSignal final : public Signal {
     }
     // Row-major scratch so each evaluate writes contiguous channels.
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> buf(count, n);
-    auto run = [&](Eigen::Index begin, Eigen::Index end) {
-      for (Eigen::Index k = begin; k < end; ++k) {
+    // Fixed chunks of points (deterministic: each chunk writes its own rows of buf).
+    constexpr Eigen::Index kChunk = 2048;
+    int64_t const chunks = (count + kChunk - 1) / kChunk;
+    (void)parallelFor(chunks, threads_, [&](int64_t c) {
+      Eigen::Index const end = std::min(count, (c + 1) * kChunk);
+      for (Eigen::Index k = c * kChunk; k < end; ++k) {
         int const i = order[static_cast<size_t>(k)];
         evaluate(points[static_cast<size_t>(i)], buf.row(i).data());
       }
-    };
-    int threads = threads_ == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : threads_;
-    threads = std::clamp(threads, 1, 64);
-    constexpr Eigen::Index kMinPerThread = 1024;
-    if (threads > 1 && count >= 2 * kMinPerThread) {
-      threads = static_cast<int>(std::min<Eigen::Index>(threads, count / kMinPerThread));
-      std::vector<std::thread> pool;
-      Eigen::Index const chunk = (count + threads - 1) / threads;
-      for (int t = 1; t < threads; ++t) {
-        Eigen::Index const b = std::min(count, t * chunk), e = std::min(count, (t + 1) * chunk);
-        pool.emplace_back(run, b, e);
-      }
-      run(0, std::min(count, chunk));
-      for (auto& th : pool) th.join();
-    } else {
-      run(0, count);
-    }
+    });
     out = buf;
   }
 

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <functional>
 
-#include "sigparam/bake/png_io.h"
-#include "sigparam/bake/raster.h"
+#include "sigparam/image/png_io.h"
+#include "sigparam/image/raster.h"
 #include "sigparam/eval/sae.h"
 #include "sigparam/signal/analytic_signal.h"
 

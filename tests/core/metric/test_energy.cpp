@@ -58,11 +58,20 @@ TEST(Energy, WelsumAndQMatchTheTextureHessian) {
   Eigen::Matrix2d const Ht = J.transpose() * Hs * J;
   EXPECT_NEAR(welsum(transformHtilde(h * h.transpose(), J)), welsum1(Ht(0, 0), Ht(0, 1), Ht(1, 1)),
               1e-12);
-  // The DESIGN form: tr^2/9 + 2|M|_F^2/9 - 2(m_ss^2 + m_tt^2)/15.
+  // The form of docs/ARCHITECTURE.md "The metric": tr^2/9 + 2|M|_F^2/9 - 2(m_ss^2 + m_tt^2)/15.
   double const tr = Ht.trace(), fro = Ht.squaredNorm();
   EXPECT_NEAR(welsum1(Ht(0, 0), Ht(0, 1), Ht(1, 1)),
               tr * tr / 9 + 2 * fro / 9 - 2 * (Ht(0, 0) * Ht(0, 0) + Ht(1, 1) * Ht(1, 1)) / 15,
               1e-12);
+}
+
+TEST(Energy, WelsumWeightsAreTheLinearFormOfWelsum) {
+  // welsum(M) = tr(W·M) for symmetric M, the form the optimizer differentiates (param/chart_energy).
+  Eigen::Matrix3d A;
+  A << 0.3, -1.2, 2.0, 0.7, 0.1, -0.4, 1.5, 0.9, -2.2;
+  Eigen::Matrix3d const M = A * A.transpose();
+  EXPECT_NEAR((welsumWeights() * M).trace(), welsum(M), 1e-12 * M.norm());
+  EXPECT_TRUE(welsumWeights().isApprox(welsumWeights().transpose()));
 }
 
 // Closed form: unit square, identity UV, g = A x^2 + B y^2 (one channel). H = [2A, 0, 2B]^T[...],

@@ -12,7 +12,7 @@
 // crease the signal is the other side's (docs/RESULTS.md, "fandisk at 256").
 #pragma once
 
-#include "sigparam/bake/image.h"
+#include "sigparam/image/image.h"
 #include "sigparam/mesh/mesh.h"
 #include "sigparam/signal/signal.h"
 #include "sigparam/util/progress.h"

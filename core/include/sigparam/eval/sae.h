@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "sigparam/bake/image.h"
+#include "sigparam/image/image.h"
 #include "sigparam/mesh/mesh.h"
 #include "sigparam/signal/signal.h"
 #include "sigparam/util/status.h"

@@ -27,6 +27,18 @@ PositionKey positionKey(double x, double y, double z);
 // Per vertex: the index of its welded representative (smallest original index with that position).
 std::vector<int> weldByPosition(Mesh const& mesh);
 
+// One side of an edge of the welded mesh: the edge of `face` opposite corner `corner`, keyed by its
+// welded vertex pair (min << 32 | max).
+struct EdgeSide {
+  uint64_t key;
+  int face;
+  int corner;
+};
+
+// Every face's three edge sides (3·#F), sorted by (key, face, corner): the sides of one edge are
+// consecutive, in face order. `weld` is weldByPosition(mesh) or another per-vertex representative.
+std::vector<EdgeSide> sortedEdgeSides(Mesh const& mesh, std::vector<int> const& weld);
+
 // Face-to-face adjacency across edges on the welded mesh.
 struct FaceAdjacency {
   // neighbour[f][i]: face across the edge opposite corner i (edge (i+1, i+2)), or -1 on a border

@@ -34,6 +34,10 @@ Eigen::Matrix2d transformImt(Eigen::Matrix2d const& imt, Eigen::Matrix2d const& 
 // Weighted element sum of paper §4.1: welsum(M) = M00/5 + 2 M02/9 + 4 M11/9 + M22/5.
 double welsum(Eigen::Matrix3d const& M);
 
+// The same sum as a linear form: welsum(M) = tr(W·M) for symmetric M, with the symmetric
+// W = [[1/5, 0, 1/9], [0, 4/9, 0], [1/9, 0, 1/5]] (what the optimizer differentiates).
+Eigen::Matrix3d const& welsumWeights();
+
 // R_f = welsum(H~')/4: the face's piecewise-linear reconstruction error rate (paper §4.1): the
 // squared error integrated over the face is about delta^4 R_f for a sample spacing 2*delta in the
 // coordinates H~' is expressed in.

@@ -1,6 +1,6 @@
-#include "sigparam/bake/raster.h"
+#include "sigparam/image/raster.h"
 
-#include <thread>
+#include "sigparam/util/parallel.h"
 
 namespace sigparam {
 
@@ -30,7 +30,8 @@ Raster rasterize(Mesh const& mesh, int width, int height, RasterOptions const& o
   r.width = width;
   r.height = height;
   r.face.assign(size_t(width) * height, -1);
-  int const nthreads = std::max(1, std::min(options.threads, height));
+  // Bands of rows: each texel is written by its band only, so any band count gives the same raster.
+  int const nthreads = std::min(resolveThreads(options.threads), height);
   auto band = [&](int t) {
     int const row_begin = int(int64_t(height) * t / nthreads);
     int const row_end = int(int64_t(height) * (t + 1) / nthreads);
@@ -41,13 +42,7 @@ Raster rasterize(Mesh const& mesh, int width, int height, RasterOptions const& o
       });
     }
   };
-  if (nthreads == 1) {
-    band(0);
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < nthreads; ++t) pool.emplace_back(band, t);
-    for (auto& th : pool) th.join();
-  }
+  (void)parallelFor(nthreads, nthreads, [&](int64_t t) { band(int(t)); });
   return r;
 }
 

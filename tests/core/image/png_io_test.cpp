@@ -1,4 +1,4 @@
-#include "sigparam/bake/png_io.h"
+#include "sigparam/image/png_io.h"
 
 #include <gtest/gtest.h>
 #include <png.h>

@@ -5,7 +5,7 @@
 #include <string>
 #include <string_view>
 
-#include "sigparam/bake/image.h"
+#include "sigparam/image/image.h"
 #include "sigparam/util/status.h"
 
 namespace sigparam {

@@ -1,7 +1,7 @@
 // libpng's error handling is longjmp-based: every libpng call of a read or write happens in the
 // function that called setjmp, and every C++ object that must survive is declared before setjmp
 // (and not modified between setjmp and a possible longjmp in a way the error path relies on).
-#include "sigparam/bake/png_io.h"
+#include "sigparam/image/png_io.h"
 
 #include <png.h>
 

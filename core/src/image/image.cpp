@@ -1,4 +1,4 @@
-#include "sigparam/bake/image.h"
+#include "sigparam/image/image.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "sigparam/bake/raster.h"
+#include "sigparam/image/raster.h"
 
 #include <gtest/gtest.h>
 

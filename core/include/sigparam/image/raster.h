@@ -49,4 +49,4 @@ void rasterizeFace(Mesh const& mesh, int f, int width, int height, int row_begin
 
 }  // namespace sigparam
 
-#include "sigparam/bake/raster_impl.h"
+#include "sigparam/image/raster_impl.h"

@@ -1,0 +1,34 @@
+// The one parallel loop of sigparam. Every stage that uses more than one thread goes through
+// parallelFor; nothing else in core starts a thread.
+//
+// Guarantees, stated once for every caller:
+// - Determinism. work(c) runs exactly once for every chunk c in [0, num_chunks) (unless the loop is
+//   stopped); which thread runs which chunk is unspecified. A caller whose work(c) writes only the
+//   outputs of chunk c (disjoint slots, or a per-chunk partial result combined afterwards in chunk
+//   order, never accumulated in completion order) gets the same result for every thread count.
+//   Chunk boundaries must therefore not depend on the thread count.
+// - Progress and cancellation. progress(fraction of chunks done) is called on the calling thread
+//   only (callbacks need not be thread-safe): after each chunk the calling thread finishes, and,
+//   once no chunk is left to take, whenever other threads have finished more (checked every 50 ms),
+//   with a last call at 1.0. The fraction never decreases. When it returns false no further chunk
+//   starts on any thread, the chunks already running finish, and parallelFor returns false. A
+//   caller keeps chunks small enough that one chunk ends well within a second.
+// - Threads. `threads` = 0 means every hardware thread; n > 0 at most n threads, the calling thread
+//   being one of them. No more threads than chunks are started.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+namespace sigparam {
+
+// The number of threads parallelFor uses for `threads`: the hardware concurrency for 0 (at least
+// 1), else threads itself.
+int resolveThreads(int threads);
+
+// Runs work(c) for every chunk c in [0, num_chunks) on up to resolveThreads(threads) threads (see
+// the guarantees above). Returns false when progress asked to stop, true otherwise.
+bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> const& work,
+                 std::function<bool(double)> const& progress = {});
+
+}  // namespace sigparam

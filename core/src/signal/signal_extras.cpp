@@ -1,0 +1,106 @@
+#include "sigparam/signal/signal_extras.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+namespace sigparam {
+namespace {
+
+using nlohmann::json;
+
+Status readNumbers(json const& sig, char const* key, std::vector<double>& out) {
+  if (!sig.contains(key)) return Status::ok();
+  json const& v = sig[key];
+  if (v.is_number()) {
+    out.assign(1, v.get<double>());
+    return Status::ok();
+  }
+  if (!v.is_array() || v.empty()) {
+    return invalidArgument(std::string("asset.extras.signal.") + key +
+                           ": needs a number or an array of numbers");
+  }
+  out.clear();
+  for (json const& x : v) {
+    if (!x.is_number()) {
+      return invalidArgument(std::string("asset.extras.signal.") + key + ": not a number");
+    }
+    out.push_back(x.get<double>());
+  }
+  return Status::ok();
+}
+
+Result<std::vector<double>> perChannel(std::vector<double> const& declared,
+                                       std::vector<double> const& fallback, char const* key) {
+  if (declared.empty()) return fallback;
+  if (declared.size() == 1) return std::vector<double>(fallback.size(), declared[0]);
+  if (declared.size() != fallback.size()) {
+    return invalidArgument(std::string("asset.extras.signal.") + key + ": needs one number or one per channel (" +
+                           std::to_string(fallback.size()) + "), got " +
+                           std::to_string(declared.size()));
+  }
+  return declared;
+}
+
+}  // namespace
+
+std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& encoding,
+                              std::string const& texture) {
+  json sig;
+  sig["kind"] = spec.kindString();
+  sig["lo"] = encoding.lo;
+  sig["hi"] = encoding.hi;
+  if (!texture.empty()) sig["texture"] = texture;
+  json extras;
+  extras["signal"] = sig;
+  return extras.dump();
+}
+
+Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extras_json) {
+  if (asset_extras_json.empty()) return std::optional<SignalExtras>();
+  json const extras = json::parse(asset_extras_json, nullptr, /*allow_exceptions=*/false);
+  if (extras.is_discarded()) return invalidArgument("asset.extras: not valid JSON");
+  if (!extras.is_object() || !extras.contains("signal")) return std::optional<SignalExtras>();
+  json const& sig = extras["signal"];
+  if (!sig.is_object()) return invalidArgument("asset.extras.signal: not an object");
+  SignalExtras out;
+  std::string kind = "normal", name;
+  if (sig.contains("kind")) {
+    if (!sig["kind"].is_string()) return invalidArgument("asset.extras.signal.kind: not a string");
+    kind = sig["kind"].get<std::string>();
+  }
+  if (sig.contains("name")) {
+    if (!sig["name"].is_string()) return invalidArgument("asset.extras.signal.name: not a string");
+    name = sig["name"].get<std::string>();
+  }
+  Result<SignalSpec> spec = parseSignalSpec(kind, name);
+  if (!spec) return invalidArgument("asset.extras.signal.kind: " + spec.status().message());
+  out.spec = *spec;
+  if (Status s = readNumbers(sig, "lo", out.lo); !s) return s;
+  if (Status s = readNumbers(sig, "hi", out.hi); !s) return s;
+  if (sig.contains("texture")) {
+    if (!sig["texture"].is_string()) return invalidArgument("asset.extras.signal.texture: not a string");
+    out.texture = sig["texture"].get<std::string>();
+  }
+  return std::optional<SignalExtras>(std::move(out));
+}
+
+Result<SignalEncoding> declaredEncoding(SignalExtras const& extras, SignalSpec const& spec,
+                                        int channels) {
+  SignalEncoding enc = defaultEncoding(spec, channels);
+  Result<std::vector<double>> lo = perChannel(extras.lo, enc.lo, "lo");
+  if (!lo) return lo.status();
+  Result<std::vector<double>> hi = perChannel(extras.hi, enc.hi, "hi");
+  if (!hi) return hi.status();
+  for (int c = 0; c < channels; ++c) {
+    double const l = (*lo)[c], h = (*hi)[c];
+    if (!std::isfinite(l) || !std::isfinite(h)) {
+      return invalidArgument("asset.extras.signal: lo/hi not finite in channel " + std::to_string(c));
+    }
+    if (h == l) return invalidArgument("asset.extras.signal: hi equals lo in channel " + std::to_string(c));
+  }
+  enc.lo = std::move(*lo);
+  enc.hi = std::move(*hi);
+  return enc;
+}
+
+}  // namespace sigparam

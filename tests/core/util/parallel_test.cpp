@@ -1,0 +1,77 @@
+// parallelFor (util/parallel.h): every chunk once, per-chunk results independent of the thread
+// count, progress on the calling thread only, and a stop that starts no further chunk.
+#include "sigparam/util/parallel.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+#include <vector>
+
+namespace sigparam {
+namespace {
+
+TEST(ParallelFor, RunsEveryChunkExactlyOnceForAnyThreadCount) {
+  for (int threads : {0, 1, 2, 3, 8, 64}) {
+    int64_t const n = 1000;
+    std::vector<std::atomic<int>> runs(n);
+    EXPECT_TRUE(parallelFor(n, threads, [&](int64_t c) { runs[c].fetch_add(1); }));
+    for (int64_t c = 0; c < n; ++c) ASSERT_EQ(runs[c].load(), 1) << "chunk " << c << " threads " << threads;
+  }
+  EXPECT_TRUE(parallelFor(0, 4, [](int64_t) { FAIL() << "no chunk to run"; }));
+}
+
+TEST(ParallelFor, PerChunkResultsCombinedInChunkOrderDoNotDependOnThreads) {
+  // A sum that is sensitive to the order of additions: combined per chunk in chunk order, it is
+  // bit-identical for every thread count.
+  auto sumWith = [](int threads) {
+    int64_t const chunks = 97;
+    std::vector<double> part(chunks, 0.0);
+    (void)parallelFor(chunks, threads, [&](int64_t c) {
+      for (int i = 0; i < 1000; ++i) part[c] += 1.0 / (1.0 + double(c * 1000 + i));
+    });
+    double total = 0;
+    for (double p : part) total += p;
+    return total;
+  };
+  double const one = sumWith(1);
+  for (int threads : {2, 3, 7, 0}) EXPECT_EQ(sumWith(threads), one) << threads;
+}
+
+TEST(ParallelFor, ProgressRunsOnTheCallingThreadAndIsMonotone) {
+  std::thread::id const caller = std::this_thread::get_id();
+  std::vector<double> seen;
+  bool ok = parallelFor(200, 4, [](int64_t) {}, [&](double f) {
+    EXPECT_EQ(std::this_thread::get_id(), caller);
+    seen.push_back(f);
+    return true;
+  });
+  EXPECT_TRUE(ok);
+  ASSERT_FALSE(seen.empty());
+  for (size_t i = 1; i < seen.size(); ++i) EXPECT_GE(seen[i], seen[i - 1]);
+  for (double f : seen) EXPECT_TRUE(f > 0 && f <= 1);
+}
+
+TEST(ParallelFor, AStopStartsNoFurtherChunk) {
+  std::atomic<int64_t> started{0};
+  int64_t const n = 100000;
+  bool const ok = parallelFor(n, 2, [&](int64_t) {
+    started.fetch_add(1);
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
+  }, [&](double) { return false; });
+  EXPECT_FALSE(ok);
+  // The caller stops after its first chunk; the other thread finishes at most the chunk it runs,
+  // plus the few it may have started before it saw the stop.
+  EXPECT_LT(started.load(), 100);
+}
+
+TEST(ParallelFor, ZeroThreadsMeansTheHardware) {
+  EXPECT_GE(resolveThreads(0), 1);
+  EXPECT_EQ(resolveThreads(0), std::max(1, int(std::thread::hardware_concurrency())));
+  EXPECT_EQ(resolveThreads(3), 3);
+}
+
+}  // namespace
+}  // namespace sigparam
