@@ -1,6 +1,7 @@
 // The whole bake (pipeline/bake.h): load → signal → charts → tensors → param → pack → [tune →] bake
 // → eval.
 #include "sigparam/pipeline/bake.h"
+#include "sigparam/pipeline/bake_report.h"
 
 #include <algorithm>
 #include <chrono>
@@ -8,6 +9,8 @@
 #include <cstdio>
 #include <iterator>
 #include <limits>
+#include <map>
+#include <numeric>
 #include <memory>
 #include <optional>
 #include <nlohmann/json.hpp>
@@ -36,19 +39,20 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 
+// Seconds per stage: lap(stage) adds the time since the previous lap to that stage.
 class StageTimer {
  public:
-  explicit StageTimer(nlohmann::json& seconds) : seconds_(seconds), start_(Clock::now()), last_(start_) {}
+  explicit StageTimer(std::map<std::string, double>& seconds)
+      : seconds_(seconds), start_(Clock::now()), last_(start_) {}
   void lap(std::string const& stage) {
     auto now = Clock::now();
-    double s = std::chrono::duration<double>(now - last_).count();
-    seconds_[stage] = seconds_.value(stage, 0.0) + s;
+    seconds_[stage] += std::chrono::duration<double>(now - last_).count();
     last_ = now;
   }
   void total() { seconds_["total"] = std::chrono::duration<double>(Clock::now() - start_).count(); }
 
  private:
-  nlohmann::json& seconds_;
+  std::map<std::string, double>& seconds_;
   Clock::time_point start_, last_;
 };
 
@@ -162,235 +166,258 @@ Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, 
 
 }  // namespace
 
-Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCallback const& progress) {
-  if (Status s = validateBakeOptions(o); !s) return s;
-  nlohmann::json rj;
-  nlohmann::json seconds = nlohmann::json::object();
-  StageTimer timer(seconds);
-  Metric const metric = *parseMetric(o.metric);
-  SignalSpec const spec = *parseSignalSpec(o.signal_kind);
-  int const threads = o.threads;
+namespace {
 
-  // ---- load
-  if (!report(progress, {"load", 0, 0, 0, ""})) return cancelled("cancelled");
+// ---------------------------------------------------------------------------------- the stages
+// Each stage is one function: it reads what earlier stages produced, reports its progress under its
+// own stage name, returns kCancelled when the callback asks to stop, and adds its warnings to the
+// report. bake() below only calls them in order and times them.
+
+struct Inputs {
+  LoadedMesh target;
+  std::unique_ptr<LoadedMesh> high;  // null: the target's own attribute is the signal
+};
+
+Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, BakeReport& rep) {
   Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, "mesh", o);
   if (!target) return target.status();
-  Mesh& mesh = target->mesh;
-  if (mesh.numFaces() > o.max_faces) {
-    return resourceExhausted("mesh: " + std::to_string(mesh.numFaces()) +
+  if (target->mesh.numFaces() > o.max_faces) {
+    return resourceExhausted("mesh: " + std::to_string(target->mesh.numFaces()) +
                              " faces exceed the limit of " + std::to_string(o.max_faces));
   }
-  nlohmann::json warnings = nlohmann::json::array();
-  for (auto const& w : target->warnings) warnings.push_back("mesh: " + w);
-  std::unique_ptr<LoadedMesh> high;
+  for (auto const& w : target->warnings) rep.warnings.push_back("mesh: " + w);
+  Inputs out{std::move(target).value(), nullptr};
   if (!in.signal_bytes.empty()) {
     Result<LoadedMesh> h = loadInput(in.signal_bytes, in.signal_name, "signal", o);
     if (!h) return h.status();
-    for (auto const& w : h->warnings) warnings.push_back("signal: " + w);
-    high = std::make_unique<LoadedMesh>(std::move(h).value());
+    for (auto const& w : h->warnings) rep.warnings.push_back("signal: " + w);
+    out.high = std::make_unique<LoadedMesh>(std::move(h).value());
   }
-  timer.lap("load");
+  return out;
+}
 
-  // ---- signal
-  if (!report(progress, {"signal", 0, 0, 0, ""})) return cancelled("cancelled");
-  std::unique_ptr<Signal> signal;
-  if (high) {
+Result<std::unique_ptr<Signal>> signalStage(Inputs const& inputs, SignalSpec const& spec,
+                                            BakeOptions const& o) {
+  Mesh const& mesh = inputs.target.mesh;
+  Result<std::unique_ptr<Signal>> s = internalError("no signal");
+  if (inputs.high) {
     ShootingOptions so;
-    so.threads = threads;
-    Result<std::unique_ptr<Signal>> s = makeShotSignal(mesh, high->mesh, spec, so);
-    if (!s) return Status(s.status().code(), "signal: " + s.status().message());
-    signal = std::move(s).value();
+    so.threads = o.threads;
+    s = makeShotSignal(mesh, inputs.high->mesh, spec, so);
   } else {
-    Result<std::unique_ptr<Signal>> s = makeVertexAttributeSignal(mesh, spec);
-    if (!s) return Status(s.status().code(), "signal: " + s.status().message());
-    signal = std::move(s).value();
+    s = makeVertexAttributeSignal(mesh, spec);
   }
-  SignalEncoding const encoding = defaultEncoding(spec, signal->channels());
-  timer.lap("signal");
+  if (!s) return Status(s.status().code(), "signal: " + s.status().message());
+  return s;
+}
 
-  // ---- charts
-  if (!report(progress, {"charts", 0, 0, 0, ""})) return cancelled("cancelled");
-  ChartSet charts;
-  if (o.charts == "auto") {
-    charts = segmentCharts(mesh, signal.get(), SegmentOptions{}, stageProgress(progress, "charts"));
-  } else if (o.charts == "components") {
-    charts = makeDisks(mesh, chartsFromComponents(mesh));
-  } else if (o.charts == "uv") {
-    Result<ChartSet> c = chartsFromUvIslands(mesh);
-    if (!c) return c.status();
-    charts = makeDisks(mesh, *c);
-  } else {
-    Result<ChartSet> c = chartsFromAttribute(mesh, o.charts.substr(std::string("attribute:").size()));
-    if (!c) return c.status();
-    charts = makeDisks(mesh, *c);
-  }
-  timer.lap("charts");
+Result<ChartSet> chartStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o,
+                            ProgressCallback const& progress) {
+  if (o.charts == "auto") return segmentCharts(mesh, &signal, SegmentOptions{}, stageProgress(progress, "charts"));
+  if (o.charts == "components") return makeDisks(mesh, chartsFromComponents(mesh));
+  Result<ChartSet> c = o.charts == "uv"
+                           ? chartsFromUvIslands(mesh)
+                           : chartsFromAttribute(mesh, o.charts.substr(std::string("attribute:").size()));
+  if (!c) return c.status();
+  return makeDisks(mesh, *c);
+}
 
-  // ---- tensors
+Result<FaceTensors> tensorStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o,
+                                ProgressCallback const& progress) {
   TensorOptions to;
-  to.threads = threads;
+  to.threads = o.threads;
   // The paper fits each quadratic to the 15 nearest subvertices. Shot signals are piecewise linear
   // with kinks at the high-resolution mesh's edges (and jumps where rays switch sheets), and a
   // 15-point fit amplifies those into large spurious Hessians, which the linear metric then spends
   // texels on. 40 points (still within the face and its three neighbours) measured better on the
   // bundled models: docs/RESULTS.md, "Fit size".
   to.fit_points = kBakeFitPoints;
-  Result<FaceTensors> tensors = computeFaceTensors(mesh, *signal, to, stageProgress(progress, "tensors"));
-  if (!tensors) return tensors.status();
-  timer.lap("tensors");
+  return computeFaceTensors(mesh, signal, to, stageProgress(progress, "tensors"));
+}
 
-  // ---- param
+// The charts, their tensors and the parameterization every later stage packs, bakes and measures.
+struct Parameterized {
+  Mesh const& mesh;
+  ChartSet const& charts;
+  FaceTensors const& tensors;
+  Metric metric;
+  std::vector<int> all_faces;
+};
+
+Result<ParameterizedCharts> paramStage(Parameterized const& p, double stretch_fraction,
+                                       ProgressCallback const& progress) {
   AtlasBuildOptions ao;
-  ao.metric = metric;
-  ao.stretch_fraction = o.stretch_fraction;
-  Result<ParameterizedCharts> param =
-      parameterizeCharts(mesh, charts, *tensors, ao, stageProgress(progress, "param"));
-  if (!param) return param.status();
-  timer.lap("param");
+  ao.metric = p.metric;
+  ao.stretch_fraction = stretch_fraction;
+  return parameterizeCharts(p.mesh, p.charts, p.tensors, ao, progress);
+}
 
-  // ---- size choice, pack, bake, eval
-  std::vector<int> all_faces(mesh.numFaces());
-  for (int f = 0; f < mesh.numFaces(); ++f) all_faces[f] = f;
-  int size = o.size > 0 ? o.size : 512;
-  bool const by_target = o.target_sae > 0;
+// An atlas packed at one size, with its predicted SAE.
+struct SizedAtlas {
+  int size = 0;
+  AtlasResult atlas;
   SaePrediction predicted;
-  Result<AtlasResult> atlas = internalError("no atlas");
-  if (by_target) {
-    // Smallest power of two whose predicted SAE meets the target.
-    bool met = false;
-    for (size = 64; size <= o.max_size; size *= 2) {
-      if (!report(progress, {"pack", 0, 0, 0, "trying " + std::to_string(size)})) {
-        return cancelled("cancelled");
-      }
-      atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
-      if (!atlas) return atlas.status();
-      predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size);
-      if (predicted.rms <= o.target_sae) {
-        met = true;
-        break;
-      }
-      if (size > o.max_size / 2) break;
-    }
-    if (!met) warnings.push_back("target SAE is not predicted to be met within max_size " +
-                                 std::to_string(o.max_size));
-  } else {
-    atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
-    if (!atlas) return atlas.status();
-    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size);
-  }
-  timer.lap("pack");
+};
 
-  // ---- tune: λ chosen by measured SAE at this size (BakeOptions::tune_stretch_fraction)
-  nlohmann::json tune_tries = nlohmann::json::array();
-  std::string png;  // with tuning: the winning try's texture, which the first bake below reuses
-  if (o.tune_stretch_fraction) {
-    SaeOptions so;
-    so.samples = kTuneSamples;
-    so.seed = tuneSeed(o.seed);  // not the reported measurement's points
-    so.threads = threads;
-    AtlasCheckOptions tco;
-    tco.threads = threads;
-    size_t const n = std::size(kTuneStretchFractions);
-    double const default_lambda = param->stretch_fraction;
-    double best_rms = std::numeric_limits<double>::infinity();
-    double best_lambda = -1;
-    std::optional<ParameterizedCharts> best_param;  // empty while the best is the default λ's
-    std::optional<AtlasResult> best_atlas;
-    std::string best_png;
-    for (size_t i = 0; i < n; ++i) {
-      double const lambda = kTuneStretchFractions[i];
-      char label[64];
-      std::snprintf(label, sizeof label, "stretch fraction %g", lambda);
-      // Progress of try i: its param, pack and bake fill slices of [i/n, (i+1)/n).
-      auto slice = [&progress, i, n, &label](double lo, double hi) -> ProgressCallback {
-        if (!progress) return {};
-        return [&progress, i, n, lo, hi, &label](Progress const& q) {
-          double const f = lo + (hi - lo) * std::clamp(q.fraction, 0.0, 1.0);
-          return progress({"tune", (double(i) + f) / double(n), q.iteration, q.energy,
-                           std::string(label) + (q.message.empty() ? "" : ", " + q.message)});
-        };
-      };
-      if (!report(progress, {"tune", double(i) / n, 0, 0, label})) return cancelled("cancelled");
-      // One λ that cannot be baked is skipped (the others, and the default, may still be fine);
-      // a cancellation ends the bake.
-      auto skip = [&](Status const& s) {
-        warnings.push_back(std::string("tune: ") + label + " skipped: " + s.toString());
-        tune_tries.push_back({{"stretch_fraction", lambda}, {"sae", nullptr}, {"error", s.toString()}});
-      };
-      Result<ParameterizedCharts> computed = internalError("unused");
-      ParameterizedCharts const* p = &*param;  // the default λ's parameterization exists already
-      if (lambda != default_lambda) {
-        ao.stretch_fraction = lambda;
-        computed = parameterizeCharts(mesh, charts, *tensors, ao, slice(0.0, 0.5));
-        if (!computed) {
-          if (computed.status().code() == StatusCode::kCancelled) return computed.status();
-          skip(computed.status());
-          continue;
-        }
-        p = &*computed;
-      }
-      Result<AtlasResult> a = packAtlas(mesh, *p, size, size, o.gutter, slice(0.5, 0.7));
-      if (!a) {
-        if (a.status().code() == StatusCode::kCancelled) return a.status();
-        skip(a.status());
-        continue;
-      }
-      if (AtlasCheck const ck = checkAtlas(a->mesh, size, size, tco); !ck.valid()) {
-        skip(internalError("atlas check failed: " + std::to_string(ck.flipped_triangles) +
-                           " flipped triangles, " + std::to_string(ck.overlapping_texels) +
-                           " overlapping texels"));
-        continue;
-      }
-      Result<Image> image = bakeTexture(a->mesh, *signal, encoding, textureOptions(o, size), slice(0.7, 0.9));
-      if (!image) {
-        if (image.status().code() == StatusCode::kCancelled) return image.status();
-        skip(image.status());
-        continue;
-      }
-      Result<std::string> encoded = encodePng(*image, o.bits);  // measure what would be stored
-      if (!encoded) return encoded.status();
-      Result<SaeResult> m = measureStored(*encoded, a->mesh, encoding, *signal, so);
-      if (!m) return m.status();
-      tune_tries.push_back({{"stretch_fraction", lambda}, {"sae", m->rms}});
-      if (m->rms < best_rms) {  // the first of equals wins: deterministic
-        best_rms = m->rms;
-        best_lambda = lambda;
-        if (lambda == default_lambda) {
-          best_param.reset();
-        } else {
-          best_param = std::move(*computed);
-        }
-        best_atlas = std::move(*a);
-        best_png = std::move(*encoded);
-      }
-    }
-    if (!best_atlas) {
-      warnings.push_back("tune: no stretch fraction could be baked; kept the default");
-    } else {
-      if (best_lambda != default_lambda) param = std::move(*best_param);
-      atlas = std::move(*best_atlas);
-      predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size);
-      png = std::move(best_png);
-    }
-    timer.lap("tune");
-  }
+Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& param, int size,
+                          BakeOptions const& o, ProgressCallback const& progress) {
+  Result<AtlasResult> atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress);
+  if (!atlas) return atlas.status();
+  SaePrediction const predicted = predictedSae(p.tensors, atlas->mesh, p.all_faces, size, size);
+  return SizedAtlas{size, std::move(atlas).value(), predicted};
+}
 
+// The size: BakeOptions::size (512 when 0), or with a target SAE the smallest power of two from 64
+// whose predicted SAE meets it.
+Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& param,
+                             BakeOptions const& o, ProgressCallback const& progress,
+                             BakeReport& rep) {
+  if (o.target_sae <= 0) return packAt(p, param, o.size > 0 ? o.size : 512, o, stageProgress(progress, "pack"));
+  Result<SizedAtlas> sized = internalError("no atlas");
+  for (int size = 64; size <= o.max_size; size *= 2) {
+    if (!report(progress, {"pack", 0, 0, 0, "trying " + std::to_string(size)})) return cancelled("cancelled");
+    sized = packAt(p, param, size, o, stageProgress(progress, "pack"));
+    if (!sized) return sized.status();
+    if (sized->predicted.rms <= o.target_sae) return sized;
+    if (size > o.max_size / 2) break;
+  }
+  rep.warnings.push_back("target SAE is not predicted to be met within max_size " +
+                            std::to_string(o.max_size));
+  return sized;
+}
+
+// An atlas's texture as stored (PNG), and the SAE of the stored texture.
+struct BakedAtlas {
+  SizedAtlas atlas;
+  std::string png;
   SaeResult sae;
-  std::vector<int> baked_sizes;  // every size baked and measured, in order
-  // A doubling that lowers the measured SAE by less than this factor stops the step up: the error
-  // is then dominated by something more texels do not fix (8-bit quantization, a signal
-  // discontinuity), and going on to max_size would only cost time and memory.
-  double const kMinGainPerDoubling = 1.3;
+};
+
+Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEncoding const& encoding,
+                            BakeOptions const& o, ProgressCallback const& progress) {
+  Result<Image> image = bakeTexture(a.atlas.mesh, signal, encoding, textureOptions(o, a.size), progress);
+  if (!image) return image.status();
+  return encodePng(*image, o.bits);
+}
+
+// λ chosen by measured SAE at the packed size (BakeOptions::tune_stretch_fraction): every λ of
+// kTuneStretchFractions is parameterized (the default's parameterization is reused), packed, checked,
+// baked and measured on kTuneSamples points of another seed; the lowest wins. *param and *sized
+// become the winner's; returns the winner's PNG ("" when no try could be baked).
+Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param, SizedAtlas& sized,
+                              Signal const& signal, SignalEncoding const& encoding,
+                              BakeOptions const& o, ProgressCallback const& progress,
+                              BakeReport& rep) {
+  SaeOptions so;
+  so.samples = kTuneSamples;
+  so.seed = tuneSeed(o.seed);  // not the reported measurement's points
+  so.threads = o.threads;
+  AtlasCheckOptions tco;
+  tco.threads = o.threads;
+  size_t const n = std::size(kTuneStretchFractions);
+  double const default_lambda = param.stretch_fraction;
+  double best_rms = std::numeric_limits<double>::infinity();
+  double best_lambda = -1;
+  std::optional<ParameterizedCharts> best_param;  // empty while the best is the default λ's
+  std::optional<SizedAtlas> best_atlas;
+  std::string best_png;
+  rep.tuned = true;
+  rep.tune_samples = kTuneSamples;
+  for (size_t i = 0; i < n; ++i) {
+    double const lambda = kTuneStretchFractions[i];
+    char label[64];
+    std::snprintf(label, sizeof label, "stretch fraction %g", lambda);
+    // Progress of try i: its param, pack and bake fill slices of [i/n, (i+1)/n).
+    auto slice = [&progress, i, n, &label](double lo, double hi) -> ProgressCallback {
+      if (!progress) return {};
+      return [&progress, i, n, lo, hi, &label](Progress const& q) {
+        double const f = lo + (hi - lo) * std::clamp(q.fraction, 0.0, 1.0);
+        return progress({"tune", (double(i) + f) / double(n), q.iteration, q.energy,
+                         std::string(label) + (q.message.empty() ? "" : ", " + q.message)});
+      };
+    };
+    if (!report(progress, {"tune", double(i) / n, 0, 0, label})) return cancelled("cancelled");
+    // One λ that cannot be baked is skipped (the others, and the default, may still be fine); a
+    // cancellation ends the bake.
+    auto skip = [&](Status const& s) {
+      rep.warnings.push_back(std::string("tune: ") + label + " skipped: " + s.toString());
+      rep.tune_tries.push_back({lambda, std::nullopt, s.toString()});
+    };
+    Result<ParameterizedCharts> computed = internalError("unused");
+    ParameterizedCharts const* try_param = &param;  // the default λ's parameterization exists already
+    if (lambda != default_lambda) {
+      computed = paramStage(p, lambda, slice(0.0, 0.5));
+      if (!computed) {
+        if (computed.status().code() == StatusCode::kCancelled) return computed.status();
+        skip(computed.status());
+        continue;
+      }
+      try_param = &*computed;
+    }
+    Result<SizedAtlas> a = packAt(p, *try_param, sized.size, o, slice(0.5, 0.7));
+    if (!a) {
+      if (a.status().code() == StatusCode::kCancelled) return a.status();
+      skip(a.status());
+      continue;
+    }
+    if (AtlasCheck const ck = checkAtlas(a->atlas.mesh, a->size, a->size, tco); !ck.valid()) {
+      skip(internalError("atlas check failed: " + std::to_string(ck.flipped_triangles) +
+                         " flipped triangles, " + std::to_string(ck.overlapping_texels) +
+                         " overlapping texels"));
+      continue;
+    }
+    Result<std::string> encoded = bakePng(*a, signal, encoding, o, slice(0.7, 0.9));
+    if (!encoded) {
+      if (encoded.status().code() == StatusCode::kCancelled) return encoded.status();
+      skip(encoded.status());
+      continue;
+    }
+    Result<SaeResult> m = measureStored(*encoded, a->atlas.mesh, encoding, signal, so);  // what would be stored
+    if (!m) return m.status();
+    rep.tune_tries.push_back({lambda, m->rms, ""});
+    if (m->rms < best_rms) {  // the first of equals wins: deterministic
+      best_rms = m->rms;
+      best_lambda = lambda;
+      if (lambda == default_lambda) {
+        best_param.reset();
+      } else {
+        best_param = std::move(*computed);
+      }
+      best_atlas = std::move(*a);
+      best_png = std::move(*encoded);
+    }
+  }
+  if (!best_atlas) {
+    rep.warnings.push_back("tune: no stretch fraction could be baked; kept the default");
+    return std::string();
+  }
+  if (best_lambda != default_lambda) param = std::move(*best_param);
+  sized = std::move(*best_atlas);
+  return best_png;
+}
+
+// A doubling that lowers the measured SAE by less than this factor stops --target-sae's step up:
+// the error is then dominated by something more texels do not fix (8-bit quantization, a signal
+// discontinuity), and going on to max_size would only cost time and memory.
+constexpr double kMinGainPerDoubling = 1.3;
+
+// Bakes the atlas (or keeps `png` when the tuning already baked it), measures what is stored, and
+// with a target SAE steps one size up while the measurement misses it (up to max_size, and while a
+// doubling pays). The prediction leaves out chart borders and edge kinks, so on scanned models it
+// can be several times below the measurement (docs/RESULTS.md).
+Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& param, SizedAtlas sized,
+                             std::string png, Signal const& signal, SignalEncoding const& encoding,
+                             BakeOptions const& o, ProgressCallback const& progress, StageTimer& timer,
+                             BakeReport& rep) {
+  bool const by_target = o.target_sae > 0;
   double previous_rms = 0;
   for (;;) {
+    int const size = sized.size;
     if (!report(progress, {"bake", 0, 0, 0, std::to_string(size) + "x" + std::to_string(size)})) {
       return cancelled("cancelled");
     }
     if (png.empty()) {
-      Result<Image> image = bakeTexture(atlas->mesh, *signal, encoding, textureOptions(o, size),
-                                        stageProgress(progress, "bake"));
-      if (!image) return image.status();
-      Result<std::string> encoded = encodePng(*image, o.bits);
+      Result<std::string> encoded = bakePng(sized, signal, encoding, o, stageProgress(progress, "bake"));
       if (!encoded) return encoded.status();
       png = std::move(encoded).value();
     }
@@ -400,109 +427,213 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     if (!report(progress, {"eval", 0, 0, 0, ""})) return cancelled("cancelled");
     SaeOptions eo;
     eo.seed = o.seed;
-    eo.threads = threads;
-    Result<SaeResult> m = measureStored(png, atlas->mesh, encoding, *signal, eo);
+    eo.threads = o.threads;
+    Result<SaeResult> m = measureStored(png, sized.atlas.mesh, encoding, signal, eo);
     if (!m) return m.status();
-    sae = *m;
     timer.lap("eval");
-    baked_sizes.push_back(size);
-    if (!by_target || sae.rms <= o.target_sae || size > o.max_size / 2) break;
-    if (baked_sizes.size() > 1 && sae.rms * kMinGainPerDoubling > previous_rms) {
-      warnings.push_back("doubling the size to " + std::to_string(size) +
-                         " lowered the measured SAE by less than 1.3x; stopped there");
-      break;
+    rep.sae.baked_sizes.push_back(size);
+    bool last = !by_target || m->rms <= o.target_sae || size > o.max_size / 2;
+    if (!last && rep.sae.baked_sizes.size() > 1 && m->rms * kMinGainPerDoubling > previous_rms) {
+      rep.warnings.push_back("doubling the size to " + std::to_string(size) +
+                             " lowered the measured SAE by less than 1.3x; stopped there");
+      last = true;
     }
-    previous_rms = sae.rms;
-    // The measurement missed the target: one size up, again until it is met, max_size is reached
-    // or a doubling stops paying (the prediction leaves out chart borders and edge kinks, so on
-    // scanned models it can be several times below the measurement; docs/RESULTS.md).
-    size *= 2;
+    if (last) {
+      if (by_target && m->rms > o.target_sae) {
+        rep.warnings.push_back("measured SAE " + std::to_string(m->rms) + " misses the target " +
+                                  std::to_string(o.target_sae));
+      }
+      return BakedAtlas{std::move(sized), std::move(png), *m};
+    }
+    previous_rms = m->rms;
     png.clear();  // a new atlas: bake again
-    atlas = packAtlas(mesh, *param, size, size, o.gutter, stageProgress(progress, "pack"));
-    if (!atlas) return atlas.status();
-    predicted = predictedSae(*tensors, atlas->mesh, all_faces, size, size);
+    Result<SizedAtlas> bigger = packAt(p, param, size * 2, o, stageProgress(progress, "pack"));
+    if (!bigger) return bigger.status();
+    sized = std::move(bigger).value();
     timer.lap("pack");
   }
-  if (by_target && sae.rms > o.target_sae) {
-    warnings.push_back("measured SAE " + std::to_string(sae.rms) + " misses the target " +
-                       std::to_string(o.target_sae));
-  }
+}
 
+// result.glb: the atlas mesh with the signal's encoding in asset.extras; for glTF input written
+// back into its node hierarchy (atlas mesh faces are the input's, in order, with face_primitive).
+Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target, SignalSpec const& spec,
+                               SignalEncoding const& encoding, BakeReport& rep) {
+  GltfWriteOptions wo;
+  wo.asset_extras_json = writeSignalExtras(spec, encoding, "texture.png");
+  wo.material_texture = spec.kind == SignalKind::kColor;
+  wo.texture_uri = "texture.png";
+  std::string flat_reason;
+  Result<std::string> glb = writeGlbWithScene(atlas_mesh, target, wo, &flat_reason);
+  if (!glb) return glb.status();
+  if (!target.scene.empty() && !flat_reason.empty()) {
+    rep.warnings.push_back("result.glb: node hierarchy not kept (" + flat_reason + ")");
+  }
+  return glb;
+}
+
+// The atlas's figures: validity (a failed check is INTERNAL: the pipeline must never produce it),
+// energies of every metric, per-chart details.
+Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, BakedAtlas const& baked,
+                     BakeOptions const& o, BakeReport& rep) {
   AtlasCheckOptions co;
-  co.threads = threads;
-  AtlasCheck check = checkAtlas(atlas->mesh, size, size, co);
+  co.threads = o.threads;
+  Mesh const& atlas_mesh = baked.atlas.atlas.mesh;
+  int const size = baked.atlas.size;
+  AtlasCheck const check = checkAtlas(atlas_mesh, size, size, co);
   if (!check.valid()) {
     return internalError("atlas check failed: " + std::to_string(check.flipped_triangles) +
                          " flipped triangles, " + std::to_string(check.overlapping_texels) +
                          " overlapping texels, " + std::to_string(check.out_of_range_uvs) +
                          " UVs out of range");
   }
-
-  // ---- result glb
-  GltfWriteOptions wo;
-  wo.asset_extras_json = writeSignalExtras(spec, encoding, "texture.png");
-  wo.material_texture = spec.kind == SignalKind::kColor;
-  wo.texture_uri = "texture.png";
-  // glTF input: the result keeps its node hierarchy (atlas->mesh has the input's faces, in order,
-  // with face_primitive); otherwise, or when it cannot be written, one mesh in one node.
-  std::string flat_reason;
-  Result<std::string> glb = writeGlbWithScene(atlas->mesh, *target, wo, &flat_reason);
-  if (!glb) return glb.status();
-  if (!target->scene.empty() && !flat_reason.empty()) {
-    warnings.push_back("result.glb: node hierarchy not kept (" + flat_reason + ")");
+  rep.charts = static_cast<int>(param.charts.size());
+  rep.size = size;
+  rep.faces = p.mesh.numFaces();
+  rep.vertices = atlas_mesh.numVertices();
+  for (Metric m : {Metric::kLinear, Metric::kConstant, Metric::kStretch}) {
+    rep.energies[metricName(m)] = chartEnergy(m, p.tensors, atlas_mesh, p.all_faces).energy;
   }
+  rep.energy = rep.energies[metricName(p.metric)];
+  rep.sae.predicted = baked.atlas.predicted.rms;
+  rep.sae.predicted_with_kinks = baked.atlas.predicted.rms_with_kinks;
+  rep.sae.measured = baked.sae.rms;
+  rep.sae.max = baked.sae.max;
+  rep.sae.samples = baked.sae.samples;
+  rep.utilization = check.utilization;
+  rep.coverage = check.coverage;
+  rep.stretch = check.stretch;
+  rep.flipped_triangles = check.flipped_triangles;
+  rep.overlapping_texels = check.overlapping_texels;
+  rep.stretch_fraction = param.stretch_fraction;
+  for (size_t c = 0; c < param.charts.size(); ++c) {
+    ParameterizedChart const& pc = param.charts[c];
+    rep.chart_details.push_back({static_cast<int>(pc.faces.size()), pc.energy, pc.weight,
+                                    pc.iterations, baked.atlas.atlas.rotation[c] * 90});
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+std::string reportJson(BakeReport const& r) {
+  nlohmann::json rj;
+  rj["charts"] = r.charts;
+  rj["size"] = {r.size, r.size};
+  rj["metric"] = r.metric;
+  rj["signal"] = r.signal;
+  rj["bits"] = r.bits;
+  rj["gutter"] = r.gutter;
+  rj["faces"] = r.faces;
+  rj["vertices"] = r.vertices;
+  rj["energy"] = r.energy;
+  rj["energies"] = r.energies;
+  rj["sae"] = {{"predicted", r.sae.predicted},
+               {"predicted_with_kinks", r.sae.predicted_with_kinks},
+               {"measured", r.sae.measured},
+               {"max", r.sae.max},
+               {"samples", r.sae.samples}};
+  if (r.sae.target) {
+    rj["sae"]["target"] = *r.sae.target;
+    rj["sae"]["baked_sizes"] = r.sae.baked_sizes;
+  }
+  rj["utilization"] = r.utilization;
+  rj["coverage"] = r.coverage;
+  rj["stretch"] = r.stretch;
+  rj["flipped_triangles"] = r.flipped_triangles;
+  rj["overlapping_texels"] = r.overlapping_texels;
+  rj["stretch_fraction"] = r.stretch_fraction;
+  if (r.tuned) {
+    nlohmann::json tries = nlohmann::json::array();
+    for (BakeReport::TuneTry const& t : r.tune_tries) {
+      if (t.sae) {
+        tries.push_back({{"stretch_fraction", t.stretch_fraction}, {"sae", *t.sae}});
+      } else {
+        tries.push_back({{"stretch_fraction", t.stretch_fraction}, {"sae", nullptr}, {"error", t.error}});
+      }
+    }
+    rj["stretch_fraction_tuning"] = {{"samples", r.tune_samples}, {"tries", tries}};
+  }
+  nlohmann::json per_chart = nlohmann::json::array();
+  for (BakeReport::Chart const& c : r.chart_details) {
+    per_chart.push_back({{"faces", c.faces},
+                         {"energy", c.energy},
+                         {"weight", c.weight},
+                         {"iterations", c.iterations},
+                         {"rotation", c.rotation_degrees}});
+  }
+  rj["chart_details"] = per_chart;
+  rj["warnings"] = r.warnings;
+  rj["seconds"] = r.seconds;
+  return rj.dump(2) + "\n";
+}
+
+Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCallback const& progress) {
+  if (Status s = validateBakeOptions(o); !s) return s;
+  Metric const metric = *parseMetric(o.metric);
+  SignalSpec const spec = *parseSignalSpec(o.signal_kind);
+  BakeReport rep;
+  rep.metric = metricName(metric);
+  rep.signal = spec.kindString();
+  rep.bits = o.bits;
+  rep.gutter = o.gutter;
+  if (o.target_sae > 0) rep.sae.target = o.target_sae;
+  StageTimer timer(rep.seconds);
+  auto begin = [&](char const* stage) { return report(progress, {stage, 0, 0, 0, ""}); };
+
+  if (!begin("load")) return cancelled("cancelled");
+  Result<Inputs> inputs = loadStage(in, o, rep);
+  if (!inputs) return inputs.status();
+  Mesh const& mesh = inputs->target.mesh;
+  timer.lap("load");
+
+  if (!begin("signal")) return cancelled("cancelled");
+  Result<std::unique_ptr<Signal>> signal = signalStage(*inputs, spec, o);
+  if (!signal) return signal.status();
+  SignalEncoding const encoding = defaultEncoding(spec, (*signal)->channels());
+  timer.lap("signal");
+
+  if (!begin("charts")) return cancelled("cancelled");
+  Result<ChartSet> charts = chartStage(mesh, **signal, o, progress);
+  if (!charts) return charts.status();
+  timer.lap("charts");
+
+  Result<FaceTensors> tensors = tensorStage(mesh, **signal, o, progress);
+  if (!tensors) return tensors.status();
+  timer.lap("tensors");
+
+  std::vector<int> all_faces(mesh.numFaces());
+  std::iota(all_faces.begin(), all_faces.end(), 0);
+  Parameterized const p{mesh, *charts, *tensors, metric, std::move(all_faces)};
+  Result<ParameterizedCharts> param = paramStage(p, o.stretch_fraction, stageProgress(progress, "param"));
+  if (!param) return param.status();
+  timer.lap("param");
+
+  Result<SizedAtlas> sized = packStage(p, *param, o, progress, rep);
+  if (!sized) return sized.status();
+  timer.lap("pack");
+
+  std::string png;  // with tuning: the winning try's texture, which bakeStage reuses
+  if (o.tune_stretch_fraction) {
+    Result<std::string> tuned = tuneStage(p, *param, *sized, **signal, encoding, o, progress, rep);
+    if (!tuned) return tuned.status();
+    png = std::move(tuned).value();
+    timer.lap("tune");
+  }
+
+  Result<BakedAtlas> baked = bakeStage(p, *param, std::move(sized).value(), std::move(png), **signal,
+                                       encoding, o, progress, timer, rep);
+  if (!baked) return baked.status();
+  if (Status s = describeAtlas(p, *param, *baked, o, rep); !s) return s;
+
+  Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, rep);
+  if (!glb) return glb.status();
   timer.lap("write");
   timer.total();
 
-  // ---- report
-  rj["charts"] = param->charts.size();
-  rj["size"] = {size, size};
-  rj["metric"] = metricName(metric);
-  rj["signal"] = spec.kindString();
-  rj["bits"] = o.bits;
-  rj["gutter"] = o.gutter;
-  rj["faces"] = mesh.numFaces();
-  rj["vertices"] = atlas->mesh.numVertices();
-  nlohmann::json energies;
-  for (Metric m : {Metric::kLinear, Metric::kConstant, Metric::kStretch}) {
-    energies[metricName(m)] = chartEnergy(m, *tensors, atlas->mesh, all_faces).energy;
-  }
-  rj["energy"] = energies[metricName(metric)];
-  rj["energies"] = energies;
-  rj["sae"] = {{"predicted", predicted.rms},
-               {"predicted_with_kinks", predicted.rms_with_kinks},
-               {"measured", sae.rms},
-               {"max", sae.max},
-               {"samples", sae.samples}};
-  if (by_target) {
-    rj["sae"]["target"] = o.target_sae;
-    rj["sae"]["baked_sizes"] = baked_sizes;
-  }
-  rj["utilization"] = check.utilization;
-  rj["coverage"] = check.coverage;
-  rj["stretch"] = check.stretch;
-  rj["flipped_triangles"] = check.flipped_triangles;
-  rj["overlapping_texels"] = check.overlapping_texels;
-  rj["stretch_fraction"] = param->stretch_fraction;
-  if (o.tune_stretch_fraction) {
-    rj["stretch_fraction_tuning"] = {{"samples", kTuneSamples}, {"tries", tune_tries}};
-  }
-  nlohmann::json per_chart = nlohmann::json::array();
-  for (size_t c = 0; c < param->charts.size(); ++c) {
-    auto const& pc = param->charts[c];
-    per_chart.push_back({{"faces", pc.faces.size()},
-                         {"energy", pc.energy},
-                         {"weight", pc.weight},
-                         {"iterations", pc.iterations},
-                         {"rotation", atlas->rotation[c] * 90}});
-  }
-  rj["chart_details"] = per_chart;
-  rj["warnings"] = warnings;
-  rj["seconds"] = seconds;
   BakeOutputs out;
   out.add("result.glb", std::move(glb).value());
-  out.add("texture.png", std::move(png));
-  out.add("report.json", rj.dump(2) + "\n");
+  out.add("texture.png", std::move(baked->png));
+  out.add("report.json", reportJson(rep));
   return out;
 }
 

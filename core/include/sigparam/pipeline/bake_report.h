@@ -1,0 +1,68 @@
+// What a bake measured and decided, as a typed value: bake() fills it stage by stage and writes
+// report.json from it (docs/FORMAT.md §7 lists the fields and their units).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace sigparam {
+
+struct BakeReport {
+  int charts = 0;
+  int size = 0;              // texture width = height
+  std::string metric;        // "linear", "constant" or "stretch"
+  std::string signal;        // kind string, e.g. "normal"
+  int bits = 8;
+  int gutter = 0;
+  int faces = 0;             // faces of the target mesh
+  int vertices = 0;          // vertices of result.glb's mesh (seams duplicate vertices)
+  double energy = 0;         // the optimized metric's energy of the atlas
+  std::map<std::string, double> energies;  // the energy of every metric on the same atlas
+
+  struct Sae {
+    double predicted = 0;             // the paper's Taylor prediction (RMS)
+    double predicted_with_kinks = 0;  // plus the edge-kink term
+    double measured = 0;              // RMS over `samples` points, the stored PNG decoded
+    double max = 0;
+    int64_t samples = 0;
+    std::optional<double> target;     // with BakeOptions::target_sae
+    std::vector<int> baked_sizes;     // with target_sae: every size baked, in order
+  } sae;
+
+  double utilization = 0;
+  double coverage = 0;
+  double stretch = 0;
+  int64_t flipped_triangles = 0;
+  int64_t overlapping_texels = 0;
+  double stretch_fraction = 0;  // λ used
+
+  struct TuneTry {
+    double stretch_fraction = 0;
+    std::optional<double> sae;  // empty when the try failed
+    std::string error;          // why it failed, "" otherwise
+  };
+  bool tuned = false;                 // BakeOptions::tune_stretch_fraction
+  int64_t tune_samples = 0;
+  std::vector<TuneTry> tune_tries;
+
+  struct Chart {
+    int faces = 0;
+    double energy = 0;
+    double weight = 0;
+    int iterations = 0;
+    int rotation_degrees = 0;
+  };
+  std::vector<Chart> chart_details;
+  std::vector<std::string> warnings;
+  // Seconds per stage ("load", "signal", "charts", "tensors", "param", "pack", "tune", "bake",
+  // "eval", "write") and "total".
+  std::map<std::string, double> seconds;
+};
+
+// report.json: the report as an indented JSON object with a trailing newline.
+std::string reportJson(BakeReport const& report);
+
+}  // namespace sigparam
