@@ -1,4 +1,4 @@
-// glTF / GLB loading and GLB writing. See gltf_io.h and shared/FORMAT.md §1.
+// glTF / GLB loading and GLB writing. See gltf_io.h and docs/FORMAT.md §1.
 //
 // Reading is defensive in layers:
 //  1. the GLB container (header, chunk lengths) is checked here, tinygltf never sees a bad one;

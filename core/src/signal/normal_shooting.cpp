@@ -1,4 +1,4 @@
-// Normal shooting, shared/FORMAT.md §5. The acceleration structure is triangle_bvh.h.
+// Normal shooting, docs/FORMAT.md §5. The acceleration structure is triangle_bvh.h.
 #include "sigparam/signal/normal_shooting.h"
 
 #include <algorithm>

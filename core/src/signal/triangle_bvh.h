@@ -1,5 +1,5 @@
 // Internal: a bounding-volume hierarchy over a mesh's non-degenerate triangles answering the two
-// queries of normal shooting (shared/FORMAT.md §5): the intersection of a line p + t·d nearest to p
+// queries of normal shooting (docs/FORMAT.md §5): the intersection of a line p + t·d nearest to p
 // within |t| <= t_max, and the closest point of the surface. Binned-SAH build (Wald 2007, "On fast
 // construction of SAH-based bounding volume hierarchies"); line-triangle test after Möller & Trumbore
 // 1997 ("Fast, minimum storage ray-triangle intersection"), closest point on a triangle after Ericson

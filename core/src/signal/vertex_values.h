@@ -1,4 +1,4 @@
-// Internal: the per-vertex values a signal interpolates (shared/FORMAT.md §5.4), prepared once.
+// Internal: the per-vertex values a signal interpolates (docs/FORMAT.md §5), prepared once.
 #pragma once
 
 #include <Eigen/Core>

@@ -32,7 +32,7 @@ TEST(Image, QuantizeRoundsAndClamps) {
   EXPECT_DOUBLE_EQ(img.data[0], 77.0 / 255);  // round(76.5) = 77
 }
 
-// A 3 x 2 texture with hand-computed reconstructions (FORMAT §3).
+// A 3 x 2 texture with hand-computed reconstructions (docs/FORMAT.md §3).
 TEST(Image, BilinearMatchesHandComputedIncludingClampToEdge) {
   Image img(3, 2, 1);
   // Row 0: 0 1 2, row 1: 10 11 12.

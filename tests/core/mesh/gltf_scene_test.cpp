@@ -1,5 +1,5 @@
 // The node hierarchy of a glTF input: recorded by loadGltf (LoadedMesh::scene) and written back by
-// writeGlbWithScene (shared/FORMAT.md §1: a result keeps the input's node hierarchy).
+// writeGlbWithScene (docs/FORMAT.md §1: a result keeps the input's node hierarchy).
 #include <gtest/gtest.h>
 
 #include <algorithm>

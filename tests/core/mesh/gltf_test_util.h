@@ -174,7 +174,7 @@ inline Mesh sphere(int n, double radius = 1, Eigen::Vector3d const& center = Eig
   return m;
 }
 
-// A scene with a two-level node hierarchy (shared/FORMAT.md §1), every transform kind and
+// A scene with a two-level node hierarchy (docs/FORMAT.md §1), every transform kind and
 // instancing:
 //   scene 0 "Main" (default): [0, 3]; scene 1 "Alt": [3]
 //   node 0 "Rig"    translation + rotation (30° about z) + non-uniform scale, children [1, 2], extras

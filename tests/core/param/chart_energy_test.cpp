@@ -1,5 +1,5 @@
 // Analytic gradients of the chart energies against central finite differences, and the energies
-// recomputed independently from their definitions (DESIGN.md "The metric, precisely").
+// recomputed independently from their definitions (docs/ARCHITECTURE.md "The metric").
 #include "sigparam/param/chart_energy.h"
 
 #include <gtest/gtest.h>
@@ -93,7 +93,7 @@ TEST(ChartEnergy, GradientsWithStretchFractionMatchFiniteDifferences) {
   checkGradient(p, ParamMetric::kLinear, eo, 5);
 }
 
-// E_lin recomputed from the closed form of DESIGN.md "Optimization": H̃ = Σ λ_i v_i v_iᵀ, each v_i read
+// E_lin recomputed from the closed form of docs/ARCHITECTURE.md "Optimization": H̃ = Σ λ_i v_i v_iᵀ, each v_i read
 // as a symmetric 2×2 V_i, R_f = ¼·Σ λ_i welsum(Jᵀ·V_i·J) with the per-channel welsum
 // m00²/5 + 2·m00·m11/9 + 4·m01²/9 + m11²/5 — independent of the Q-matrix code path.
 TEST(ChartEnergy, LinearEnergyEqualsEigenDecompositionClosedForm) {

@@ -60,7 +60,7 @@ std::pair<double, double> sideLengths(ChartProblem const& p, MatrixX2d const& uv
 
 TEST(ParameterizeChart, LinearMetricReproducesNadlerAspectRatioOnSquare) {
   // g = A·x² + B·y², A = 1, B = 0.25: Hessian diag(2A, 2B), H̃_f = area_f·h·hᵀ with h = [2A, 0, 2B].
-  // Paper §4.2 / DESIGN.md: the optimum maps the square to a rectangle with width/height = w² =
+  // Paper §4.2 / docs/ARCHITECTURE.md "The metric": the optimum maps the square to a rectangle with width/height = w² =
   // |A/B|^(1/2) = 2. Nothing is fixed; the boundary is free.
   ChartProblem p = squareGrid(16);
   Eigen::Vector3d const h(2.0, 0.0, 0.5);

@@ -92,7 +92,7 @@ TEST(Normals, ZeroWhereTheSumIsZero) {
 }
 
 TEST(Normals, AngleWeightedMatchesTheBundledNormals) {
-  // FORMAT.md: the NORMAL of the data files is the angle-weighted rule (stored as float32).
+  // docs/FORMAT.md §5: the NORMAL of the data files is the angle-weighted rule (stored as float32).
   Mesh m;
   std::string err;
   ASSERT_TRUE(test::loadTestGlb(test::testDataPath("lion-head-high.glb"), &m, &err)) << err;

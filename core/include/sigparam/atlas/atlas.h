@@ -1,6 +1,6 @@
-// The atlas stage (DESIGN.md pipeline stage 6): parameterize every chart, allocate texture area
+// The atlas stage (docs/ARCHITECTURE.md "Pipeline", stage 6): parameterize every chart, allocate texture area
 // between charts by their scale-invariant energy, pack them and build the result mesh (seams as
-// duplicated vertices, shared/FORMAT.md §2).
+// duplicated vertices, docs/FORMAT.md §2).
 //
 // Allocation: scaling chart c to UV area a_c changes its error as K_c / a_c^q (q = 2 for the linear
 // metric, 1 for the constant one), so the total is smallest with a_c ∝ K_c^(1/(q+1)) — K_c^(1/3) for

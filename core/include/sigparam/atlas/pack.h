@@ -1,6 +1,6 @@
 // Atlas packing: places parameterized charts into a W×H texture with a gutter, each chart scaled to its
 // allocated share of the texture area and rotated by a multiple of 90° (which leaves the three metrics'
-// energies unchanged: DESIGN.md, "Orientation matters for the linear metric").
+// energies unchanged: docs/ARCHITECTURE.md "The metric", on orientation).
 //
 // Algorithm (rasterized first-fit packing): every chart is conservatively rasterized at texel
 // resolution (a texel belongs to the chart's footprint if its square meets a triangle) and its

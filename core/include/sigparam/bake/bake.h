@@ -1,8 +1,8 @@
-// Texture baking (DESIGN.md "Bake"): the signal sampled at texel centres inside charts, a gutter
+// Texture baking (docs/ARCHITECTURE.md "Pipeline"): the signal sampled at texel centres inside charts, a gutter
 // filled by continuing the nearest chart triangle's signal past the border, the rest by
 // nearest-texel dilation.
 //
-// Why extrapolation: bilinear reconstruction (shared/FORMAT.md §3) near a chart border mixes in
+// Why extrapolation: bilinear reconstruction (docs/FORMAT.md §3) near a chart border mixes in
 // texels whose centres lie outside the chart. Copying the nearest texel there ("Voronoi dilation")
 // makes the reconstructed signal constant across the last half texel, a band of first-order error:
 // on a smooth signal the SAE then falls ~2.8x (h^1.5) per doubling of the resolution instead of 4x

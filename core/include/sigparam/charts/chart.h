@@ -39,7 +39,7 @@ struct DiskTopology {
 };
 DiskTopology diskTopology(ChartMesh const& chart);
 
-// Sources of charts (DESIGN.md pipeline stage 3).
+// Sources of charts (docs/ARCHITECTURE.md "Pipeline", stage 3).
 ChartSet chartsFromComponents(Mesh const& mesh);
 // UV islands of the input TEXCOORD_0: faces adjacent across an edge whose UVs agree.
 Result<ChartSet> chartsFromUvIslands(Mesh const& mesh);

@@ -1,4 +1,4 @@
-// Validity and quality of a texture atlas (shared/FORMAT.md §2 "Results" and §6): out-of-range and
+// Validity and quality of a texture atlas (docs/FORMAT.md §2 "Results" and §6): out-of-range and
 // non-finite coordinates, charts, flipped triangles, overlapping texels, coverage, L2 stretch
 // (Sander, Snyder, Gortler, Hoppe 2001, "Texture Mapping Progressive Meshes") and utilization.
 #pragma once
@@ -34,7 +34,7 @@ struct AtlasCheck {
   }
 };
 
-// Per FORMAT §2 and §6, for a width x height texture.
+// Per docs/FORMAT.md §2 and §6, for a width x height texture.
 // - A UV vertex is a vertex identified by its (POSITION, TEXCOORD_0) values, bit-identical after
 //   -0.0 = +0.0; charts are the connected components of faces sharing a UV vertex.
 // - Flipped: within a chart the orientation (sign of the signed UV area) held by fewer faces is the

@@ -1,4 +1,4 @@
-// Measured signal approximation error (shared/FORMAT.md §6; the paper's §6): the texture's bilinear
+// Measured signal approximation error (docs/FORMAT.md §6; the paper's §6): the texture's bilinear
 // reconstruction compared with the true signal at points distributed uniformly by area.
 #pragma once
 
@@ -67,7 +67,7 @@ inline constexpr double kSaeWorstFractions[] = {1e-4, 1e-3, 1e-2};
 // chosen. Precondition: surfaceArea(mesh) > 0.
 std::vector<SurfacePoint> samplePointsByArea(Mesh const& mesh, int64_t count, uint64_t seed);
 
-// FORMAT §6 SAE of `texture` (normalized channel values, decoded with `encoding`) on `result`:
+// docs/FORMAT.md §6 SAE of `texture` (normalized channel values, decoded with `encoding`) on `result`:
 // reconstruction = bilinear(texture, uv) at the point's UV (interpolated from its face's UVs),
 // truth = truth.evaluate(face, bary) at the same point, error = Euclidean norm over
 // truth.channels() of the decoded difference (texture channel k holds signal channel k; a decoded

@@ -1,4 +1,4 @@
-// A texture image of normalized channel values and the conversions of shared/FORMAT.md §3–§4:
+// A texture image of normalized channel values and the conversions of docs/FORMAT.md §3–§4:
 // signal value <-> channel value c in [0,1] (SignalEncoding lo/hi), quantization to 8/16 bits, and
 // bilinear clamp-to-edge reconstruction at (u, v).
 #pragma once
@@ -33,9 +33,9 @@ Status validateEncoding(SignalEncoding const& enc, int channels);
 double encodingLo(SignalEncoding const& enc, int k);
 double encodingHi(SignalEncoding const& enc, int k);
 
-// FORMAT §4: c = clamp((s - lo) / (hi - lo), 0, 1) of channel k (NaN -> 0). Not quantized.
+// docs/FORMAT.md §4: c = clamp((s - lo) / (hi - lo), 0, 1) of channel k (NaN -> 0). Not quantized.
 double encodeChannel(double s, SignalEncoding const& enc, int k);
-// FORMAT §4: s = lo + c * (hi - lo) of channel k.
+// docs/FORMAT.md §4: s = lo + c * (hi - lo) of channel k.
 double decodeChannel(double c, SignalEncoding const& enc, int k);
 
 // The stored integer of c at `bits` (8 or 16): round(clamp(c, 0, 1) * (2^bits - 1)).
@@ -43,7 +43,7 @@ int quantizeChannel(double c, int bits);
 // Every value of img replaced by quantizeChannel(c, bits) / (2^bits - 1): what a PNG stores.
 void quantizeImage(Image& img, int bits);
 
-// FORMAT §3 bilinear reconstruction at (u, v), clamp-to-edge: x = u*W - 0.5, y = v*H - 0.5, the
+// docs/FORMAT.md §3 bilinear reconstruction at (u, v), clamp-to-edge: x = u*W - 0.5, y = v*H - 0.5, the
 // four nearest texel centres, indices clamped. Writes img.channels values to out (normalized c).
 // Non-finite u or v are treated as 0. Precondition: img is non-empty.
 void bilinear(Image const& img, double u, double v, double* out);

@@ -1,4 +1,4 @@
-// PNG encoding and decoding of an Image (shared/FORMAT.md §2 "Texture", §4), with libpng.
+// PNG encoding and decoding of an Image (docs/FORMAT.md §2 "Texture", §4), with libpng.
 #pragma once
 
 #include <cstdint>

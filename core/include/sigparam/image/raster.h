@@ -1,4 +1,4 @@
-// Which triangle covers each texel centre of a W x H texture (shared/FORMAT.md §3: texel (i, j) has
+// Which triangle covers each texel centre of a W x H texture (docs/FORMAT.md §3: texel (i, j) has
 // its centre at ((i + 0.5) / W, (j + 0.5) / H)). Scanline over each triangle's texel bounding box.
 #pragma once
 

@@ -1,4 +1,4 @@
-// glTF 2.0 (.gltf JSON or .glb binary) reading and GLB writing, following shared/FORMAT.md §1.
+// glTF 2.0 (.gltf JSON or .glb binary) reading and GLB writing, following docs/FORMAT.md §1.
 // A result can be written as one mesh in one node (writeGlb) or back into the loaded input's node
 // hierarchy (writeGlbWithScene).
 //
@@ -55,7 +55,7 @@ struct GltfImageInfo {
   std::string bytes;      // encoded bytes when GltfLoadOptions::load_images, else empty
 };
 
-// One entry of the file's `nodes`, as given (shared/FORMAT.md §1: a result keeps the input's node
+// One entry of the file's `nodes`, as given (docs/FORMAT.md §1: a result keeps the input's node
 // hierarchy). Transform fields hold exactly the numbers of the file; the ones absent are empty.
 struct GltfNodeInfo {
   std::string name;                  // node.name, "" when absent
@@ -121,7 +121,7 @@ Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
                             GltfLoadOptions const& options = {});
 
 struct GltfWriteOptions {
-  // JSON object placed in asset.extras (e.g. {"signal": {...}}, shared/FORMAT.md §4).
+  // JSON object placed in asset.extras (e.g. {"signal": {...}}, docs/FORMAT.md §4).
   // Default "" = no extras. Invalid JSON or a non-object is INVALID_ARGUMENT.
   std::string asset_extras_json;
   // Add a material whose pbrMetallicRoughness.baseColorTexture references texture_uri (or the

@@ -1,4 +1,4 @@
-// Per-vertex normals computed from positions on the position-welded mesh (shared/FORMAT.md §1, §5).
+// Per-vertex normals computed from positions on the position-welded mesh (docs/FORMAT.md §1, §5).
 #pragma once
 
 #include <vector>
@@ -7,7 +7,7 @@
 
 namespace sigparam {
 
-// Area-weighted vertex normals (shared/FORMAT.md §5.1): the face normals (b − a) × (c − a), whose
+// Area-weighted vertex normals (docs/FORMAT.md §5): the face normals (b − a) × (c − a), whose
 // length is twice the face's area, are summed at each vertex of the position-welded mesh and the sum
 // is normalized. Every copy of a welded vertex gets the same normal; a vertex whose sum is zero (for
 // example one used only by degenerate faces, or an unused vertex) gets the zero vector.
@@ -16,7 +16,7 @@ namespace sigparam {
 MatrixX3d areaWeightedVertexNormals(Mesh const& mesh, std::vector<int> const& weld = {});
 
 // Angle-weighted vertex normals (Thürmer & Wüthrich 1998; the rule the NORMAL of the files in
-// shared/data follows, FORMAT.md §5): the unit normal of each non-degenerate face, weighted by the
+// the bundled models in tests/data follow, docs/FORMAT.md §5): the unit normal of each non-degenerate face, weighted by the
 // face's corner angle at the vertex, summed at each vertex of the position-welded mesh, normalized.
 // Zero where the sum is zero. weld as above. Returns #V by 3.
 MatrixX3d angleWeightedVertexNormals(Mesh const& mesh, std::vector<int> const& weld = {});

@@ -1,6 +1,6 @@
 // Validation and repair of triangle meshes loaded from untrusted files.
 //
-// Topology is judged on the position-welded mesh (topology.h, shared/FORMAT.md §1): vertices with
+// Topology is judged on the position-welded mesh (topology.h, docs/FORMAT.md §1): vertices with
 // bit-identical positions are one surface point. Repair never merges Mesh vertices (UV seams stay),
 // drops degenerate faces and splits non-manifold configurations so that faceAdjacency() afterwards
 // reports no non-manifold edge and every welded vertex has a single fan of faces.

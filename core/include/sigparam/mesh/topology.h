@@ -1,4 +1,4 @@
-// Topology of a triangle mesh computed on its position-welded version (shared/FORMAT.md §1):
+// Topology of a triangle mesh computed on its position-welded version (docs/FORMAT.md §1):
 // vertices with bit-identical positions (-0.0 == +0.0) are the same surface point.
 #pragma once
 
@@ -11,7 +11,7 @@
 
 namespace sigparam {
 
-// The bit pattern of v with -0.0 taken as +0.0: bit-identical values (FORMAT §1, §2) compare equal.
+// The bit pattern of v with -0.0 taken as +0.0: bit-identical values (docs/FORMAT.md §1, §2) compare equal.
 uint64_t weldBits(double v);
 
 // The identity of a position for welding: the bit patterns of x, y, z with -0.0 taken as +0.0.

@@ -87,7 +87,7 @@ KinkEnergy kinkEnergy(FaceTensors const& t, Mesh const& mesh, std::vector<int> c
                       double su = 1.0, double sv = 1.0, std::vector<double>* per_face = nullptr,
                       FaceAdjacency const* adjacency = nullptr);
 
-// Predicted signal approximation error of an atlas (paper §4.1 prediction, DESIGN.md):
+// Predicted signal approximation error of an atlas (paper §4.1 prediction, docs/ARCHITECTURE.md "The metric"):
 // UVs in [0,1]^2 over a W x H texture are measured in texel-proportional coordinates (u·W, v·H), in
 // which the texel spacing is 2δ = 1, so δ = 1/2. The squared error integrated over the surface is
 // about δ^4 Σ_f R_f (R_f in texel coordinates) and the RMS SAE over the surface about

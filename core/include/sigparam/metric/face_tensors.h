@@ -7,7 +7,7 @@
 //  - the canonical edge matrix X and the 3-D area (the geometric IMT of Sander et al. 2001's L2
 //    stretch is area * I).
 //
-// Numerical scheme (paper §4.4, shared DESIGN.md "The metric, precisely"): each face and its three
+// Numerical scheme (paper §4.4, docs/ARCHITECTURE.md "The metric"): each face and its three
 // edge neighbours, unfolded into the face's canonical frame, are subdivided `subdivision_levels`
 // times 1-to-4; the signal is sampled once per distinct subvertex of the mesh (subvertices on a shared
 // edge or vertex are the same surface point and share one sample); for each subface of f a

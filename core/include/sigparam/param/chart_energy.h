@@ -1,12 +1,12 @@
 // Scale-invariant chart energies with analytic gradients: L2 geometric stretch (Sander et al. 2001),
 // piecewise-constant signal IMT (Sander et al. 2002) and the piecewise-linear metric of the paper
-// (§4.1, §4.3; DESIGN.md "The metric, precisely").
+// (§4.1, §4.3; docs/ARCHITECTURE.md "The metric").
 //
 // Per face f with texture edge matrix U = [u1−u0 | u2−u0] and J = X·U⁻¹ (texture → canonical):
 //   stretch   s_f = A_f·tr(JᵀJ)                     E_s   = (Σ s_f) · Σ areaUV
 //   constant  c_f = tr(Jᵀ·IMT_f·J)                  E_c   = (Σ c_f) · Σ areaUV
 //   linear    R_f = ¼·welsum(Q(J)·H̃_f·Q(J)ᵀ)        E_lin = (Σ R_f) · (Σ areaUV)²
-// with Q and welsum exactly as in DESIGN.md. The derivative of R_f is taken through Q: with
+// with Q and welsum exactly as in docs/ARCHITECTURE.md "The metric". The derivative of R_f is taken through Q: with
 // K = ∂R_f/∂Q = ½·W·Q·H̃ (W the symmetric welsum weight matrix, welsum(M) = tr(W·M)) and ∂Q/∂J in closed
 // form, then ∂/∂U = −Jᵀ·(∂/∂J)·U⁻ᵀ.
 #pragma once

@@ -39,7 +39,7 @@ struct ChartProblem {
 Status validateChartProblem(ChartProblem const& problem, ParamMetric metric);
 
 // Builds X and area from V and F with the canonical frame x0=(0,0), x1=(|p1−p0|,0), x2 in the upper half
-// plane (DESIGN.md "The metric, precisely"). Leaves htilde/imt empty. Convenience for tests and stretch.
+// plane (docs/ARCHITECTURE.md "The metric"). Leaves htilde/imt empty. Convenience for tests and stretch.
 ChartProblem makeChartProblem(MatrixX3i const& F, MatrixX3d const& V);
 
 }  // namespace sigparam

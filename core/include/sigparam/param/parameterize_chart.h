@@ -14,7 +14,7 @@
 // stretch fraction (λ·f^k, k = levels−1 … 0, f = level_factor), each level starting from the previous optimum, so the
 // chart moves from the stretch optimum to the signal optimum through a sequence of nearby minima instead
 // of jumping there in one descent (the paper's progressive-mesh hierarchy serves the same purpose;
-// DESIGN.md allows any scheme that reaches an equal or lower energy — tests/core/param compare both).
+// docs/ARCHITECTURE.md "Optimization" allows any scheme that reaches an equal or lower energy — tests/core/param compare both).
 #pragma once
 
 #include "sigparam/param/chart_energy.h"

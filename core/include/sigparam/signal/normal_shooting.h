@@ -1,5 +1,5 @@
 // Transfer of a high-resolution mesh's vertex attribute onto a target mesh by normal shooting, the
-// exact rule of shared/FORMAT.md §5 (the signal's truth against which results are measured).
+// exact rule of docs/FORMAT.md §5 (the signal's truth against which results are measured).
 #pragma once
 
 #include <memory>
@@ -12,14 +12,14 @@
 namespace sigparam {
 
 struct ShootingOptions {
-  // D = max_distance_fraction × diagonal of the high mesh's bounding box (FORMAT.md §5.2). Default 0.05.
+  // D = max_distance_fraction × diagonal of the high mesh's bounding box (docs/FORMAT.md §5). Default 0.05.
   double max_distance_fraction = 0.05;
   // Worker threads of evaluateMany (1 = the calling thread only; 0 = hardware concurrency). Results do
   // not depend on it. Default 1.
   int threads = 1;
 };
 
-// The signal `spec` of `high` seen from `target` (shared/FORMAT.md §5):
+// The signal `spec` of `high` seen from `target` (docs/FORMAT.md §5):
 //  1. at p = Σ bary_i·V(F(face,i)) the direction n = Σ bary_i·N_i, N the area-weighted vertex normals of
 //     the position-welded target (areaWeightedVertexNormals; any NORMAL of the target is ignored); bary
 //     may lie slightly outside the triangle (gutter extrapolation): p and n are the same affine

@@ -15,7 +15,7 @@ struct SurfacePoint {
   Eigen::Vector3d bary = Eigen::Vector3d(1.0 / 3, 1.0 / 3, 1.0 / 3);
 };
 
-// How a signal is encoded into texture channels (shared/FORMAT.md §4).
+// How a signal is encoded into texture channels (docs/FORMAT.md §4).
 struct SignalEncoding {
   std::string kind;       // "normal", "color" or "attribute:NAME"
   std::vector<double> lo;  // per channel
@@ -31,7 +31,7 @@ class Signal {
   virtual void evaluate(SurfacePoint const& p, double* out) const = 0;
   // Evaluates many points: out is points.size() by channels(). Default loops over evaluate().
   virtual void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const;
-  // Default encoding of this signal (kind and lo/hi per shared/FORMAT.md §4).
+  // Default encoding of this signal (kind and lo/hi per docs/FORMAT.md §4).
   virtual SignalEncoding encoding() const = 0;
 };
 

@@ -1,4 +1,4 @@
-// Which signal to bake: "normal", "color" or "attribute:NAME" (shared/FORMAT.md §4), and how the
+// Which signal to bake: "normal", "color" or "attribute:NAME" (docs/FORMAT.md §4), and how the
 // choice is checked against the mesh that carries the signal.
 #pragma once
 
@@ -25,7 +25,7 @@ struct SignalSpec {
   std::string kindString() const;
 };
 
-// Maximum number of channels a signal may have: a texture stores at most R, G, B, A (FORMAT.md §2).
+// Maximum number of channels a signal may have: a texture stores at most R, G, B, A (docs/FORMAT.md §2).
 inline constexpr int kMaxSignalChannels = 4;
 
 // Parses kind = "normal" | "color" | "attribute:NAME", or kind = "attribute" with the name given
@@ -41,7 +41,7 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name 
 // "high-resolution mesh" or "target mesh"). INVALID_ARGUMENT naming the attribute and the mesh.
 Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::string_view mesh_label);
 
-// The default encoding of FORMAT.md §4 for a signal of `channels` channels: normal lo −1 hi 1, color
+// The default encoding of docs/FORMAT.md §4 for a signal of `channels` channels: normal lo −1 hi 1, color
 // and attribute lo 0 hi 1, in every channel; kind as kindString().
 SignalEncoding defaultEncoding(SignalSpec const& spec, int channels);
 
