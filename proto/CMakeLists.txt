@@ -1,7 +1,5 @@
 # sigparam_proto: C++ messages and gRPC stubs generated from proto/sigparam/v1/sigparam.proto and the
 # standard grpc/health/v1/health.proto; sigparam_proto_python: the Python modules (for tests and tools).
-find_package(Protobuf REQUIRED)
-find_package(gRPC CONFIG REQUIRED)
 
 set(SIGPARAM_PROTO_FILES sigparam/v1/sigparam.proto grpc/health/v1/health.proto)
 set(SIGPARAM_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)

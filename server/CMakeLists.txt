@@ -1,11 +1,5 @@
 # sigparam-server: thin gRPC handlers over a service layer (job queue, SQLite job store,
-# content-addressed blobs, limits, auth, metrics).
-find_package(gRPC CONFIG REQUIRED)
-find_package(prometheus-cpp CONFIG REQUIRED)
-find_package(spdlog REQUIRED)
-find_package(SQLite3 REQUIRED)
-find_package(OpenSSL REQUIRED)
-
+# content-addressed blobs, limits, auth, metrics) that runs the core's bake.
 add_library(sigparam_server_lib STATIC
   src/auth.cpp src/blob_store.cpp src/convert.cpp src/job_service.cpp src/metrics.cpp
   src/rpc_service.cpp src/sha256.cpp src/sqlite_job_store.cpp)
@@ -14,14 +8,7 @@ target_link_libraries(sigparam_server_lib
   PUBLIC sigparam_core sigparam_proto_convert gRPC::grpc++ spdlog::spdlog
   PRIVATE prometheus-cpp::pull SQLite::SQLite3 OpenSSL::Crypto nlohmann_json::nlohmann_json)
 target_compile_options(sigparam_server_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
-# The core pieces the server calls are written concurrently; use them once their sources exist.
-if(EXISTS ${CMAKE_SOURCE_DIR}/core/src/mesh/mesh_io.cpp)
-  target_compile_definitions(sigparam_server_lib PRIVATE SIGPARAM_SERVER_HAVE_MESH_IO=1)
-endif()
 
 add_executable(sigparam-server src/main.cpp)
 target_link_libraries(sigparam-server PRIVATE sigparam_server_lib gRPC::grpc++_reflection CLI11::CLI11)
-if(EXISTS ${CMAKE_SOURCE_DIR}/core/src/pipeline/bake.cpp)
-  target_compile_definitions(sigparam-server PRIVATE SIGPARAM_SERVER_HAVE_BAKE=1)
-endif()
 install(TARGETS sigparam-server RUNTIME DESTINATION bin)

@@ -6,9 +6,7 @@
 #include <random>
 
 #include "sha256.h"
-#ifdef SIGPARAM_SERVER_HAVE_MESH_IO
 #include "sigparam/mesh/mesh_io.h"
-#endif
 
 namespace sigparam::server {
 
@@ -48,9 +46,8 @@ Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const&
   return o;
 }
 
-JobService::JobService(ServiceConfig cfg, JobStore& store, BlobStore& blobs, Metrics& metrics,
-                       BakeFunction bake)
-    : cfg_(cfg), store_(store), blobs_(blobs), metrics_(metrics), bake_(std::move(bake)) {}
+JobService::JobService(ServiceConfig cfg, JobStore& store, BlobStore& blobs, Metrics& metrics)
+    : cfg_(cfg), store_(store), blobs_(blobs), metrics_(metrics) {}
 
 JobService::~JobService() { stop(); }
 
@@ -206,8 +203,8 @@ Status JobService::validateMesh(std::string const& field, std::string const& blo
   if (!isSha256Hex(blob_id))
     return invalidArgument(field + ": not a blob id (64 lowercase hex characters): '" +
                            blob_id.substr(0, 80) + "'");
-  if (!blobs_.has(blob_id)) return notFound(field + ": blob " + blob_id + " not found (upload it first)");
-#ifdef SIGPARAM_SERVER_HAVE_MESH_IO
+  if (!blobs_.has(blob_id))
+    return notFound(field + ": blob " + blob_id + " not found (upload it first)");
   auto bytes = blobs_.read(blob_id);
   if (!bytes) return bytes.status();
   MeshLoadOptions mo;
@@ -216,10 +213,6 @@ Status JobService::validateMesh(std::string const& field, std::string const& blo
   mo.gltf.repair = true;
   auto loaded = loadMeshBytes(*bytes, name, mo);
   if (!loaded) return Status(loaded.status().code(), field + ": " + loaded.status().message());
-#else
-  (void)name;
-  (void)options;
-#endif
   return Status::ok();
 }
 
@@ -475,14 +468,7 @@ void JobService::runJob(std::shared_ptr<Active> const& a) {
     return true;
   };
 
-  Result<BakeOutputs> out = st ? Result<BakeOutputs>(Status(StatusCode::kInternal, "unset")) : Result<BakeOutputs>(st);
-  if (st) {
-    if (bake_) {
-      out = bake_(in, a->rec.options, cb);
-    } else {
-      out = Status(StatusCode::kInternal, "this server build has no bake implementation");
-    }
-  }
+  Result<BakeOutputs> out = st ? sigparam::bake(in, a->rec.options, cb) : Result<BakeOutputs>(st);
   auto now = std::chrono::steady_clock::now();
   if (!stage.empty()) metrics_.stageFinished(stage, std::chrono::duration<double>(now - stage_t0).count());
   double seconds = std::chrono::duration<double>(now - t0).count();

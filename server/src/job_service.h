@@ -37,10 +37,6 @@ struct ServiceConfig {
   double progress_persist_seconds = 1;     // progress is written to the store at most this often
 };
 
-// The bake the workers call (sigparam::bake in the server binary).
-using BakeFunction =
-    std::function<Result<BakeOutputs>(BakeInputs const&, BakeOptions const&, ProgressCallback const&)>;
-
 // Options as the client sent them: `bake` with the core defaults for unset fields
 // (wire::fromProto), and the two limits whose absence means "the server's limit".
 struct SubmitOptions {
@@ -87,7 +83,8 @@ Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const&
 
 class JobService {
  public:
-  JobService(ServiceConfig cfg, JobStore& store, BlobStore& blobs, Metrics& metrics, BakeFunction bake);
+  // The workers run each job with the core's sigparam::bake.
+  JobService(ServiceConfig cfg, JobStore& store, BlobStore& blobs, Metrics& metrics);
   ~JobService();
 
   // Recovers unfinished jobs from the store (re-queues them, or fails those out of attempts) and
@@ -171,7 +168,6 @@ class JobService {
   JobStore& store_;
   BlobStore& blobs_;
   Metrics& metrics_;
-  BakeFunction bake_;
 
   mutable std::mutex mu_;  // guards active_, queue_, running_, stop_
   std::condition_variable cv_;

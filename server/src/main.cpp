@@ -20,9 +20,6 @@
 #include "job_store.h"
 #include "metrics.h"
 #include "rpc_service.h"
-#ifdef SIGPARAM_SERVER_HAVE_BAKE
-#include "sigparam/pipeline/bake.h"
-#endif
 
 namespace {
 
@@ -112,14 +109,7 @@ int main(int argc, char** argv) {
     }
     Metrics metrics(metrics_port > 0 ? "0.0.0.0:" + std::to_string(metrics_port) : "");
 
-    BakeFunction bake_fn;
-#ifdef SIGPARAM_SERVER_HAVE_BAKE
-    bake_fn = [](sigparam::BakeInputs const& in, sigparam::BakeOptions const& o,
-                 sigparam::ProgressCallback const& cb) { return sigparam::bake(in, o, cb); };
-#else
-    spdlog::warn("this build has no sigparam::bake (core/src/pipeline/bake.cpp missing): jobs will FAIL");
-#endif
-    JobService jobs(cfg, **store, **blobs, metrics, bake_fn);
+    JobService jobs(cfg, **store, **blobs, metrics);
     if (auto st = jobs.start(); !st) throw std::runtime_error(st.toString());
 
     RpcService rpc(jobs, std::move(auth));

@@ -83,14 +83,7 @@ bool waitState(sc::Client& c, std::string const& id, sc::JobState s, double seco
 
 }  // namespace
 
-#ifdef SIGPARAM_TEST_HAVE_BAKE
-#define NEEDS_BAKE()
-#else
-#define NEEDS_BAKE() GTEST_SKIP() << "core/src/pipeline/bake.cpp not in this build"
-#endif
-
 TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
-  NEEDS_BAKE();
   auto in = mushroom();
   auto local = sigparam::bake(in, small());
   ASSERT_TRUE(local.isOk()) << local.status().toString();
@@ -128,7 +121,6 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
 // tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite
 // job record, and the tuned bake is the same on the server as locally.
 TEST(Client, TunedStretchFractionRemoteEqualsLocal) {
-  NEEDS_BAKE();
   auto in = mushroom();
   sigparam::BakeOptions o = small();
   o.size = 128;
@@ -163,7 +155,6 @@ TEST(Client, TunedStretchFractionRemoteEqualsLocal) {
 }
 
 TEST(Client, FourClientsFortyJobsTwoWorkersSmallQueue) {
-  NEEDS_BAKE();
   TempDir dir;
   ServerProcess server(dir.path + "/data", {"--workers", "2", "--queue-size", "4", "--max-jobs-per-client", "0"});
   auto in = mushroom();
@@ -230,7 +221,6 @@ TEST(Client, FourClientsFortyJobsTwoWorkersSmallQueue) {
 }
 
 TEST(Client, KillDashNineThenRestartLosesNothing) {
-  NEEDS_BAKE();
   TempDir dir;
   std::string data = dir.path + "/data";
   auto server = std::make_unique<ServerProcess>(data, std::vector<std::string>{"--workers", "1"});
@@ -288,7 +278,6 @@ TEST(Client, KillDashNineThenRestartLosesNothing) {
 }
 
 TEST(Client, WatchReconnectsAcrossAServerRestartOnTheSamePort) {
-  NEEDS_BAKE();
   TempDir dir;
   int port = sigparam::test::freeLoopbackPort();
   std::string data = dir.path + "/data";
@@ -322,7 +311,6 @@ TEST(Client, WatchReconnectsAcrossAServerRestartOnTheSamePort) {
 }
 
 TEST(Client, CancelStopsARunningJobWithinOneSecond) {
-  NEEDS_BAKE();
   TempDir dir;
   ServerProcess server(dir.path + "/data");
   auto c = connect(server.address());
@@ -362,7 +350,6 @@ TEST(Client, CancelStopsARunningJobWithinOneSecond) {
 }
 
 TEST(Client, InstalledPackageBuildsAConsumerThatBakesOnALiveServer) {
-  NEEDS_BAKE();
   TempDir dir;
   std::string cmake = SIGPARAM_CMAKE_COMMAND;
   std::string prefix = dir.path + "/prefix";
@@ -396,7 +383,6 @@ TEST(Client, CliHealthExitCode) {
 }
 
 TEST(Client, TlsAndMutualTls) {
-  if (std::system("command -v openssl > /dev/null 2>&1") != 0) GTEST_SKIP() << "no openssl command";
   TempDir dir;
   auto gen = [&](std::string const& name) {
     std::string cmd = "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost"
@@ -434,7 +420,6 @@ TEST(Client, TlsAndMutualTls) {
 }
 
 TEST(Client, CliJobsCommands) {
-  NEEDS_BAKE();
   TempDir dir;
   ServerProcess server(dir.path + "/data");
   auto c = connect(server.address());

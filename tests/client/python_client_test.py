@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """A Python client (Debian's python3-grpcio + python3-protobuf, stubs generated at build time by
 protoc --python_out and grpc_python_plugin) against a real sigparam-server on a loopback port:
-upload, submit, watch, read the result. Exit 0 on success, 77 = skipped (no bake in this build)."""
+upload, submit, watch, read the result. Exit 0 on success, 1 on any failure (a missing module too)."""
 import argparse
 import hashlib
 import os
@@ -17,11 +17,7 @@ def main():
     ap.add_argument("--server-bin", required=True)
     ap.add_argument("--stubs", required=True)
     ap.add_argument("--data", required=True)
-    ap.add_argument("--have-bake", type=int, default=1)
     a = ap.parse_args()
-    if not a.have_bake:
-        print("SKIP: this build has no core bake")
-        return 77
     sys.path.insert(0, a.stubs)
     import grpc
     from sigparam.v1 import sigparam_pb2 as pb

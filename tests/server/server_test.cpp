@@ -237,9 +237,6 @@ TEST(Server, UploadIsContentAddressedResumableAndChecked) {
 }
 
 TEST(Server, MalformedMeshesAreInvalidArgumentAtSubmit) {
-#ifndef SIGPARAM_TEST_HAVE_MESH_IO
-  GTEST_SKIP() << "core/src/mesh/mesh_io.cpp not in this build: the server cannot parse meshes";
-#endif
   TempDir dir;
   ServerProcess server(dir.path + "/data");
   Conn c(server.address());
@@ -508,9 +505,6 @@ bool lionHeadRequest(Conn& c, int size, v1::SubmitJobRequest* req) {
 }
 
 TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
-#ifndef SIGPARAM_TEST_HAVE_BAKE
-  GTEST_SKIP() << "needs the core bake to have a running job";
-#endif
   TempDir dir;
   ServerProcess server(dir.path + "/data", {"--drain-seconds", "20"});
   Conn c(server.address());
@@ -551,9 +545,6 @@ TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
 }
 
 TEST(Server, WatchSendsASnapshotThenHeartbeats) {
-#ifndef SIGPARAM_TEST_HAVE_BAKE
-  GTEST_SKIP() << "needs the core bake to keep a worker busy";
-#endif
   TempDir dir;
   ServerProcess server(dir.path + "/data", {"--heartbeat-seconds", "0.2"});
   Conn c(server.address());
