@@ -44,10 +44,14 @@ target_link_libraries(sigparam_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
 add_custom_target(sigparam_proto_python ALL DEPENDS ${gen_py})
 
-# sigparam_proto_convert: BakeOptions <-> sigparam.v1.BakeOptions, the one conversion the server and
-# the client SDK share (uses only the header-only BakeOptions struct of the core).
-add_library(sigparam_proto_convert STATIC convert/bake_options.cpp)
+# sigparam_proto_convert, the wire library the server and the client SDK share so the two sides
+# cannot drift (headers sigparam/wire/*.h): BakeOptions and Progress <-> their sigparam.v1 messages,
+# the names of sigparam.v1.JobState, and SHA-256, the blobs' content address. It uses only the
+# header-only core types (bake_types.h, progress.h, status.h).
+add_library(sigparam_proto_convert STATIC
+  convert/bake_options.cpp convert/job_state.cpp convert/progress.cpp convert/sha256.cpp)
 target_include_directories(sigparam_proto_convert PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/convert/include>
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/core/include>)
-target_link_libraries(sigparam_proto_convert PUBLIC sigparam_proto)
+target_link_libraries(sigparam_proto_convert PUBLIC sigparam_proto sigparam_status PRIVATE OpenSSL::Crypto)
+target_compile_options(sigparam_proto_convert PRIVATE -Wall -Wextra -Wno-unused-parameter)

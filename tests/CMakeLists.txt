@@ -1,10 +1,11 @@
-# The tests mirror the code they test: core/<area>/, e2e/ (the CLI), server/, client/, deploy/; and
-# the benchmarks (bench/) and fuzzers (fuzz/).
+# The tests mirror the code they test: core/<area>/, e2e/ (the CLI), proto/ (the wire library),
+# server/, client/, deploy/; and the benchmarks (bench/) and fuzzers (fuzz/).
 set(SIGPARAM_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 if(SIGPARAM_BUILD_TESTS)
   add_subdirectory(core)
   add_subdirectory(e2e)
   if(SIGPARAM_BUILD_SERVICE)
+    add_subdirectory(proto)
     add_subdirectory(server)
     add_subdirectory(client)
     add_subdirectory(deploy)

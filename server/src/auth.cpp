@@ -2,7 +2,7 @@
 
 #include <fstream>
 
-#include "sha256.h"
+#include "sigparam/wire/sha256.h"
 
 namespace sigparam::server {
 
@@ -32,7 +32,7 @@ TokenAuth::Outcome TokenAuth::authenticate(std::optional<std::string> const& hea
             "missing credentials: send metadata 'authorization: Bearer <token>'"};
   std::string token = header->substr(kPrefix.size());
   if (!tokens_.count(token)) return {Outcome::kPermissionDenied, "", "unknown bearer token"};
-  return {Outcome::kOk, "token:" + sha256Hex(token).substr(0, 12), ""};
+  return {Outcome::kOk, "token:" + wire::sha256Hex(token).substr(0, 12), ""};
 }
 
 }  // namespace sigparam::server

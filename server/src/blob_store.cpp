@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "sha256.h"
+#include "sigparam/wire/sha256.h"
 
 namespace sigparam::server {
 namespace fs = std::filesystem;
@@ -57,13 +57,14 @@ std::string BlobStore::blobPath(std::string const& sha) const {
 }
 
 bool BlobStore::has(std::string const& sha) const {
-  if (!isSha256Hex(sha)) return false;
+  if (!wire::isSha256Hex(sha)) return false;
   struct stat st;
   return ::stat(blobPath(sha).c_str(), &st) == 0;
 }
 
 Result<uint64_t> BlobStore::size(std::string const& sha) const {
-  if (!isSha256Hex(sha)) return invalidArgument("blob id: not a lowercase hex SHA-256: '" + sha + "'");
+  if (!wire::isSha256Hex(sha))
+    return invalidArgument("blob id: not a lowercase hex SHA-256: '" + sha + "'");
   struct stat st;
   if (::stat(blobPath(sha).c_str(), &st) != 0) return notFound("blob " + sha + " not found");
   return static_cast<uint64_t>(st.st_size);
@@ -109,7 +110,7 @@ Status BlobStore::publish(std::string const& tmp_path, std::string const& sha) {
 }
 
 Result<std::string> BlobStore::put(std::string const& bytes) {
-  std::string sha = sha256Hex(bytes);
+  std::string sha = wire::sha256Hex(bytes);
   if (has(sha)) return sha;
   std::string tmp;
   {
@@ -130,7 +131,7 @@ Result<std::string> BlobStore::put(std::string const& bytes) {
 }
 
 uint64_t BlobStore::partialSize(std::string const& sha) const {
-  if (!isSha256Hex(sha)) return 0;
+  if (!wire::isSha256Hex(sha)) return 0;
   struct stat st;
   if (::stat((root_ + "/uploads/" + sha + ".part").c_str(), &st) != 0) return 0;
   return static_cast<uint64_t>(st.st_size);
@@ -200,7 +201,7 @@ Status BlobStore::Upload::finish() {
   if (::fsync(fd_) != 0) return internalError("fsync failed: " + errnoText());
   ::close(fd_);
   fd_ = -1;
-  auto h = sha256HexOfFile(path_);
+  auto h = wire::sha256HexOfFile(path_);
   if (!h) return h.status();
   if (*h != sha256_) {
     ::unlink(path_.c_str());

@@ -1,6 +1,11 @@
 #include "convert.h"
 
+#include "sigparam/wire/job_state.h"
+#include "sigparam/wire/progress.h"
+
 namespace sigparam::server {
+
+char const* jobStateName(JobState s) { return wire::jobStateName(toProto(s)); }
 
 SubmitOptions fromProto(v1::BakeOptions const& o) {
   SubmitOptions s;
@@ -42,12 +47,7 @@ void toProto(JobSnapshot const& j, v1::Job* out) {
   out->set_signal_blob_id(r.signal_blob_id);
   out->set_signal_name(r.signal_name);
   toProto(r.options, out->mutable_options());
-  auto* p = out->mutable_progress();
-  p->set_stage(r.progress.stage);
-  p->set_fraction(r.progress.fraction);
-  p->set_iteration(r.progress.iteration);
-  p->set_energy(r.progress.energy);
-  p->set_message(r.progress.message);
+  wire::toProto(r.progress, out->mutable_progress());
   out->set_attempt(r.attempt);
   if (!r.error_code.empty()) {
     out->mutable_error()->set_code(r.error_code);

@@ -5,8 +5,8 @@
 #include <chrono>
 #include <random>
 
-#include "sha256.h"
 #include "sigparam/mesh/mesh_io.h"
+#include "sigparam/wire/sha256.h"
 
 namespace sigparam::server {
 
@@ -141,7 +141,7 @@ void JobService::updateGauges() {
 
 Result<std::optional<UploadDone>> JobService::UploadStream::begin(UploadHeaderParams const& h) {
   if (svc_.draining()) return unavailable("the server is draining; retry on another replica");
-  if (!isSha256Hex(h.sha256))
+  if (!wire::isSha256Hex(h.sha256))
     return invalidArgument("header.sha256: must be 64 lowercase hex characters, got '" +
                            h.sha256.substr(0, 80) + "'");
   if (h.size == 0) return invalidArgument("header.size: must be > 0");
@@ -186,7 +186,7 @@ Result<UploadDone> JobService::UploadStream::finish() {
 }
 
 Result<JobService::UploadState> JobService::queryUpload(std::string const& sha256) const {
-  if (!isSha256Hex(sha256))
+  if (!wire::isSha256Hex(sha256))
     return invalidArgument("sha256: must be 64 lowercase hex characters");
   if (blobs_.has(sha256)) {
     auto sz = blobs_.size(sha256);
@@ -200,7 +200,7 @@ Result<JobService::UploadState> JobService::queryUpload(std::string const& sha25
 
 Status JobService::validateMesh(std::string const& field, std::string const& blob_id,
                                 std::string const& name, BakeOptions const& options) const {
-  if (!isSha256Hex(blob_id))
+  if (!wire::isSha256Hex(blob_id))
     return invalidArgument(field + ": not a blob id (64 lowercase hex characters): '" +
                            blob_id.substr(0, 80) + "'");
   if (!blobs_.has(blob_id))

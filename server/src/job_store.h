@@ -17,6 +17,7 @@ namespace sigparam::server {
 
 enum class JobState { kQueued = 1, kRunning = 2, kSucceeded = 3, kFailed = 4, kCancelled = 5 };
 
+// "QUEUED", "RUNNING", ...: the names of sigparam.v1.JobState (sigparam/wire/job_state.h).
 char const* jobStateName(JobState s);
 inline bool isTerminal(JobState s) {
   return s == JobState::kSucceeded || s == JobState::kFailed || s == JobState::kCancelled;

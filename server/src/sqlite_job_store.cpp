@@ -9,17 +9,6 @@
 
 namespace sigparam::server {
 
-char const* jobStateName(JobState s) {
-  switch (s) {
-    case JobState::kQueued: return "QUEUED";
-    case JobState::kRunning: return "RUNNING";
-    case JobState::kSucceeded: return "SUCCEEDED";
-    case JobState::kFailed: return "FAILED";
-    case JobState::kCancelled: return "CANCELLED";
-  }
-  return "UNKNOWN";
-}
-
 namespace {
 
 using nlohmann::json;

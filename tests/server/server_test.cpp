@@ -3,7 +3,6 @@
 #include <arpa/inet.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
-#include <openssl/evp.h>
 
 #include <cmath>
 #include <cstring>
@@ -12,27 +11,16 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "server/server_process.h"
 #include "sigparam/v1/sigparam.grpc.pb.h"
+#include "sigparam/wire/sha256.h"
 
 namespace v1 = sigparam::v1;
 using sigparam::test::ServerProcess;
 using sigparam::test::TempDir;
 using sigparam::test::dataPath;
 using sigparam::test::readAll;
+using sigparam::wire::sha256Hex;
 
 namespace {
-
-std::string sha256Hex(std::string const& b) {
-  unsigned char d[EVP_MAX_MD_SIZE];
-  unsigned n = 0;
-  EVP_Digest(b.data(), b.size(), d, &n, EVP_sha256(), nullptr);
-  std::string out;
-  char buf[3];
-  for (unsigned i = 0; i < n; ++i) {
-    std::snprintf(buf, sizeof buf, "%02x", d[i]);
-    out += buf;
-  }
-  return out;
-}
 
 struct Conn {
   std::shared_ptr<grpc::Channel> channel;

@@ -2,7 +2,6 @@
 #include "sigparam/client/client.h"
 
 #include <grpcpp/grpcpp.h>
-#include <openssl/evp.h>
 
 #include <chrono>
 #include <cstdio>
@@ -13,20 +12,13 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "sigparam/v1/sigparam.grpc.pb.h"
 #include "sigparam/wire/bake_options.h"
+#include "sigparam/wire/job_state.h"
+#include "sigparam/wire/progress.h"
+#include "sigparam/wire/sha256.h"
 
 namespace sigparam::client {
 
-char const* jobStateName(JobState s) {
-  switch (s) {
-    case JobState::kUnspecified: return "UNSPECIFIED";
-    case JobState::kQueued: return "QUEUED";
-    case JobState::kRunning: return "RUNNING";
-    case JobState::kSucceeded: return "SUCCEEDED";
-    case JobState::kFailed: return "FAILED";
-    case JobState::kCancelled: return "CANCELLED";
-  }
-  return "UNKNOWN";
-}
+char const* jobStateName(JobState s) { return wire::jobStateName(static_cast<v1::JobState>(s)); }
 
 namespace {
 
@@ -86,19 +78,6 @@ StatusCode codeFromName(std::string const& n) {
   return StatusCode::kInternal;
 }
 
-std::string sha256Hex(std::string const& bytes) {
-  unsigned char d[EVP_MAX_MD_SIZE];
-  unsigned n = 0;
-  EVP_Digest(bytes.data(), bytes.size(), d, &n, EVP_sha256(), nullptr);
-  static char const* kHex = "0123456789abcdef";
-  std::string out;
-  for (unsigned i = 0; i < n; ++i) {
-    out.push_back(kHex[d[i] >> 4]);
-    out.push_back(kHex[d[i] & 15]);
-  }
-  return out;
-}
-
 std::string randomRequestId() {
   static std::mutex mu;
   static std::mt19937_64 rng(std::random_device{}());
@@ -122,11 +101,7 @@ JobInfo fromProto(v1::Job const& j) {
   i.signal_blob_id = j.signal_blob_id();
   i.signal_name = j.signal_name();
   i.options = fromProto(j.options());
-  i.progress.stage = j.progress().stage();
-  i.progress.fraction = j.progress().fraction();
-  i.progress.iteration = j.progress().iteration();
-  i.progress.energy = j.progress().energy();
-  i.progress.message = j.progress().message();
+  i.progress = fromProto(j.progress());
   i.attempt = j.attempt();
   i.error_code = j.error().code();
   i.error_message = j.error().message();
@@ -213,7 +188,7 @@ Result<std::pair<uint64_t, bool>> Client::queryUpload(std::string const& sha256)
 
 Result<UploadResult> Client::upload(std::string const& bytes) {
   if (bytes.empty()) return invalidArgument("upload: empty blob");
-  std::string sha = sha256Hex(bytes);
+  std::string sha = wire::sha256Hex(bytes);
   grpc::Status last;
   for (int attempt = 0; attempt <= impl_->options.max_retries; ++attempt) {
     if (attempt > 0) impl_->backoff(attempt - 1);

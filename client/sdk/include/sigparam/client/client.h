@@ -40,7 +40,10 @@ struct ClientOptions {
   double retry_backoff_seconds = 0.25;  // first backoff, doubled per attempt up to 4 s
 };
 
+// The values of sigparam.v1.JobState.
 enum class JobState { kUnspecified = 0, kQueued, kRunning, kSucceeded, kFailed, kCancelled };
+// "UNSPECIFIED", "QUEUED", "RUNNING", "SUCCEEDED", "FAILED", "CANCELLED" (the wire enum's names
+// without the JOB_STATE_ prefix); "UNKNOWN" for another value.
 char const* jobStateName(JobState s);
 inline bool isTerminal(JobState s) {
   return s == JobState::kSucceeded || s == JobState::kFailed || s == JobState::kCancelled;

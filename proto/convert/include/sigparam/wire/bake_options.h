@@ -1,4 +1,4 @@
-// Conversion between the core's BakeOptions (sigparam/pipeline/bake.h) and the wire message
+// Conversion between the core's BakeOptions (sigparam/pipeline/bake_types.h) and the wire message
 // sigparam.v1.BakeOptions, shared by the server and the client SDK so the two sides cannot drift.
 #pragma once
 
