@@ -1,4 +1,5 @@
 // SqliteJobStore: one table of jobs in a WAL-mode SQLite database (sqlite3 C API).
+#include <google/protobuf/util/json_util.h>
 #include <sqlite3.h>
 
 #include <memory>
@@ -6,52 +7,41 @@
 #include <nlohmann/json.hpp>
 
 #include "job_store.h"
+#include "sigparam/v1/sigparam.pb.h"
+#include "sigparam/wire/bake_options.h"
+#include "sigparam/wire/progress.h"
 
 namespace sigparam::server {
-
 namespace {
 
 using nlohmann::json;
 
-json optionsToJson(BakeOptions const& o) {
-  return json{{"signal_kind", o.signal_kind}, {"metric", o.metric},       {"charts", o.charts},
-              {"size", o.size},               {"target_sae", o.target_sae}, {"bits", o.bits},
-              {"gutter", o.gutter},           {"stretch_fraction", o.stretch_fraction},
-              {"threads", o.threads},         {"seed", o.seed},           {"max_faces", o.max_faces},
-              {"max_size", o.max_size},       {"tune_stretch_fraction", o.tune_stretch_fraction}};
+// The options and the progress are stored as the protobuf JSON of their wire messages
+// (sigparam.v1.BakeOptions, sigparam.v1.Progress) with the proto field names, through the one
+// conversion the server and the SDK share (sigparam/wire). Rows written before this form (every
+// field by hand, 64-bit integers as JSON numbers) parse the same, since protobuf's JSON parser
+// takes numbers for 64-bit fields; a field a row lacks keeps its default, and a field this server
+// does not know is ignored.
+template <class Message, class T>
+Result<std::string> toJson(T const& value) {
+  Message m;
+  wire::toProto(value, &m);
+  google::protobuf::util::JsonPrintOptions o;
+  o.preserve_proto_field_names = true;
+  std::string out;
+  auto st = google::protobuf::util::MessageToJsonString(m, &out, o);
+  if (!st.ok()) return internalError("to JSON: " + st.ToString());
+  return out;
 }
 
-BakeOptions optionsFromJson(json const& j) {
-  BakeOptions o;
-  o.signal_kind = j.value("signal_kind", o.signal_kind);
-  o.metric = j.value("metric", o.metric);
-  o.charts = j.value("charts", o.charts);
-  o.size = j.value("size", o.size);
-  o.target_sae = j.value("target_sae", o.target_sae);
-  o.bits = j.value("bits", o.bits);
-  o.gutter = j.value("gutter", o.gutter);
-  o.stretch_fraction = j.value("stretch_fraction", o.stretch_fraction);
-  o.threads = j.value("threads", o.threads);
-  o.seed = j.value("seed", o.seed);
-  o.max_faces = j.value("max_faces", o.max_faces);
-  o.max_size = j.value("max_size", o.max_size);
-  o.tune_stretch_fraction = j.value("tune_stretch_fraction", o.tune_stretch_fraction);
-  return o;
-}
-
-json progressToJson(Progress const& p) {
-  return json{{"stage", p.stage}, {"fraction", p.fraction}, {"iteration", p.iteration},
-              {"energy", p.energy}, {"message", p.message}};
-}
-
-Progress progressFromJson(json const& j) {
-  Progress p;
-  p.stage = j.value("stage", std::string());
-  p.fraction = j.value("fraction", 0.0);
-  p.iteration = j.value("iteration", 0);
-  p.energy = j.value("energy", 0.0);
-  p.message = j.value("message", std::string());
-  return p;
+template <class Message>
+auto fromJson(std::string const& text) -> Result<decltype(wire::fromProto(Message()))> {
+  Message m;
+  google::protobuf::util::JsonParseOptions o;
+  o.ignore_unknown_fields = true;
+  auto st = google::protobuf::util::JsonStringToMessage(text, &m, o);
+  if (!st.ok()) return internalError(st.ToString());
+  return wire::fromProto(m);
 }
 
 json artifactsToJson(std::vector<ArtifactRecord> const& a) {
@@ -122,7 +112,7 @@ class SqliteJobStore final : public JobStore {
         "signal_name, options, progress, attempt, cancel_requested, error_code, error_message, "
         "created_ms, started_ms, finished_ms, artifacts) VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     if (!st) return st.status();
-    bindAll(st->get(), rec, 1);
+    if (Status b = bindAll(st->get(), rec, 1); !b) return b;
     int rc = sqlite3_step(st->get());
     if (rc == SQLITE_CONSTRAINT)
       return Status(StatusCode::kFailedPrecondition, "request_id already used: " + rec.request_id);
@@ -139,7 +129,7 @@ class SqliteJobStore final : public JobStore {
         "error_code=?, error_message=?, created_ms=?, started_ms=?, finished_ms=?, artifacts=? "
         "WHERE id=?1");
     if (!st) return st.status();
-    bindAll(st->get(), rec, 1);
+    if (Status b = bindAll(st->get(), rec, 1); !b) return b;
     if (sqlite3_step(st->get()) != SQLITE_DONE) return error("update");
     if (sqlite3_changes(db_) != 1) return notFound("job " + rec.id + " not in the store");
     return Status::ok();
@@ -173,7 +163,11 @@ class SqliteJobStore final : public JobStore {
     sqlite3_bind_int(st->get(), 2, page_size + 1);
     JobPage page;
     int rc;
-    while ((rc = sqlite3_step(st->get())) == SQLITE_ROW) page.jobs.push_back(row(st->get()));
+    while ((rc = sqlite3_step(st->get())) == SQLITE_ROW) {
+      auto r = row(st->get());
+      if (!r) return r.status();
+      page.jobs.push_back(std::move(*r));
+    }
     if (rc != SQLITE_DONE) return error("list");
     if (static_cast<int>(page.jobs.size()) > page_size) {
       page.jobs.pop_back();
@@ -189,7 +183,11 @@ class SqliteJobStore final : public JobStore {
     if (!st) return st.status();
     std::vector<JobRecord> out;
     int rc;
-    while ((rc = sqlite3_step(st->get())) == SQLITE_ROW) out.push_back(row(st->get()));
+    while ((rc = sqlite3_step(st->get())) == SQLITE_ROW) {
+      auto r = row(st->get());
+      if (!r) return r.status();
+      out.push_back(std::move(*r));
+    }
     if (rc != SQLITE_DONE) return error("listUnfinished");
     return out;
   }
@@ -209,7 +207,12 @@ class SqliteJobStore final : public JobStore {
     sqlite3_bind_text(s, i, v.c_str(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
   }
 
-  static void bindAll(sqlite3_stmt* s, JobRecord const& r, int i) {
+  static Status bindAll(sqlite3_stmt* s, JobRecord const& r, int i) {
+    auto options = toJson<v1::BakeOptions>(r.options);
+    if (!options) return internalError("job " + r.id + ": options " + options.status().message());
+    auto progress = toJson<v1::Progress>(r.progress);
+    if (!progress)
+      return internalError("job " + r.id + ": progress " + progress.status().message());
     text(s, i++, r.id);
     text(s, i++, r.client_id);
     text(s, i++, r.request_id);
@@ -218,8 +221,8 @@ class SqliteJobStore final : public JobStore {
     text(s, i++, r.mesh_name);
     text(s, i++, r.signal_blob_id);
     text(s, i++, r.signal_name);
-    text(s, i++, optionsToJson(r.options).dump());
-    text(s, i++, progressToJson(r.progress).dump());
+    text(s, i++, *options);
+    text(s, i++, *progress);
     sqlite3_bind_int(s, i++, r.attempt);
     sqlite3_bind_int(s, i++, r.cancel_requested ? 1 : 0);
     text(s, i++, r.error_code);
@@ -228,6 +231,7 @@ class SqliteJobStore final : public JobStore {
     sqlite3_bind_int64(s, i++, r.started_ms);
     sqlite3_bind_int64(s, i++, r.finished_ms);
     text(s, i++, artifactsToJson(r.artifacts).dump());
+    return Status::ok();
   }
 
   static std::string col(sqlite3_stmt* s, int i) {
@@ -235,7 +239,8 @@ class SqliteJobStore final : public JobStore {
     return p ? std::string(p, static_cast<size_t>(sqlite3_column_bytes(s, i))) : std::string();
   }
 
-  static JobRecord row(sqlite3_stmt* s) {
+  // The record of the current row; INTERNAL when its options or progress do not parse.
+  static Result<JobRecord> row(sqlite3_stmt* s) {
     JobRecord r;
     int i = 0;
     r.seq = sqlite3_column_int64(s, i++);
@@ -247,8 +252,14 @@ class SqliteJobStore final : public JobStore {
     r.mesh_name = col(s, i++);
     r.signal_blob_id = col(s, i++);
     r.signal_name = col(s, i++);
-    r.options = optionsFromJson(json::parse(col(s, i++), nullptr, false));
-    r.progress = progressFromJson(json::parse(col(s, i++), nullptr, false));
+    auto options = fromJson<v1::BakeOptions>(col(s, i++));
+    if (!options)
+      return internalError("job " + r.id + ": stored options: " + options.status().message());
+    r.options = std::move(*options);
+    auto progress = fromJson<v1::Progress>(col(s, i++));
+    if (!progress)
+      return internalError("job " + r.id + ": stored progress: " + progress.status().message());
+    r.progress = std::move(*progress);
     r.attempt = sqlite3_column_int(s, i++);
     r.cancel_requested = sqlite3_column_int(s, i++) != 0;
     r.error_code = col(s, i++);
@@ -263,7 +274,11 @@ class SqliteJobStore final : public JobStore {
 
   Result<std::optional<JobRecord>> one(sqlite3_stmt* s) {
     int rc = sqlite3_step(s);
-    if (rc == SQLITE_ROW) return std::optional<JobRecord>(row(s));
+    if (rc == SQLITE_ROW) {
+      auto r = row(s);
+      if (!r) return r.status();
+      return std::optional<JobRecord>(std::move(*r));
+    }
     if (rc == SQLITE_DONE) return std::optional<JobRecord>();
     return error("select");
   }
