@@ -1,12 +1,13 @@
 // The C++ SDK against real sigparam-server processes on loopback ports: remote = local bake byte for
 // byte, concurrency with a small queue, kill -9 and restart, cancel latency, the installed CMake
-// package in a separate consumer project, and the CLI's health check.
+// package in a separate consumer project, and the CLI's remote commands (health, jobs, bake --server).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -453,4 +454,95 @@ TEST(Client, CliJobsCommands) {
   EXPECT_NE(readAll(out).find("FAILED_PRECONDITION"), std::string::npos) << readAll(out);
   EXPECT_NE(run("jobs show j-unknown"), 0);
   EXPECT_NE(readAll(out).find("NOT_FOUND"), std::string::npos) << readAll(out);
+}
+
+// Client::bakeToDirectory: the events arrive in order (the job id once submitted, then the job's
+// states), returning false from the job event cancels the job, and the failure names the step.
+TEST(Client, BakeToDirectoryEventsAndCancel) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  sigparam::BakeInputs in;
+  in.mesh_bytes = readAll(dataPath("lion-head-low.glb"));
+  in.mesh_name = "lion-head-low.glb";
+  in.signal_bytes = readAll(dataPath("lion-head-high.glb"));
+  in.signal_name = "lion-head-high.glb";
+  sigparam::BakeOptions o;
+  o.size = 1024;
+  std::string submitted_id;
+  int events_before_submitted = 0, running_events = 0;
+  sc::BakeEvents ev;
+  ev.submitted = [&](std::string const& id) { submitted_id = id; };
+  ev.job = [&](sc::JobInfo const& j, bool) {
+    if (submitted_id.empty()) ++events_before_submitted;
+    EXPECT_EQ(j.id, submitted_id);
+    if (j.state == sc::JobState::kRunning) ++running_events;
+    return j.state != sc::JobState::kRunning;  // cancel once it runs
+  };
+  sc::BakeFailure failure;
+  std::string out = dir.path + "/out";
+  auto r = c->bakeToDirectory(in, o, out, ev, &failure);
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().code(), sigparam::StatusCode::kCancelled) << r.status().toString();
+  EXPECT_EQ(failure.step, sc::BakeStep::kJob);
+  EXPECT_EQ(failure.job.id, submitted_id);
+  EXPECT_EQ(failure.job.state, sc::JobState::kCancelled);
+  EXPECT_EQ(events_before_submitted, 0);
+  EXPECT_GE(running_events, 1);
+  EXPECT_FALSE(std::filesystem::exists(out)) << "nothing is written for a job that did not succeed";
+  // A refused submission fails at kSubmit, before any job exists.
+  o.threads = 0;
+  sc::BakeFailure refused;
+  auto r2 = c->bakeToDirectory(in, o, out, {}, &refused);
+  EXPECT_EQ(r2.status().code(), sigparam::StatusCode::kInvalidArgument);
+  EXPECT_EQ(refused.step, sc::BakeStep::kSubmit);
+  EXPECT_TRUE(refused.job.id.empty());
+}
+
+// `sigparam bake --server`: the artifacts the job lists land in OUTDIR, byte-identical to a local
+// bake's result.glb and texture.png; the messages and exit codes of each way it can end.
+TEST(Client, CliRemoteBake) {
+  TempDir dir;
+  ServerProcess normal(dir.path + "/data");
+  ServerProcess limited(dir.path + "/data-limited", {"--max-job-seconds", "0.05"});
+  std::string cli = std::string(SIGPARAM_CLI_PATH) + " bake ";
+  std::string log = dir.path + "/log.txt";
+  auto run = [&](std::string const& args) {
+    return std::system((cli + args + " > " + log + " 2>&1").c_str());
+  };
+  std::string mushroom =
+      dataPath("mushroom-low.glb") + " --signal " + dataPath("mushroom-high.glb") + " --size 64";
+  std::string remote = dir.path + "/remote", local = dir.path + "/local";
+  ASSERT_EQ(run(mushroom + " --server " + normal.address() + " -o " + remote), 0) << readAll(log);
+  std::string out = readAll(log);
+  EXPECT_NE(out.find(" submitted to " + normal.address() + "\n"), std::string::npos) << out;
+  EXPECT_NE(out.find(" SUCCEEDED: " + remote + "\n"), std::string::npos) << out;
+  ASSERT_EQ(run(mushroom + " -q -o " + local), 0) << readAll(log);
+  std::vector<std::string> files;
+  for (auto const& e : std::filesystem::directory_iterator(remote))
+    files.push_back(e.path().filename().string());
+  std::sort(files.begin(), files.end());
+  EXPECT_EQ(files, (std::vector<std::string>{"report.json", "result.glb", "texture.png"}));
+  EXPECT_EQ(readAll(remote + "/result.glb"), readAll(local + "/result.glb"));
+  EXPECT_EQ(readAll(remote + "/texture.png"), readAll(local + "/texture.png"));
+  // The server refuses the submission (threads 0 is a local choice): exit 1, the gRPC code named.
+  EXPECT_EQ(WEXITSTATUS(run(mushroom + " -q --threads 0 --server " + normal.address() + " -o " +
+                            dir.path + "/x")),
+            1);
+  EXPECT_NE(readAll(log).find("sigparam: submit: INVALID_ARGUMENT: options.threads"),
+            std::string::npos)
+      << readAll(log);
+  // The job FAILS on the server (over its time limit): exit 1, the job's state and error code.
+  std::string lion = dataPath("lion-head-low.glb") + " --signal " + dataPath("lion-head-high.glb") +
+                     " --size 1024";
+  EXPECT_EQ(WEXITSTATUS(run(lion + " -q --server " + limited.address() + " -o " + dir.path + "/y")),
+            1);
+  EXPECT_NE(readAll(log).find(" FAILED: DEADLINE_EXCEEDED: "), std::string::npos) << readAll(log);
+  EXPECT_FALSE(std::filesystem::exists(dir.path + "/y"));
+  // An unreadable input: exit 2.
+  EXPECT_EQ(WEXITSTATUS(run(dir.path + "/none.glb -q --server " + normal.address() + " -o " +
+                            dir.path + "/z")),
+            2);
+  EXPECT_NE(readAll(log).find("sigparam: cannot read " + dir.path + "/none.glb"), std::string::npos)
+      << readAll(log);
 }

@@ -301,7 +301,6 @@ void addRemoteCommands(CLI::App& app) {
 
 int runRemoteBake(BakeCliArgs const& args) {
   BakeInputs in;
-  std::string err;
   if (!slurp(args.mesh_path, in.mesh_bytes)) {
     std::cerr << "sigparam: cannot read " << args.mesh_path << "\n";
     return 2;
@@ -316,56 +315,46 @@ int runRemoteBake(BakeCliArgs const& args) {
   }
   std::unique_ptr<sc::Client> c = connectOrExit(args.server, args.token, args.tls_ca, args.tls_cert, args.tls_key);
   ProgressPrinter printer(args.quiet);
-  auto mesh = c->upload(in.mesh_bytes);
-  if (!mesh) {
-    std::cerr << "sigparam: upload " << args.mesh_path << ": " << mesh.status().toString() << "\n";
-    return 1;
-  }
-  sc::SubmitRequest req;
-  req.mesh_blob_id = mesh->blob_id;
-  req.mesh_name = in.mesh_name;
-  if (!in.signal_bytes.empty()) {
-    auto sig = c->upload(in.signal_bytes);
-    if (!sig) {
-      std::cerr << "sigparam: upload " << args.signal_path << ": " << sig.status().toString() << "\n";
-      return 1;
-    }
-    req.signal_blob_id = sig->blob_id;
-    req.signal_name = in.signal_name;
-  }
-  req.options = args.options;
-  auto sub = c->submit(req);
-  if (!sub) {
-    auto e = sc::Client::lastError();
-    std::cerr << "sigparam: submit: " << e.grpc_code << ": " << sub.status().message() << "\n";
-    return 1;
-  }
-  std::string id = sub->job.id;
-  if (!args.quiet) std::cerr << "job " << id << " submitted to " << args.server << "\n";
-  auto fin = c->watch(id, [&](sc::JobInfo const& j, bool hb) {
-    printer.update(j, hb);
+  sc::BakeEvents events;
+  events.submitted = [&](std::string const& id) {
+    if (!args.quiet) std::cerr << "job " << id << " submitted to " << args.server << "\n";
+  };
+  events.job = [&](sc::JobInfo const& j, bool heartbeat) {
+    printer.update(j, heartbeat);
     return true;
-  });
+  };
+  sc::BakeFailure failure;
+  auto fin = c->bakeToDirectory(in, args.options, args.out_dir, events, &failure);
   printer.end();
   if (!fin) {
-    std::cerr << "sigparam: watch " << id << ": " << fin.status().toString() << "\n";
-    return 1;
-  }
-  if (fin->state != sc::JobState::kSucceeded) {
-    std::cerr << "sigparam: job " << id << " " << sc::jobStateName(fin->state) << ": " << fin->error_code << ": "
-              << fin->error_message << "\n";
-    return 1;
-  }
-  std::error_code ec;
-  std::filesystem::create_directories(args.out_dir, ec);
-  for (char const* n : {"result.glb", "texture.png", "report.json"}) {
-    std::string path = (std::filesystem::path(args.out_dir) / n).string();
-    if (Status st = c->fetchToFile(id, n, path); !st) {
-      std::cerr << "sigparam: fetch " << n << ": " << st.toString() << "\n";
-      return 1;
+    Status const& st = fin.status();
+    std::string const& id = failure.job.id;
+    std::cerr << "sigparam: ";
+    switch (failure.step) {
+      case sc::BakeStep::kUploadMesh:
+        std::cerr << "upload " << args.mesh_path << ": " << st.toString();
+        break;
+      case sc::BakeStep::kUploadSignal:
+        std::cerr << "upload " << args.signal_path << ": " << st.toString();
+        break;
+      case sc::BakeStep::kSubmit:
+        std::cerr << "submit: " << sc::Client::lastError().grpc_code << ": " << st.message();
+        break;
+      case sc::BakeStep::kWatch:
+        std::cerr << "watch " << id << ": " << st.toString();
+        break;
+      case sc::BakeStep::kJob:
+        std::cerr << "job " << id << " " << sc::jobStateName(failure.job.state) << ": "
+                  << failure.job.error_code << ": " << failure.job.error_message;
+        break;
+      case sc::BakeStep::kFetch:
+        std::cerr << "fetch " << failure.artifact << ": " << st.toString();
+        break;
     }
+    std::cerr << "\n";
+    return 1;
   }
-  if (!args.quiet) std::cerr << "job " << id << " SUCCEEDED: " << args.out_dir << "\n";
+  if (!args.quiet) std::cerr << "job " << fin->id << " SUCCEEDED: " << args.out_dir << "\n";
   return 0;
 }
 

@@ -15,9 +15,10 @@ namespace sigparam::cli {
 // when the server reports SERVING; `jobs watch` exits 0 only when the job SUCCEEDED.
 void addRemoteCommands(CLI::App& app);
 
-// Uploads args.mesh_path (and args.signal_path), submits with args.options, watches (a progress
-// bar on stderr when it is a TTY, plain lines otherwise, nothing with --quiet), then fetches
-// result.glb, texture.png and report.json into args.out_dir. Returns the process exit code:
+// Bakes through the server with Client::bakeToDirectory: uploads args.mesh_path (and
+// args.signal_path), submits with args.options, watches (a progress bar on stderr when it is a TTY,
+// plain lines otherwise, nothing with --quiet), then streams every artifact the finished job lists
+// (result.glb, texture.png, report.json) into args.out_dir. Returns the process exit code:
 // 0 SUCCEEDED, 1 the job FAILED / was CANCELLED / the server refused, 2 bad input files.
 int runRemoteBake(BakeCliArgs const& args);
 

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <thread>
@@ -140,6 +141,11 @@ struct Client::Impl {
     for (int i = 0; i < attempt && s < 4; ++i) s *= 2;
     std::this_thread::sleep_for(std::chrono::duration<double>(std::min(s, 4.0)));
   }
+
+  // Reads an artifact from offset 0, handing each chunk to `write` in order; a dropped stream
+  // resumes at the bytes written so far (up to max_retries times in a row).
+  Status readArtifact(std::string const& job_id, std::string const& name,
+                      std::function<Status(std::string const& chunk)> const& write) const;
 };
 
 Client::Client(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -327,50 +333,70 @@ Result<JobInfo> Client::cancel(std::string const& job_id) {
   return fromProto(resp);
 }
 
-Result<std::string> Client::fetch(std::string const& job_id, std::string const& name) {
-  std::string out;
+Status Client::Impl::readArtifact(
+    std::string const& job_id, std::string const& name,
+    std::function<Status(std::string const& chunk)> const& write) const {
+  uint64_t written = 0;
   uint64_t total = UINT64_MAX;
   int failures = 0;
   grpc::Status st;
-  while (failures <= impl_->options.max_retries) {
+  while (failures <= options.max_retries) {
     grpc::ClientContext ctx;
-    impl_->prepare(ctx);
+    prepare(ctx);
     v1::ReadArtifactRequest req;
     req.set_job_id(job_id);
     req.set_name(name);
-    req.set_offset(out.size());
+    req.set_offset(written);
     req.set_chunk_size(1 << 20);
-    auto reader = impl_->stub->ReadArtifact(&ctx, req);
+    auto reader = stub->ReadArtifact(&ctx, req);
     v1::ArtifactChunk chunk;
     while (reader->Read(&chunk)) {
-      if (chunk.offset() != out.size()) {
+      Status took = chunk.offset() == written
+                        ? write(chunk.data())
+                        : internalError("fetch: chunk at offset " + std::to_string(chunk.offset()) +
+                                        ", expected " + std::to_string(written));
+      if (!took) {
         ctx.TryCancel();
         reader->Finish();
-        return internalError("fetch: chunk at offset " + std::to_string(chunk.offset()) + ", expected " +
-                             std::to_string(out.size()));
+        return took;
       }
       total = chunk.total_size();
-      out += chunk.data();
+      written += chunk.data().size();
       failures = 0;
     }
     st = reader->Finish();
-    if (st.ok() && out.size() == total) return out;
+    if (st.ok() && written == total) return Status::ok();
     if (!st.ok() && !retryable(st.error_code())) return fromGrpc(st);
-    impl_->backoff(failures);
+    backoff(failures);
     ++failures;
   }
   return fromGrpc(st.ok() ? grpc::Status(grpc::StatusCode::DATA_LOSS, "fetch: incomplete") : st);
 }
 
-Status Client::fetchToFile(std::string const& job_id, std::string const& name, std::string const& path) {
-  auto bytes = fetch(job_id, name);
-  if (!bytes) return bytes.status();
+Result<std::string> Client::fetch(std::string const& job_id, std::string const& name) {
+  std::string out;
+  Status st = impl_->readArtifact(job_id, name, [&](std::string const& chunk) {
+    out += chunk;
+    return Status::ok();
+  });
+  if (!st) return st;
+  return out;
+}
+
+Status Client::fetchToFile(std::string const& job_id, std::string const& name,
+                           std::string const& path) {
   std::string tmp = path + ".part";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return internalError("cannot write " + tmp);
-    f.write(bytes->data(), static_cast<std::streamsize>(bytes->size()));
-    if (!f) return internalError("write error on " + tmp);
+  std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+  if (!f) return internalError("cannot write " + tmp);
+  Status st = impl_->readArtifact(job_id, name, [&](std::string const& chunk) {
+    f.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    return f ? Status::ok() : internalError("write error on " + tmp);
+  });
+  f.close();
+  if (st && !f) st = internalError("write error on " + tmp);
+  if (!st) {
+    std::remove(tmp.c_str());
+    return st;
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) return internalError("cannot rename " + tmp + " to " + path);
   return Status::ok();
@@ -386,45 +412,105 @@ Result<bool> Client::healthServing() {
   return resp.status() == grpc::health::v1::HealthCheckResponse::SERVING;
 }
 
-Result<BakeOutputs> Client::bake(BakeInputs const& inputs, BakeOptions const& options,
-                                 ProgressCallback const& progress, std::string* job_id) {
-  auto mesh = upload(inputs.mesh_bytes);
+namespace {
+
+// Upload, submit and watch of a bake: the SUCCEEDED job, or the error of the step that failed
+// (noted in `failure`).
+Result<JobInfo> runBake(Client& c, BakeInputs const& inputs, BakeOptions const& options,
+                        BakeEvents const& events, BakeFailure& failure) {
+  failure.step = BakeStep::kUploadMesh;
+  auto mesh = c.upload(inputs.mesh_bytes);
   if (!mesh) return mesh.status();
   SubmitRequest req;
   req.mesh_blob_id = mesh->blob_id;
   req.mesh_name = inputs.mesh_name.empty() ? "mesh.glb" : inputs.mesh_name;
   if (!inputs.signal_bytes.empty()) {
-    auto sig = upload(inputs.signal_bytes);
+    failure.step = BakeStep::kUploadSignal;
+    auto sig = c.upload(inputs.signal_bytes);
     if (!sig) return sig.status();
     req.signal_blob_id = sig->blob_id;
     req.signal_name = inputs.signal_name.empty() ? "signal.glb" : inputs.signal_name;
   }
   req.options = options;
-  auto sub = submit(req);
+  failure.step = BakeStep::kSubmit;
+  auto sub = c.submit(req);
   if (!sub) return sub.status();
-  std::string id = sub->job.id;
-  if (job_id) *job_id = id;
+  std::string const id = sub->job.id;
+  failure.job = sub->job;
+  if (events.submitted) events.submitted(id);
+  failure.step = BakeStep::kWatch;
   bool cancel_sent = false;
-  auto fin = watch(id, [&](JobInfo const& j, bool) {
-    if (progress && !cancel_sent && j.state == JobState::kRunning && !progress(j.progress)) {
+  auto fin = c.watch(id, [&](JobInfo const& j, bool heartbeat) {
+    failure.job = j;
+    if (events.job && !events.job(j, heartbeat) && !cancel_sent) {
       cancel_sent = true;
-      auto c = cancel(id);
-      (void)c;
+      (void)c.cancel(id);  // the watch sees the outcome (CANCELLED, or the job ended first)
     }
     return true;
   });
   if (!fin) return fin.status();
+  failure.job = *fin;
+  failure.step = BakeStep::kJob;
   if (fin->state == JobState::kCancelled) return cancelled("job " + id + " cancelled: " + fin->error_message);
   if (fin->state != JobState::kSucceeded)
     return Status(codeFromName(fin->error_code), "job " + id + " " + jobStateName(fin->state) + ": " +
                                                      fin->error_message);
+  return fin;
+}
+
+// An artifact name the server listed is used as a file name: it must be one.
+Status checkArtifactName(std::string const& name) {
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos ||
+      name.find('\\') != std::string::npos)
+    return internalError("the server listed an artifact named '" + name + "', not a file name");
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<BakeOutputs> Client::bake(BakeInputs const& inputs, BakeOptions const& options,
+                                 ProgressCallback const& progress, std::string* job_id) {
+  BakeEvents events;
+  if (job_id) events.submitted = [job_id](std::string const& id) { *job_id = id; };
+  bool stopped = false;  // the progress callback asked to cancel: it is not called again
+  if (progress)
+    events.job = [&](JobInfo const& j, bool) {
+      if (!stopped && j.state == JobState::kRunning && !progress(j.progress)) stopped = true;
+      return !stopped;
+    };
+  BakeFailure failure;
+  auto fin = runBake(*this, inputs, options, events, failure);
+  if (!fin) return fin.status();
   BakeOutputs out;
   for (ArtifactInfo const& a : fin->artifacts) {
-    auto bytes = fetch(id, a.name);
+    auto bytes = fetch(fin->id, a.name);
     if (!bytes) return bytes.status();
     out.add(a.name, std::move(*bytes));
   }
   return out;
+}
+
+Result<JobInfo> Client::bakeToDirectory(BakeInputs const& inputs, BakeOptions const& options,
+                                        std::string const& out_dir, BakeEvents const& events,
+                                        BakeFailure* failure) {
+  BakeFailure local;
+  BakeFailure& f = failure ? *failure : local;
+  auto fin = runBake(*this, inputs, options, events, f);
+  if (!fin) return fin.status();
+  f.step = BakeStep::kFetch;
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) return internalError("cannot create " + out_dir + ": " + ec.message());
+  for (ArtifactInfo const& a : fin->artifacts) {
+    f.artifact = a.name;
+    if (Status st = checkArtifactName(a.name); !st) return st;
+    if (Status st =
+            fetchToFile(fin->id, a.name, (std::filesystem::path(out_dir) / a.name).string());
+        !st)
+      return st;
+  }
+  f.artifact.clear();
+  return fin;
 }
 
 }  // namespace sigparam::client

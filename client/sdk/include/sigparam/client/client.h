@@ -5,8 +5,9 @@
 // gRPC code name as the message prefix; other gRPC codes as kInternal, prefixed the same way.
 // Client::lastError() gives the exact gRPC code name of the last failed call on this thread.
 // Link: find_package(sigparam CONFIG) -> target sigparam::client (a shared library; consumers need
-// neither gRPC nor protobuf). The SDK's bake is Client::bake; sigparam::bake (declared in the
-// installed pipeline/bake.h for its option and result types) is the core's and not in the SDK.
+// neither gRPC nor protobuf). The SDK's bakes are Client::bake (artifacts in memory) and
+// Client::bakeToDirectory (artifacts streamed to files); the core's sigparam::bake is not in the
+// SDK (the installed pipeline/bake_types.h has only the option, input and output types).
 //
 // Thread safety: one Client may be used from several threads at once.
 //
@@ -106,6 +107,27 @@ struct Error {
 // Called for every WatchJob message; return false to stop watching (the job keeps running).
 using WatchCallback = std::function<bool(JobInfo const& job, bool heartbeat)>;
 
+// What a bake (Client::bake, Client::bakeToDirectory) tells its caller while it runs. Every member
+// may be left empty.
+struct BakeEvents {
+  // Once, as soon as the server accepted the job: its id.
+  std::function<void(std::string const& job_id)> submitted;
+  // Every WatchJob message: the job (state, progress, ...) and whether it is a heartbeat (nothing
+  // changed since the previous message). Return false to cancel the job: the cancel is sent once,
+  // the watch goes on until the job ends, and the bake returns CANCELLED.
+  WatchCallback job;
+};
+
+// The step of a bake that failed.
+enum class BakeStep { kUploadMesh, kUploadSignal, kSubmit, kWatch, kJob, kFetch };
+
+// Where a failed bake stopped, for callers that word their own messages.
+struct BakeFailure {
+  BakeStep step = BakeStep::kUploadMesh;
+  JobInfo job;           // the job as last seen (job.id once submitted); with kJob, as it ended
+  std::string artifact;  // with kFetch: the artifact that could not be fetched
+};
+
 class Client {
  public:
   static Result<std::unique_ptr<Client>> connect(ClientOptions const& options);
@@ -129,16 +151,24 @@ class Client {
   Result<JobInfo> cancel(std::string const& job_id);
   // Reads a whole artifact; a dropped stream resumes at the received offset.
   Result<std::string> fetch(std::string const& job_id, std::string const& name);
-  // fetch() into a file (written to path.part, then renamed).
+  // fetch() streamed into a file as the chunks arrive (written to path.part, then renamed).
   Status fetchToFile(std::string const& job_id, std::string const& name, std::string const& path);
   // grpc.health.v1 Check of the whole server: true when SERVING.
   Result<bool> healthServing();
 
   // One call: upload the mesh (and the signal mesh when inputs.signal_bytes is not empty), submit,
-  // watch (progress forwarded; returning false from it cancels the job), fetch the three artifacts.
-  // A job that ends FAILED or CANCELLED returns its error code and message.
+  // watch (the progress of a RUNNING job forwarded; returning false from it cancels the job), then
+  // fetch every artifact the finished job lists, in its order. A job that ends FAILED or CANCELLED
+  // returns its error code and message ("job ID FAILED: message").
   Result<BakeOutputs> bake(BakeInputs const& inputs, BakeOptions const& options,
                            ProgressCallback const& progress = {}, std::string* job_id = nullptr);
+  // The same bake with its events, each artifact the finished job lists streamed into
+  // out_dir/NAME (out_dir is created; each file is written to NAME.part, then renamed) rather than
+  // held in memory. Returns the finished job (its artifacts: names, sizes, SHA-256). On failure,
+  // `failure` (when given) says which step failed.
+  Result<JobInfo> bakeToDirectory(BakeInputs const& inputs, BakeOptions const& options,
+                                  std::string const& out_dir, BakeEvents const& events = {},
+                                  BakeFailure* failure = nullptr);
 
   // The gRPC status code name and message of the most recent failed call on this thread.
   static Error lastError();
