@@ -10,7 +10,10 @@ port=${PORT:-50051}
 if [ "$(id -u)" = 0 ] || command -v sudo >/dev/null 2>&1; then
   "$root/scripts/install-deps.sh"
 fi
-BUILD_DIR="$build" "$root/scripts/build.sh" -DSIGPARAM_BUILD_TESTS=OFF -DSIGPARAM_BUILD_BENCH=OFF
+# A lean build into build/ (the README's build/sigparam): the server and the CLI without the tests,
+# benchmarks and examples, which scripts/test.sh turns back on in the same directory.
+BUILD_DIR="$build" "$root/scripts/build.sh" -DSIGPARAM_BUILD_SERVICE=ON -DSIGPARAM_BUILD_TESTS=OFF \
+  -DSIGPARAM_BUILD_BENCH=OFF -DSIGPARAM_BUILD_EXAMPLES=OFF
 data_dir=$(mktemp -d)
 "$build/server/sigparam-server" --listen "127.0.0.1:$port" --data-dir "$data_dir" --workers 2 &
 server=$!
