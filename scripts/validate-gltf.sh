@@ -1,22 +1,49 @@
 #!/usr/bin/env bash
 # Bakes the bundled samples with the CLI, and a scene with a node hierarchy made from one of them
-# (scripts/make-hierarchy-sample.py), and validates every result.glb with the Khronos glTF
-# validator; fails on any validator error. Uses ${BUILD_DIR:-build}/sigparam.
+# (scripts/make-hierarchy-sample.py), and validates each file with the Khronos glTF validator: one
+# verdict per file, failed on any validator error, on a bake that wrote no file, and for the
+# hierarchy sample when its result lost the node hierarchy. Uses ${BUILD_DIR:-build}/sigparam.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cli=${BUILD_DIR:-$root/build}/sigparam
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 data="$root/tests/data"
-"$cli" bake "$data/mushroom-low.glb" --signal "$data/mushroom-high.glb" --size 256 -q -o "$out/mushroom"
-"$cli" bake "$data/nefertiti-low.glb" --signal "$data/nefertiti-high.glb" --size 256 --bits 16 -q -o "$out/nefertiti"
-"$cli" bake "$data/fandisk-low.glb" --signal "$data/fandisk-high.glb" --size 1024 -q -o "$out/fandisk"
-python3 "$root/scripts/make-hierarchy-sample.py" "$data/mushroom-low.glb" "$out/scene.glb"
-"$cli" bake "$out/scene.glb" --size 256 -q -o "$out/hierarchy"
-if grep -q "node hierarchy not kept" "$out/hierarchy/report.json"; then
-  echo "validate-gltf: the hierarchy sample's result.glb lost its node hierarchy" >&2
-  exit 1
-fi
-files=("$out/scene.glb" "$out"/*/result.glb)
-node "$root/scripts/validate-gltf.js" "${files[@]}"
-echo "validate-gltf: ${#files[@]} passed, 0 failed"
+passed=0
+failed=0
+
+# verdict NAME FILE [CHECK...]: validates FILE, and runs CHECK when given; one pass or one failure.
+verdict() {
+  local name=$1 file=$2
+  shift 2
+  if [ ! -f "$file" ]; then
+    echo "validate-gltf: $name: FAILED: no $file"
+    failed=$((failed + 1))
+  elif node "$root/scripts/validate-gltf.js" "$file" && { [ $# = 0 ] || "$@"; }; then
+    echo "validate-gltf: $name: passed"
+    passed=$((passed + 1))
+  else
+    echo "validate-gltf: $name: FAILED"
+    failed=$((failed + 1))
+  fi
+}
+hierarchy_kept() {
+  if grep -q "node hierarchy not kept" "$out/hierarchy/report.json"; then
+    echo "validate-gltf: the hierarchy sample's result.glb lost its node hierarchy" >&2
+    return 1
+  fi
+}
+
+"$cli" bake "$data/mushroom-low.glb" --signal "$data/mushroom-high.glb" --size 256 -q -o "$out/mushroom" || true
+verdict mushroom "$out/mushroom/result.glb"
+"$cli" bake "$data/nefertiti-low.glb" --signal "$data/nefertiti-high.glb" --size 256 --bits 16 -q \
+  -o "$out/nefertiti" || true
+verdict nefertiti "$out/nefertiti/result.glb"
+"$cli" bake "$data/fandisk-low.glb" --signal "$data/fandisk-high.glb" --size 1024 -q -o "$out/fandisk" || true
+verdict fandisk "$out/fandisk/result.glb"
+python3 "$root/scripts/make-hierarchy-sample.py" "$data/mushroom-low.glb" "$out/scene.glb" || true
+verdict "hierarchy input" "$out/scene.glb"
+if [ -f "$out/scene.glb" ]; then "$cli" bake "$out/scene.glb" --size 256 -q -o "$out/hierarchy" || true; fi
+verdict "hierarchy result" "$out/hierarchy/result.glb" hierarchy_kept
+echo "validate-gltf: $passed passed, $failed failed"
+[ "$failed" = 0 ] && [ "$passed" -gt 0 ]
