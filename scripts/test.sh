@@ -11,6 +11,8 @@ build=${BUILD_DIR:-$root/build}
 # shellcheck source=scripts/stages.sh
 source "$root/scripts/stages.sh"
 
+stage python3 "$root/scripts/check-references.py"
+stage python3 "$root/scripts/check-references.py" --self-test
 stage python3 "$root/scripts/run-ctest.py" --self-test
 stage "$root/scripts/stages.sh" --self-test
 if step build env BUILD_DIR="$build" "$root/scripts/build.sh" -DSIGPARAM_BUILD_TESTS=ON \
