@@ -3,7 +3,7 @@
 #   docker build -f docker/Dockerfile -t sigparam-server .
 # The builder runs exactly the scripts CI runs (scripts/install-deps.sh, scripts/build.sh); the
 # runtime stage holds the two binaries, the client SDK library they link and the Debian runtime
-# libraries found with `ldd` + `dpkg -S` on the built binaries (docs/DEPLOY.md, "Image").
+# libraries found with `ldd` + `dpkg -S` on the built binaries (docs/DEPLOY.md, "Docker").
 
 # ---------------------------------------------------------------------------- builder
 FROM debian:bookworm AS builder
