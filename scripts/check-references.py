@@ -14,6 +14,7 @@ and reports, as FILE:LINE: reason,
 URLs and absolute system paths (/usr/bin/chromium) are not citations.
 
 Usage: scripts/check-references.py [--root DIR]   exit 0 when nothing is found, 1 otherwise
+       (the last line counts the check as one verdict: "check-references: 1 passed, 0 failed")
        scripts/check-references.py --self-test    checks that the checker finds references injected
                                                    into a copy of the repository, in every file type
 """
@@ -249,9 +250,11 @@ def main():
     for f, n, p in findings:
         print(f"{f}:{n}: {p}")
     bad = len({f for f, _, _ in findings})
-    print(f"check-references: {scanned - bad} passed, {bad} failed "
-          f"(files; {len(findings)} references to documents the repository does not contain)")
-    return 1 if findings or scanned == 0 else 0
+    print(f"check-references: {len(findings)} references to documents the repository does not contain, "
+          f"in {bad} of {scanned} files")
+    ok = scanned > 0 and not findings
+    print(f"check-references: {int(ok)} passed, {int(not ok)} failed")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -5,13 +5,15 @@
 #                  failure, whose last line is not such a count, or that passes nothing counts as one
 #                  failure: a stage that tests nothing fails.
 #   step NAME CMD...  runs a step that counts nothing (the build); its failure is one failure.
-#   total          prints "test: N passed, M failed" and returns non-zero unless M = 0 and N > 0.
+#   total          prints each stage's counts, then "test: N passed, M failed"; returns non-zero
+#                  unless M = 0 and N > 0.
 # Run directly with --self-test, it checks these rules on stages whose outcome is known.
 set -euo pipefail
 
 total_passed=0
 total_failed=0
 failed_stages=()
+stage_counts=()
 
 stage() {
   local log rc=0 last p=0 f=0 name="$*"
@@ -27,6 +29,7 @@ stage() {
   if [ "$f" = 0 ] && { [ "$rc" != 0 ] || [ "$p" = 0 ]; }; then
     f=1
   fi
+  stage_counts+=("$name: $p passed, $f failed")
   total_passed=$((total_passed + p))
   total_failed=$((total_failed + f))
   if [ "$f" != 0 ]; then failed_stages+=("$name"); fi
@@ -39,11 +42,13 @@ step() {
   if "$@"; then return 0; fi
   total_failed=$((total_failed + 1))
   failed_stages+=("$name")
+  stage_counts+=("$name: 0 passed, 1 failed")
   return 1
 }
 
 total() {
   local s
+  for s in "${stage_counts[@]+"${stage_counts[@]}"}"; do echo "test:   $s"; done
   for s in "${failed_stages[@]+"${failed_stages[@]}"}"; do echo "test: FAILED: $s"; done
   echo "test: $total_passed passed, $total_failed failed"
   [ "$total_failed" = 0 ] && [ "$total_passed" -gt 0 ]
@@ -56,7 +61,7 @@ self_test() {
   check() {
     local what=$1 want_line=$2 want_rc=$3 out rc=0
     shift 3
-    out=$(total_passed=0 total_failed=0 failed_stages=(); for c in "$@"; do eval "$c" >/dev/null || true; done
+    out=$(total_passed=0 total_failed=0 failed_stages=() stage_counts=(); for c in "$@"; do eval "$c" >/dev/null || true; done
           total) || rc=$?
     if [ "$(tail -n 1 <<<"$out")" = "$want_line" ] && [ "$rc" = "$want_rc" ]; then
       echo "  ok   $what"
