@@ -36,7 +36,7 @@ MD_PATH = re.compile(r"(?<![\w./$}-])((?:\.\.?/)*[\w.-]+(?:/[\w.-]+)*\.md)\b")
 # Lines that name paths the compiler or a tool resolves, not a reader: includes (relative to an
 # include directory), Dockerfile parser directives (`# syntax=docker/dockerfile:1`).
 NOT_CITATION = re.compile(r"\s*#\s*include\b|# syntax=")
-MD_LINK = re.compile(r"\]\(([^)\s#]+)")
+MD_LINK = re.compile(r"\]\(([^)\s#]*)(?:#([^)\s]*))?\)")
 SECTION_AFTER = re.compile(r"\A[),`]*\s*((?:§\s*\d+(?:\.\d+)*(?:\s*(?:–|-|,|and|or)\s*)?)+|\"[^\"]+\")")
 PATH_CHARS = r"[\w.<>*{}+-]"
 
@@ -87,6 +87,10 @@ class Tree:
                 r"^#+\s+(.+?)\s*$|^(?:\s*(?:[-*]|\d+\.)\s+)?\*\*(.+?)\*\*", text, re.M)]
         return self._headings[rel]
 
+    def anchors(self, rel):
+        """The #anchors of a Markdown file's headings, as GitHub makes them."""
+        return {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in self.headings(rel)}
+
 
 def normalize(base_dir, rel):
     """rel resolved against base_dir, as a path inside the repository, or None if it leaves it."""
@@ -126,10 +130,22 @@ def check_line(tree, path, line):
     for m in BARE_DOC.finditer(line):
         word = m.group(1) or m.group(2)
         problems.append(f"'{word}' cites a document by name; cite its path in the repository")
+    # Markdown links resolve relative to their file (and may name a heading after #).
+    links = [m for m in MD_LINK.finditer(line)] if path.endswith(".md") else []
+    for m in links:
+        rel, anchor = m.group(1), m.group(2)
+        if rel.startswith("/"):
+            continue  # not a repository link
+        target = normalize(base, rel) if rel else path
+        if target is None or not tree.exists(target):
+            problems.append(f"link '{rel}' does not exist")
+        elif anchor and target.endswith(".md") and anchor not in tree.anchors(target):
+            problems.append(f"link '{rel}#{anchor}': {target} has no such heading")
+    outside += [m.span(1) for m in links]
     for m in MD_PATH.finditer(line):
         rel = m.group(1)
         if any(a < m.end() and m.start() < b for a, b in outside):
-            continue  # reported above
+            continue  # reported above, or a link
         target = normalize("" if not rel.startswith("../") and not rel.startswith("./") else base, rel)
         if target is None:
             problems.append(f"'{rel}' leads out of the repository")
@@ -137,16 +153,11 @@ def check_line(tree, path, line):
             problems.append(f"'{rel}' does not exist")
         else:
             problems += check_section(tree, target, line[m.end():])
-    for m in MD_LINK.finditer(line) if path.endswith(".md") else ():
-        rel = m.group(1)
-        if rel.startswith("/") or rel.endswith(".md"):
-            continue  # absolute: not a repository link; .md: checked above
-        target = normalize(base, rel)
-        if target is None or not tree.exists(target):
-            problems.append(f"link '{rel}' does not exist")
     top = "|".join(re.escape(t) for t in tree.top)
     for m in re.finditer(rf"(?<![\w./$}}-])(?:\./)?((?:{top})/{PATH_CHARS}*(?:/{PATH_CHARS}*)*)", line):
         rel = m.group(1).rstrip(".")
+        if any(a < m.end(1) and m.start(1) < b for a, b in outside):
+            continue  # a link, checked above
         if rel.endswith(">") and "<" not in rel:
             rel = rel.rstrip(">")  # the end of a CMake generator expression
         if rel.endswith(".md") or tree.exists(rel):
@@ -189,11 +200,14 @@ INJECTIONS = [
     ("docker/Dockerfile", "# see /work/shared/paper/x.md\n", "outside the repository"),
     ("README.md", "[format](docs/FORMAT.md) and docs/FORMAT.md §99\n", "has no section 99"),
     ("server/README.md", "[guide](../docs/NO-SUCH.md)\n", "does not exist"),
+    ("docs/BENCHMARKS.md", "[format](FORMAT.md#no-such-heading)\n", "has no such heading"),
+    ("docs/RESULTS.md", "as docs/RESULTS.md, \"No such section\" says\n", 'has no heading "No such section"'),
 ]
-# Text that is not a citation of a missing document, appended to README.md.
+# Text that is not a citation of a missing document, appended to README.md and docs/DEPLOY.md.
 CLEAN = ("Chromium is /usr/bin/chromium; see https://example.org/docs/NO-SUCH.md and "
          "http://x/shared/FORMAT.md; the server/client split; std::shared_ptr; docs/FORMAT.md §7, "
          "§3–§4; docs/RESULTS.md, \"Tuning λ\"; [results](docs/RESULTS.md); scripts/; tests/core/<area>/.\n")
+CLEAN_IN_DOCS = "[format](FORMAT.md#7-outputs-of-a-bake), [top](#deploying-sigparam-server), [code](../core/).\n"
 
 
 def self_test():
@@ -216,6 +230,8 @@ def self_test():
         _, before = check(copy, skip={SELF})
         with open(os.path.join(copy, "README.md"), "a") as f:
             f.write(CLEAN)
+        with open(os.path.join(copy, "docs", "DEPLOY.md"), "a") as f:
+            f.write(CLEAN_IN_DOCS)
         _, clean = check(copy, skip={SELF})
         verdict(clean == before, "URLs, system paths and prose add no finding")
         for f, n, p in clean[len(before):] if clean != before else ():
