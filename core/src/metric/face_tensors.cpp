@@ -235,6 +235,10 @@ struct TensorSampling::Impl {
   // Subface corner lattice indices (shared by all faces) and centroids in lattice units (a, b).
   std::vector<std::array<int, 3>> subface_corners;
   std::vector<Eigen::Vector2d> subface_centroid;
+  // Per subface: f's own subvertices (lattice indices) by increasing distance from its centroid in
+  // an equilateral triangle. Real faces order them differently, but mostly alike: visiting them in
+  // this order makes the insertion of the nearest ones into a sorted list cheap.
+  std::vector<std::vector<int>> own_order;
 };
 
 TensorSampling::TensorSampling(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -278,6 +282,21 @@ Result<TensorSampling> TensorSampling::build(Mesh const& mesh, TensorOptions con
                                      latticeIndex(N, a, b + 1)});
         m.subface_centroid.emplace_back(a + 2.0 / 3, b + 2.0 / 3);
       }
+    }
+  }
+
+  {
+    Eigen::Vector2d const q1(1, 0), q2(0.5, std::sqrt(3.0) / 2);  // equilateral lattice steps
+    for (Eigen::Vector2d const& cen : m.subface_centroid) {
+      Eigen::Vector2d const c = cen.x() * q1 + cen.y() * q2;
+      std::vector<std::pair<double, int>> by;
+      for (int b = 0; b <= N; ++b)
+        for (int a = 0; a + b <= N; ++a)
+          by.emplace_back((a * q1 + b * q2 - c).squaredNorm(), latticeIndex(N, a, b));
+      std::sort(by.begin(), by.end());
+      std::vector<int> order;
+      for (auto const& [d, i] : by) order.push_back(i);
+      m.own_order.push_back(std::move(order));
     }
   }
 
@@ -421,23 +440,22 @@ void TensorSampling::stencil(int f, Stencil& out) const {
     out.fit_offset[sf] = static_cast<int>(out.fit.size());
     Eigen::Vector2d const c = m.subface_centroid[sf].x() * e1 + m.subface_centroid[sf].y() * e2;
     int filled = 0;
-    auto consider = [&](int begin, int end) {
-      for (int i = begin; i < end; ++i) {
-        double const d = (out.position[i] - c).squaredNorm();
-        if (filled == k && !(d < best_d[k - 1])) continue;
-        // Insert after equal distances (candidate indices increase: lower index wins ties).
-        int at = filled == k ? k - 1 : filled;
-        while (at > 0 && best_d[at - 1] > d) {
-          best_d[at] = best_d[at - 1];
-          best_i[at] = best_i[at - 1];
-          --at;
-        }
-        best_d[at] = d;
-        best_i[at] = i;
-        if (filled < k) ++filled;
+    // Keeps the k nearest candidates seen, sorted by (distance, index): lower indices win ties
+    // whatever the order candidates are visited in.
+    auto offer = [&](int i) {
+      double const d = (out.position[i] - c).squaredNorm();
+      if (filled == k && !(d < best_d[k - 1] || (d == best_d[k - 1] && i < best_i[k - 1]))) return;
+      int at = filled == k ? k - 1 : filled;
+      while (at > 0 && (best_d[at - 1] > d || (best_d[at - 1] == d && best_i[at - 1] > i))) {
+        best_d[at] = best_d[at - 1];
+        best_i[at] = best_i[at - 1];
+        --at;
       }
+      best_d[at] = d;
+      best_i[at] = i;
+      if (filled < k) ++filled;
     };
-    consider(0, S);
+    for (int i : m.own_order[sf]) offer(i);
     for (int i = 0; i < 3; ++i) {
       if (block_end[i] == block_begin[i]) continue;
       Eigen::Vector2d const r = c - line_a[i];
@@ -445,7 +463,7 @@ void TensorSampling::stencil(int f, Stencil& out) const {
       // Skipping is exact: every point of the block is at least this far, and equal distances lose
       // ties to the lower indices already held.
       if (filled == k && !(dl * dl < best_d[k - 1])) continue;
-      consider(block_begin[i], block_end[i]);
+      for (int j = block_begin[i]; j < block_end[i]; ++j) offer(j);
     }
     int used = k;
     for (int i = 0; i < k; ++i) {
