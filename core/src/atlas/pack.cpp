@@ -1,7 +1,11 @@
 // Horizon packing of rasterized charts; see pack.h for the algorithm.
 #include "sigparam/atlas/pack.h"
 
+#include "sigparam/util/parallel.h"
+
 #include <algorithm>
+#include <array>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -9,107 +13,124 @@
 namespace sigparam {
 namespace {
 
-// Does the axis-aligned texel square [x, x+1]×[y, y+1] meet triangle abc? (separating axis test)
-bool squareMeetsTriangle(double x, double y, Eigen::Vector2d const& a, Eigen::Vector2d const& b,
-                         Eigen::Vector2d const& c) {
-  Eigen::Vector2d const box[4] = {{x, y}, {x + 1, y}, {x, y + 1}, {x + 1, y + 1}};
-  Eigen::Vector2d const tri[3] = {a, b, c};
-  for (int e = 0; e < 3; ++e) {
-    Eigen::Vector2d const p = tri[e], q = tri[(e + 1) % 3], r = tri[(e + 2) % 3];
-    Eigen::Vector2d const n(q.y() - p.y(), p.x() - q.x());  // edge normal
-    double const side = n.dot(r - p);
-    if (side == 0) continue;  // degenerate triangle edge: no separating axis from it
-    bool separated = true;
-    for (auto const& v : box) {
-      if (n.dot(v - p) * side >= 0) {
-        separated = false;
-        break;
-      }
-    }
-    if (separated) return false;
-  }
-  return true;  // the box axes are covered by the bounding-box loop of the caller
-}
-
 // A chart's texels at one scale and rotation: the conservative footprint (every texel whose square
-// meets a triangle) and that footprint dilated by the gutter, both as runs per row.
+// meets a triangle) and that footprint dilated by the gutter, both as runs per row, sorted by row
+// then column, each run maximal.
 struct Run {
   int row, x0, x1;  // texels [x0, x1] of bitmap row `row`
 };
 struct Footprint {
   int w = 0, h = 0;           // bitmap size (includes the gutter margin on every side)
+  int gutter = 0;
   std::vector<Run> solid;     // the footprint
   std::vector<Run> dilated;   // the footprint dilated by the gutter (Chebyshev distance)
+  std::vector<int> run_order; // indices into `dilated`, longest run first (ties: lower index)
   int sx0 = 0, sy0 = 0, sx1 = -1, sy1 = -1;  // bounding box of the footprint in the bitmap
   Eigen::Vector2d shift;      // bitmap coordinates = scaled chart coordinates + shift
 };
 
-std::vector<Run> runsOf(std::vector<uint8_t> const& bits, int w, int h) {
-  std::vector<Run> runs;
-  for (int y = 0; y < h; ++y) {
-    int x = 0;
-    while (x < w) {
-      while (x < w && !bits[static_cast<size_t>(y) * w + x]) ++x;
-      if (x == w) break;
-      int x0 = x;
-      while (x < w && bits[static_cast<size_t>(y) * w + x]) ++x;
-      runs.push_back({y, x0, x - 1});
+// Merges intervals [x0, x1] of one row (any order) into maximal runs: overlapping or adjacent
+// intervals become one run, as in a bitmap.
+void appendMerged(std::vector<std::pair<int, int>>& spans, int row, std::vector<Run>& out) {
+  if (spans.empty()) return;
+  std::sort(spans.begin(), spans.end());
+  int x0 = spans[0].first, x1 = spans[0].second;
+  for (size_t i = 1; i < spans.size(); ++i) {
+    if (spans[i].first <= x1 + 1) {
+      x1 = std::max(x1, spans[i].second);
+    } else {
+      out.push_back({row, x0, x1});
+      x0 = spans[i].first;
+      x1 = spans[i].second;
     }
   }
-  return runs;
+  out.push_back({row, x0, x1});
+}
+
+// The x-range of triangle abc within the horizontal slab lo <= y <= hi (closed), or false when the
+// triangle misses the slab.
+bool slabRange(Eigen::Vector2d const& a, Eigen::Vector2d const& b, Eigen::Vector2d const& c, double lo,
+               double hi, double* xmin, double* xmax) {
+  double mn = std::numeric_limits<double>::infinity(), mx = -mn;
+  Eigen::Vector2d const v[3] = {a, b, c};
+  for (int e = 0; e < 3; ++e) {
+    Eigen::Vector2d const& p = v[e];
+    Eigen::Vector2d const& q = v[(e + 1) % 3];
+    double const ylo = std::min(p.y(), q.y()), yhi = std::max(p.y(), q.y());
+    if (yhi < lo || ylo > hi) continue;
+    if (ylo == yhi) {  // horizontal edge inside the slab
+      mn = std::min({mn, p.x(), q.x()});
+      mx = std::max({mx, p.x(), q.x()});
+      continue;
+    }
+    for (double y : {std::max(ylo, lo), std::min(yhi, hi)}) {
+      double const t = (y - p.y()) / (q.y() - p.y());
+      double const x = p.x() + t * (q.x() - p.x());
+      mn = std::min(mn, x);
+      mx = std::max(mx, x);
+    }
+  }
+  if (!(mn <= mx)) return false;
+  *xmin = mn;
+  *xmax = mx;
+  return true;
 }
 
 Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
   Footprint fp;
+  fp.gutter = gutter;
   Eigen::Vector2d mn = p.colwise().minCoeff().transpose();
   Eigen::Vector2d mx = p.colwise().maxCoeff().transpose();
   fp.shift = Eigen::Vector2d(gutter - std::floor(mn.x()), gutter - std::floor(mn.y()));
   fp.w = static_cast<int>(std::floor(mx.x() + fp.shift.x())) + 1 + gutter;
   fp.h = static_cast<int>(std::floor(mx.y() + fp.shift.y())) + 1 + gutter;
-  std::vector<uint8_t> solid(static_cast<size_t>(fp.w) * fp.h, 0);
+  // Conservative rasterization row by row: texel (x, y) belongs to the footprint when its square
+  // [x, x+1] × [y, y+1] meets a triangle (touching counts) and x, y lie in the triangle's texel
+  // bounding box [floor(min), floor(max)]; a triangle of zero area covers its whole bounding box.
+  std::vector<std::vector<std::pair<int, int>>> rows(static_cast<size_t>(fp.h));
   for (int f = 0; f < F.rows(); ++f) {
     Eigen::Vector2d a = p.row(F(f, 0)).transpose() + fp.shift;
     Eigen::Vector2d b = p.row(F(f, 1)).transpose() + fp.shift;
     Eigen::Vector2d c = p.row(F(f, 2)).transpose() + fp.shift;
-    int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
-    int x1 = std::min(fp.w - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
-    int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))));
-    int y1 = std::min(fp.h - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+    int const x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
+    int const x1 = std::min(fp.w - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
+    int const y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))));
+    int const y1 = std::min(fp.h - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+    bool const flat = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x() == 0;
     for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) {
-        uint8_t& s = solid[static_cast<size_t>(y) * fp.w + x];
-        if (!s && squareMeetsTriangle(x, y, a, b, c)) s = 1;
+      int lo = x0, hi = x1;
+      if (!flat) {
+        double sa, sb;
+        if (!slabRange(a, b, c, y, y + 1, &sa, &sb)) continue;
+        lo = std::max(x0, static_cast<int>(std::ceil(sa)) - 1);
+        hi = std::min(x1, static_cast<int>(std::floor(sb)));
+      }
+      if (lo <= hi) rows[static_cast<size_t>(y)].emplace_back(lo, hi);
+    }
+  }
+  for (int y = 0; y < fp.h; ++y) appendMerged(rows[static_cast<size_t>(y)], y, fp.solid);
+  // Dilation by the gutter (Chebyshev): each run widened by `gutter`, and each row the union of
+  // the widened runs of the rows within `gutter` of it.
+  std::vector<int> solid_begin(static_cast<size_t>(fp.h) + 1, 0);
+  for (Run const& r : fp.solid) ++solid_begin[static_cast<size_t>(r.row) + 1];
+  for (int y = 0; y < fp.h; ++y) solid_begin[y + 1] += solid_begin[y];
+  std::vector<std::pair<int, int>> spans;
+  for (int y = 0; y < fp.h; ++y) {
+    spans.clear();
+    for (int yy = std::max(0, y - gutter); yy <= std::min(fp.h - 1, y + gutter); ++yy) {
+      for (int k = solid_begin[yy]; k < solid_begin[yy + 1]; ++k) {
+        Run const& r = fp.solid[static_cast<size_t>(k)];
+        spans.emplace_back(std::max(0, r.x0 - gutter), std::min(fp.w - 1, r.x1 + gutter));
       }
     }
+    appendMerged(spans, y, fp.dilated);
   }
-  // Separable square dilation by the gutter.
-  std::vector<uint8_t> horiz(solid.size(), 0), dil(solid.size(), 0);
-  for (int y = 0; y < fp.h; ++y) {
-    int last = -1000000;
-    for (int x = 0; x < fp.w; ++x) {
-      if (solid[static_cast<size_t>(y) * fp.w + x]) last = x;
-      if (x - last <= gutter) horiz[static_cast<size_t>(y) * fp.w + x] = 1;
-    }
-    last = 1000000;
-    for (int x = fp.w - 1; x >= 0; --x) {
-      if (solid[static_cast<size_t>(y) * fp.w + x]) last = x;
-      if (last - x <= gutter) horiz[static_cast<size_t>(y) * fp.w + x] = 1;
-    }
-  }
-  for (int x = 0; x < fp.w; ++x) {
-    int last = -1000000;
-    for (int y = 0; y < fp.h; ++y) {
-      if (horiz[static_cast<size_t>(y) * fp.w + x]) last = y;
-      if (y - last <= gutter) dil[static_cast<size_t>(y) * fp.w + x] = 1;
-    }
-    last = 1000000;
-    for (int y = fp.h - 1; y >= 0; --y) {
-      if (horiz[static_cast<size_t>(y) * fp.w + x]) last = y;
-      if (last - y <= gutter) dil[static_cast<size_t>(y) * fp.w + x] = 1;
-    }
-  }
-  fp.solid = runsOf(solid, fp.w, fp.h);
-  fp.dilated = runsOf(dil, fp.w, fp.h);
+  fp.run_order.resize(fp.dilated.size());
+  std::iota(fp.run_order.begin(), fp.run_order.end(), 0);
+  std::stable_sort(fp.run_order.begin(), fp.run_order.end(), [&](int r, int q) {
+    return fp.dilated[static_cast<size_t>(r)].x1 - fp.dilated[static_cast<size_t>(r)].x0 >
+           fp.dilated[static_cast<size_t>(q)].x1 - fp.dilated[static_cast<size_t>(q)].x0;
+  });
   fp.sx0 = fp.w;
   fp.sy0 = fp.h;
   for (Run const& r : fp.solid) {
@@ -121,70 +142,75 @@ Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
   return fp;
 }
 
-// Texture occupancy as one bit per texel, 64 per word.
+// Texture occupancy as the free intervals of every row, sorted and disjoint. The space outside the
+// texture counts as free (a dilated footprint may reach past the border; the solid one may not), so
+// an interval that touches a border extends to infinity on that side.
 class Occupancy {
  public:
-  Occupancy(int w, int h) : w_(w), h_(h), words_((w + 63) / 64), bits_(static_cast<size_t>(words_) * h, 0) {}
-  // Last occupied texel in [x0, x1] of row y, or -1 if all free. Precondition: in range.
-  int lastOccupied(int y, int x0, int x1) const {
-    uint64_t const* row = &bits_[static_cast<size_t>(y) * words_];
-    for (int wi = x1 >> 6; wi >= (x0 >> 6); --wi) {
-      uint64_t word = row[wi];
-      int const lo = std::max(x0, wi * 64) - wi * 64;
-      int const hi = std::min(x1, wi * 64 + 63) - wi * 64;
-      uint64_t mask = (hi == 63 ? ~0ull : ((1ull << (hi + 1)) - 1)) & ~((1ull << lo) - 1);
-      word &= mask;
-      if (word) return wi * 64 + 63 - __builtin_clzll(word);
-    }
-    return -1;
-  }
+  static constexpr int kFar = std::numeric_limits<int>::max() / 4;
+  Occupancy(int w, int h) : w_(w), h_(h), free_(static_cast<size_t>(h), {{-kFar, kFar}}) {}
+  // Marks [x0, x1] of row y occupied. Precondition: free (placements are checked before).
   void fill(int y, int x0, int x1) {
-    uint64_t* row = &bits_[static_cast<size_t>(y) * words_];
-    for (int x = x0; x <= x1; ++x) row[x >> 6] |= 1ull << (x & 63);
+    auto& row = free_[static_cast<size_t>(y)];
+    auto it = std::upper_bound(row.begin(), row.end(), std::make_pair(x0, kFar));
+    assert(it != row.begin());
+    --it;
+    assert(it->first <= x0 && x1 <= it->second);
+    std::pair<int, int> const left{it->first, x0 - 1}, right{x1 + 1, it->second};
+    it = row.erase(it);
+    if (right.first <= right.second) it = row.insert(it, right);
+    if (left.first <= left.second) row.insert(it, left);
   }
+  std::vector<std::pair<int, int>> const& freeIntervals(int y) const { return free_[static_cast<size_t>(y)]; }
   int width() const { return w_; }
   int height() const { return h_; }
 
  private:
-  int w_, h_, words_;
-  std::vector<uint64_t> bits_;
+  int w_, h_;
+  std::vector<std::vector<std::pair<int, int>>> free_;
 };
 
 // First position (smallest y, then x) where fp's dilated footprint meets no occupied texel and the
-// solid footprint lies inside the texture. Returns false if there is none.
+// solid footprint lies inside the texture. Returns false if there is none. For each candidate row y
+// the feasible x form a list of intervals: each dilated run must lie inside one free interval of its
+// texture row, which allows x in [s − x0, e − x1] for every free [s, e]; the lists are intersected run
+// by run (the most constraining first) until one is empty or all runs are met.
 bool firstFit(Occupancy const& occ, Footprint const& fp, int* out_x, int* out_y) {
   int const W = occ.width(), H = occ.height();
   int const xmin = -fp.sx0, xmax = W - 1 - fp.sx1;
   int const ymin = -fp.sy0, ymax = H - 1 - fp.sy1;
   if (xmin > xmax || ymin > ymax) return false;
-  size_t const nruns = fp.dilated.size();
-  size_t hint = 0;  // the run that blocked last: tested first (it usually blocks again)
+  std::vector<std::pair<int, int>> feas, next;
+  size_t const nruns = fp.run_order.size();
+  size_t hint = 0;  // position in run_order of the run that ruled out the last candidate row
   for (int y = ymin; y <= ymax; ++y) {
-    int x = xmin;
-    while (x <= xmax) {
-      bool blocked = false;
-      int next = x + 1;
-      for (size_t k = 0; k < nruns; ++k) {
-        size_t const idx = k == 0 ? hint : (k <= hint ? k - 1 : k);
-        Run const& r = fp.dilated[idx];
-        int const row = y + r.row;
-        if (row < 0 || row >= H) continue;
-        int const a = std::max(0, x + r.x0), b = std::min(W - 1, x + r.x1);
-        if (a > b) continue;
-        int const last = occ.lastOccupied(row, a, b);
-        if (last >= 0) {
-          blocked = true;
-          hint = idx;
-          next = std::max(next, last - r.x0 + 1);  // the smallest shift that clears this run
-          break;
+    feas.assign(1, {xmin, xmax});
+    for (size_t k = 0; k < nruns && !feas.empty(); ++k) {
+      size_t const pos = k == 0 ? hint : (k <= hint ? k - 1 : k);
+      Run const& r = fp.dilated[static_cast<size_t>(fp.run_order[pos])];
+      int const row = y + r.row;
+      if (row < 0 || row >= H) continue;
+      int const len = r.x1 - r.x0;
+      next.clear();
+      size_t i = 0;
+      for (auto const& [s, e] : occ.freeIntervals(row)) {
+        if (e - s < len) continue;
+        int const lo = s == -Occupancy::kFar ? -Occupancy::kFar : s - r.x0;
+        int const hi = e == Occupancy::kFar ? Occupancy::kFar : e - r.x1;
+        while (i < feas.size() && feas[i].second < lo) ++i;
+        for (size_t j = i; j < feas.size() && feas[j].first <= hi; ++j) {
+          int const a = std::max(lo, feas[j].first), b = std::min(hi, feas[j].second);
+          if (a <= b) next.emplace_back(a, b);
         }
+        if (i == feas.size()) break;
       }
-      if (!blocked) {
-        *out_x = x;
-        *out_y = y;
-        return true;
-      }
-      x = next;
+      feas.swap(next);
+      if (feas.empty()) hint = pos;
+    }
+    if (!feas.empty()) {
+      *out_x = feas.front().first;
+      *out_y = y;
+      return true;
     }
   }
   return false;
@@ -229,23 +255,33 @@ Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const&
   int const rotations = o.allow_rotation ? 4 : 1;
   for (int c : order) {
     double const s = global * rel_scale[c];
+    // The rotations are independent: rasterized and fitted in parallel, chosen in rotation order.
+    struct Candidate {
+      bool ok = false;
+      Footprint fp;
+      int x = 0, y = 0;
+    };
+    std::array<Candidate, 4> cand;
+    (void)parallelFor(rotations, o.threads, [&](int64_t r) {
+      Candidate& cd = cand[static_cast<size_t>(r)];
+      cd.fp = rasterize(rotate90(charts[c].uv, static_cast<int>(r)) * s, charts[c].F, o.gutter);
+      cd.ok = !cd.fp.solid.empty() && firstFit(occ, cd.fp, &cd.x, &cd.y);
+    });
     bool found = false;
     long best_key = 0;
     int best_x = 0, best_y = 0, best_r = 0;
     Footprint best_fp;
     for (int r = 0; r < rotations; ++r) {
-      Footprint fp = rasterize(rotate90(charts[c].uv, r) * s, charts[c].F, o.gutter);
-      if (fp.solid.empty()) continue;
-      int x, y;
-      if (!firstFit(occ, fp, &x, &y)) continue;
-      long const key = static_cast<long>(y + fp.sy1) * (o.width + 1) + (x + fp.sx1);
+      Candidate& cd = cand[static_cast<size_t>(r)];
+      if (!cd.ok) continue;
+      long const key = static_cast<long>(cd.y + cd.fp.sy1) * (o.width + 1) + (cd.x + cd.fp.sx1);
       if (!found || key < best_key) {
         found = true;
         best_key = key;
-        best_x = x;
-        best_y = y;
+        best_x = cd.x;
+        best_y = cd.y;
         best_r = r;
-        best_fp = std::move(fp);
+        best_fp = std::move(cd.fp);
       }
     }
     if (!found) return at;

@@ -261,7 +261,7 @@ struct SizedAtlas {
 
 Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& param, int size,
                           BakeOptions const& o, ProgressCallback const& progress) {
-  Result<AtlasResult> atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress);
+  Result<AtlasResult> atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads);
   if (!atlas) return atlas.status();
   SaePrediction const predicted = predictedSae(p.tensors, atlas->mesh, p.all_faces, size, size);
   return SizedAtlas{size, std::move(atlas).value(), predicted};

@@ -31,6 +31,8 @@ struct PackOptions {
   int gutter = 2;             // minimum number of empty texels between two charts' footprints
   bool allow_rotation = true; // try rotations by 90°, 180°, 270°
   int search_steps = 10;      // bisection steps on the global scale (10: within 0.1% of the best)
+  int threads = 1;            // worker threads (util/parallel.h; 0 = all); the result does not
+                              // depend on it; default 1
 };
 
 struct PackPlacement {
