@@ -24,7 +24,7 @@ struct Footprint {
   int gutter = 0;
   std::vector<Run> solid;     // the footprint
   std::vector<Run> dilated;   // the footprint dilated by the gutter (Chebyshev distance)
-  std::vector<int> run_order; // indices into `dilated`, longest run first (ties: lower index)
+  std::vector<int> run_order; // indices into `solid`, longest run first (ties: lower index)
   int sx0 = 0, sy0 = 0, sx1 = -1, sy1 = -1;  // bounding box of the footprint in the bitmap
   Eigen::Vector2d shift;      // bitmap coordinates = scaled chart coordinates + shift
 };
@@ -125,11 +125,11 @@ Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
     }
     appendMerged(spans, y, fp.dilated);
   }
-  fp.run_order.resize(fp.dilated.size());
+  fp.run_order.resize(fp.solid.size());
   std::iota(fp.run_order.begin(), fp.run_order.end(), 0);
   std::stable_sort(fp.run_order.begin(), fp.run_order.end(), [&](int r, int q) {
-    return fp.dilated[static_cast<size_t>(r)].x1 - fp.dilated[static_cast<size_t>(r)].x0 >
-           fp.dilated[static_cast<size_t>(q)].x1 - fp.dilated[static_cast<size_t>(q)].x0;
+    return fp.solid[static_cast<size_t>(r)].x1 - fp.solid[static_cast<size_t>(r)].x0 >
+           fp.solid[static_cast<size_t>(q)].x1 - fp.solid[static_cast<size_t>(q)].x0;
   });
   fp.sx0 = fp.w;
   fp.sy0 = fp.h;
@@ -142,61 +142,116 @@ Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
   return fp;
 }
 
-// Texture occupancy as the free intervals of every row, sorted and disjoint. The space outside the
-// texture counts as free (a dilated footprint may reach past the border; the solid one may not), so
-// an interval that touches a border extends to infinity on that side.
-class Occupancy {
+// Where a chart's solid footprint may still go: the texels whose Chebyshev neighbourhood of radius
+// `gutter` holds no occupied texel (the free space eroded by the gutter; the space outside the
+// texture counts as free). A chart's dilated footprint avoids every occupied texel exactly when its
+// solid footprint lies inside this set (dilation and erosion by the same square are dual), and
+// occupying a solid footprint S removes exactly S dilated by the gutter — the chart's dilated
+// footprint — from it. Kept as the sorted, disjoint intervals of every row, plus per row the longest
+// interval in a max-tree over the rows, so that rows without room for a footprint row are skipped in
+// O(log H). The gutters' slivers never appear in it, which keeps the interval lists short.
+class Placeable {
  public:
-  static constexpr int kFar = std::numeric_limits<int>::max() / 4;
-  Occupancy(int w, int h) : w_(w), h_(h), free_(static_cast<size_t>(h), {{-kFar, kFar}}) {}
-  // Marks [x0, x1] of row y occupied. Precondition: free (placements are checked before).
-  void fill(int y, int x0, int x1) {
-    auto& row = free_[static_cast<size_t>(y)];
-    auto it = std::upper_bound(row.begin(), row.end(), std::make_pair(x0, kFar));
-    assert(it != row.begin());
-    --it;
-    assert(it->first <= x0 && x1 <= it->second);
-    std::pair<int, int> const left{it->first, x0 - 1}, right{x1 + 1, it->second};
-    it = row.erase(it);
+  Placeable(int w, int h) : w_(w), h_(h), rows_(static_cast<size_t>(h), {{0, w - 1}}) {
+    leaves_ = 1;
+    while (leaves_ < h) leaves_ *= 2;
+    tree_.assign(2 * static_cast<size_t>(leaves_), -1);
+    for (int y = 0; y < h; ++y) setLongest(y, w);
+  }
+  // Removes texels [x0, x1] of row y (any range; clipped to the texture).
+  void remove(int y, int x0, int x1) {
+    if (y < 0 || y >= h_) return;
+    x0 = std::max(x0, 0);
+    x1 = std::min(x1, w_ - 1);
+    if (x0 > x1) return;
+    auto& row = rows_[static_cast<size_t>(y)];
+    // Intervals [s, e] meeting [x0, x1]: from the last with s <= x1 back to the first with e >= x0.
+    auto first = std::lower_bound(row.begin(), row.end(), x0,
+                                  [](std::pair<int, int> const& iv, int x) { return iv.second < x; });
+    auto last = std::upper_bound(first, row.end(), x1,
+                                 [](int x, std::pair<int, int> const& iv) { return x < iv.first; });
+    if (first == last) return;
+    std::pair<int, int> const left{first->first, x0 - 1}, right{x1 + 1, std::prev(last)->second};
+    auto it = row.erase(first, last);
     if (right.first <= right.second) it = row.insert(it, right);
     if (left.first <= left.second) row.insert(it, left);
+    int longest = 0;
+    for (auto const& [s, e] : row) longest = std::max(longest, e - s + 1);
+    setLongest(y, longest);
   }
-  std::vector<std::pair<int, int>> const& freeIntervals(int y) const { return free_[static_cast<size_t>(y)]; }
+  std::vector<std::pair<int, int>> const& intervals(int y) const { return rows_[static_cast<size_t>(y)]; }
+  // The first row >= y whose longest interval is at least len; h when none.
+  int firstRowWithRun(int y, int len) const {
+    if (y < 0) y = 0;
+    if (y >= h_) return h_;
+    size_t i = static_cast<size_t>(leaves_ + y);
+    if (tree_[i] >= len) return y;
+    while (true) {
+      while (i & 1) {  // a right child: up until we are a left child
+        i >>= 1;
+        if (i == 0) return h_;
+      }
+      ++i;  // the subtree right of the path
+      if (tree_[i] >= len) break;
+      if ((i & (i + 1)) == 0) return h_;  // the last node of its level: nothing further right
+    }
+    while (i < static_cast<size_t>(leaves_)) i = tree_[2 * i] >= len ? 2 * i : 2 * i + 1;
+    int const row = static_cast<int>(i) - leaves_;
+    return row < h_ ? row : h_;
+  }
   int width() const { return w_; }
   int height() const { return h_; }
 
  private:
-  int w_, h_;
-  std::vector<std::vector<std::pair<int, int>>> free_;
+  void setLongest(int y, int len) {
+    size_t i = static_cast<size_t>(leaves_ + y);
+    tree_[i] = len;
+    for (i >>= 1; i >= 1; i >>= 1) tree_[i] = std::max(tree_[2 * i], tree_[2 * i + 1]);
+  }
+  int w_, h_, leaves_ = 1;
+  std::vector<std::vector<std::pair<int, int>>> rows_;
+  std::vector<int> tree_;  // max-tree over rows of the longest interval (-1 past the last row)
 };
 
-// First position (smallest y, then x) where fp's dilated footprint meets no occupied texel and the
-// solid footprint lies inside the texture. Returns false if there is none. For each candidate row y
-// the feasible x form a list of intervals: each dilated run must lie inside one free interval of its
-// texture row, which allows x in [s − x0, e − x1] for every free [s, e]; the lists are intersected run
-// by run (the most constraining first) until one is empty or all runs are met.
-bool firstFit(Occupancy const& occ, Footprint const& fp, int* out_x, int* out_y) {
-  int const W = occ.width(), H = occ.height();
+// First position (smallest y, then x) where fp's solid footprint lies inside `room` (so its dilated
+// footprint meets no occupied texel, and the solid footprint lies inside the texture). Returns false
+// if there is none. For each candidate row y the feasible x form a list of intervals: each solid run
+// must lie inside one interval [s, e] of its texture row, which allows x in [s − x0, e − x1]; the
+// lists are intersected run by run (the longest first, then the one that ruled out the last row)
+// until one is empty or all runs are met.
+bool firstFit(Placeable const& room, Footprint const& fp, int* out_x, int* out_y) {
+  int const W = room.width(), H = room.height();
   int const xmin = -fp.sx0, xmax = W - 1 - fp.sx1;
   int const ymin = -fp.sy0, ymax = H - 1 - fp.sy1;
   if (xmin > xmax || ymin > ymax) return false;
   std::vector<std::pair<int, int>> feas, next;
   size_t const nruns = fp.run_order.size();
   size_t hint = 0;  // position in run_order of the run that ruled out the last candidate row
+  Run const& longest = fp.solid[static_cast<size_t>(fp.run_order[0])];
+  int const need = longest.x1 - longest.x0 + 1;
   for (int y = ymin; y <= ymax; ++y) {
+    int const row = room.firstRowWithRun(y + longest.row, need);
+    if (row >= H) return false;
+    y = std::max(y, row - longest.row);
+    if (y > ymax) return false;
     feas.assign(1, {xmin, xmax});
     for (size_t k = 0; k < nruns && !feas.empty(); ++k) {
       size_t const pos = k == 0 ? hint : (k <= hint ? k - 1 : k);
-      Run const& r = fp.dilated[static_cast<size_t>(fp.run_order[pos])];
-      int const row = y + r.row;
-      if (row < 0 || row >= H) continue;
+      Run const& r = fp.solid[static_cast<size_t>(fp.run_order[pos])];
       int const len = r.x1 - r.x0;
       next.clear();
+      std::vector<std::pair<int, int>> const& ivs = room.intervals(y + r.row);
+      // Intervals whose allowed positions [s − x0, e − x1] can meet feas: from the first with
+      // e − x1 >= feas.front().first.
+      auto it = std::lower_bound(ivs.begin(), ivs.end(), feas.front().first + r.x1,
+                                 [](std::pair<int, int> const& iv, int v) { return iv.second < v; });
       size_t i = 0;
-      for (auto const& [s, e] : occ.freeIntervals(row)) {
+      for (; it != ivs.end(); ++it) {
+        auto const& [s, e] = *it;
+        int const lo = s - r.x0;
+        if (lo > feas.back().second) break;
         if (e - s < len) continue;
-        int const lo = s == -Occupancy::kFar ? -Occupancy::kFar : s - r.x0;
-        int const hi = e == Occupancy::kFar ? Occupancy::kFar : e - r.x1;
+        int const hi = e - r.x1;
         while (i < feas.size() && feas[i].second < lo) ++i;
         for (size_t j = i; j < feas.size() && feas[j].first <= hi; ++j) {
           int const a = std::max(lo, feas[j].first), b = std::min(hi, feas[j].second);
@@ -251,7 +306,7 @@ Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const&
                 std::vector<int> const& order, double global, PackOptions const& o) {
   Attempt at;
   at.placement.resize(charts.size());
-  Occupancy occ(o.width, o.height);
+  Placeable room(o.width, o.height);
   int const rotations = o.allow_rotation ? 4 : 1;
   for (int c : order) {
     double const s = global * rel_scale[c];
@@ -265,7 +320,7 @@ Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const&
     (void)parallelFor(rotations, o.threads, [&](int64_t r) {
       Candidate& cd = cand[static_cast<size_t>(r)];
       cd.fp = rasterize(rotate90(charts[c].uv, static_cast<int>(r)) * s, charts[c].F, o.gutter);
-      cd.ok = !cd.fp.solid.empty() && firstFit(occ, cd.fp, &cd.x, &cd.y);
+      cd.ok = !cd.fp.solid.empty() && firstFit(room, cd.fp, &cd.x, &cd.y);
     });
     bool found = false;
     long best_key = 0;
@@ -285,7 +340,7 @@ Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const&
       }
     }
     if (!found) return at;
-    for (Run const& r : best_fp.solid) occ.fill(best_y + r.row, best_x + r.x0, best_x + r.x1);
+    for (Run const& r : best_fp.dilated) room.remove(best_y + r.row, best_x + r.x0, best_x + r.x1);
     PackPlacement& pl = at.placement[c];
     pl.scale = s;
     pl.rotation = best_r;

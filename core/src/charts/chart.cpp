@@ -45,57 +45,65 @@ DiskTopology diskTopology(ChartMesh const& chart) {
   int const nf = static_cast<int>(chart.F.rows());
   int const nv = static_cast<int>(chart.V.rows());
   if (nf == 0) return t;
-  // Undirected edges with their incident half-edges.
-  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> edges;  // -> (face, corner)
+  // Half-edges sorted by their undirected edge: the sides of one edge are consecutive.
+  struct Side {
+    uint64_t key;
+    int face, corner;
+  };
+  std::vector<Side> sides;
+  sides.reserve(static_cast<size_t>(nf) * 3);
   for (int f = 0; f < nf; ++f) {
     for (int i = 0; i < 3; ++i) {
-      int a = chart.F(f, (i + 1) % 3), b = chart.F(f, (i + 2) % 3);
-      edges[{std::min(a, b), std::max(a, b)}].push_back({f, i});
+      uint32_t a = static_cast<uint32_t>(chart.F(f, (i + 1) % 3));
+      uint32_t b = static_cast<uint32_t>(chart.F(f, (i + 2) % 3));
+      if (a > b) std::swap(a, b);
+      sides.push_back({(uint64_t{a} << 32) | b, f, i});
     }
   }
+  std::sort(sides.begin(), sides.end(), [](Side const& l, Side const& r) {
+    return l.key != r.key ? l.key < r.key : (l.face != r.face ? l.face < r.face : l.corner < r.corner);
+  });
   // Components over manifold edges.
   std::vector<int> parent(nf);
   for (int f = 0; f < nf; ++f) parent[f] = f;
-  std::function<int(int)> find = [&](int x) {
+  auto find = [&](int x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  std::unordered_map<int, std::vector<int>> boundary_out;  // vertex -> boundary half-edge targets
-  int boundary_edges = 0;
+  // Per vertex: its outgoing boundary half-edges' targets (first one, and how many).
+  std::vector<int> next(static_cast<size_t>(nv), -1), outs(static_cast<size_t>(nv), 0);
+  int edges = 0;
   bool non_manifold = false;
-  for (auto const& [key, inc] : edges) {
-    if (inc.size() == 2) {
-      parent[find(inc[0].first)] = find(inc[1].first);
-    } else if (inc.size() == 1) {
-      ++boundary_edges;
-      auto [f, i] = inc[0];
-      boundary_out[chart.F(f, (i + 1) % 3)].push_back(chart.F(f, (i + 2) % 3));
+  for (size_t i = 0; i < sides.size();) {
+    size_t j = i;
+    while (j < sides.size() && sides[j].key == sides[i].key) ++j;
+    ++edges;
+    if (j - i == 2) {
+      parent[find(sides[i].face)] = find(sides[i + 1].face);
+    } else if (j - i == 1) {
+      int const from = chart.F(sides[i].face, (sides[i].corner + 1) % 3);
+      int const to = chart.F(sides[i].face, (sides[i].corner + 2) % 3);
+      if (outs[static_cast<size_t>(from)]++ == 0) next[static_cast<size_t>(from)] = to;
     } else {
       non_manifold = true;
     }
+    i = j;
   }
   for (int f = 0; f < nf; ++f) t.components += (find(f) == f);
-  t.euler = nv - static_cast<int>(edges.size()) + nf;
+  t.euler = nv - edges + nf;
   // Boundary loops. On a manifold boundary every boundary vertex has exactly one outgoing boundary
   // half-edge, so the loops are the cycles of that permutation. A vertex with several (a pinch) counts
   // as an extra loop each, so such a chart is never taken for a disk.
-  int pinches = 0;
-  std::unordered_map<int, int> next;
-  for (auto const& [v, outs] : boundary_out) {
-    pinches += static_cast<int>(outs.size()) - 1;
-    next[v] = outs[0];
+  int pinches = 0, loops = 0;
+  std::vector<char> seen(static_cast<size_t>(nv), 0);
+  for (int v = 0; v < nv; ++v) {
+    if (outs[static_cast<size_t>(v)] > 0) pinches += outs[static_cast<size_t>(v)] - 1;
   }
-  int loops = 0;
-  std::unordered_map<int, bool> seen;
-  for (auto const& [start, unused] : next) {
-    if (seen[start]) continue;
+  for (int start = 0; start < nv; ++start) {
+    if (outs[static_cast<size_t>(start)] == 0 || seen[static_cast<size_t>(start)]) continue;
     ++loops;
-    int v = start;
-    while (!seen[v]) {
-      seen[v] = true;
-      auto it = next.find(v);
-      if (it == next.end()) break;
-      v = it->second;
+    for (int v = start; v >= 0 && !seen[static_cast<size_t>(v)]; v = next[static_cast<size_t>(v)]) {
+      seen[static_cast<size_t>(v)] = 1;
     }
   }
   t.boundary_loops = loops + pinches + (non_manifold ? 1 : 0);
@@ -219,20 +227,21 @@ std::vector<int> splitInTwo(Mesh const& mesh, FaceAdjacency const& adj, std::vec
 
 }  // namespace
 
-ChartSet makeDisks(Mesh const& mesh, ChartSet const& charts) {
-  std::vector<int> const weld = weldByPosition(mesh);
-  FaceAdjacency const adj = faceAdjacency(mesh, weld);
-  std::vector<int> fc = charts.face_chart;
-  int next_id = charts.count;
-  std::vector<std::vector<int>> work = chartFaceLists(charts);
-  std::vector<int> local_of(mesh.numFaces(), -1);
+std::vector<std::vector<int>> splitIntoDisks(Mesh const& mesh, std::vector<int> const& weld,
+                                             FaceAdjacency const& adj, std::vector<int> faces) {
+  std::vector<std::vector<int>> disks;
+  std::vector<std::vector<int>> work;
+  work.push_back(std::move(faces));
+  std::vector<int> local_of(static_cast<size_t>(mesh.numFaces()), -1);
   while (!work.empty()) {
     std::vector<int> faces = std::move(work.back());
     work.pop_back();
-    if (faces.size() <= 1) continue;
-    ChartMesh cm = extractChart(mesh, weld, faces);
-    DiskTopology t = diskTopology(cm);
-    if (t.isDisk()) continue;
+    if (faces.empty()) continue;
+    DiskTopology const t = faces.size() == 1 ? DiskTopology{1, 1, 1} : diskTopology(extractChart(mesh, weld, faces));
+    if (t.isDisk()) {
+      disks.push_back(std::move(faces));
+      continue;
+    }
     for (size_t i = 0; i < faces.size(); ++i) local_of[faces[i]] = static_cast<int>(i);
     std::vector<std::vector<int>> parts;
     if (t.components > 1) {
@@ -269,11 +278,25 @@ ChartSet makeDisks(Mesh const& mesh, ChartSet const& charts) {
       }
     }
     for (int f : faces) local_of[f] = -1;
-    for (size_t p = 1; p < parts.size(); ++p) {
-      for (int f : parts[p]) fc[f] = next_id;
+    for (auto& p : parts) work.push_back(std::move(p));
+  }
+  return disks;
+}
+
+ChartSet makeDisks(Mesh const& mesh, ChartSet const& charts) {
+  std::vector<int> const weld = weldByPosition(mesh);
+  FaceAdjacency const adj = faceAdjacency(mesh, weld);
+  std::vector<int> fc = charts.face_chart;
+  int next_id = charts.count;
+  std::vector<std::vector<int>> lists = chartFaceLists(charts);
+  for (auto& faces : lists) {
+    if (faces.size() <= 1) continue;
+    std::vector<std::vector<int>> disks = splitIntoDisks(mesh, weld, adj, std::move(faces));
+    // The piece holding the chart's first face keeps its id (compactCharts renumbers anyway).
+    for (size_t p = 1; p < disks.size(); ++p) {
+      for (int f : disks[p]) fc[f] = next_id;
       ++next_id;
     }
-    for (auto& p : parts) work.push_back(std::move(p));
   }
   return compactCharts(std::move(fc));
 }

@@ -66,8 +66,9 @@ std::vector<int> flood(FaceAdjacency const& adj, std::vector<Feature> const& fea
 
 // Cuts elongated charts at the median of their main principal axis (area-weighted face centroids)
 // until every chart's ratio of principal standard deviations is at most max_elongation.
-std::vector<int> splitElongated(Mesh const& mesh, std::vector<int> const& weld, ChartSet const& charts,
-                                std::vector<double> const& area, SegmentOptions const& o) {
+std::vector<int> splitElongated(Mesh const& mesh, std::vector<int> const& weld, FaceAdjacency const& adj,
+                                ChartSet const& charts, std::vector<double> const& area,
+                                SegmentOptions const& o) {
   std::vector<int> fc = charts.face_chart;
   int next_id = charts.count;
   std::vector<std::vector<int>> work = chartFaceLists(charts);
@@ -104,30 +105,14 @@ std::vector<int> splitElongated(Mesh const& mesh, std::vector<int> const& weld, 
     ++next_id;
     // The halves may not be connected disks: split them further into disks.
     for (std::vector<int>* part : {&a, &b}) {
-      ChartSet sub;
-      sub.count = 1;
-      sub.face_chart.assign(mesh.numFaces(), 0);
-      std::vector<int> mark(mesh.numFaces(), 0);
-      for (int f : *part) mark[f] = 1;
-      if (diskTopology(extractChart(mesh, weld, *part)).isDisk()) {
-        work.push_back(*part);
-        continue;
-      }
-      // Local disk split: reuse makeDisks on a partition where the part is chart 1, the rest chart 0.
-      for (int f = 0; f < mesh.numFaces(); ++f) sub.face_chart[f] = mark[f];
-      sub.count = 2;
-      ChartSet d = makeDisks(mesh, sub);
-      std::vector<std::vector<int>> pieces(d.count);
-      for (int f : *part) pieces[d.face_chart[f]].push_back(f);
-      bool first = true;
-      for (auto& piece : pieces) {
-        if (piece.empty()) continue;
-        if (!first) {
-          for (int f : piece) fc[f] = next_id;
+      std::vector<std::vector<int>> pieces = splitIntoDisks(mesh, weld, adj, *part);
+      for (size_t k = 0; k < pieces.size(); ++k) {
+        std::sort(pieces[k].begin(), pieces[k].end());
+        if (k > 0) {
+          for (int f : pieces[k]) fc[f] = next_id;
           ++next_id;
         }
-        first = false;
-        work.push_back(std::move(piece));
+        work.push_back(std::move(pieces[k]));
       }
     }
   }
@@ -334,7 +319,7 @@ ChartSet segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOptions co
     fc = cur.face_chart;
     if (!changed) break;
   }
-  if (o.max_elongation > 0) fc = splitElongated(mesh, weld, compactCharts(fc), area, o);
+  if (o.max_elongation > 0) fc = splitElongated(mesh, weld, adj, compactCharts(fc), area, o);
   if (o.fill_notches) fc = fillNotches(mesh, weld, adj, std::move(fc));
   return compactCharts(fc);
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sigparam/mesh/mesh.h"
+#include "sigparam/mesh/topology.h"
 #include "sigparam/util/status.h"
 
 namespace sigparam {
@@ -51,6 +52,12 @@ Result<ChartSet> chartsFromAttribute(Mesh const& mesh, std::string const& name);
 // growing from the two faces farthest apart inside the chart). Charts that are disks are unchanged.
 // Returns the new partition with charts renumbered in order of their first face.
 ChartSet makeDisks(Mesh const& mesh, ChartSet const& charts);
+
+// The disks of one chart's faces, split as makeDisks splits a chart: the chart itself when it is
+// a disk. weld = weldByPosition(mesh), adj = faceAdjacency(mesh, weld). Cost proportional to the
+// chart (plus one #F scratch array), so that callers splitting many small parts stay linear.
+std::vector<std::vector<int>> splitIntoDisks(Mesh const& mesh, std::vector<int> const& weld,
+                                             FaceAdjacency const& adj, std::vector<int> faces);
 
 // Renumbers chart ids in order of first appearance and drops empty ones.
 ChartSet compactCharts(std::vector<int> face_chart);
