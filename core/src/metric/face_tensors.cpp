@@ -390,6 +390,8 @@ void TensorSampling::stencil(int f, Stencil& out) const {
   // (a, dir) from f, so no point of it is nearer to a point of f than that line.
   int block_begin[3] = {0, 0, 0}, block_end[3] = {0, 0, 0};
   Eigen::Vector2d line_a[3], line_dir[3];
+  std::vector<std::vector<int>> rows[3];  // per block, per lattice row t: its candidates
+  double row_step[3] = {0, 0, 0};
   for (int i = 0; i < 3; ++i) {
     block_begin[i] = block_end[i] = static_cast<int>(out.position.size());
     line_a[i] = fr.x[(i + 1) % 3];
@@ -414,14 +416,20 @@ void TensorSampling::stencil(int f, Stencil& out) const {
     if (!corner[j].allFinite()) continue;
     int const* ns = &m.lattice_sample[static_cast<size_t>(n) * S];
     Eigen::Vector2d const d1 = (corner[1] - corner[0]) * invN, d2 = (corner[2] - corner[0]) * invN;
+    rows[i].assign(static_cast<size_t>(N) + 1, {});
     for (int b = 0; b <= N; ++b) {
       for (int a = 0; a + b <= N; ++a) {
         int const w[3] = {N - a - b, a, b};
         if (w[j] == 0) continue;  // on the shared edge: already one of f's own subvertices
+        rows[i][static_cast<size_t>(w[j])].push_back(static_cast<int>(out.position.size()));
         out.position.push_back(corner[0] + a * d1 + b * d2);
         out.sample.push_back(ns[latticeIndex(N, a, b)]);
       }
     }
+    // Lattice row t of the neighbour (w[j] = t) lies on the line parallel to the shared edge at t
+    // steps of its altitude / N beyond it.
+    Eigen::Vector2d const apex = corner[j] - line_a[i];
+    row_step[i] = std::abs(line_dir[i].x() * apex.y() - line_dir[i].y() * apex.x()) * invN;
     block_end[i] = static_cast<int>(out.position.size());
   }
   int const count = static_cast<int>(out.position.size());
@@ -463,7 +471,14 @@ void TensorSampling::stencil(int f, Stencil& out) const {
       // Skipping is exact: every point of the block is at least this far, and equal distances lose
       // ties to the lower indices already held.
       if (filled == k && !(dl * dl < best_d[k - 1])) continue;
-      for (int j = block_begin[i]; j < block_end[i]; ++j) offer(j);
+      // Row by row away from the edge; a row whose line lies farther than the k-th nearest (with a
+      // margin for rounding, and strictly: a point there could not even tie) is skipped with all
+      // rows beyond it.
+      for (int t = 1; t <= N; ++t) {
+        double const bound = std::abs(dl) + t * row_step[i];
+        if (filled == k && bound * bound > best_d[k - 1] * (1 + 1e-9)) break;
+        for (int cand : rows[i][static_cast<size_t>(t)]) offer(cand);
+      }
     }
     int used = k;
     for (int i = 0; i < k; ++i) {
