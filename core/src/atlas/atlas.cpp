@@ -1,11 +1,14 @@
 #include "sigparam/atlas/atlas.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <unordered_map>
 
 #include "sigparam/atlas/pack.h"
 #include "sigparam/mesh/topology.h"
 #include "sigparam/param/parameterize_chart.h"
+#include "sigparam/util/parallel.h"
 
 namespace sigparam {
 namespace {
@@ -36,8 +39,19 @@ Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const&
   po.stretch_fraction = o.stretch_fraction;
   out.stretch_fraction = effectiveStretchFraction(po.metric, o.stretch_fraction);
   int const n = static_cast<int>(lists.size());
-  for (int c = 0; c < n; ++c) {
-    ParameterizedChart pc;
+  // Charts are independent: optimized in parallel, the largest first (parallelForTicked starts chunks
+  // in index order), each result stored in its own slot.
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return lists[a].size() > lists[b].size(); });
+  std::vector<double> weight(n);
+  for (int i = 0; i < n; ++i) weight[i] = static_cast<double>(lists[order[i]].size());
+  out.charts.resize(n);
+  std::vector<Status> failure(n);
+  auto one = [&](int64_t i, std::function<bool(double)> const& tick) {
+    int const c = order[static_cast<size_t>(i)];
+    ParameterizedChart& pc = out.charts[c];
     pc.faces = lists[c];
     pc.chart = extractChart(mesh, weld, pc.faces);
     ChartProblem problem;
@@ -49,27 +63,25 @@ Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const&
       problem.htilde.push_back(tensors.htilde[f]);
       problem.imt.push_back(tensors.imt[f]);
     }
-    ProgressCallback chart_progress;
-    if (progress) {
-      chart_progress = [&progress, c, n](Progress const& p) {
-        Progress q = p;
-        q.stage = "param";
-        q.fraction = (c + std::min(1.0, std::max(0.0, p.fraction))) / n;
-        q.message = "chart " + std::to_string(c + 1) + "/" + std::to_string(n);
-        return progress(q);
-      };
-    }
-    Result<ChartParamResult> r = parameterizeChart(problem, po, chart_progress);
+    Result<ChartParamResult> r =
+        parameterizeChart(problem, po, [&tick](Progress const& p) { return tick(p.fraction); });
     if (!r) {
-      return Status(r.status().code(), "param: chart " + std::to_string(c) + " (" +
-                                           std::to_string(pc.faces.size()) +
-                                           " faces): " + r.status().message());
+      failure[c] = Status(r.status().code(), "param: chart " + std::to_string(c) + " (" +
+                                                  std::to_string(pc.faces.size()) +
+                                                  " faces): " + r.status().message());
+      return;
     }
     pc.uv = r->uv;
     pc.energy = r->energy;
     pc.iterations = r->iterations;
-    out.charts.push_back(std::move(pc));
+  };
+  bool const finished = parallelForTicked(n, o.threads, weight, one, [&](double f) {
+    return report(progress, {"param", f, 0, 0, std::to_string(n) + " charts"});
+  });
+  for (int c = 0; c < n; ++c) {  // the first failure in chart order (deterministic)
+    if (!failure[c].isOk() && failure[c].code() != StatusCode::kCancelled) return failure[c];
   }
+  if (!finished) return cancelled("param: cancelled");
   // Allocation weights.
   double const p = allocationExponent(o.metric);
   std::vector<double> a3(n, 0.0), k(n, 0.0);

@@ -242,6 +242,7 @@ struct Parameterized {
   FaceTensors const& tensors;
   Metric metric;
   std::vector<int> all_faces;
+  int threads = 1;
 };
 
 Result<ParameterizedCharts> paramStage(Parameterized const& p, double stretch_fraction,
@@ -249,6 +250,7 @@ Result<ParameterizedCharts> paramStage(Parameterized const& p, double stretch_fr
   AtlasBuildOptions ao;
   ao.metric = p.metric;
   ao.stretch_fraction = stretch_fraction;
+  ao.threads = p.threads;
   return parameterizeCharts(p.mesh, p.charts, p.tensors, ao, progress);
 }
 
@@ -603,7 +605,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
   std::vector<int> all_faces(mesh.numFaces());
   std::iota(all_faces.begin(), all_faces.end(), 0);
-  Parameterized const p{mesh, *charts, *tensors, metric, std::move(all_faces)};
+  Parameterized const p{mesh, *charts, *tensors, metric, std::move(all_faces), o.threads};
   Result<ParameterizedCharts> param = paramStage(p, o.stretch_fraction, stageProgress(progress, "param"));
   if (!param) return param.status();
   timer.lap("param");

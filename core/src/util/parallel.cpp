@@ -61,9 +61,8 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
   {
     std::unique_lock lock(mu);
     while (running > 0) {
-      int64_t const before = done.load();
-      cv.wait_for(lock, std::chrono::milliseconds(50));
-      if (progress && done.load() != before) {
+      cv.wait_for(lock, std::chrono::milliseconds(100));
+      if (progress && running > 0) {  // also when nothing finished: a heartbeat that can cancel
         lock.unlock();
         tell();
         lock.lock();
@@ -73,6 +72,54 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
   for (auto& th : pool) th.join();
   if (ok && done.load() == num_chunks) tell();  // the final 1.0 when the caller ran no last chunk
   return ok;
+}
+
+bool parallelForTicked(int64_t num_chunks, int threads, std::vector<double> const& weights,
+                       std::function<void(int64_t, std::function<bool(double)> const&)> const& work,
+                       std::function<bool(double)> const& progress) {
+  if (num_chunks <= 0) return true;
+  size_t const n = static_cast<size_t>(num_chunks);
+  std::vector<double> w(n, 1.0);
+  if (weights.size() == n) {
+    for (size_t c = 0; c < n; ++c) w[c] = weights[c] > 0 ? weights[c] : 0.0;
+  }
+  double total = 0;
+  for (double x : w) total += x;
+  if (!(total > 0)) {
+    std::fill(w.begin(), w.end(), 1.0);
+    total = static_cast<double>(n);
+  }
+  std::vector<std::atomic<double>> part(n);
+  for (auto& a : part) a.store(0.0, std::memory_order_relaxed);
+  std::atomic<bool> cancelled{false};
+  std::thread::id const caller = std::this_thread::get_id();
+  double last = 0;  // the overall fraction reported last (never decreases)
+  auto overall = [&] {
+    double sum = 0;
+    for (size_t c = 0; c < n; ++c) sum += w[c] * part[c].load(std::memory_order_relaxed);
+    last = std::max(last, std::min(1.0, sum / total));
+    return last;
+  };
+  auto tell = [&]() -> bool {
+    if (cancelled.load()) return false;
+    if (progress && !progress(overall())) cancelled.store(true);
+    return !cancelled.load();
+  };
+  auto chunk = [&](int64_t c) {
+    auto tick = [&, c](double f) -> bool {
+      double const clamped = std::clamp(f, 0.0, 1.0);
+      double prev = part[static_cast<size_t>(c)].load(std::memory_order_relaxed);
+      if (clamped > prev) part[static_cast<size_t>(c)].store(clamped, std::memory_order_relaxed);
+      if (std::this_thread::get_id() == caller) return tell();
+      return !cancelled.load();
+    };
+    if (cancelled.load()) return;
+    work(c, tick);
+    part[static_cast<size_t>(c)].store(1.0, std::memory_order_relaxed);
+  };
+  // parallelFor's own progress: after the caller's chunks and every 100 ms while it waits.
+  bool const ok = parallelFor(num_chunks, threads, chunk, [&](double) { return tell(); });
+  return ok && !cancelled.load();
 }
 
 }  // namespace sigparam

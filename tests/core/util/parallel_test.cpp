@@ -67,6 +67,61 @@ TEST(ParallelFor, AStopStartsNoFurtherChunk) {
   EXPECT_LT(started.load(), 100);
 }
 
+TEST(ParallelFor, WaitingCallerSendsHeartbeats) {
+  // The helper runs a long chunk while the caller has nothing left: progress still comes, and a
+  // false from it is seen by the loop.
+  int calls = 0;
+  auto const start = std::chrono::steady_clock::now();
+  bool const ok = parallelFor(2, 2, [&](int64_t c) {
+    if (c == 1) std::this_thread::sleep_for(std::chrono::milliseconds(450));
+  }, [&](double) {
+    ++calls;
+    return true;
+  });
+  EXPECT_TRUE(ok);
+  double const seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(calls, 3) << "heartbeats every 100 ms during " << seconds << " s";
+}
+
+TEST(ParallelForTicked, TicksFromAnyThreadReachTheCallerAsAWeightedFraction) {
+  std::thread::id const caller = std::this_thread::get_id();
+  std::vector<double> seen;
+  std::vector<double> const weights = {3, 1, 1, 1};
+  bool const ok = parallelForTicked(4, 2, weights, [&](int64_t, std::function<bool(double)> const& tick) {
+    for (int i = 1; i <= 20; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      EXPECT_TRUE(tick(i / 20.0));
+    }
+  }, [&](double f) {
+    EXPECT_EQ(std::this_thread::get_id(), caller);
+    seen.push_back(f);
+    return true;
+  });
+  EXPECT_TRUE(ok);
+  ASSERT_GE(seen.size(), 10u);
+  for (size_t i = 1; i < seen.size(); ++i) EXPECT_GE(seen[i], seen[i - 1]);
+  EXPECT_DOUBLE_EQ(seen.back(), 1.0);
+}
+
+TEST(ParallelForTicked, ACancelStopsTheChunksInFlight) {
+  // Two long chunks run at once; the caller's progress cancels after its first ticks: both chunks
+  // see tick() return false and stop long before their 10 s, and no third chunk starts.
+  std::atomic<int> started{0};
+  auto const start = std::chrono::steady_clock::now();
+  int calls = 0;
+  bool const ok = parallelForTicked(8, 2, {}, [&](int64_t, std::function<bool(double)> const& tick) {
+    started.fetch_add(1);
+    for (int i = 1; i <= 1000; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (!tick(i / 1000.0)) return;
+    }
+  }, [&](double) { return ++calls < 3; });
+  EXPECT_FALSE(ok);
+  double const seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(seconds, 1.0);
+  EXPECT_LE(started.load(), 2);
+}
+
 TEST(ParallelFor, ZeroThreadsMeansTheHardware) {
   EXPECT_GE(resolveThreads(0), 1);
   EXPECT_EQ(resolveThreads(0), std::max(1, int(std::thread::hardware_concurrency())));

@@ -24,6 +24,8 @@ struct AtlasBuildOptions {
   Metric metric = Metric::kLinear;  // energy optimized and used for allocation; default linear
   double stretch_fraction = -1;     // λ of param/parameterize_chart.h; < 0 = defaultStretchFraction
   double area_floor = 0.05;         // share of the texture allocated by 3-D area; default 0.05
+  int threads = 1;                  // charts optimized in parallel (util/parallel.h; 0 = all); the
+                                    // result does not depend on it; default 1
 };
 
 struct ParameterizedChart {
@@ -41,7 +43,8 @@ struct ParameterizedCharts {
 };
 
 // Parameterizes every chart of `charts` (each must be a disk: see makeDisks) with the per-face
-// tensors of `mesh`. Progress: stage "param", fraction = charts done / charts.
+// tensors of `mesh`, `options.threads` charts at a time. Progress: stage "param", fraction = the
+// share of the optimization done, charts weighted by their faces.
 Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const& charts,
                                                FaceTensors const& tensors,
                                                AtlasBuildOptions const& options,

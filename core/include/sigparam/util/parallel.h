@@ -9,10 +9,11 @@
 //   Chunk boundaries must therefore not depend on the thread count.
 // - Progress and cancellation. progress(fraction of chunks done) is called on the calling thread
 //   only (callbacks need not be thread-safe): after each chunk the calling thread finishes, and,
-//   once no chunk is left to take, whenever other threads have finished more (checked every 50 ms),
-//   with a last call at 1.0. The fraction never decreases. When it returns false no further chunk
-//   starts on any thread, the chunks already running finish, and parallelFor returns false. A
-//   caller keeps chunks small enough that one chunk ends well within a second.
+//   once no chunk is left to take, whenever another thread finishes one and at least every 100 ms
+//   while it waits (a heartbeat that can cancel), with a last call at 1.0. The fraction never
+//   decreases. When it returns false no further chunk starts on any thread, the chunks already
+//   running finish, and parallelFor returns false. A caller keeps chunks small enough that one chunk
+//   ends well within a second (or uses parallelForTicked below).
 // - Threads. `threads` = 0 means every hardware thread; n > 0 at most n threads, the calling thread
 //   being one of them. No more threads than chunks are started.
 #pragma once
@@ -30,5 +31,17 @@ int resolveThreads(int threads);
 // the guarantees above). Returns false when progress asked to stop, true otherwise.
 bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> const& work,
                  std::function<bool(double)> const& progress = {});
+
+// For chunks that take long (a chart's optimization): work(c, tick) may call tick(f), f in [0, 1]
+// the part of chunk c done, from any thread, as often as it likes. The overall fraction is
+// Σ_c weight_c·f_c / Σ_c weight_c (a finished chunk counts 1; weights empty = all 1), and
+// progress(overall) is called on the calling thread only: from ticks of the chunks it runs itself,
+// after each of its chunks, and every 100 ms while it waits for the other threads. Once progress has
+// returned false every tick returns false (on every thread), so the chunks in flight can stop
+// early; no further chunk starts and parallelForTicked returns false. Chunks are started in index
+// order: give the longest ones the smallest indices.
+bool parallelForTicked(int64_t num_chunks, int threads, std::vector<double> const& weights,
+                       std::function<void(int64_t, std::function<bool(double)> const&)> const& work,
+                       std::function<bool(double)> const& progress);
 
 }  // namespace sigparam
