@@ -1,5 +1,7 @@
 #include "local_commands.h"
 
+#include "progress_bar.h"
+
 #include <chrono>
 #include <cstdio>
 #include <cmath>
@@ -59,31 +61,6 @@ std::unique_ptr<Signal> makeSignalOrFail(Mesh const& target, std::string const& 
   return std::move(s).value();
 }
 
-// A progress line printer: a rewriting bar on a terminal, plain lines otherwise (every 10%).
-ProgressCallback stderrProgress(bool quiet) {
-  if (quiet) return {};
-  bool const tty = isatty(2);
-  auto last_stage = std::make_shared<std::string>();
-  auto last_decile = std::make_shared<int>(-1);
-  return [tty, last_stage, last_decile](Progress const& p) {
-    int const decile = static_cast<int>(p.fraction * 10);
-    if (tty) {
-      int const width = 30;
-      int const filled = static_cast<int>(p.fraction * width);
-      std::fprintf(stderr, "\r%-8s [%s%s] %3d%% %s\033[K", p.stage.c_str(),
-                   std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
-                   static_cast<int>(p.fraction * 100), p.message.c_str());
-      *last_stage = p.stage;
-    } else if (p.stage != *last_stage || decile != *last_decile) {
-      std::fprintf(stderr, "%s %d%%%s%s\n", p.stage.c_str(), static_cast<int>(p.fraction * 100),
-                   p.message.empty() ? "" : " ", p.message.c_str());
-      *last_stage = p.stage;
-      *last_decile = decile;
-    }
-    return true;
-  };
-}
-
 }  // namespace
 
 bool readFile(std::string const& path, std::string& out, std::string& err) {
@@ -141,7 +118,9 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "Weight of normalized geometric stretch in the signal metrics, 0.001..100 (default: 0.005 linear, 0.05 constant)");
   c->add_flag("--tune-stretch-fraction", a.options.tune_stretch_fraction,
               "Choose the stretch fraction by measured SAE: bake with each of 0.002..0.1, keep the lowest (2-6x slower)");
-  c->add_option("--threads", a.options.threads, "Worker threads (0 = all cores); results do not depend on it")
+  a.options.threads = 0;  // the CLI uses every core by default (a server caps it to its share)
+  c->add_option("--threads", a.options.threads,
+                "Worker threads, 0 = all cores (with --server: the server's share, which caps any request); results do not depend on it")
       ->capture_default_str();
   c->add_option("--seed", a.options.seed, "Seed of the SAE sample points")->capture_default_str();
   c->add_option("--max-size", a.options.max_size, "Largest texture size allowed")->capture_default_str();
@@ -165,9 +144,13 @@ int runLocalBake(BakeCliArgs const& a) {
     if (!readFile(a.signal_path, in.signal_bytes, err)) fail(err);
     in.signal_name = std::filesystem::path(a.signal_path).filename().string();
   }
-  ProgressCallback progress = stderrProgress(a.quiet);
-  Result<BakeOutputs> out = bake(in, a.options, progress);
-  if (!a.quiet && isatty(2)) std::fprintf(stderr, "\n");
+  Result<BakeOutputs> out = [&] {
+    ProgressBar bar(a.quiet);
+    return bake(in, a.options, [&bar](Progress const& p) {
+      bar.update(p.stage, p);
+      return true;
+    });
+  }();
   if (!out) fail(out.status().toString());
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);

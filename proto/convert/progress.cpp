@@ -8,6 +8,7 @@ void toProto(Progress const& p, v1::Progress* out) {
   out->set_iteration(p.iteration);
   out->set_energy(p.energy);
   out->set_message(p.message);
+  out->set_overall(p.overall);
 }
 
 Progress fromProto(v1::Progress const& p) {
@@ -17,6 +18,7 @@ Progress fromProto(v1::Progress const& p) {
   out.iteration = p.iteration();
   out.energy = p.energy();
   out.message = p.message();
+  out.overall = p.overall();
   return out;
 }
 

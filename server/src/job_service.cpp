@@ -6,6 +6,7 @@
 #include <random>
 
 #include "sigparam/mesh/mesh_io.h"
+#include "sigparam/util/parallel.h"
 #include "sigparam/wire/sha256.h"
 
 namespace sigparam::server {
@@ -33,14 +34,22 @@ std::string newJobId() {
 
 }  // namespace
 
+int threadsPerJob(ServiceConfig const& cfg) {
+  if (cfg.threads_per_job > 0) return cfg.threads_per_job;
+  return std::max(1, resolveThreads(0) / std::max(1, cfg.workers));
+}
+
 Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const& cfg) {
   BakeOptions o = in.bake;
   o.max_faces = std::min<int64_t>(in.max_faces.value_or(cfg.max_faces), cfg.max_faces);
   o.max_size = std::min(in.max_size.value_or(cfg.max_texture_size), cfg.max_texture_size);
 
-  // Server-only rules first: a job runs on the worker's threads, 0 ("all cores") is a local choice.
-  if (o.threads < 1 || o.threads > 256)
-    return invalidArgument("options.threads: must be in 1..256, got " + std::to_string(o.threads));
+  // The server decides a job's threads: its share of the cores (--threads-per-job), which a client's
+  // request may lower but not raise; 0 asks for the share.
+  if (o.threads < 0 || o.threads > 256)
+    return invalidArgument("options.threads: must be in 0..256, got " + std::to_string(o.threads));
+  int const share = threadsPerJob(cfg);
+  o.threads = o.threads == 0 ? share : std::min(o.threads, share);
   // Everything else exactly as the bake itself checks it, so a job that is accepted can run.
   if (Status s = validateBakeOptions(o); !s) return s;
   return o;

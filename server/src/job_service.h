@@ -32,6 +32,7 @@ struct ServiceConfig {
   int queue_size = 64;                     // --queue-size [64] queued (not yet running) jobs
   int max_jobs_per_client = 16;            // --max-jobs-per-client [16] queued + running; 0 = no limit
   int workers = 1;                         // --workers [1]
+  int threads_per_job = 0;                 // --threads-per-job [0: cores / workers, at least 1]
   int max_attempts = 3;                    // --max-attempts [3] runs of one job across restarts
   double heartbeat_seconds = 5;            // --heartbeat-seconds [5] WatchJob heartbeat period
   double progress_persist_seconds = 1;     // progress is written to the store at most this often
@@ -78,7 +79,12 @@ struct UploadDone {
   bool already_present = false;
 };
 
-// Checks options against the server limits and fills in defaults; INVALID_ARGUMENT names the field.
+// The threads a job runs on: cfg.threads_per_job, or (0) the hardware threads divided among the
+// workers, at least 1.
+int threadsPerJob(ServiceConfig const& cfg);
+
+// Checks options against the server limits and fills in defaults (threads: 0 = threadsPerJob, a
+// larger request is capped to it); INVALID_ARGUMENT names the field.
 Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const& cfg);
 
 class JobService {

@@ -47,6 +47,9 @@ int main(int argc, char** argv) {
   app.add_option("--data-dir", data_dir, "job database (jobs.sqlite) and blob directory")->capture_default_str();
   app.add_option("--workers", cfg.workers, "worker threads running jobs")->capture_default_str()
       ->check(CLI::Range(1, 256));
+  app.add_option("--threads-per-job", cfg.threads_per_job,
+                 "threads of each running job (a client's request is capped to it); 0 = the cores divided among --workers")
+      ->capture_default_str()->check(CLI::Range(0, 256));
   app.add_option("--queue-size", cfg.queue_size, "queued (not yet running) jobs; SubmitJob beyond is RESOURCE_EXHAUSTED")
       ->capture_default_str()->check(CLI::Range(1, 1000000));
   app.add_option("--max-jobs-per-client", cfg.max_jobs_per_client,

@@ -491,7 +491,7 @@ TEST(Client, BakeToDirectoryEventsAndCancel) {
   EXPECT_GE(running_events, 1);
   EXPECT_FALSE(std::filesystem::exists(out)) << "nothing is written for a job that did not succeed";
   // A refused submission fails at kSubmit, before any job exists.
-  o.threads = 0;
+  o.bits = 12;
   sc::BakeFailure refused;
   auto r2 = c->bakeToDirectory(in, o, out, {}, &refused);
   EXPECT_EQ(r2.status().code(), sigparam::StatusCode::kInvalidArgument);
@@ -525,11 +525,11 @@ TEST(Client, CliRemoteBake) {
   EXPECT_EQ(files, (std::vector<std::string>{"report.json", "result.glb", "texture.png"}));
   EXPECT_EQ(readAll(remote + "/result.glb"), readAll(local + "/result.glb"));
   EXPECT_EQ(readAll(remote + "/texture.png"), readAll(local + "/texture.png"));
-  // The server refuses the submission (threads 0 is a local choice): exit 1, the gRPC code named.
-  EXPECT_EQ(WEXITSTATUS(run(mushroom + " -q --threads 0 --server " + normal.address() + " -o " +
+  // The server refuses the submission: exit 1, the gRPC code named.
+  EXPECT_EQ(WEXITSTATUS(run(mushroom + " -q --bits 12 --server " + normal.address() + " -o " +
                             dir.path + "/x")),
             1);
-  EXPECT_NE(readAll(log).find("sigparam: submit: INVALID_ARGUMENT: options.threads"),
+  EXPECT_NE(readAll(log).find("sigparam: submit: INVALID_ARGUMENT: options.bits"),
             std::string::npos)
       << readAll(log);
   // The job FAILS on the server (over its time limit): exit 1, the job's state and error code.

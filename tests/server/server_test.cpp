@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "server/server_process.h"
@@ -366,10 +367,22 @@ TEST(Server, StatusCodesForUnknownAndBadRequests) {
   req.clear_request_id();
   req.mutable_options()->clear_size();
   req.mutable_options()->clear_stretch_fraction();
-  req.mutable_options()->set_threads(0);  // "all cores" is a local choice; a job needs a count
+  req.mutable_options()->set_threads(300);
   st = c.submit(req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(st.error_message().find("options.threads"), std::string::npos) << st.error_message();
+  // 0 asks for the server's share of the cores; a larger request is capped to it.
+  for (int asked : {0, 200}) {
+    req.mutable_options()->set_threads(asked);
+    req.mutable_options()->set_size(64);
+    req.set_request_id("threads-" + std::to_string(asked));
+    st = c.submit(req, &resp);
+    ASSERT_TRUE(st.ok()) << asked << ": " << st.error_message();
+    int const share = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    EXPECT_EQ(resp.job().options().threads(), share) << "asked " << asked << " (one worker)";
+  }
+  req.clear_request_id();
+  req.mutable_options()->clear_size();
   req.mutable_options()->clear_threads();
   req.mutable_options()->set_size(4096);
   st = c.submit(req, &resp);

@@ -11,6 +11,7 @@
 #include <memory>
 #include <sstream>
 
+#include "../progress_bar.h"
 #include "sigparam/client/client.h"
 
 namespace sigparam::cli {
@@ -132,59 +133,18 @@ std::string jobJson(sc::JobInfo const& j) {
   return o.str();
 }
 
-// Progress display on stderr: a redrawn bar on a TTY, one line per stage change (and at most one
-// per second otherwise) when not a TTY.
-class ProgressPrinter {
- public:
-  explicit ProgressPrinter(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
-  ~ProgressPrinter() { end(); }
-
-  void update(sc::JobInfo const& j, bool heartbeat) {
-    if (quiet_) return;
-    std::string stage = j.state == sc::JobState::kRunning ? j.progress.stage : sc::jobStateName(j.state);
-    if (stage.empty()) stage = "starting";
-    if (tty_) {
-      int width = 30;
-      int filled = static_cast<int>(std::lround(std::clamp(j.progress.fraction, 0.0, 1.0) * width));
-      std::string bar(filled, '#');
-      bar.resize(width, '.');
-      char line[256];
-      std::snprintf(line, sizeof line, "\r%-10s [%s] %5.1f%%", stage.c_str(), bar.c_str(), 100 * j.progress.fraction);
-      std::string s = line;
-      if (j.progress.iteration > 0) s += " it " + std::to_string(j.progress.iteration);
-      if (j.progress.energy != 0) {
-        char e[64];
-        std::snprintf(e, sizeof e, " E %.6g", j.progress.energy);
-        s += e;
-      }
-      s += "\x1b[K";
-      std::cerr << s << std::flush;
-      drawn_ = true;
-      return;
-    }
-    auto now = std::chrono::steady_clock::now();
-    if (heartbeat && stage == last_stage_) return;
-    if (stage != last_stage_ || now - last_line_ > std::chrono::seconds(1)) {
-      char line[256];
-      std::snprintf(line, sizeof line, "job %s: %s %.0f%%", j.id.c_str(), stage.c_str(), 100 * j.progress.fraction);
-      std::string s = line;
-      if (j.progress.iteration > 0) s += " iteration " + std::to_string(j.progress.iteration);
-      std::cerr << s << "\n";
-      last_stage_ = stage;
-      last_line_ = now;
-    }
+// Progress of a watched job on stderr (progress_bar.h): the stage while it runs, the state
+// otherwise; a finished job shows 100 %.
+void showJob(ProgressBar& bar, sc::JobInfo const& j) {
+  Progress p = j.progress;
+  std::string label = j.state == sc::JobState::kRunning ? p.stage : sc::jobStateName(j.state);
+  if (label.empty()) label = "starting";
+  if (j.state == sc::JobState::kSucceeded) {
+    p.overall = 1;
+    p.fraction = 1;
   }
-  void end() {
-    if (drawn_) std::cerr << "\n";
-    drawn_ = false;
-  }
-
- private:
-  bool quiet_, tty_;
-  bool drawn_ = false;
-  std::string last_stage_;
-  std::chrono::steady_clock::time_point last_line_{};
-};
+  bar.update(label, p);
+}
 
 }  // namespace
 
@@ -244,12 +204,12 @@ void addRemoteCommands(CLI::App& app) {
   watch->add_flag("--quiet", a.quiet, "no progress output");
   watch->callback([] {
     auto c = connectOrExit(a.conn);
-    ProgressPrinter printer(a.quiet);
-    auto j = c->watch(a.job_id, [&](sc::JobInfo const& job, bool hb) {
-      printer.update(job, hb);
+    ProgressBar bar(a.quiet, "job " + a.job_id + ": ");
+    auto j = c->watch(a.job_id, [&](sc::JobInfo const& job, bool) {
+      showJob(bar, job);
       return true;
     });
-    printer.end();
+    bar.end();
     if (!j) fail(j.status());
     std::cout << a.job_id << " " << sc::jobStateName(j->state)
               << (j->error_code.empty() ? "" : " " + j->error_code + ": " + j->error_message) << "\n";
@@ -314,18 +274,18 @@ int runRemoteBake(BakeCliArgs const& args) {
     in.signal_name = std::filesystem::path(args.signal_path).filename().string();
   }
   std::unique_ptr<sc::Client> c = connectOrExit(args.server, args.token, args.tls_ca, args.tls_cert, args.tls_key);
-  ProgressPrinter printer(args.quiet);
+  ProgressBar bar(args.quiet);
   sc::BakeEvents events;
   events.submitted = [&](std::string const& id) {
     if (!args.quiet) std::cerr << "job " << id << " submitted to " << args.server << "\n";
   };
-  events.job = [&](sc::JobInfo const& j, bool heartbeat) {
-    printer.update(j, heartbeat);
+  events.job = [&](sc::JobInfo const& j, bool) {
+    showJob(bar, j);
     return true;
   };
   sc::BakeFailure failure;
   auto fin = c->bakeToDirectory(in, args.options, args.out_dir, events, &failure);
-  printer.end();
+  bar.end();
   if (!fin) {
     Status const& st = fin.status();
     std::string const& id = failure.job.id;

@@ -113,6 +113,73 @@ Status validateBakeOptions(BakeOptions const& o) {
 
 namespace {
 
+// The caller's callback with Progress::overall filled in: each stage's share of the bake is its
+// estimated cost (seconds of one core, from the measured rates of docs/BENCHMARKS.md; only the
+// ratios matter), a stage counts with the largest fraction it reported and as done once a later
+// stage reports, and the overall fraction never decreases. The estimates start from the input sizes
+// (faces ≈ bytes / 24 for GLB) and are refined once the meshes are loaded.
+class ProgressMeter {
+ public:
+  ProgressMeter(ProgressCallback user, BakeInputs const& in, BakeOptions const& o)
+      : user_(std::move(user)), options_(o) {
+    estimate(static_cast<double>(in.mesh_bytes.size()) / 24, static_cast<double>(in.signal_bytes.size()) / 24);
+  }
+  // Re-estimates the costs from the loaded face counts.
+  void estimate(double faces, double source_faces) {
+    double const n = options_.size > 0 ? options_.size : 512;
+    double const texels = n * n;
+    double const passes = options_.tune_stretch_fraction ? 1 + std::size(kTuneStretchFractions) : 1;
+    cost_ = {{"load", 1.0e-6 * (faces + source_faces)},
+             {"signal", 1.0e-6 * source_faces},
+             {"charts", 3.0e-5 * faces},
+             {"tensors", 1.5e-4 * faces},
+             {"param", 4.0e-5 * faces},
+             {"pack", 3.0e-7 * texels},
+             {"tune", options_.tune_stretch_fraction ? (passes - 1) * (4.0e-5 * faces + 1.2e-6 * texels + 0.3) : 0},
+             {"bake", 6.0e-7 * texels},
+             {"eval", 0.3 + 1.0e-7 * texels},
+             {"write", 1.0e-8 * texels + 1.0e-7 * faces}};
+  }
+  ProgressCallback callback() {
+    if (!user_) return {};
+    return [this](Progress const& p) { return forward(p); };
+  }
+  // The final event: every stage done.
+  bool finish() {
+    if (!user_) return true;
+    for (auto& [stage, f] : done_) f = 1;
+    Progress p;
+    p.stage = "write";
+    p.fraction = 1;
+    p.message = "done";
+    return forward(p);
+  }
+
+ private:
+  bool forward(Progress const& p) {
+    if (!current_.empty() && p.stage != current_) done_[current_] = 1;
+    current_ = p.stage;
+    double& f = done_[p.stage];
+    f = std::max(f, std::clamp(p.fraction, 0.0, 1.0));
+    double sum = 0, total = 0;
+    for (auto const& [stage, c] : cost_) {
+      total += c;
+      auto it = done_.find(stage);
+      if (it != done_.end()) sum += c * it->second;
+    }
+    last_ = std::max(last_, total > 0 ? std::min(1.0, sum / total) : 0.0);
+    Progress q = p;
+    q.overall = last_;
+    return user_(q);
+  }
+  ProgressCallback user_;
+  BakeOptions options_;
+  std::map<std::string, double> cost_;
+  std::map<std::string, double> done_;  // per stage: the largest fraction reported (1 once left)
+  std::string current_;
+  double last_ = 0;
+};
+
 // Wraps the caller's callback so a stage reports its own fraction.
 ProgressCallback stageProgress(ProgressCallback const& cb, std::string const& stage) {
   if (!cb) return {};
@@ -569,8 +636,10 @@ std::string reportJson(BakeReport const& r) {
   return rj.dump(2) + "\n";
 }
 
-Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCallback const& progress) {
+Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCallback const& user_progress) {
   if (Status s = validateBakeOptions(o); !s) return s;
+  ProgressMeter meter(user_progress, in, o);
+  ProgressCallback const progress = meter.callback();
   Metric const metric = *parseMetric(o.metric);
   SignalSpec const spec = *parseSignalSpec(o.signal_kind);
   BakeReport rep;
@@ -586,6 +655,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   Result<Inputs> inputs = loadStage(in, o, rep);
   if (!inputs) return inputs.status();
   Mesh const& mesh = inputs->target.mesh;
+  meter.estimate(mesh.numFaces(), inputs->high ? inputs->high->mesh.numFaces() : 0);
   timer.lap("load");
 
   if (!begin("signal")) return cancelled("cancelled");
@@ -631,6 +701,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!glb) return glb.status();
   timer.lap("write");
   timer.total();
+  if (!meter.finish()) return cancelled("cancelled");
 
   BakeOutputs out;
   out.add("result.glb", std::move(glb).value());

@@ -12,6 +12,9 @@ struct Progress {
   int iteration = 0;     // optimizer iteration, 0 when not iterating
   double energy = 0;     // current energy when optimizing, 0 otherwise
   std::string message;   // free text for humans, may be empty
+  // 0..1 across the whole job (a bake: every stage, weighted by its estimated cost; never
+  // decreases), filled in by the pipeline; 0 where only a stage reports.
+  double overall = 0;
 };
 
 // Returns false to cancel the running stage; the stage then returns StatusCode::kCancelled.
