@@ -42,13 +42,14 @@ struct FandiskCharts {
     so.threads = 0;
     auto signal = makeShotSignal(mesh, *high, *parseSignalSpec("normal"), so);
     if (!signal.isOk()) return;
-    ChartSet cs = segmentCharts(mesh, signal->get());
+    auto cs = segmentCharts(mesh, signal->get());
+    if (!cs.isOk()) return;
     TensorOptions to;
     to.threads = 0;
     to.fit_points = kBakeFitPoints;
     auto tensors = computeFaceTensors(mesh, **signal, to);
     if (!tensors.isOk()) return;
-    auto p = parameterizeCharts(mesh, cs, *tensors, AtlasBuildOptions{});
+    auto p = parameterizeCharts(mesh, *cs, *tensors, AtlasBuildOptions{});
     if (p.isOk()) charts = std::move(*p);
   }
 };

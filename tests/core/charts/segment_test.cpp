@@ -50,7 +50,7 @@ Mesh cube(int n) {
 
 TEST(Segment, CubeSplitsAlongItsCreasesIntoSixPlanarDisks) {
   Mesh m = cube(6);
-  ChartSet s = segmentCharts(m, nullptr);
+  ChartSet s = *segmentCharts(m, nullptr);
   EXPECT_EQ(s.count, 6);
   std::vector<int> w = weldByPosition(m);
   for (auto const& faces : chartFaceLists(s)) {
@@ -74,7 +74,7 @@ TEST(Segment, RespectsTheChartBound) {
   SegmentOptions o;
   o.max_charts = 3;
   o.min_chart_faces = 1;
-  ChartSet s = segmentCharts(m, nullptr, o);
+  ChartSet s = *segmentCharts(m, nullptr, o);
   // Three proxies at most before disk splitting; splitting may add a few.
   EXPECT_GE(s.count, 2);
   EXPECT_LE(s.count, 8);
@@ -98,7 +98,7 @@ Mesh flatSquare(int n) {
   return flat;
 }
 
-TEST(Segment, FlatDiskStaysOneChart) { EXPECT_EQ(segmentCharts(flatSquare(3), nullptr).count, 1); }
+TEST(Segment, FlatDiskStaysOneChart) { EXPECT_EQ(segmentCharts(flatSquare(3), nullptr)->count, 1); }
 
 // Faces with two or three edge neighbours in one other chart.
 int countNotchFaces(Mesh const& m, ChartSet const& s) {
@@ -162,9 +162,9 @@ TEST(Segment, AutomaticChartsOfTheMushroomLoseTheirOneFaceNotches) {
   ASSERT_TRUE(lm.isOk()) << lm.status().toString();
   SegmentOptions o;
   o.fill_notches = false;
-  ChartSet const raw = segmentCharts(lm->mesh, nullptr, o);
+  ChartSet const raw = *segmentCharts(lm->mesh, nullptr, o);
   o.fill_notches = true;
-  ChartSet const filled = segmentCharts(lm->mesh, nullptr, o);
+  ChartSet const filled = *segmentCharts(lm->mesh, nullptr, o);
   int const before = countNotchFaces(lm->mesh, raw), after = countNotchFaces(lm->mesh, filled);
   std::printf("notch faces: %d without filling, %d with\n", before, after);
   EXPECT_GT(before, 0);

@@ -21,6 +21,7 @@
 #include "sigparam/mesh/mesh.h"
 #include "sigparam/signal/signal.h"
 #include "sigparam/util/progress.h"
+#include "sigparam/util/status.h"
 
 namespace sigparam {
 
@@ -47,8 +48,11 @@ struct SegmentOptions {
 // not have one label per face).
 ChartSet fillChartNotches(Mesh const& mesh, ChartSet const& charts);
 
-// signal may be null (geometry only). Deterministic.
-ChartSet segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOptions const& options = {},
-                       ProgressCallback const& progress = {});
+// signal may be null (geometry only). Deterministic. Meshes with more than 16,384 faces run VSA on
+// clusters of faces (grown across edges, never across a 30° crease) and refine the regions with two
+// Lloyd iterations at full resolution, so that the stage stays near O(#F log #F). Progress: stage
+// "charts", at least every 50 ms of work; CANCELLED when the callback returns false.
+Result<ChartSet> segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOptions const& options = {},
+                               ProgressCallback const& progress = {});
 
 }  // namespace sigparam
