@@ -7,6 +7,7 @@
 #include <array>
 #include <cassert>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numeric>
 
@@ -297,18 +298,26 @@ double uvArea(MatrixX2d const& uv, MatrixX3i const& F) {
 
 struct Attempt {
   bool ok = false;
+  bool cancelled = false;  // tick asked to stop
   std::vector<PackPlacement> placement;
   int used_height = 0;
 };
 
 // Places the charts in `order`, each at the rotation whose first fit is lowest (then leftmost).
+// tick(f) is called after each chart, f the share of the charts placed.
 Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const& rel_scale,
-                std::vector<int> const& order, double global, PackOptions const& o) {
+                std::vector<int> const& order, double global, PackOptions const& o,
+                std::function<bool(double)> const& tick) {
   Attempt at;
   at.placement.resize(charts.size());
   Placeable room(o.width, o.height);
   int const rotations = o.allow_rotation ? 4 : 1;
+  size_t placed = 0;
   for (int c : order) {
+    if (!tick(static_cast<double>(placed++) / static_cast<double>(order.size()))) {
+      at.cancelled = true;
+      return at;
+    }
     double const s = global * rel_scale[c];
     // The rotations are independent: rasterized and fitted in parallel, chosen in rotation order.
     struct Candidate {
@@ -380,16 +389,18 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
   Attempt best;
   // Grow lo geometrically from a fraction of hi until something fits, then bisect.
   double g = hi * 0.5;
+  // Progress: the attempts so far (the usual count is search_steps + 2) and the charts of this one.
   int tries = 0;
   int const total_tries = o.search_steps + 2;
-  auto tick = [&]() {
-    ++tries;
-    return report(progress, {"pack", std::min(1.0, static_cast<double>(tries) / total_tries), tries, 0,
-                             ""});
+  ProgressTicker ticker(progress, "pack");
+  auto tick = [&](double charts_done) {
+    return ticker(std::min(1.0, (tries + charts_done) / total_tries),
+                  "attempt " + std::to_string(tries + 1));
   };
   for (int k = 0; k < 30 && !best.ok; ++k, g *= 0.5) {
-    if (!tick()) return cancelled("pack: cancelled");
-    Attempt a = tryPack(charts, rel, order, g, o);
+    Attempt a = tryPack(charts, rel, order, g, o, tick);
+    ++tries;
+    if (a.cancelled) return cancelled("pack: cancelled");
     if (a.ok) {
       best = std::move(a);
       lo = g;
@@ -403,9 +414,10 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
                              std::to_string(o.gutter));
   }
   for (int step = 0; step < o.search_steps; ++step) {
-    if (!tick()) return cancelled("pack: cancelled");
     double const mid = 0.5 * (lo + hi);
-    Attempt a = tryPack(charts, rel, order, mid, o);
+    Attempt a = tryPack(charts, rel, order, mid, o, tick);
+    ++tries;
+    if (a.cancelled) return cancelled("pack: cancelled");
     if (a.ok) {
       best = std::move(a);
       lo = mid;

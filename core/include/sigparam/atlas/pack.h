@@ -50,7 +50,8 @@ struct PackResult {
 
 // Precondition: every chart has at least one triangle with positive UV area; weights > 0.
 // Fails (RESOURCE_EXHAUSTED) only if not even a tiny scale fits (more charts than texels).
-// Progress: stage "pack", one report per packing attempt; returning false cancels (CANCELLED).
+// Progress: stage "pack", at least every 50 ms (per chart placed); returning false cancels
+// (CANCELLED) within one chart's placement.
 Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions const& options,
                               ProgressCallback const& progress = {});
 
