@@ -70,72 +70,88 @@ TexelTri texelTriangle(Mesh const& mesh, int f, int W, int H) {
 
 }  // namespace
 
-std::vector<int> nearestSourceTexel(std::vector<char> const& is_source, int W, int H) {
+Result<std::vector<int>> nearestSourceTexel(std::vector<char> const& is_source, int W, int H, int threads,
+                                            std::function<bool(double)> const& tick) {
   size_t const n = size_t(W) * H;
   assert(is_source.size() == n);
+  // Columns, then rows, in blocks of 64 run in parallel: each writes its own texels only.
+  constexpr int kBlock = 64;
   // Pass 1: per column, the nearest source row (ties: the upper one).
   std::vector<int> col_src(n, -1);
-  for (int i = 0; i < W; ++i) {
-    int last = -1;
-    for (int j = 0; j < H; ++j) {
-      if (is_source[size_t(j) * W + i]) last = j;
-      col_src[size_t(j) * W + i] = last;
+  auto columns = [&](int64_t blk) {
+    for (int i = int(blk) * kBlock; i < std::min(W, int(blk + 1) * kBlock); ++i) {
+      int last = -1;
+      for (int j = 0; j < H; ++j) {
+        if (is_source[size_t(j) * W + i]) last = j;
+        col_src[size_t(j) * W + i] = last;
+      }
+      int next = -1;
+      for (int j = H - 1; j >= 0; --j) {
+        size_t const t = size_t(j) * W + i;
+        if (is_source[t]) next = j;
+        int const up = col_src[t];
+        if (next >= 0 && (up < 0 || next - j < j - up)) col_src[t] = next;
+      }
     }
-    int next = -1;
-    for (int j = H - 1; j >= 0; --j) {
-      size_t const t = size_t(j) * W + i;
-      if (is_source[t]) next = j;
-      int const up = col_src[t];
-      if (next >= 0 && (up < 0 || next - j < j - up)) col_src[t] = next;
-    }
+  };
+  auto half = [&tick](double lo) {
+    return [&tick, lo](double f) { return !tick || tick(lo + 0.5 * f); };
+  };
+  if (!parallelFor((W + kBlock - 1) / kBlock, threads, columns, half(0))) {
+    return cancelled("bake: cancelled");
   }
   // Pass 2: per row, the lower envelope of the parabolas (x - q)^2 + g(q)^2.
   std::vector<int> out(n, -1);
-  std::vector<int> v(W);
-  std::vector<double> z(size_t(W) + 1);
-  std::vector<double> f(W);
   double const inf = std::numeric_limits<double>::infinity();
-  for (int j = 0; j < H; ++j) {
-    int k = -1;
-    for (int q = 0; q < W; ++q) {
-      int const r = col_src[size_t(j) * W + q];
-      if (r < 0) continue;
-      f[q] = double(r - j) * double(r - j);
-      if (k < 0) {
-        k = 0;
-        v[0] = q;
-        z[0] = -inf;
-        z[1] = inf;
-        continue;
-      }
-      double s;
-      while (true) {
-        int const p = v[k];
-        s = ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * q - 2.0 * p);
-        if (s <= z[k] && k > 0) {
-          --k;
-        } else {
-          break;
+  auto rows = [&](int64_t blk) {
+    std::vector<int> v(W);
+    std::vector<double> z(size_t(W) + 1);
+    std::vector<double> f(W);
+    for (int j = int(blk) * kBlock; j < std::min(H, int(blk + 1) * kBlock); ++j) {
+      int k = -1;
+      for (int q = 0; q < W; ++q) {
+        int const r = col_src[size_t(j) * W + q];
+        if (r < 0) continue;
+        f[q] = double(r - j) * double(r - j);
+        if (k < 0) {
+          k = 0;
+          v[0] = q;
+          z[0] = -inf;
+          z[1] = inf;
+          continue;
         }
+        double s;
+        while (true) {
+          int const p = v[k];
+          s = ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * q - 2.0 * p);
+          if (s <= z[k] && k > 0) {
+            --k;
+          } else {
+            break;
+          }
+        }
+        if (s <= z[k]) {  // k == 0 and the new parabola dominates everywhere
+          v[0] = q;
+          z[0] = -inf;
+          z[1] = inf;
+          continue;
+        }
+        ++k;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = inf;
       }
-      if (s <= z[k]) {  // k == 0 and the new parabola dominates everywhere
-        v[0] = q;
-        z[0] = -inf;
-        z[1] = inf;
-        continue;
+      if (k < 0) continue;
+      int m = 0;
+      for (int q = 0; q < W; ++q) {
+        while (z[m + 1] < q) ++m;
+        int const col = v[m];
+        out[size_t(j) * W + q] = col_src[size_t(j) * W + col] * W + col;
       }
-      ++k;
-      v[k] = q;
-      z[k] = s;
-      z[k + 1] = inf;
     }
-    if (k < 0) continue;
-    int m = 0;
-    for (int q = 0; q < W; ++q) {
-      while (z[m + 1] < q) ++m;
-      int const col = v[m];
-      out[size_t(j) * W + q] = col_src[size_t(j) * W + col] * W + col;
-    }
+  };
+  if (!parallelFor((H + kBlock - 1) / kBlock, threads, rows, half(0.5))) {
+    return cancelled("bake: cancelled");
   }
   return out;
 }
@@ -164,10 +180,14 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
   int const threads = std::min(resolveThreads(options.threads), 64);
   auto cancelled_status = [] { return cancelled("bake cancelled"); };
   if (!report(progress, {"bake", 0.0, 0, 0, "rasterizing"})) return cancelled_status();
+  ProgressTicker tick(progress, "bake");
 
   RasterOptions ro;
   ro.threads = threads;
-  Raster const raster = rasterize(mesh, W, H, ro);
+  ro.tick = [&tick](double f) { return tick(0.03 * f, "rasterizing"); };
+  Result<Raster> rastered = rasterize(mesh, W, H, ro);
+  if (!rastered) return rastered.status();
+  Raster const& raster = *rastered;
   size_t const n = size_t(W) * H;
 
   // Evaluation points, built per chunk from (texel, face) so memory stays ~8 bytes per texel:
@@ -231,12 +251,25 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     double const R2 = R * R;
     std::vector<double> best_d2(n, std::numeric_limits<double>::infinity());
     std::vector<int> best_f(n, -1);
-    // Bands of rows: each texel is decided by its band only, so any band count gives the same.
-    int const nb = std::min(threads, H);
+    // Bands of 128 rows: each texel is decided by its band only, so any band count gives the same;
+    // each band visits the faces whose widened rows meet it, in increasing order.
+    constexpr int kBandRows = 128;
+    int const nb = (H + kBandRows - 1) / kBandRows;
+    std::vector<std::vector<int>> faces_of(static_cast<size_t>(nb));
+    for (int f = 0; f < mesh.numFaces(); ++f) {
+      TexelTri const& tr = tris[f];
+      if (tr.sgn == 0) continue;
+      double const ymin = std::min({tr.a.y(), tr.b.y(), tr.c.y()}) - R - 0.5;
+      double const ymax = std::max({tr.a.y(), tr.b.y(), tr.c.y()}) + R - 0.5;
+      if (ymax < 0 || ymin > H - 1) continue;
+      int const b0 = int(std::clamp(std::floor(ymin), 0.0, double(H - 1))) / kBandRows;
+      int const b1 = int(std::clamp(std::ceil(ymax), 0.0, double(H - 1))) / kBandRows;
+      for (int b = b0; b <= b1; ++b) faces_of[static_cast<size_t>(b)].push_back(f);
+    }
     auto band = [&](int bt) {
-      int const row_begin = int(int64_t(H) * bt / nb);
-      int const row_end = int(int64_t(H) * (bt + 1) / nb);
-      for (int f = 0; f < mesh.numFaces(); ++f) {
+      int const row_begin = bt * kBandRows;
+      int const row_end = std::min(H, row_begin + kBandRows);
+      for (int f : faces_of[static_cast<size_t>(bt)]) {
         TexelTri const& tr = tris[f];
         if (tr.sgn == 0) continue;
         double const xmin = std::min({tr.a.x(), tr.b.x(), tr.c.x()}) - R - 0.5;
@@ -263,7 +296,10 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
         }
       }
     };
-    (void)parallelFor(nb, threads, [&](int64_t bt) { band(int(bt)); });
+    if (!parallelFor(nb, threads, [&](int64_t bt) { band(int(bt)); },
+                     [&](double f) { return tick(0.03 + 0.02 * f, "margin triangles"); })) {
+      return cancelled_status();
+    }
     for (size_t t = 0; t < n; ++t) {
       if (best_f[t] < 0) continue;
       texel.push_back(int(t));
@@ -322,15 +358,18 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     }
   };
   bool const ok = parallelFor(num_chunks, threads, work, [&](double fr) {
-    return report(progress, {"bake", 0.05 + 0.9 * fr, 0, 0, "evaluating the signal"});
+    return tick(0.05 + 0.9 * fr, "evaluating the signal");
   });
   if (!ok) return cancelled_status();
 
   // Every other texel copies its nearest filled texel.
-  std::vector<int> const src = nearestSourceTexel(is_source, W, H);
+  Result<std::vector<int>> src = nearestSourceTexel(is_source, W, H, threads, [&](double f) {
+    return tick(0.95 + 0.05 * f, "filling the margin");
+  });
+  if (!src) return src.status();
   for (size_t t = 0; t < n; ++t) {
-    if (is_source[t] || src[t] < 0) continue;
-    std::copy_n(&img.data[size_t(src[t]) * nc], nc, &img.data[t * nc]);
+    if (is_source[t] || (*src)[t] < 0) continue;
+    std::copy_n(&img.data[size_t((*src)[t]) * nc], nc, &img.data[t * nc]);
   }
   if (!report(progress, {"bake", 1.0, 0, 0, "done"})) return cancelled_status();
   return img;

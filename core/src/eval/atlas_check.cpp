@@ -89,6 +89,11 @@ std::vector<int> uvCharts(Mesh const& mesh, int* num_charts) {
 }
 
 AtlasCheck checkAtlas(Mesh const& mesh, int W, int H, AtlasCheckOptions const& options) {
+  return std::move(checkAtlasWithProgress(mesh, W, H, options, {})).value();  // never cancelled
+}
+
+Result<AtlasCheck> checkAtlasWithProgress(Mesh const& mesh, int W, int H, AtlasCheckOptions const& options,
+                                          std::function<bool(double)> const& tick) {
   assert(W >= 1 && H >= 1);
   AtlasCheck res;
   if (!mesh.hasUV() || mesh.numFaces() == 0) {
@@ -197,15 +202,30 @@ AtlasCheck checkAtlas(Mesh const& mesh, int W, int H, AtlasCheckOptions const& o
   // 0 uncovered, 1 covered, 2 covered and overlapped.
   std::vector<char> state(n, 0);
   std::vector<int> owner(n, -1);  // first face strictly containing the centre
-  // Bands of rows; the extra pairs of all bands are sorted below, so any band count gives the same.
-  int const nthreads = std::min(resolveThreads(options.threads), H);
+  // Bands of 128 rows, each visiting the faces whose rows meet it; the extra pairs of all bands are
+  // sorted below, so any band count gives the same.
+  constexpr int kBandRows = 128;
+  int const nbands = (H + kBandRows - 1) / kBandRows;
+  std::vector<std::vector<int>> faces_of(static_cast<size_t>(nbands));
+  for (int f = 0; f < nf; ++f) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < 3; ++k) {
+      double const y = mesh.UV(mesh.F(f, k), 1) * H - 0.5;
+      lo = std::min(lo, y);
+      hi = std::max(hi, y);
+    }
+    if (!std::isfinite(lo) || !std::isfinite(hi) || hi < 0 || lo > H - 1) continue;
+    int const b0 = std::max(0, static_cast<int>(std::floor(lo)) - 1) / kBandRows;
+    int const b1 = std::min(H - 1, static_cast<int>(std::ceil(hi)) + 1) / kBandRows;
+    for (int b = b0; b <= b1; ++b) faces_of[static_cast<size_t>(b)].push_back(f);
+  }
   // (texel, face): further strict owners that do not overlap the first one (rare: same chart,
   // sharing a UV vertex); all pairs of those texels are checked at the end.
-  std::vector<std::vector<std::pair<int, int>>> extra(nthreads);
+  std::vector<std::vector<std::pair<int, int>>> extra(static_cast<size_t>(nbands));
   auto band = [&](int t) {
-    int const row_begin = int(int64_t(H) * t / nthreads);
-    int const row_end = int(int64_t(H) * (t + 1) / nthreads);
-    for (int f = 0; f < nf; ++f) {
+    int const row_begin = t * kBandRows;
+    int const row_end = std::min(H, row_begin + kBandRows);
+    for (int f : faces_of[static_cast<size_t>(t)]) {
       rasterizeFace(mesh, f, W, H, row_begin, row_end, [&](int i, int j, int face, bool strict) {
         size_t const tx = size_t(j) * W + i;
         if (state[tx] == 0) state[tx] = 1;
@@ -222,7 +242,9 @@ AtlasCheck checkAtlas(Mesh const& mesh, int W, int H, AtlasCheckOptions const& o
       });
     }
   };
-  (void)parallelFor(nthreads, nthreads, [&](int64_t t) { band(int(t)); });
+  if (!parallelFor(nbands, options.threads, [&](int64_t t) { band(int(t)); }, tick)) {
+    return cancelled("atlas check: cancelled");
+  }
   std::vector<std::pair<int, int>> all;
   for (auto& e : extra) all.insert(all.end(), e.begin(), e.end());
   std::sort(all.begin(), all.end());

@@ -58,7 +58,7 @@ std::vector<SurfacePoint> samplePointsByArea(Mesh const& mesh, int64_t count, ui
 
 Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
                              SignalEncoding const& encoding, Signal const& truth,
-                             SaeOptions const& options) {
+                             SaeOptions const& options, std::function<bool(double)> const& tick) {
   if (options.samples < 1) return invalidArgument("samples: must be >= 1");
   if (result.numFaces() == 0) return invalidArgument("mesh: no faces");
   if (!result.hasUV()) return invalidArgument("mesh: no TEXCOORD_0");
@@ -161,7 +161,7 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
       band_count[size_t(c)] = bcount;
     }
   };
-  (void)parallelFor(num_chunks, options.threads, work);
+  if (!parallelFor(num_chunks, options.threads, work, tick)) return cancelled("eval: cancelled");
   SaeResult res;
   double total = 0;
   for (int64_t c = 0; c < num_chunks; ++c) {

@@ -7,6 +7,7 @@
 
 #include <csetjmp>
 #include <cstring>
+#include <functional>
 #include <vector>
 
 namespace sigparam {
@@ -42,7 +43,7 @@ extern "C" void pngFlushFn(png_structp) {}
 
 }  // namespace
 
-Result<std::string> encodePng(Image const& img, int bits) {
+Result<std::string> encodePng(Image const& img, int bits, std::function<bool(double)> const& tick) {
   if (bits != 8 && bits != 16) return invalidArgument("bits: must be 8 or 16");
   if (img.width <= 0 || img.height <= 0) return invalidArgument("image: empty");
   if (img.channels < 1 || img.channels > 4) {
@@ -55,9 +56,10 @@ Result<std::string> encodePng(Image const& img, int bits) {
   int const out_ch = img.channels == 4 ? 4 : 3;
   int const bytes_per = bits / 8;
   size_t const row_bytes = size_t(img.width) * out_ch * bytes_per;
-  std::vector<unsigned char> pixels(row_bytes * img.height);
-  for (int j = 0; j < img.height; ++j) {
-    unsigned char* row = pixels.data() + row_bytes * j;
+  // One row at a time: the rows are quantized into `row` and written (the same bytes as writing the
+  // whole image at once), with a chance to stop every 64 rows.
+  std::vector<unsigned char> row(row_bytes);
+  auto fillRow = [&](int j) {
     for (int i = 0; i < img.width; ++i) {
       for (int k = 0; k < out_ch; ++k) {
         int src_k = img.channels == 1 ? 0 : k;
@@ -71,9 +73,7 @@ Result<std::string> encodePng(Image const& img, int bits) {
         }
       }
     }
-  }
-  std::vector<png_bytep> rows(img.height);
-  for (int j = 0; j < img.height; ++j) rows[j] = pixels.data() + row_bytes * j;
+  };
 
   std::string out;
   IoState st;
@@ -96,7 +96,14 @@ Result<std::string> encodePng(Image const& img, int bits) {
                bits, out_ch == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : PNG_COLOR_TYPE_RGB,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
-  png_write_image(png, rows.data());
+  for (int j = 0; j < img.height; ++j) {
+    if ((j & 63) == 0 && tick && !tick(double(j) / img.height)) {
+      png_destroy_write_struct(&png, &info);
+      return cancelled("png encode: cancelled");
+    }
+    fillRow(j);
+    png_write_row(png, row.data());
+  }
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
   return out;
@@ -111,7 +118,8 @@ struct Header {
 
 }  // namespace
 
-Result<Image> decodePng(std::string_view bytes, int64_t max_pixels) {
+Result<Image> decodePng(std::string_view bytes, int64_t max_pixels,
+                        std::function<bool(double)> const& tick) {
   if (bytes.size() < 8 || png_sig_cmp(reinterpret_cast<png_const_bytep>(bytes.data()), 0, 8) != 0) {
     return invalidArgument("png: not a PNG file (bad signature)");
   }
@@ -154,7 +162,7 @@ Result<Image> decodePng(std::string_view bytes, int64_t max_pixels) {
   if (hd.color_type == PNG_COLOR_TYPE_GRAY || hd.color_type == PNG_COLOR_TYPE_GRAY_ALPHA) {
     png_set_gray_to_rgb(png);
   }
-  if (png_get_interlace_type(png, info) != PNG_INTERLACE_NONE) png_set_interlace_handling(png);
+  int const passes = png_set_interlace_handling(png);  // 1 for a file that is not interlaced
   png_read_update_info(png, info);
   int const channels = png_get_channels(png, info);
   int const depth = png_get_bit_depth(png, info);
@@ -166,7 +174,16 @@ Result<Image> decodePng(std::string_view bytes, int64_t max_pixels) {
   pixels.resize(row_bytes * hd.h);
   rows.resize(hd.h);
   for (png_uint_32 j = 0; j < hd.h; ++j) rows[j] = pixels.data() + row_bytes * j;
-  png_read_image(png, rows.data());
+  // Row by row (every pass of an interlaced file), with a chance to stop every 64 rows.
+  for (int pass = 0; pass < passes; ++pass) {
+    for (png_uint_32 j = 0; j < hd.h; ++j) {
+      if ((j & 63) == 0 && tick && !tick((pass + double(j) / hd.h) / passes)) {
+        png_destroy_read_struct(&png, &info, nullptr);
+        return cancelled("png decode: cancelled");
+      }
+      png_read_row(png, rows[j], nullptr);
+    }
+  }
   png_read_end(png, nullptr);
   png_destroy_read_struct(&png, &info, nullptr);
 

@@ -210,10 +210,13 @@ TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
 
 // The SAE of what is stored: `png` decoded again, measured on `mesh`.
 Result<SaeResult> measureStored(std::string const& png, Mesh const& mesh, SignalEncoding const& encoding,
-                                Signal const& signal, SaeOptions const& so) {
-  Result<Image> stored = decodePng(png);
+                                Signal const& signal, SaeOptions const& so,
+                                ProgressCallback const& progress = {}, std::string const& stage = "eval") {
+  ProgressTicker tick(progress, stage);
+  Result<Image> stored = decodePng(png, int64_t(8192) * 8192, [&](double f) { return tick(0.2 * f, "decoding"); });
+  if (!stored && stored.status().code() == StatusCode::kCancelled) return stored.status();
   if (!stored) return internalError("eval: the baked PNG does not decode: " + stored.status().message());
-  return measureSae(mesh, *stored, encoding, signal, so);
+  return measureSae(mesh, *stored, encoding, signal, so, [&](double f) { return tick(0.2 + 0.8 * f, "sampling"); });
 }
 
 Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, std::string const& what,
@@ -364,9 +367,19 @@ struct BakedAtlas {
 
 Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEncoding const& encoding,
                             BakeOptions const& o, ProgressCallback const& progress) {
-  Result<Image> image = bakeTexture(a.atlas.mesh, signal, encoding, textureOptions(o, a.size), progress);
+  // The texture's share of the stage: 90 %, its PNG encoding the rest.
+  ProgressCallback texture_progress;
+  if (progress) {
+    texture_progress = [&progress](Progress const& p) {
+      Progress q = p;
+      q.fraction = 0.9 * p.fraction;
+      return progress(q);
+    };
+  }
+  Result<Image> image = bakeTexture(a.atlas.mesh, signal, encoding, textureOptions(o, a.size), texture_progress);
   if (!image) return image.status();
-  return encodePng(*image, o.bits);
+  ProgressTicker tick(progress, "bake");
+  return encodePng(*image, o.bits, [&](double f) { return tick(0.9 + 0.1 * f, "encoding the PNG"); });
 }
 
 // λ chosen by measured SAE at the packed size (BakeOptions::tune_stretch_fraction): every λ of
@@ -429,7 +442,10 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
       skip(a.status());
       continue;
     }
-    if (AtlasCheck const ck = checkAtlas(a->atlas.mesh, a->size, a->size, tco); !ck.valid()) {
+    Result<AtlasCheck> checked = checkAtlasWithProgress(a->atlas.mesh, a->size, a->size, tco,
+                                                        [&](double) { return report(progress, {"tune", double(i) / n, 0, 0, label}); });
+    if (!checked) return checked.status();
+    if (AtlasCheck const& ck = *checked; !ck.valid()) {
       skip(internalError("atlas check failed: " + std::to_string(ck.flipped_triangles) +
                          " flipped triangles, " + std::to_string(ck.overlapping_texels) +
                          " overlapping texels"));
@@ -441,7 +457,8 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
       skip(encoded.status());
       continue;
     }
-    Result<SaeResult> m = measureStored(*encoded, a->atlas.mesh, encoding, signal, so);  // what would be stored
+    Result<SaeResult> m = measureStored(*encoded, a->atlas.mesh, encoding, signal, so, slice(0.9, 1.0));
+    if (!m && m.status().code() == StatusCode::kCancelled) return m.status();
     if (!m) return m.status();
     rep.tune_tries.push_back({lambda, m->rms, ""});
     if (m->rms < best_rms) {  // the first of equals wins: deterministic
@@ -497,7 +514,7 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
     SaeOptions eo;
     eo.seed = o.seed;
     eo.threads = o.threads;
-    Result<SaeResult> m = measureStored(png, sized.atlas.mesh, encoding, signal, eo);
+    Result<SaeResult> m = measureStored(png, sized.atlas.mesh, encoding, signal, eo, progress, "eval");
     if (!m) return m.status();
     timer.lap("eval");
     rep.sae.baked_sizes.push_back(size);
@@ -543,12 +560,17 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
 // The atlas's figures: validity (a failed check is INTERNAL: the pipeline must never produce it),
 // energies of every metric, per-chart details.
 Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, BakedAtlas const& baked,
-                     BakeOptions const& o, BakeReport& rep) {
+                     BakeOptions const& o, ProgressCallback const& progress, BakeReport& rep) {
   AtlasCheckOptions co;
   co.threads = o.threads;
   Mesh const& atlas_mesh = baked.atlas.atlas.mesh;
   int const size = baked.atlas.size;
-  AtlasCheck const check = checkAtlas(atlas_mesh, size, size, co);
+  ProgressTicker tick(progress, "write");
+  Result<AtlasCheck> checked = checkAtlasWithProgress(atlas_mesh, size, size, co, [&](double f) {
+    return tick(0.8 * f, "checking the atlas");
+  });
+  if (!checked) return checked.status();
+  AtlasCheck const& check = *checked;
   if (!check.valid()) {
     return internalError("atlas check failed: " + std::to_string(check.flipped_triangles) +
                          " flipped triangles, " + std::to_string(check.overlapping_texels) +
@@ -695,7 +717,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   Result<BakedAtlas> baked = bakeStage(p, *param, std::move(sized).value(), std::move(png), **signal,
                                        encoding, o, progress, timer, rep);
   if (!baked) return baked.status();
-  if (Status s = describeAtlas(p, *param, *baked, o, rep); !s) return s;
+  if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
 
   Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, rep);
   if (!glb) return glb.status();

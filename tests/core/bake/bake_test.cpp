@@ -77,7 +77,7 @@ TEST(Bake, LinearSignalIsExactAtCoveredTexels) {
     opt.fill = fill;
     Result<Image> img = bakeTexture(m, sig, unitEncoding(), opt);
     ASSERT_TRUE(img.isOk()) << img.status().toString();
-    Raster r = rasterize(m, 64, 48);
+    Raster r = *rasterize(m, 64, 48);
     int covered = 0;
     for (int j = 0; j < 48; ++j)
       for (int i = 0; i < 64; ++i) {
@@ -304,7 +304,7 @@ TEST(Bake, SliverWithoutCoveredCentreAndGutterWidth) {
   opt.width = opt.height = 64;
   opt.gutter = 4;
   Image img = *bakeTexture(m, sig, unitEncoding(), opt);
-  EXPECT_EQ(rasterize(m, 64, 64).face, std::vector<int>(64 * 64, -1));
+  EXPECT_EQ(rasterize(m, 64, 64)->face, std::vector<int>(64 * 64, -1));
   double worst = 0;
   for (int k = 0; k <= 100; ++k) {
     double u = 0.21 + 0.58 * k / 100, v = v0 + (v1 - v0) * ((k * 37) % 101) / 100.0;

@@ -24,7 +24,7 @@ TEST(Raster, TwoTriangleSquareCoversEveryCentreExactlyOnce) {
   for (bool flip : {false, true}) {
     for (auto [w, h] : {std::pair{16, 16}, {17, 17}, {13, 7}, {1, 1}}) {
       Mesh m = fullSquare(flip);
-      Raster r = rasterize(m, w, h);
+      Raster r = *rasterize(m, w, h);
       std::vector<int> inclusive(size_t(w) * h, 0), strict(size_t(w) * h, 0);
       for (int f = 0; f < 2; ++f) {
         rasterizeFace(m, f, w, h, 0, h, [&](int i, int j, int, bool s) {
@@ -81,8 +81,10 @@ TEST(Raster, PerturbedGridIsWatertight) {
       m.F.row(f++) << a, c, e;
     }
   int const w = 257, h = 263;
-  Raster r = rasterize(m, w, h, RasterOptions{2});
-  Raster r1 = rasterize(m, w, h);
+  RasterOptions two;
+  two.threads = 2;
+  Raster r = *rasterize(m, w, h, two);
+  Raster r1 = *rasterize(m, w, h);
   EXPECT_EQ(r.face, r1.face);  // thread count does not matter
   std::vector<int> strict(size_t(w) * h, 0);
   for (int g = 0; g < m.numFaces(); ++g)

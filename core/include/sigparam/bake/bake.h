@@ -12,6 +12,8 @@
 // crease the signal is the other side's (docs/RESULTS.md, "fandisk at 256").
 #pragma once
 
+#include <functional>
+
 #include "sigparam/image/image.h"
 #include "sigparam/mesh/mesh.h"
 #include "sigparam/signal/signal.h"
@@ -62,8 +64,10 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
 
 // For every texel index t: the source texel whose value it should copy, i.e. the nearest texel (by
 // Euclidean distance between centres, exact) with is_source[t] true; -1 if there is none. Ties go
-// to the source found first by a fixed scan (deterministic). O(W*H) (Felzenszwalb-Huttenlocher
-// 2012).
-std::vector<int> nearestSourceTexel(std::vector<char> const& is_source, int width, int height);
+// to the source found first by a fixed scan (deterministic, whatever `threads`). O(W*H)
+// (Felzenszwalb-Huttenlocher 2012). tick(fraction done) every block of 64 columns or rows;
+// CANCELLED when it returns false.
+Result<std::vector<int>> nearestSourceTexel(std::vector<char> const& is_source, int width, int height,
+                                            int threads = 1, std::function<bool(double)> const& tick = {});
 
 }  // namespace sigparam

@@ -4,8 +4,10 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 
 #include "sigparam/mesh/mesh.h"
+#include "sigparam/util/status.h"
 
 namespace sigparam {
 
@@ -50,6 +52,12 @@ struct AtlasCheck {
 // bounding boxes); 4096^2 textures are fine.
 AtlasCheck checkAtlas(Mesh const& mesh, int width, int height,
                       AtlasCheckOptions const& options = {});
+
+// checkAtlas that reports tick(fraction done) every band of 128 texel rows and stops (CANCELLED)
+// when it returns false: for large textures inside a job that may be cancelled.
+Result<AtlasCheck> checkAtlasWithProgress(Mesh const& mesh, int width, int height,
+                                          AtlasCheckOptions const& options,
+                                          std::function<bool(double)> const& tick);
 
 // Per vertex: the id of its UV vertex (equal ids = bit-identical POSITION and TEXCOORD_0 after
 // -0.0 = +0.0), ids numbered 0.. in order of first appearance. Precondition: mesh.hasUV().

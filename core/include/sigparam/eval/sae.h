@@ -2,6 +2,8 @@
 // reconstruction compared with the true signal at points distributed uniformly by area.
 #pragma once
 
+#include <functional>
+
 #include <cstdint>
 #include <vector>
 
@@ -73,9 +75,10 @@ std::vector<SurfacePoint> samplePointsByArea(Mesh const& mesh, int64_t count, ui
 // truth.channels() of the decoded difference (texture channel k holds signal channel k; a decoded
 // normal is not renormalized). Errors: INVALID_ARGUMENT when the mesh has no UVs / faces / area,
 // the texture has fewer channels than the signal or is empty, the encoding does not fit, samples
-// < 1.
+// < 1; CANCELLED when tick(fraction of the samples done) returns false.
 Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
                              SignalEncoding const& encoding, Signal const& truth,
-                             SaeOptions const& options = {});
+                             SaeOptions const& options = {},
+                             std::function<bool(double)> const& tick = {});
 
 }  // namespace sigparam

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -14,14 +15,16 @@ namespace sigparam {
 // and B; 2 -> RGB with B = 0; 3 -> RGB; 4 -> RGBA. Values are quantized as quantizeChannel (round,
 // clamp). Deterministic bytes: fixed zlib level 6 and filters, no time or text chunks, no gamma.
 // INVALID_ARGUMENT for bits other than 8/16, 0 or > 4 channels, an empty image or a data size
-// mismatch.
-Result<std::string> encodePng(Image const& img, int bits);
+// mismatch. tick(fraction of rows written) is called every 64 rows; CANCELLED when it returns false.
+Result<std::string> encodePng(Image const& img, int bits, std::function<bool(double)> const& tick = {});
 
 // Decodes PNG bytes: 8 or 16 bits (1/2/4-bit gray and palettes expanded to 8), gray -> RGB, gray +
 // alpha -> RGBA, palette -> RGB, RGB, RGBA. Values are the stored integers / 255 or / 65535 (no
 // gamma conversion). INVALID_ARGUMENT for corrupt or truncated data (never a crash);
-// RESOURCE_EXHAUSTED when width * height > max_pixels.
-Result<Image> decodePng(std::string_view bytes, int64_t max_pixels = int64_t(8192) * 8192);
+// RESOURCE_EXHAUSTED when width * height > max_pixels. tick(fraction of rows read) every 64 rows;
+// CANCELLED when it returns false.
+Result<Image> decodePng(std::string_view bytes, int64_t max_pixels = int64_t(8192) * 8192,
+                        std::function<bool(double)> const& tick = {});
 
 // Bits per channel of the stored PNG (8 or 16; 1/2/4-bit files report 8) or an error.
 Result<int> pngBitDepth(std::string_view bytes);

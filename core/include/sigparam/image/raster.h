@@ -3,9 +3,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <vector>
 
 #include "sigparam/mesh/mesh.h"
+#include "sigparam/util/status.h"
 
 namespace sigparam {
 
@@ -26,6 +28,9 @@ double edgeFunction(Eigen::Vector2d const& a, Eigen::Vector2d const& b, Eigen::V
 
 struct RasterOptions {
   int threads = 1;  // worker threads (the result does not depend on it); default 1
+  // Called with the share of the rows done, at least every band of 128 rows; returning false stops
+  // the rasterization (CANCELLED). Default: none.
+  std::function<bool(double)> tick;
 };
 
 // face[j * width + i]: the face whose UV triangle contains the centre of texel (i, j) (inside or
@@ -38,7 +43,7 @@ struct Raster {
   std::vector<int> face;  // width * height
 };
 
-Raster rasterize(Mesh const& mesh, int width, int height, RasterOptions const& options = {});
+Result<Raster> rasterize(Mesh const& mesh, int width, int height, RasterOptions const& options = {});
 
 // Calls visit(i, j, f, inside_strictly) for every texel centre (i, j) in rows [row_begin, row_end)
 // that face f's UV triangle covers (inside or on its border), in order of increasing j then i.
