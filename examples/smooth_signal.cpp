@@ -15,10 +15,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <string>
 
-#include "sigparam/mesh/gltf_io.h"
+#include "sigparam/mesh/mesh_io.h"
 
 namespace {
 
@@ -48,14 +47,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--levels must be in 1..64 and --frequency positive\n");
     return 2;
   }
-  std::ifstream in(argv[1], std::ios::binary);
-  if (!in) {
-    std::fprintf(stderr, "%s: cannot open\n", argv[1]);
-    return 1;
-  }
-  std::stringstream bytes;
-  bytes << in.rdbuf();
-  sigparam::Result<sigparam::LoadedMesh> low = sigparam::loadGltf(bytes.str(), argv[1]);
+  sigparam::Result<sigparam::LoadedMesh> low = sigparam::loadMeshFile(argv[1]);
   if (!low) {
     std::fprintf(stderr, "%s\n", low.status().toString().c_str());
     return 1;

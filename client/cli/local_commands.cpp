@@ -38,7 +38,7 @@ namespace {
 // repair = false for results under evaluation: they are measured as they are.
 LoadedMesh loadOrFail(std::string const& path, std::string const& what, bool repair = true) {
   MeshLoadOptions options;
-  options.gltf.repair = repair;
+  options.repair = repair;
   Result<LoadedMesh> m = loadMeshFile(path, options);
   if (!m) fail(what + " " + path + ": " + m.status().message(), 1);
   for (auto const& w : m->warnings) std::cerr << "sigparam: warning: " << path << ": " << w << "\n";

@@ -210,7 +210,7 @@ Status JobService::validateMesh(std::string const& field, std::string const& blo
   MeshLoadOptions mo;
   mo.allow_external_uris = false;
   mo.gltf.max_faces = static_cast<int>(std::min<int64_t>(options.max_faces, INT32_MAX));
-  mo.gltf.repair = true;
+  mo.repair = true;
   auto loaded = loadMeshBytes(*bytes, name, mo);
   if (!loaded) return Status(loaded.status().code(), field + ": " + loaded.status().message());
   return Status::ok();

@@ -1,22 +1,24 @@
-// libFuzzer target: loadGltf (GLB or glTF JSON) on arbitrary bytes, then repair and write/read
-// round trips (one node, and the input's node hierarchy) of whatever loaded. Any crash, leak, sanitizer report or broken invariant is a bug.
+// libFuzzer target: loadMeshBytes of a glTF (GLB or glTF JSON: loadGltf, then the loader's repair)
+// on arbitrary bytes, then a second repair and write/read round trips (one node, and the input's
+// node hierarchy) of whatever loaded. Any crash, leak, sanitizer report or broken invariant is a bug.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <string_view>
 
 #include "sigparam/mesh/gltf_io.h"
+#include "sigparam/mesh/mesh_io.h"
 #include "sigparam/mesh/repair.h"
 #include "sigparam/mesh/topology.h"
 
 extern "C" int LLVMFuzzerTestOneInput(uint8_t const* data, size_t size) {
   using namespace sigparam;
   std::string_view const bytes(reinterpret_cast<char const*>(data), size);
-  GltfLoadOptions options;
-  options.max_faces = 200'000;  // keep single inputs fast
-  options.max_vertices = 600'000;
-  options.load_images = (size % 2) == 0;  // exercise both image paths
-  Result<LoadedMesh> r = loadGltf(bytes, "fuzz.glb", options);
+  MeshLoadOptions options;
+  options.gltf.max_faces = 200'000;  // keep single inputs fast
+  options.gltf.max_vertices = 600'000;
+  options.gltf.load_images = (size % 2) == 0;  // exercise both image paths
+  Result<LoadedMesh> r = loadMeshBytes(bytes, "fuzz.glb", options);
   if (!r.isOk()) {
     StatusCode const c = r.status().code();
     if (c != StatusCode::kInvalidArgument && c != StatusCode::kResourceExhausted) std::abort();
@@ -41,18 +43,14 @@ extern "C" int LLVMFuzzerTestOneInput(uint8_t const* data, size_t size) {
   // Whatever loaded can be written and read back.
   Result<std::string> glb = writeGlb(m);
   if (glb.isOk()) {
-    GltfLoadOptions plain;
-    plain.repair = false;
-    Result<LoadedMesh> back = loadGltf(*glb, "back.glb", plain);
+    Result<LoadedMesh> back = loadGltf(*glb, "back.glb");
     if (!back.isOk() || back->mesh.numFaces() != m.numFaces()) std::abort();
   }
   // ... also into the node hierarchy it came from (one node when that cannot be written), every
   // face in some primitive of the output.
   Result<std::string> scene = writeGlbWithScene(m, *r);
   if (scene.isOk()) {
-    GltfLoadOptions plain;
-    plain.repair = false;
-    Result<LoadedMesh> back = loadGltf(*scene, "scene.glb", plain);
+    Result<LoadedMesh> back = loadGltf(*scene, "scene.glb");
     if (!back.isOk() || back->mesh.numFaces() != m.numFaces()) std::abort();
   }
   return 0;

@@ -126,14 +126,7 @@ Result<LoadedMesh> loadSoup(std::string_view bytes, std::string const& format, s
     out.warnings.push_back(std::to_string(fanned) + " polygons with more than 3 vertices fan-triangulated");
   GltfPrimitiveSource src;
   out.primitives.push_back(src);
-  if (o.repair) {
-    Result<RepairReport> r = repairMesh(m, o.repair_options);
-    if (!r) return invalidArgument(name + ": " + r.status().message());
-    out.repair = std::move(r.value());
-    for (auto const& w : out.repair.warnings) out.warnings.push_back(w);
-  } else if (Status s = validateMesh(m, name); !s) {
-    return s;
-  }
+  if (Status s = validateMesh(m, name); !s) return s;
   return out;
 }
 
@@ -153,10 +146,14 @@ Result<LoadedMesh> loadMeshBytes(std::string_view bytes, std::string_view name,
                                  MeshLoadOptions const& options) {
   std::string const n(name);
   std::string const format = meshFormatFromName(name);
-  if (format == "glb" || format == "gltf") return loadGltf(bytes, name, options.gltf);
   if (format.empty())
     return invalidArgument(n + ": unknown mesh format (expected .glb, .gltf, .off, .obj or .ply)");
-  return loadSoup(bytes, format, n, options);
+  Result<LoadedMesh> m = format == "glb" || format == "gltf" ? loadGltf(bytes, name, options.gltf)
+                                                              : loadSoup(bytes, format, n, options);
+  if (!m) return m;
+  if (options.repair)
+    if (Status s = repairLoadedMesh(*m, options.repair_options, n); !s) return s;
+  return m;
 }
 
 Result<LoadedMesh> loadMeshFile(std::string const& path, MeshLoadOptions const& options) {

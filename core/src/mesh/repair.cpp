@@ -8,6 +8,7 @@
 #include <numeric>
 #include <unordered_set>
 
+#include "sigparam/mesh/gltf_io.h"
 #include "sigparam/mesh/topology.h"
 
 namespace sigparam {
@@ -370,6 +371,14 @@ Result<RepairReport> repairMesh(Mesh& mesh, RepairOptions const& options) {
                              " vertices are used by no face (kept)");
   }
   return rep;
+}
+
+Status repairLoadedMesh(LoadedMesh& loaded, RepairOptions const& options, std::string_view name) {
+  Result<RepairReport> r = repairMesh(loaded.mesh, options);
+  if (!r) return Status(r.status().code(), std::string(name) + ": " + r.status().message());
+  loaded.repair = std::move(r.value());
+  for (auto const& w : loaded.repair.warnings) loaded.warnings.push_back(w);
+  return Status::ok();
 }
 
 }  // namespace sigparam

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "gltf_test_util.h"
+#include "sigparam/mesh/mesh_io.h"
 #include "sigparam/mesh/topology.h"
 
 namespace sigparam {
@@ -39,7 +40,7 @@ TEST_P(BundledGlb, LoadsWithDocumentedCountsAndIsManifold) {
   Bundled const b = GetParam();
   std::string const bytes = readFile(dataPath(b.file));
   ASSERT_FALSE(bytes.empty()) << b.file;
-  Result<LoadedMesh> r = loadGltf(bytes, b.file);
+  Result<LoadedMesh> r = loadMeshBytes(bytes, b.file);  // loaded and repaired, as a bake does
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   Mesh const& m = r->mesh;
   EXPECT_EQ(m.numVertices(), b.vertices);
@@ -502,7 +503,10 @@ TEST(GltfIo, StripWithRepeatedIndexDropsDegenerateTriangle) {
   s.doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(bin);
   s.doc["meshes"] = json::array(
       {{{"primitives", json::array({{{"attributes", {{"POSITION", s.pos}}}, {"indices", s.idx}, {"mode", 5}}})}}});
-  Result<LoadedMesh> r = loadGltf(s.doc.dump(), "strip.gltf");
+  Result<LoadedMesh> raw = loadGltf(s.doc.dump(), "strip.gltf");  // the reader does not repair
+  ASSERT_TRUE(raw.isOk()) << raw.status().toString();
+  EXPECT_EQ(raw->mesh.numFaces(), 3);
+  Result<LoadedMesh> r = loadMeshBytes(s.doc.dump(), "strip.gltf");  // the loader does
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   EXPECT_EQ(r->mesh.numFaces(), 1);
   EXPECT_EQ(r->repair.zero_area_faces, 2);

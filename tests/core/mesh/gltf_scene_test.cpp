@@ -161,7 +161,6 @@ TEST(GltfScene, WriteKeepsNodesTransformsMeshesAndWorldGeometry) {
   // Every POSITION accessor's min/max is that of its own (node-frame) positions.
   GltfLoadOptions raw;
   raw.apply_node_transforms = false;
-  raw.repair = false;
   LoadedMesh const local = load(*glb, raw);
   std::vector<Eigen::Vector3d> mn(local.primitives.size(), Eigen::Vector3d::Constant(1e300));
   std::vector<Eigen::Vector3d> mx(local.primitives.size(), Eigen::Vector3d::Constant(-1e300));

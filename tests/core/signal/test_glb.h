@@ -24,9 +24,7 @@ inline bool loadTestGlb(std::string const& path, Mesh* mesh, std::string* error)
   }
   std::ostringstream ss;
   ss << in.rdbuf();
-  GltfLoadOptions options;
-  options.repair = false;
-  Result<LoadedMesh> loaded = loadGltf(ss.str(), path, options);
+  Result<LoadedMesh> loaded = loadGltf(ss.str(), path);
   if (!loaded.isOk()) {
     *error = loaded.status().toString();
     return false;

@@ -34,9 +34,6 @@ struct GltfLoadOptions {
   // Return the raw (undecoded) bytes of the images in LoadedMesh::images. Default false: images are
   // listed by URI only and never read. Images are never decoded.
   bool load_images = false;
-  // Run repairMesh() on the result (warnings go to LoadedMesh::warnings). Default true.
-  bool repair = true;
-  RepairOptions repair_options;  // default RepairOptions{}
 };
 
 // Where a block of faces came from: one entry per primitive instance, in load order.
@@ -116,7 +113,9 @@ struct LoadedMesh {
 // ubyte/ushort), TEXCOORD_0 (-> Mesh::UV; float or normalized ubyte/ushort) and attributes whose
 // name starts with '_' (any component type, normalized honoured) are kept when every triangle
 // primitive has them. Sparse accessors and byteStride are supported. The node hierarchy is
-// recorded in LoadedMesh::scene (see GltfSceneInfo) for writeGlbWithScene().
+// recorded in LoadedMesh::scene (see GltfSceneInfo) for writeGlbWithScene(). The surface is
+// checked with validateMesh() but not repaired: loadMeshBytes and loadMeshFile (mesh_io.h) load
+// every format and repair it in one place (repairLoadedMesh, repair.h).
 Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
                             GltfLoadOptions const& options = {});
 

@@ -13,9 +13,13 @@
 namespace sigparam {
 
 struct MeshLoadOptions {
-  // glTF options (limits, repair, node transforms). For loadMeshFile, an empty gltf.base_dir is
-  // replaced by the file's directory when allow_external_uris is true.
+  // glTF options (limits, node transforms; the limits apply to every format). For loadMeshFile, an
+  // empty gltf.base_dir is replaced by the file's directory when allow_external_uris is true.
   GltfLoadOptions gltf;  // default GltfLoadOptions{}
+  // Run repairLoadedMesh() (repair.h) on the result, whatever the format (warnings go to
+  // LoadedMesh::warnings). Default true; false: the mesh is only validated (validateMesh).
+  bool repair = true;
+  RepairOptions repair_options;  // default RepairOptions{}
   // loadMeshFile only: let a .gltf read buffers next to it. Default true.
   bool allow_external_uris = true;
   // Maximum size of a file read by loadMeshFile. Default 1 GiB.
@@ -26,9 +30,10 @@ struct MeshLoadOptions {
 // when unknown.
 std::string meshFormatFromName(std::string_view name);
 
-// Loads bytes whose format is given by the extension of `name` (as meshFormatFromName). OFF, OBJ
-// and PLY polygons with more than 3 vertices are fan-triangulated; the result goes through the
-// same validation (indices, NaN/Inf, no triangles, limits of options.gltf) and repair.
+// Loads bytes whose format is given by the extension of `name` (as meshFormatFromName): glTF by
+// loadGltf; OFF, OBJ and PLY polygons with more than 3 vertices are fan-triangulated. Every format
+// goes through the same validation (indices, NaN/Inf, no triangles, limits of options.gltf) and
+// repair (options.repair).
 Result<LoadedMesh> loadMeshBytes(std::string_view bytes, std::string_view name,
                                  MeshLoadOptions const& options = {});
 

@@ -15,6 +15,8 @@
 
 namespace sigparam {
 
+struct LoadedMesh;  // gltf_io.h
+
 struct RepairOptions {
   // Faces with area < zero_area_tolerance * diag² are dropped (diag = bounding-box diagonal).
   // Faces with a repeated vertex (by index or by welded position) are always dropped. Default 1e-14.
@@ -53,5 +55,10 @@ Status validateMesh(Mesh const& mesh, std::string_view name = "mesh");
 // dropped faces and duplicated vertices. Errors: validateMesh() failures, and no face left when
 // options.require_faces (INVALID_ARGUMENT).
 Result<RepairReport> repairMesh(Mesh& mesh, RepairOptions const& options = {});
+
+// The repair every loader's result gets (loadMeshBytes, for glTF and OFF / OBJ / PLY alike):
+// repairMesh(loaded.mesh, options), its report in loaded.repair and its warnings appended to
+// loaded.warnings. Errors are repairMesh's, prefixed with "<name>: ".
+Status repairLoadedMesh(LoadedMesh& loaded, RepairOptions const& options, std::string_view name);
 
 }  // namespace sigparam

@@ -1,0 +1,153 @@
+#include "glb_writer.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "glb_container.h"
+
+namespace sigparam::gltf {
+
+Status checkWrite(Mesh const& mesh, GltfWriteOptions const& options, json& extras) {
+  if (Status s = validateMesh(mesh, "writeGlb"); !s) return s;
+  if (mesh.numFaces() == 0) return invalidArgument("writeGlb: the mesh has no faces");
+  if (!options.asset_extras_json.empty()) {
+    try {
+      extras = json::parse(options.asset_extras_json);
+    } catch (std::exception const& ex) {
+      return invalidArgument(std::string("writeGlb: asset_extras_json is not JSON: ") + ex.what());
+    }
+    if (!extras.is_object()) return invalidArgument("writeGlb: asset_extras_json is not an object");
+  }
+  if (options.material_texture && !mesh.hasUV())
+    return invalidArgument("writeGlb: material_texture needs TEXCOORD_0 (mesh.UV)");
+  return Status::ok();
+}
+
+template <typename T>
+void GlbBuilder::appendRaw(T v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  bin_.append(b, sizeof(T));
+}
+
+Result<json> GlbBuilder::addPrimitive(Mesh const& mesh) {
+  std::vector<std::pair<std::string, Eigen::MatrixXd>> streams;
+  streams.emplace_back("POSITION", mesh.V);
+  if (auto it = mesh.attributes.find("NORMAL"); it != mesh.attributes.end()) {
+    if (it->second.cols() != 3) return invalidArgument("writeGlb: NORMAL must have 3 columns");
+    streams.emplace_back("NORMAL", it->second);
+  }
+  if (mesh.hasUV()) streams.emplace_back("TEXCOORD_0", mesh.UV);
+  if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end()) {
+    if (it->second.cols() != 3 && it->second.cols() != 4)
+      return invalidArgument("writeGlb: COLOR_0 must have 3 or 4 columns");
+    streams.emplace_back("COLOR_0", it->second);
+  }
+  for (auto const& [an, a] : mesh.attributes) {
+    if (an.empty() || an[0] != '_') continue;
+    if (a.cols() < 1 || a.cols() > 4)
+      return invalidArgument("writeGlb: attribute " + an + " has " + std::to_string(a.cols()) +
+                             " columns (1 to 4 supported)");
+    streams.emplace_back(an, a);
+  }
+  static char const* const kTypes[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
+  int const nv = mesh.numVertices();
+  json attributes = json::object();
+  for (auto const& [an, a] : streams) {
+    int const cols = static_cast<int>(a.cols());
+    size_t const offset = bin_.size();
+    std::vector<float> mn(size_t(cols), std::numeric_limits<float>::infinity());
+    std::vector<float> mx(size_t(cols), -std::numeric_limits<float>::infinity());
+    for (int v = 0; v < nv; ++v) {
+      for (int k = 0; k < cols; ++k) {
+        float const f = static_cast<float>(a(v, k));
+        if (!std::isfinite(f))
+          return invalidArgument("writeGlb: " + an + " of vertex " + std::to_string(v) +
+                                 " is not finite in float32");
+        mn[size_t(k)] = std::min(mn[size_t(k)], f);
+        mx[size_t(k)] = std::max(mx[size_t(k)], f);
+        appendRaw(f);
+      }
+    }
+    views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset},
+                      {"target", 34962}});
+    json acc = {{"bufferView", views_.size() - 1}, {"componentType", 5126}, {"count", nv},
+                {"type", kTypes[cols]}};
+    if (an == "POSITION") {
+      acc["min"] = json::array();
+      acc["max"] = json::array();
+      for (int k = 0; k < cols; ++k) {
+        acc["min"].push_back(double(mn[size_t(k)]));
+        acc["max"].push_back(double(mx[size_t(k)]));
+      }
+    }
+    accessors_.push_back(acc);
+    attributes[an] = accessors_.size() - 1;
+  }
+  size_t const offset = bin_.size();
+  for (int f = 0; f < mesh.numFaces(); ++f)
+    for (int k = 0; k < 3; ++k) appendRaw(static_cast<uint32_t>(mesh.F(f, k)));
+  views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset},
+                    {"target", 34963}});
+  accessors_.push_back({{"bufferView", views_.size() - 1}, {"componentType", 5125},
+                        {"count", mesh.numFaces() * 3}, {"type", "SCALAR"}});
+  return json{{"attributes", attributes}, {"indices", accessors_.size() - 1}, {"mode", 4}};
+}
+
+Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOptions const& options) {
+  doc["asset"] = {{"version", "2.0"}, {"generator", options.generator}};
+  if (!extras.is_null()) doc["asset"]["extras"] = extras;
+  if (options.material_texture) {
+    json image;
+    if (!options.embedded_png.empty()) {
+      pad4();
+      size_t const offset = bin_.size();
+      bin_ += options.embedded_png;
+      views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset}});
+      image = {{"bufferView", views_.size() - 1}, {"mimeType", "image/png"}};
+    } else {
+      image = {{"uri", options.texture_uri}};
+    }
+    doc["images"] = json::array({image});
+    doc["samplers"] = json::array(
+        {{{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}}});
+    doc["textures"] = json::array({{{"sampler", 0}, {"source", 0}}});
+    doc["materials"] = json::array({{{"pbrMetallicRoughness",
+                                      {{"baseColorTexture", {{"index", 0}}},
+                                       {"metallicFactor", 0.0},
+                                       {"roughnessFactor", 1.0}}}}});
+    for (auto& m : doc["meshes"])
+      for (auto& p : m["primitives"]) p["material"] = 0;
+  }
+  pad4();
+  doc["buffers"] = json::array({{{"byteLength", bin_.size()}}});
+  doc["bufferViews"] = views_;
+  doc["accessors"] = accessors_;
+  return assembleGlb(doc.dump(-1, ' ', false, json::error_handler_t::replace), bin_, true, "writeGlb");
+}
+
+Result<std::string> writeSingleNode(Mesh const& mesh, json const& extras,
+                                    GltfWriteOptions const& options) {
+  GlbBuilder builder;
+  Result<json> primitive = builder.addPrimitive(mesh);
+  if (!primitive) return primitive.status();
+  json doc;
+  doc["meshes"] = json::array({{{"primitives", json::array({*primitive})}}});
+  doc["nodes"] = json::array({{{"mesh", 0}}});
+  doc["scenes"] = json::array({{{"nodes", json::array({0})}}});
+  doc["scene"] = 0;
+  return builder.finish(std::move(doc), extras, options);
+}
+
+}  // namespace sigparam::gltf
+
+namespace sigparam {
+
+Result<std::string> writeGlb(Mesh const& mesh, GltfWriteOptions const& options) {
+  gltf::json extras;
+  if (Status s = gltf::checkWrite(mesh, options, extras); !s) return s;
+  return gltf::writeSingleNode(mesh, extras, options);
+}
+
+}  // namespace sigparam

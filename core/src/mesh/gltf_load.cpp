@@ -1,0 +1,435 @@
+// loadGltf: a .gltf or .glb in memory to one surface (gltf_io.h, docs/FORMAT.md §1).
+//
+// Reading is defensive in layers:
+//  1. the GLB container (header, chunk lengths) is checked first (glb_container), tinygltf never
+//     sees a bad one;
+//  2. the JSON is parsed with nlohmann and checked (gltf_json_checks): nesting depth, the integer
+//     fields tinygltf stores in int/size_t, buffer byteLength, external URIs (gltf_resources) —
+//     images are removed before tinygltf so it never loads or decodes one;
+//  3. tinygltf parses the checked document (filesystem callbacks confined to base_dir);
+//  4. every buffer view / accessor / index is checked against the loaded buffer sizes before a byte
+//     is read (gltf_accessors); the node hierarchy gives each mesh instance its world matrix
+//     (gltf_scene_read).
+// The surface is validated (validateMesh) but not repaired: loadMeshBytes (mesh_io.h) repairs every
+// format in one place.
+#include <tiny_gltf.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "glb_container.h"
+#include "gltf_accessors.h"
+#include "gltf_errors.h"
+#include "gltf_json_checks.h"
+#include "gltf_resources.h"
+#include "gltf_scene_read.h"
+#include "sigparam/mesh/gltf_io.h"
+
+namespace sigparam {
+namespace {
+
+using gltf::Errors;
+using gltf::json;
+
+// The checked document: its JSON (without images), the images' JSON, and tinygltf's model with
+// the buffers loaded.
+struct Document {
+  json root;
+  json images = json::array();
+  tinygltf::Model model;
+};
+
+// Layers 1–3 of the file comment.
+Status parseDocument(std::string_view bytes, Errors const& e, GltfLoadOptions const& options,
+                     LoadedMesh& out, Document& doc) {
+  if (bytes.empty()) return e.invalid("empty input (not glTF)");
+  bool const is_glb = gltf::isGlb(bytes);
+  gltf::GlbParts glb;
+  std::string_view json_text = bytes;
+  if (is_glb) {
+    if (Status s = gltf::parseGlb(bytes, e, glb, out.warnings); !s) return s;
+    json_text = glb.json;
+  } else {
+    size_t i = 0;
+    if (bytes.size() >= 3 && bytes.substr(0, 3) == "\xEF\xBB\xBF") i = 3;  // UTF-8 BOM
+    while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
+    if (i == bytes.size() || bytes[i] != '{')
+      return e.invalid("not glTF: neither a GLB (magic 'glTF') nor a JSON object");
+  }
+  json& root = doc.root;
+  if (Status s = gltf::parseJson(json_text, e, root); !s) return s;
+  if (Status s = gltf::prevalidateJson(root, is_glb, glb, options, e); !s) return s;
+
+  // Metadata and images from the checked JSON; images never reach tinygltf.
+  if (auto a = root.find("asset"); a != root.end()) {
+    out.asset_extras_json = gltf::extrasOf(*a);
+    if (auto g = a->find("generator"); g != a->end() && g->is_string())
+      out.generator = g->get<std::string>();
+  }
+  if (auto it = root.find("images"); it != root.end()) {
+    doc.images = std::move(*it);
+    root.erase("images");
+  }
+
+  // tinygltf on the checked document.
+  tinygltf::TinyGLTF loader;
+  gltf::TinyGltfHooks hooks(options.base_dir);
+  hooks.install(loader);
+  std::string const text = root.dump(-1, ' ', false, json::error_handler_t::replace);
+  std::string err, warn;
+  bool ok = false;
+  try {
+    if (is_glb) {
+      Result<std::string> g = gltf::assembleGlb(text, glb.bin, glb.has_bin, e.name());
+      if (!g) return g.status();
+      ok = loader.LoadBinaryFromMemory(&doc.model, &err, &warn,
+                                       reinterpret_cast<unsigned char const*>(g->data()),
+                                       static_cast<unsigned int>(g->size()), options.base_dir);
+    } else {
+      ok = loader.LoadASCIIFromString(&doc.model, &err, &warn, text.data(),
+                                      static_cast<unsigned int>(text.size()), options.base_dir);
+    }
+  } catch (std::exception const& ex) {
+    return e.invalid(std::string("glTF parse error: ") + gltf::shorten(ex.what()));
+  }
+  if (!ok) return e.invalid("glTF parse error: " + gltf::shorten(err.empty() ? warn : err));
+  if (!warn.empty()) out.warnings.push_back("tinygltf: " + gltf::shorten(warn));
+  return Status::ok();
+}
+
+// The images: listed always, their bytes only when options.load_images.
+Status readImages(Document const& doc, Errors const& e, GltfLoadOptions const& options,
+                  LoadedMesh& out) {
+  tinygltf::Model const& model = doc.model;
+  for (size_t i = 0; i < doc.images.size(); ++i) {
+    json const& im = doc.images[i];
+    GltfImageInfo info;
+    if (auto u = im.find("uri"); u != im.end()) info.uri = u->get<std::string>();
+    if (auto mt = im.find("mimeType"); mt != im.end()) info.mime_type = mt->get<std::string>();
+    std::string const where = "image " + std::to_string(i);
+    if (options.load_images) {
+      if (auto bv = im.find("bufferView"); bv != im.end()) {
+        int const v = bv->get<int>();
+        if (size_t(v) >= model.bufferViews.size())
+          return e.invalid(where + ": missing bufferView " + std::to_string(v));
+        auto const& view = model.bufferViews[size_t(v)];
+        auto const& buf = model.buffers[size_t(view.buffer)].data;
+        info.bytes.assign(reinterpret_cast<char const*>(buf.data()) + view.byteOffset, view.byteLength);
+      } else if (gltf::isDataUri(info.uri)) {
+        if (!gltf::decodeDataUri(info.uri, info.bytes))
+          return e.invalid(where + ": malformed data URI");
+        if (info.mime_type.empty()) info.mime_type = info.uri.substr(5, info.uri.find(';') - 5);
+        info.uri.clear();
+      } else if (!info.uri.empty()) {
+        if (Status s = gltf::checkExternalUri(info.uri, where, options, e); !s) return s;
+        std::string err;
+        if (!gltf::readExternal(info.uri, options, info.bytes, err))
+          out.warnings.push_back(where + ": could not read '" + gltf::shorten(info.uri, 80) + "'");
+      }
+    }
+    out.images.push_back(std::move(info));
+  }
+  return Status::ok();
+}
+
+int modeOf(tinygltf::Primitive const& p) { return p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode; }
+
+size_t triangleCount(int mode, size_t n) {
+  if (mode == TINYGLTF_MODE_TRIANGLES) return n / 3;
+  return n >= 3 ? n - 2 : 0;
+}
+
+// The attributes kept (name -> column count): those every distinct triangle primitive has, of one
+// width (COLOR_0: the widest), with warnings for the others. Checks each accessor's type.
+Status planAttributes(tinygltf::Model const& model, gltf::AccessorReader const& reader, Errors const& e,
+                      std::vector<std::string>& warnings, std::map<std::string, int>& kept) {
+  std::set<std::string> ignored_attrs;
+  std::map<std::string, int> attr_count;
+  std::map<std::string, std::set<int>> attr_widths;
+  int triangle_prims = 0;
+  for (size_t mi = 0; mi < model.meshes.size(); ++mi) {
+    auto const& mesh = model.meshes[mi];
+    for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
+      auto const& p = mesh.primitives[pi];
+      if (modeOf(p) < TINYGLTF_MODE_TRIANGLES) continue;
+      ++triangle_prims;
+      std::string const ctx = gltf::primitiveContext(int(mi), int(pi));
+      for (auto const& [an, ai] : p.attributes) {
+        if (!gltf::isKeptAttribute(an)) {
+          ignored_attrs.insert(an);
+          continue;
+        }
+        int nc = 0;
+        size_t cnt = 0;
+        if (Status s = reader.check(ai, gltf::specFor(an), ctx, &nc, &cnt); !s) return s;
+        ++attr_count[an];
+        attr_widths[an].insert(nc);
+      }
+      if (!p.attributes.count("POSITION")) return e.invalid(ctx + ": POSITION attribute missing");
+    }
+  }
+  for (auto const& [an, cnt] : attr_count) {
+    if (an == "POSITION") continue;
+    if (cnt != triangle_prims) {
+      warnings.push_back("attribute " + an + " ignored: present on " + std::to_string(cnt) + " of " +
+                         std::to_string(triangle_prims) + " triangle primitives");
+      continue;
+    }
+    auto const& w = attr_widths[an];
+    if (an == "COLOR_0") {
+      kept[an] = *w.rbegin();
+    } else if (w.size() != 1) {
+      warnings.push_back("attribute " + an + " ignored: its type differs between primitives");
+    } else {
+      kept[an] = *w.begin();
+    }
+  }
+  if (!ignored_attrs.empty()) {
+    std::string list;
+    for (auto const& a : ignored_attrs) list += (list.empty() ? "" : ", ") + a;
+    warnings.push_back("attributes not kept: " + list);
+  }
+  return Status::ok();
+}
+
+// One triangle primitive of one mesh instance, and the vertices and faces it adds.
+struct Contribution {
+  int instance;
+  int mesh;
+  int primitive;
+  size_t vertices;
+  size_t faces;
+};
+
+// The contributions of every triangle primitive of every instance, counted against the limits
+// before anything is read.
+Status planContributions(tinygltf::Model const& model, std::vector<gltf::Instance> const& instances,
+                         gltf::AccessorReader const& reader, Errors const& e,
+                         GltfLoadOptions const& options, std::vector<std::string>& warnings,
+                         std::vector<Contribution>& contribs, size_t& total_v, size_t& total_f) {
+  int ignored_prims = 0;
+  total_v = total_f = 0;
+  for (int ii = 0; ii < static_cast<int>(instances.size()); ++ii) {
+    int const mi = instances[size_t(ii)].mesh;
+    auto const& mesh = model.meshes[size_t(mi)];
+    for (int pi = 0; pi < static_cast<int>(mesh.primitives.size()); ++pi) {
+      auto const& p = mesh.primitives[size_t(pi)];
+      int const mode = modeOf(p);
+      if (mode < TINYGLTF_MODE_TRIANGLES) {
+        ++ignored_prims;
+        continue;
+      }
+      std::string const ctx = gltf::primitiveContext(mi, pi);
+      int nc = 0;
+      size_t nv = 0, ni = 0;
+      if (Status s = reader.check(p.attributes.at("POSITION"), gltf::specFor("POSITION"), ctx, &nc, &nv); !s)
+        return s;
+      if (p.indices >= 0) {
+        if (Status s = reader.check(p.indices, gltf::indicesSpec(), ctx, &nc, &ni); !s) return s;
+      } else {
+        ni = nv;
+      }
+      if (mode == TINYGLTF_MODE_TRIANGLES && ni % 3 != 0)
+        warnings.push_back(ctx + ": " + std::to_string(ni) +
+                           " indices is not a multiple of 3; the last ones are ignored");
+      size_t const nf = triangleCount(mode, ni);
+      total_v += nv;
+      total_f += nf;
+      if (total_f > size_t(std::max(options.max_faces, 0)))
+        return e.exhausted("more than " + std::to_string(options.max_faces) + " triangles (max_faces)");
+      if (total_v > size_t(std::max(options.max_vertices, 0)))
+        return e.exhausted("more than " + std::to_string(options.max_vertices) +
+                           " vertices (max_vertices)");
+      if (contribs.size() >= size_t(std::max(options.max_faces, 1)))
+        return e.exhausted("more primitive instances than max_faces");
+      contribs.push_back({ii, mi, pi, nv, nf});
+    }
+  }
+  if (ignored_prims > 0)
+    warnings.push_back(std::to_string(ignored_prims) + " point/line primitives ignored");
+  if (total_f == 0)
+    return e.invalid(std::string("no triangles: ") +
+                     (contribs.empty() ? "the file has no triangle primitive"
+                                       : "its triangle primitives have fewer than 3 indices") +
+                     (ignored_prims ? " (" + std::to_string(ignored_prims) + " point/line primitives ignored)"
+                                    : std::string()));
+  return Status::ok();
+}
+
+// Reads contribution `ci` into M at vertex offset voff and face offset foff: positions in world
+// coordinates, kept attributes (NORMAL by the inverse transpose), faces (strips and fans turned
+// into triangles, winding flipped under a mirroring transform).
+Status readContribution(tinygltf::Model const& model, gltf::AccessorReader const& reader, Errors const& e,
+                        Contribution const& c, int ci, gltf::Instance const& inst,
+                        std::map<std::string, int> const& kept, size_t voff, size_t foff, Mesh& M) {
+  auto const& p = model.meshes[size_t(c.mesh)].primitives[size_t(c.primitive)];
+  int const mode = modeOf(p);
+  std::string const ctx = gltf::primitiveContext(c.mesh, c.primitive);
+  Eigen::Matrix3d const A = inst.world.topLeftCorner<3, 3>();
+  Eigen::Vector3d const t = inst.world.topRightCorner<3, 1>();
+  bool const identity = inst.world.isIdentity(0.0);
+  double const det = A.determinant();
+  // Normal matrix: cofactor matrix (inverse transpose up to a positive scale when det > 0).
+  Eigen::Matrix3d cof;
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k)
+      cof(r, k) = A((r + 1) % 3, (k + 1) % 3) * A((r + 2) % 3, (k + 2) % 3) -
+                  A((r + 1) % 3, (k + 2) % 3) * A((r + 2) % 3, (k + 1) % 3);
+  if (det < 0) cof = -cof;
+
+  std::vector<double> buf;
+  int const pos_acc = p.attributes.at("POSITION");
+  reader.read(pos_acc, buf);
+  for (size_t v = 0; v < c.vertices; ++v) {
+    Eigen::Vector3d x(buf[3 * v], buf[3 * v + 1], buf[3 * v + 2]);
+    if (!x.allFinite())
+      return e.invalid(ctx + ": POSITION accessor " + std::to_string(pos_acc) + ": vertex " +
+                       std::to_string(v) + " has a non-finite coordinate (NaN/Inf)");
+    if (!identity) {
+      x = A * x + t;
+      if (!x.allFinite())
+        return e.invalid(ctx + ": node " + std::to_string(inst.node) + ": vertex " + std::to_string(v) +
+                         " is not finite after the node transform");
+    }
+    M.V.row(Eigen::Index(voff + v)) = x.transpose();
+  }
+  for (auto const& [an, nc] : kept) {
+    int const acc = p.attributes.at(an);
+    int anc = 0;
+    size_t cnt = 0;
+    if (Status s = reader.check(acc, gltf::specFor(an), ctx, &anc, &cnt); !s) return s;
+    if (cnt != c.vertices)
+      return e.invalid(ctx + ": " + an + " accessor " + std::to_string(acc) + ": count " +
+                       std::to_string(cnt) + " differs from the POSITION count " +
+                       std::to_string(c.vertices));
+    reader.read(acc, buf);
+    for (double x : buf)
+      if (!std::isfinite(x))
+        return e.invalid(ctx + ": " + an + " accessor " + std::to_string(acc) +
+                         ": non-finite value (NaN/Inf)");
+    if (an == "TEXCOORD_0") {
+      for (size_t v = 0; v < cnt; ++v) M.UV.row(Eigen::Index(voff + v)) << buf[2 * v], buf[2 * v + 1];
+      continue;
+    }
+    Eigen::MatrixXd& dst = M.attributes[an];
+    for (size_t v = 0; v < cnt; ++v) {
+      for (int k = 0; k < nc; ++k)
+        dst(Eigen::Index(voff + v), k) = k < anc ? buf[v * anc + k] : 1.0;  // COLOR_0 alpha
+      if (an == "NORMAL" && !identity) {
+        Eigen::Vector3d n = cof * Eigen::Vector3d(dst.row(Eigen::Index(voff + v)).transpose());
+        double const len = n.norm();
+        if (len > 0 && std::isfinite(len)) n /= len;
+        else n.setZero();
+        dst.row(Eigen::Index(voff + v)) = n.transpose();
+      }
+    }
+  }
+  // Indices.
+  std::vector<double> ibuf;
+  if (p.indices >= 0) {
+    reader.read(p.indices, ibuf);
+    for (size_t k = 0; k < ibuf.size(); ++k)
+      if (ibuf[k] >= double(c.vertices))
+        return e.invalid(ctx + ": indices accessor " + std::to_string(p.indices) + ": index " +
+                         std::to_string(uint64_t(ibuf[k])) + " out of range (vertex count " +
+                         std::to_string(c.vertices) + ")");
+  }
+  auto idx = [&](size_t k) -> int {
+    return static_cast<int>(voff + (p.indices >= 0 ? size_t(ibuf[k]) : k));
+  };
+  for (size_t f = 0; f < c.faces; ++f) {
+    int a, b, d;
+    if (mode == TINYGLTF_MODE_TRIANGLES) {
+      a = idx(3 * f), b = idx(3 * f + 1), d = idx(3 * f + 2);
+    } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+      a = idx(f);
+      b = idx(f + 1 + f % 2);
+      d = idx(f + 2 - f % 2);
+    } else {  // fan
+      a = idx(f + 1), b = idx(f + 2), d = idx(0);
+    }
+    if (det < 0) std::swap(b, d);
+    M.F.row(Eigen::Index(foff + f)) << a, b, d;
+    M.face_primitive[foff + f] = ci;
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
+                            GltfLoadOptions const& options) {
+  Errors const e(name.empty() ? std::string_view("gltf") : name);
+  LoadedMesh out;
+  Document doc;
+  if (Status s = parseDocument(bytes, e, options, out, doc); !s) return s;
+  tinygltf::Model const& model = doc.model;
+  gltf::AccessorReader reader(model, e);
+  if (Status s = reader.checkBufferViews(); !s) return s;
+  if (Status s = readImages(doc, e, options, out); !s) return s;
+
+  // ---- plan: instances, triangle primitives, attributes, limits (no data read yet)
+  std::vector<gltf::Instance> instances;
+  if (options.apply_node_transforms && !model.nodes.empty()) {
+    if (Status s = gltf::collectInstances(model, e, out.warnings, instances); !s) return s;
+    bool const from_nodes = std::all_of(instances.begin(), instances.end(),
+                                        [](gltf::Instance const& i) { return i.node >= 0; });
+    if (from_nodes) {
+      if (std::string const why = gltf::readSceneInfo(doc.root, out.scene); !why.empty()) {
+        out.scene = GltfSceneInfo{};
+        out.warnings.push_back("node hierarchy not kept for writing: " + why);
+      }
+    }
+  } else {
+    for (int i = 0; i < static_cast<int>(model.meshes.size()); ++i)
+      instances.push_back({i, -1, Eigen::Matrix4d::Identity()});
+  }
+  std::map<std::string, int> kept;  // attribute -> column count
+  if (Status s = planAttributes(model, reader, e, out.warnings, kept); !s) return s;
+  std::vector<Contribution> contribs;
+  size_t total_v = 0, total_f = 0;
+  if (Status s = planContributions(model, instances, reader, e, options, out.warnings, contribs,
+                                   total_v, total_f);
+      !s)
+    return s;
+
+  // ---- read
+  Mesh& M = out.mesh;
+  M.V.resize(Eigen::Index(total_v), 3);
+  M.F.resize(Eigen::Index(total_f), 3);
+  M.face_primitive.resize(total_f);
+  for (auto const& [an, nc] : kept) {
+    if (an == "TEXCOORD_0") M.UV.resize(Eigen::Index(total_v), 2);
+    else M.attributes[an] = Eigen::MatrixXd(Eigen::Index(total_v), nc);
+  }
+  size_t voff = 0, foff = 0;
+  for (size_t ci = 0; ci < contribs.size(); ++ci) {
+    Contribution const& c = contribs[ci];
+    gltf::Instance const& inst = instances[size_t(c.instance)];
+    auto const& p = model.meshes[size_t(c.mesh)].primitives[size_t(c.primitive)];
+    GltfPrimitiveSource src;
+    src.mesh = c.mesh;
+    src.primitive = c.primitive;
+    src.node = inst.node;
+    src.material = p.material;
+    src.mode = modeOf(p);
+    src.world = inst.world;
+    out.primitives.push_back(src);
+    if (Status s = readContribution(model, reader, e, c, static_cast<int>(ci), inst, kept, voff, foff, M); !s)
+      return s;
+    voff += c.vertices;
+    foff += c.faces;
+  }
+  if (std::any_of(instances.begin(), instances.end(), [](gltf::Instance const& i) {
+        return i.world.topLeftCorner<3, 3>().determinant() < 0;
+      }))
+    out.warnings.push_back("node transforms with negative determinant: triangle winding flipped");
+  if (Status s = validateMesh(M, e.name()); !s) return s;
+  return out;
+}
+
+}  // namespace sigparam
