@@ -15,7 +15,7 @@ if(SIGPARAM_BUILD_SERVICE)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sdk/include>
     $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/core/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(sigparam_client PRIVATE sigparam_proto_convert gRPC::grpc++)  # (and sigparam_status)
+  target_link_libraries(sigparam_client PRIVATE sigparam_proto_convert sigparam_gltf_pack gRPC::grpc++)  # (and sigparam_status)
   set_target_properties(sigparam_client PROPERTIES LINK_LIBRARY_OVERRIDE_sigparam_status WHOLE_ARCHIVE)
   target_compile_features(sigparam_client PUBLIC cxx_std_20)
   target_compile_options(sigparam_client PRIVATE -Wall -Wextra -Wno-unused-parameter)

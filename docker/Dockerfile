@@ -21,12 +21,13 @@ FROM debian:bookworm-slim
 # every library (tests/deploy/deploy_test.py checks that this list covers them when the host is
 # bookworm). libc6, libstdc++6, libgcc-s1 are already in the base image.
 #   gRPC/protobuf: libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libc-ares2 libre2-9 libssl3
-#   store, images, meshes: libsqlite3-0 libpng16-16 zlib1g libtinygltf2d libstb0
+#   store, images, meshes: libsqlite3-0 libpng16-16 zlib1g libtinygltf2d libstb0 libmeshoptimizer2d
+#   (draco is linked statically: core/CMakeLists.txt)
 #   logging, metrics: libspdlog1.10 libfmt9 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libc-ares2 libre2-9 libssl3 \
-      libsqlite3-0 libpng16-16 zlib1g libtinygltf2d libstb0 \
+      libsqlite3-0 libpng16-16 zlib1g libtinygltf2d libstb0 libmeshoptimizer2d \
       libspdlog1.10 libfmt9 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1 \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=builder /out/bin/ /usr/local/bin/

@@ -6,7 +6,7 @@ set -euo pipefail
 build_pkgs=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
-  libtinygltf-dev libstb-dev nlohmann-json3-dev libpng-dev
+  libtinygltf-dev libstb-dev nlohmann-json3-dev libpng-dev libdraco-dev libmeshoptimizer-dev
   libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev libssl-dev openssl
   libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev prometheus-cpp-dev
@@ -37,11 +37,18 @@ if ! command -v npm >/dev/null 2>&1; then
   $SUDO apt-get install -y -q --no-install-recommends nodejs npm
 fi
 
-# The Khronos glTF validator (npm package gltf-validator), used by scripts/validate-gltf.sh.
+# npm packages, pinned, in .tools/node: the Khronos glTF validator (gltf-validator, used by
+# scripts/validate-gltf.sh) and gltfpack (the WASM build of meshoptimizer's gltfpack, which writes the
+# EXT_meshopt_compression and KHR_mesh_quantization test assets: tests/assets/make-assets.sh; 0.18,
+# the version of Debian's libmeshoptimizer-dev, whose decoders read what it writes).
 root=$(cd "$(dirname "$0")/.." && pwd)
 tools="$root/.tools/node"
-if [ ! -f "$tools/node_modules/gltf-validator/package.json" ]; then
-  echo "install-deps: installing gltf-validator into $tools"
-  mkdir -p "$tools"
-  npm install --no-audit --no-fund --loglevel=error --prefix "$tools" gltf-validator@2.0.0-dev.3.10
-fi
+for pkg in gltf-validator@2.0.0-dev.3.10 gltfpack@0.18.0; do
+  name=${pkg%@*}
+  version=${pkg##*@}
+  if ! grep -q "\"version\": *\"$version\"" "$tools/node_modules/$name/package.json" 2>/dev/null; then
+    echo "install-deps: installing $pkg into $tools"
+    mkdir -p "$tools"
+    npm install --no-audit --no-fund --loglevel=error --prefix "$tools" "$pkg"
+  fi
+done

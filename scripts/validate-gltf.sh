@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Bakes the bundled samples with the CLI, and a scene with a node hierarchy made from one of them
-# (scripts/make-hierarchy-sample.py), and validates each file with the Khronos glTF validator: one
-# verdict per file, failed on any validator error, on a bake that wrote no file, and for the
-# hierarchy sample when its result lost the node hierarchy. Uses ${BUILD_DIR:-build}/sigparam.
+# (scripts/make-hierarchy-sample.py), makes the glTF assets of the tests (tests/assets), packs and
+# bakes them, and validates each file with the Khronos glTF validator: one verdict per file, failed
+# on any validator error, on a bake that wrote no file, and for the hierarchy sample when its result
+# lost the node hierarchy. Uses ${BUILD_DIR:-build}/sigparam and ${BUILD_DIR:-build}/make_gltf_assets.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cli=${BUILD_DIR:-$root/build}/sigparam
@@ -45,5 +46,17 @@ python3 "$root/scripts/make-hierarchy-sample.py" "$data/mushroom-low.glb" "$out/
 verdict "hierarchy input" "$out/scene.glb"
 if [ -f "$out/scene.glb" ]; then "$cli" bake "$out/scene.glb" --size 256 -q -o "$out/hierarchy" || true; fi
 verdict "hierarchy result" "$out/hierarchy/result.glb" hierarchy_kept
+# The glTF assets made from the bundled models (tests/assets/make-assets.sh, as the tests read them):
+# each asset, the GLB `sigparam pack` makes of scene.gltf, and the result of baking each form.
+assets="$out/assets"
+bash "$root/tests/assets/make-assets.sh" "${BUILD_DIR:-$root/build}/make_gltf_assets" "$data" "$assets" >/dev/null || true
+forms=(scene.gltf scene.glb scene-embedded.gltf)
+for f in "${forms[@]}"; do verdict "asset $f" "$assets/$f"; done
+"$cli" pack "$assets/scene.gltf" -o "$out/packed.glb" || true
+verdict "sigparam pack scene.gltf" "$out/packed.glb"
+for f in "${forms[@]}"; do
+  "$cli" bake "$assets/$f" --size 128 -q -o "$out/bake-$f" || true
+  verdict "bake of $f" "$out/bake-$f/result.glb"
+done
 echo "validate-gltf: $passed passed, $failed failed"
 [ "$failed" = 0 ] && [ "$passed" -gt 0 ]

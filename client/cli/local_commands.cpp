@@ -15,6 +15,7 @@
 #include "sigparam/charts/chart.h"
 #include "sigparam/eval/atlas_check.h"
 #include "sigparam/eval/sae.h"
+#include "sigparam/mesh/gltf_pack.h"
 #include "sigparam/mesh/mesh_io.h"
 #include "sigparam/metric/energy.h"
 #include "sigparam/metric/face_tensors.h"
@@ -85,6 +86,11 @@ ProgressCallback stderrProgress(bool quiet) {
 }
 
 }  // namespace
+
+std::string folderOf(std::string const& path) {
+  std::filesystem::path const dir = std::filesystem::path(path).parent_path();
+  return dir.empty() ? std::string(".") : dir.string();
+}
 
 bool readFile(std::string const& path, std::string& out, std::string& err) {
   std::ifstream f(path, std::ios::binary);
@@ -161,9 +167,11 @@ int runLocalBake(BakeCliArgs const& a) {
   std::string err;
   if (!readFile(a.mesh_path, in.mesh_bytes, err)) fail(err);
   in.mesh_name = std::filesystem::path(a.mesh_path).filename().string();
+  in.mesh_dir = folderOf(a.mesh_path);
   if (!a.signal_path.empty()) {
     if (!readFile(a.signal_path, in.signal_bytes, err)) fail(err);
     in.signal_name = std::filesystem::path(a.signal_path).filename().string();
+    in.signal_dir = folderOf(a.signal_path);
   }
   ProgressCallback progress = stderrProgress(a.quiet);
   Result<BakeOutputs> out = bake(in, a.options, progress);
@@ -185,6 +193,27 @@ int runLocalBake(BakeCliArgs const& a) {
                  r["sae"]["predicted"].get<double>(), r["seconds"]["total"].get<double>());
   }
   return 0;
+}
+
+// ------------------------------------------------------------------------------------ pack
+void addPackCommand(CLI::App& app) {
+  struct Args {
+    std::string in, out;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* c = app.add_subcommand(
+      "pack", "Pack a glTF and the files it names (buffers, images) into one self-contained GLB, as "
+              "`bake --server` does before an upload (docs/FORMAT.md §1)");
+  c->add_option("GLTF", a->in, "glTF (.gltf or .glb); its URIs are read in its folder, never outside it")->required();
+  c->add_option("-o,--output", a->out, "The GLB to write")->required();
+  c->callback([a]() {
+    std::string bytes, err;
+    if (!readFile(a->in, bytes, err)) fail(err, 2);
+    Result<std::string> glb =
+        packGltf(bytes, folderOf(a->in), std::filesystem::path(a->in).filename().string());
+    if (!glb) fail(glb.status().toString());
+    if (!writeFile(a->out, *glb, err)) fail(err);
+  });
 }
 
 // ------------------------------------------------------------------------------------ analyze

@@ -12,13 +12,18 @@ struct ExitCode {
   int code;
 };
 
-// Registers `analyze` and `eval`; returns nothing (each subcommand has its own callback).
+// Registers `analyze`, `eval` and `pack`; returns nothing (each subcommand has its own callback).
 void addAnalyzeCommand(CLI::App& app);
 void addEvalCommand(CLI::App& app);
+void addPackCommand(CLI::App& app);
 // Registers `bake`; the args struct is filled by CLI11 and run by runBake().
 CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& args);
 // Runs a local bake (args.server empty): reads the files, calls sigparam::bake, writes OUTDIR.
 int runLocalBake(BakeCliArgs const& args);
+
+// The folder a mesh file's relative URIs resolve in (BakeInputs::mesh_dir): its parent, "." when
+// the path has none.
+std::string folderOf(std::string const& path);
 
 // Reads a whole file; throws CLI::Error-free: returns false and sets err on failure.
 bool readFile(std::string const& path, std::string& out, std::string& err);

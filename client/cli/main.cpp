@@ -1,4 +1,4 @@
-// The `sigparam` command-line tool: local analyze / bake / eval, and (when built with the client
+// The `sigparam` command-line tool: local analyze / bake / eval / pack, and (when built with the client
 // SDK) remote bakes and job management through a sigparam server.
 #include <CLI/CLI.hpp>
 #include <iostream>
@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   CLI::App* bake = sigparam::cli::addBakeCommand(app, bake_args);
   sigparam::cli::addAnalyzeCommand(app);
   sigparam::cli::addEvalCommand(app);
+  sigparam::cli::addPackCommand(app);
 #ifdef SIGPARAM_WITH_REMOTE
   sigparam::cli::addRemoteCommands(app);
 #endif

@@ -6,13 +6,15 @@ target_link_libraries(test_client PRIVATE sigparam_client sigparam_core GTest::g
 target_include_directories(test_client PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_compile_definitions(test_client PRIVATE
   SIGPARAM_TEST_DATA_DIR="${SIGPARAM_TEST_DATA_DIR}"
+  SIGPARAM_GLTF_ASSETS_DIR="${SIGPARAM_GLTF_ASSETS_DIR}"
   SIGPARAM_SERVER_PATH="$<TARGET_FILE:sigparam-server>"
   SIGPARAM_CLI_PATH="$<TARGET_FILE:sigparam>"
   SIGPARAM_BUILD_DIR="${CMAKE_BINARY_DIR}"
   SIGPARAM_CONSUMER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/consumer"
   SIGPARAM_CMAKE_COMMAND="${CMAKE_COMMAND}")
 add_dependencies(test_client sigparam-server sigparam)
-gtest_discover_tests(test_client DISCOVERY_TIMEOUT 120 PROPERTIES LABELS client TIMEOUT 180)
+gtest_discover_tests(test_client DISCOVERY_TIMEOUT 120 PROPERTIES LABELS client TIMEOUT 180
+  FIXTURES_REQUIRED gltf_assets)
 
 # The Python client (Debian's python3-grpcio and python3-protobuf) on the generated Python stubs.
 add_test(NAME python_client_test

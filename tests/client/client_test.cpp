@@ -42,6 +42,13 @@ std::string const& artifact(sigparam::BakeOutputs const& out, std::string const&
   return b ? *b : kNone;
 }
 
+// A report.json without its measured stage durations (the rest of two bakes of the same input agrees).
+std::string withoutSeconds(std::string const& report) {
+  nlohmann::json j = nlohmann::json::parse(report);
+  j.erase("seconds");
+  return j.dump();
+}
+
 sigparam::BakeInputs mushroom() {
   sigparam::BakeInputs in;
   in.mesh_bytes = readAll(dataPath("mushroom-low.glb"));
@@ -101,11 +108,6 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
   EXPECT_EQ(artifact(*remote, "result.glb"), artifact(*local, "result.glb"));
   EXPECT_EQ(artifact(*remote, "texture.png"), artifact(*local, "texture.png"));
   // The reports agree but for the measured stage durations.
-  auto withoutSeconds = [](std::string const& r) {
-    nlohmann::json j = nlohmann::json::parse(r);
-    j.erase("seconds");
-    return j.dump();
-  };
   EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")));
   EXPECT_GE(stages.size(), 3u);
   // The job record carries the artifacts' hashes; a finished job cannot be cancelled.
@@ -117,6 +119,49 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
   EXPECT_EQ(cancel.status().code(), sigparam::StatusCode::kFailedPrecondition);
   EXPECT_EQ(c->cancel("j-unknown").status().code(), sigparam::StatusCode::kNotFound);
   EXPECT_EQ(c->getJob("j-unknown").status().code(), sigparam::StatusCode::kNotFound);
+}
+
+// A .gltf with an external buffer and image (tests/assets): the SDK packs it with its files into one
+// GLB before the upload (BakeInputs::mesh_dir), and the server's bake equals the local one, which
+// reads the files in place. Without the folder the bytes name a file the server does not have: the
+// submission is refused with the URI named.
+TEST(Client, GltfWithItsFilesRemoteEqualsLocal) {
+  sigparam::BakeInputs in;
+  in.mesh_bytes = readAll(std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/scene.gltf");
+  in.mesh_name = "scene.gltf";
+  in.mesh_dir = SIGPARAM_GLTF_ASSETS_DIR;
+  auto local = sigparam::bake(in, small());
+  ASSERT_TRUE(local.isOk()) << local.status().toString();
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  auto remote = c->bake(in, small());
+  ASSERT_TRUE(remote.isOk()) << remote.status().toString();
+  EXPECT_EQ(artifact(*remote, "result.glb"), artifact(*local, "result.glb"));
+  EXPECT_EQ(artifact(*remote, "texture.png"), artifact(*local, "texture.png"));
+  EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")));
+  in.mesh_dir.clear();
+  auto refused = c->bake(in, small());
+  EXPECT_EQ(refused.status().code(), sigparam::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.status().message().find("buffer 0: external URI 'scene.bin' refused"), std::string::npos)
+      << refused.status().message();
+}
+
+// `sigparam bake scene.gltf --server`: the CLI packs the .gltf with its files, and the artifacts
+// equal a local bake's.
+TEST(Client, CliRemoteBakeOfAGltfEqualsTheLocalOne) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  std::string const args = std::string(SIGPARAM_CLI_PATH) + " bake " + SIGPARAM_GLTF_ASSETS_DIR +
+                           "/scene.gltf --size 64 -q -o ";
+  std::string const log = dir.path + "/log.txt";
+  ASSERT_EQ(std::system((args + dir.path + "/remote --server " + server.address() + " > " + log + " 2>&1").c_str()), 0)
+      << readAll(log);
+  ASSERT_EQ(std::system((args + dir.path + "/local > " + log + " 2>&1").c_str()), 0) << readAll(log);
+  for (char const* f : {"result.glb", "texture.png"})
+    EXPECT_EQ(readAll(dir.path + "/remote/" + f), readAll(dir.path + "/local/" + f)) << f;
+  EXPECT_EQ(withoutSeconds(readAll(dir.path + "/remote/report.json")),
+            withoutSeconds(readAll(dir.path + "/local/report.json")));
 }
 
 // tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite

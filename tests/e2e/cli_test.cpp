@@ -434,6 +434,60 @@ TEST(CliBake, TuneWithTargetSaeBakesEachSteppedSizeAfresh) {
   fs::remove_all(dir);
 }
 
+// The report of a bake without its measured durations.
+nlohmann::json reportWithoutSeconds(fs::path const& out_dir) {
+  nlohmann::json rep = nlohmann::json::parse(readAll(out_dir / "report.json"));
+  rep.erase("seconds");
+  return rep;
+}
+
+// The scene of tests/assets bakes from a .gltf with its files, and to the same bytes as from its
+// GLB, its data: URI form and the GLB `sigparam pack` makes of the .gltf (they hold the same numbers).
+TEST(CliBake, GltfWithItsFilesBakesLikeItsSelfContainedForms) {
+  fs::path dir = tempDir("gltf_files");
+  CliRun p = run("pack " + testing::assetPath("scene.gltf") + " -o " + (dir / "packed.glb").string(), true);
+  ASSERT_EQ(p.code, 0) << p.out;
+  std::vector<std::string> const inputs = {testing::assetPath("scene.gltf"), testing::assetPath("scene.glb"),
+                                           testing::assetPath("scene-embedded.gltf"), (dir / "packed.glb").string()};
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    fs::path const out = dir / std::to_string(i);
+    CliRun r = run("bake " + inputs[i] + " --size 128 -q -o " + out.string(), true);
+    ASSERT_EQ(r.code, 0) << inputs[i] << ": " << r.out;
+    Result<LoadedMesh> res = loadMeshFile((out / "result.glb").string());
+    ASSERT_TRUE(res.isOk()) << res.status().toString();
+    EXPECT_EQ(res->mesh.numFaces(), 2 * 934 + 562);
+    EXPECT_TRUE(checkAtlas(res->mesh, 128, 128).valid()) << inputs[i];
+    if (i == 0) continue;
+    EXPECT_EQ(readAll(out / "result.glb"), readAll(dir / "0" / "result.glb")) << inputs[i];
+    EXPECT_EQ(readAll(out / "texture.png"), readAll(dir / "0" / "texture.png")) << inputs[i];
+    EXPECT_EQ(reportWithoutSeconds(out), reportWithoutSeconds(dir / "0")) << inputs[i];
+  }
+  fs::remove_all(dir);
+}
+
+// A URI that leaves the file's folder: the bake and the pack refuse it, naming it (exit 1).
+TEST(CliBake, GltfUriLeavingItsFolderIsRefused) {
+  fs::path dir = tempDir("gltf_escape");
+  fs::create_directories(dir / "model");
+  fs::copy_file(testing::assetPath("scene.bin"), dir / "scene.bin");
+  nlohmann::json doc = nlohmann::json::parse(readAll(testing::assetPath("scene.gltf")));
+  doc["buffers"][0]["uri"] = "../scene.bin";
+  doc["images"][0]["uri"] = (dir / "scene.bin").string();
+  writeAll(dir / "model" / "scene.gltf", doc.dump());
+  std::string const in = (dir / "model" / "scene.gltf").string();
+  for (std::string const& cmd : {"bake " + in + " -q -o " + (dir / "out").string(),
+                                 "pack " + in + " -o " + (dir / "packed.glb").string()}) {
+    CliRun r = run(cmd, true);
+    EXPECT_EQ(r.code, 1) << cmd;
+    EXPECT_NE(r.out.find("buffer 0: URI '../scene.bin' refused: a '..' segment leaves the folder"),
+              std::string::npos)
+        << r.out;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out" / "result.glb"));
+  EXPECT_FALSE(fs::exists(dir / "packed.glb"));
+  fs::remove_all(dir);
+}
+
 TEST(CliBake, BadOptionsAreRefused) {
   fs::path dir = tempDir("bad");
   EXPECT_NE(run("bake " + data("mushroom-low.glb") + " --bits 12 -q -o " + dir.string()).code, 0);

@@ -11,6 +11,7 @@
 #include <memory>
 #include <sstream>
 
+#include "../local_commands.h"
 #include "sigparam/client/client.h"
 
 namespace sigparam::cli {
@@ -306,12 +307,14 @@ int runRemoteBake(BakeCliArgs const& args) {
     return 2;
   }
   in.mesh_name = std::filesystem::path(args.mesh_path).filename().string();
+  in.mesh_dir = folderOf(args.mesh_path);  // the SDK packs a .gltf with its files before the upload
   if (!args.signal_path.empty()) {
     if (!slurp(args.signal_path, in.signal_bytes)) {
       std::cerr << "sigparam: cannot read " << args.signal_path << "\n";
       return 2;
     }
     in.signal_name = std::filesystem::path(args.signal_path).filename().string();
+    in.signal_dir = folderOf(args.signal_path);
   }
   std::unique_ptr<sc::Client> c = connectOrExit(args.server, args.token, args.tls_ca, args.tls_cert, args.tls_key);
   ProgressPrinter printer(args.quiet);

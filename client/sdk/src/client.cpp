@@ -3,6 +3,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "sigparam/mesh/gltf_pack.h"
 #include "sigparam/v1/sigparam.grpc.pb.h"
 #include "sigparam/wire/bake_options.h"
 #include "sigparam/wire/job_state.h"
@@ -416,17 +418,30 @@ namespace {
 
 // Upload, submit and watch of a bake: the SUCCEEDED job, or the error of the step that failed
 // (noted in `failure`).
+// The bytes of an input as a server takes them: with a folder (BakeInputs::mesh_dir, signal_dir),
+// a glTF packed with the files it names into one self-contained GLB; OFF / OBJ / PLY as they are.
+Result<std::string> selfContained(std::string const& bytes, std::string const& name, std::string const& dir) {
+  std::string ext = std::filesystem::path(name).extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (dir.empty() || ext == ".off" || ext == ".obj" || ext == ".ply") return bytes;
+  return packGltf(bytes, dir, name);
+}
+
 Result<JobInfo> runBake(Client& c, BakeInputs const& inputs, BakeOptions const& options,
                         BakeEvents const& events, BakeFailure& failure) {
   failure.step = BakeStep::kUploadMesh;
-  auto mesh = c.upload(inputs.mesh_bytes);
+  auto mesh_bytes = selfContained(inputs.mesh_bytes, inputs.mesh_name, inputs.mesh_dir);
+  if (!mesh_bytes) return mesh_bytes.status();
+  auto mesh = c.upload(*mesh_bytes);
   if (!mesh) return mesh.status();
   SubmitRequest req;
   req.mesh_blob_id = mesh->blob_id;
   req.mesh_name = inputs.mesh_name.empty() ? "mesh.glb" : inputs.mesh_name;
   if (!inputs.signal_bytes.empty()) {
     failure.step = BakeStep::kUploadSignal;
-    auto sig = c.upload(inputs.signal_bytes);
+    auto signal_bytes = selfContained(inputs.signal_bytes, inputs.signal_name, inputs.signal_dir);
+    if (!signal_bytes) return signal_bytes.status();
+    auto sig = c.upload(*signal_bytes);
     if (!sig) return sig.status();
     req.signal_blob_id = sig->blob_id;
     req.signal_name = inputs.signal_name.empty() ? "signal.glb" : inputs.signal_name;

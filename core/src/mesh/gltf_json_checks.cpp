@@ -1,31 +1,7 @@
 #include "gltf_json_checks.h"
 
-#include <cctype>
-
-#include "gltf_resources.h"
-
 namespace sigparam::gltf {
 namespace {
-
-Status checkJsonDepth(std::string_view text, Errors const& e) {
-  int depth = 0;
-  bool in_string = false;
-  for (size_t i = 0; i < text.size(); ++i) {
-    char const c = text[i];
-    if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '{' || c == '[') {
-      if (++depth > kMaxJsonDepth)
-        return e.invalid("JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
-    } else if (c == '}' || c == ']') {
-      --depth;
-    }
-  }
-  return Status::ok();
-}
 
 // Object array: absent, or an array of objects.
 Status checkObjectArray(json const& root, char const* key, Errors const& e) {
@@ -39,17 +15,6 @@ Status checkObjectArray(json const& root, char const* key, Errors const& e) {
 }
 
 }  // namespace
-
-Status parseJson(std::string_view text, Errors const& e, json& root) {
-  if (text.size() > std::numeric_limits<uint32_t>::max() / 2) return e.exhausted("glTF JSON too large");
-  if (Status s = checkJsonDepth(text, e); !s) return s;
-  try {
-    root = json::parse(text.begin(), text.end());
-  } catch (std::exception const& ex) {
-    return e.invalid(std::string("not glTF: JSON parse error: ") + shorten(ex.what(), 200));
-  }
-  return Status::ok();
-}
 
 Status checkInt(json const& obj, char const* key, std::string const& where, Errors const& e,
                 bool required, int64_t lo, int64_t hi) {
@@ -92,9 +57,10 @@ json const& arrayOrEmpty(json const& root, char const* key) {
   return (it != root.end() && it->is_array()) ? *it : empty;
 }
 
-Status prevalidateJson(json const& root, bool is_glb, GlbParts const& glb,
-                       GltfLoadOptions const& o, Errors const& e) {
-  if (!root.is_object()) return e.invalid("the glTF JSON is not an object");
+Status prevalidateJson(GltfDocument const& doc, Errors const& e) {
+  json const& root = doc.root;
+  bool const is_glb = doc.is_glb;
+  GlbParts const& glb = doc.glb;
   for (char const* key : {"accessors", "bufferViews", "buffers", "meshes", "nodes", "scenes",
                           "images", "materials", "textures", "samplers"})
     if (Status s = checkObjectArray(root, key, e); !s) return s;
@@ -119,9 +85,6 @@ Status prevalidateJson(json const& root, bool is_glb, GlbParts const& glb,
     auto uri = b.find("uri");
     if (uri != b.end()) {
       if (!uri->is_string()) return e.invalid(where + ": 'uri' is not a string");
-      std::string const u = uri->get<std::string>();
-      if (!isDataUri(u))
-        if (Status s = checkExternalUri(u, where, o, e); !s) return s;
     } else if (!is_glb) {
       return e.invalid(where + ": missing buffer data (no 'uri' in a .gltf file)");
     } else if (i != 0) {

@@ -1,12 +1,13 @@
 // loadGltf: a .gltf or .glb in memory to one surface (gltf_io.h, docs/FORMAT.md §1).
 //
 // Reading is defensive in layers:
-//  1. the GLB container (header, chunk lengths) is checked first (glb_container), tinygltf never
-//     sees a bad one;
-//  2. the JSON is parsed with nlohmann and checked (gltf_json_checks): nesting depth, the integer
-//     fields tinygltf stores in int/size_t, buffer byteLength, external URIs (gltf_resources) —
-//     images are removed before tinygltf so it never loads or decodes one;
-//  3. tinygltf parses the checked document (filesystem callbacks confined to base_dir);
+//  1. the GLB container (header, chunk lengths) is checked and the JSON parsed with nlohmann
+//     (gltf_document), tinygltf never sees a bad container;
+//  2. the JSON is checked (gltf_json_checks): the integer fields tinygltf stores in int/size_t,
+//     buffer byteLength; the buffers' bytes are resolved (gltf_resources: the BIN chunk, data:
+//     URIs, files confined to base_dir by gltf_uri);
+//  3. tinygltf parses the checked document without its buffers and images (it reads no file and
+//     decodes no image);
 //  4. every buffer view / accessor / index is checked against the loaded buffer sizes before a byte
 //     is read (gltf_accessors); the node hierarchy gives each mesh instance its world matrix
 //     (gltf_scene_read).
@@ -16,13 +17,12 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <map>
 #include <set>
 
-#include "glb_container.h"
 #include "gltf_accessors.h"
+#include "gltf_document.h"
 #include "gltf_errors.h"
 #include "gltf_json_checks.h"
 #include "gltf_resources.h"
@@ -35,10 +35,10 @@ namespace {
 using gltf::Errors;
 using gltf::json;
 
-// The checked document: its JSON (without images), the images' JSON, and tinygltf's model with
-// the buffers loaded.
+// The checked document: its JSON (without buffers and images), the images' JSON, and tinygltf's
+// model with the buffers loaded.
 struct Document {
-  json root;
+  gltf::GltfDocument file;
   json images = json::array();
   tinygltf::Model model;
 };
@@ -46,25 +46,13 @@ struct Document {
 // Layers 1–3 of the file comment.
 Status parseDocument(std::string_view bytes, Errors const& e, GltfLoadOptions const& options,
                      LoadedMesh& out, Document& doc) {
-  if (bytes.empty()) return e.invalid("empty input (not glTF)");
-  bool const is_glb = gltf::isGlb(bytes);
-  gltf::GlbParts glb;
-  std::string_view json_text = bytes;
-  if (is_glb) {
-    if (Status s = gltf::parseGlb(bytes, e, glb, out.warnings); !s) return s;
-    json_text = glb.json;
-  } else {
-    size_t i = 0;
-    if (bytes.size() >= 3 && bytes.substr(0, 3) == "\xEF\xBB\xBF") i = 3;  // UTF-8 BOM
-    while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
-    if (i == bytes.size() || bytes[i] != '{')
-      return e.invalid("not glTF: neither a GLB (magic 'glTF') nor a JSON object");
-  }
-  json& root = doc.root;
-  if (Status s = gltf::parseJson(json_text, e, root); !s) return s;
-  if (Status s = gltf::prevalidateJson(root, is_glb, glb, options, e); !s) return s;
+  if (Status s = gltf::readGltfDocument(bytes, e, out.warnings, doc.file); !s) return s;
+  if (Status s = gltf::prevalidateJson(doc.file, e); !s) return s;
+  std::vector<tinygltf::Buffer> buffers;
+  if (Status s = gltf::loadBuffers(doc.file, options, e, buffers); !s) return s;
 
-  // Metadata and images from the checked JSON; images never reach tinygltf.
+  // Metadata and images from the checked JSON; neither images nor buffers reach tinygltf.
+  json& root = doc.file.root;
   if (auto a = root.find("asset"); a != root.end()) {
     out.asset_extras_json = gltf::extrasOf(*a);
     if (auto g = a->find("generator"); g != a->end() && g->is_string())
@@ -74,65 +62,22 @@ Status parseDocument(std::string_view bytes, Errors const& e, GltfLoadOptions co
     doc.images = std::move(*it);
     root.erase("images");
   }
+  root.erase("buffers");
 
-  // tinygltf on the checked document.
   tinygltf::TinyGLTF loader;
-  gltf::TinyGltfHooks hooks(options.base_dir);
-  hooks.install(loader);
+  gltf::disableTinyGltfIo(loader);
   std::string const text = root.dump(-1, ' ', false, json::error_handler_t::replace);
   std::string err, warn;
   bool ok = false;
   try {
-    if (is_glb) {
-      Result<std::string> g = gltf::assembleGlb(text, glb.bin, glb.has_bin, e.name());
-      if (!g) return g.status();
-      ok = loader.LoadBinaryFromMemory(&doc.model, &err, &warn,
-                                       reinterpret_cast<unsigned char const*>(g->data()),
-                                       static_cast<unsigned int>(g->size()), options.base_dir);
-    } else {
-      ok = loader.LoadASCIIFromString(&doc.model, &err, &warn, text.data(),
-                                      static_cast<unsigned int>(text.size()), options.base_dir);
-    }
+    ok = loader.LoadASCIIFromString(&doc.model, &err, &warn, text.data(),
+                                    static_cast<unsigned int>(text.size()), "");
   } catch (std::exception const& ex) {
     return e.invalid(std::string("glTF parse error: ") + gltf::shorten(ex.what()));
   }
   if (!ok) return e.invalid("glTF parse error: " + gltf::shorten(err.empty() ? warn : err));
   if (!warn.empty()) out.warnings.push_back("tinygltf: " + gltf::shorten(warn));
-  return Status::ok();
-}
-
-// The images: listed always, their bytes only when options.load_images.
-Status readImages(Document const& doc, Errors const& e, GltfLoadOptions const& options,
-                  LoadedMesh& out) {
-  tinygltf::Model const& model = doc.model;
-  for (size_t i = 0; i < doc.images.size(); ++i) {
-    json const& im = doc.images[i];
-    GltfImageInfo info;
-    if (auto u = im.find("uri"); u != im.end()) info.uri = u->get<std::string>();
-    if (auto mt = im.find("mimeType"); mt != im.end()) info.mime_type = mt->get<std::string>();
-    std::string const where = "image " + std::to_string(i);
-    if (options.load_images) {
-      if (auto bv = im.find("bufferView"); bv != im.end()) {
-        int const v = bv->get<int>();
-        if (size_t(v) >= model.bufferViews.size())
-          return e.invalid(where + ": missing bufferView " + std::to_string(v));
-        auto const& view = model.bufferViews[size_t(v)];
-        auto const& buf = model.buffers[size_t(view.buffer)].data;
-        info.bytes.assign(reinterpret_cast<char const*>(buf.data()) + view.byteOffset, view.byteLength);
-      } else if (gltf::isDataUri(info.uri)) {
-        if (!gltf::decodeDataUri(info.uri, info.bytes))
-          return e.invalid(where + ": malformed data URI");
-        if (info.mime_type.empty()) info.mime_type = info.uri.substr(5, info.uri.find(';') - 5);
-        info.uri.clear();
-      } else if (!info.uri.empty()) {
-        if (Status s = gltf::checkExternalUri(info.uri, where, options, e); !s) return s;
-        std::string err;
-        if (!gltf::readExternal(info.uri, options, info.bytes, err))
-          out.warnings.push_back(where + ": could not read '" + gltf::shorten(info.uri, 80) + "'");
-      }
-    }
-    out.images.push_back(std::move(info));
-  }
+  doc.model.buffers = std::move(buffers);
   return Status::ok();
 }
 
@@ -370,7 +315,7 @@ Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
   tinygltf::Model const& model = doc.model;
   gltf::AccessorReader reader(model, e);
   if (Status s = reader.checkBufferViews(); !s) return s;
-  if (Status s = readImages(doc, e, options, out); !s) return s;
+  if (Status s = gltf::loadImages(doc.images, model, options, e, out); !s) return s;
 
   // ---- plan: instances, triangle primitives, attributes, limits (no data read yet)
   std::vector<gltf::Instance> instances;
@@ -379,7 +324,7 @@ Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
     bool const from_nodes = std::all_of(instances.begin(), instances.end(),
                                         [](gltf::Instance const& i) { return i.node >= 0; });
     if (from_nodes) {
-      if (std::string const why = gltf::readSceneInfo(doc.root, out.scene); !why.empty()) {
+      if (std::string const why = gltf::readSceneInfo(doc.file.root, out.scene); !why.empty()) {
         out.scene = GltfSceneInfo{};
         out.warnings.push_back("node hierarchy not kept for writing: " + why);
       }

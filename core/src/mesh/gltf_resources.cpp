@@ -1,72 +1,22 @@
 #include "gltf_resources.h"
 
-#include <cctype>
-#include <filesystem>
-#include <fstream>
-#include <vector>
+#include "gltf_json_checks.h"
+#include "gltf_uri.h"
 
 namespace sigparam::gltf {
 namespace {
 
-// A relative path that stays inside its base directory.
-bool isSafeRelativeUri(std::string const& uri) {
-  std::string const d = percentDecode(uri);
-  if (d.empty() || d[0] == '/' || d.find('\\') != std::string::npos ||
-      d.find(':') != std::string::npos || d.find('\0') != std::string::npos)
-    return false;
-  size_t start = 0;
-  while (start <= d.size()) {
-    size_t end = d.find('/', start);
-    if (end == std::string::npos) end = d.size();
-    if (d.compare(start, end - start, "..") == 0) return false;
-    start = end + 1;
-  }
-  return true;
+// The bytes of a data: URI (base64) through tinygltf's decoder; with check_size, exactly `size`.
+bool decodeDataUri(std::string const& uri, std::vector<unsigned char>& out, size_t size, bool check_size) {
+  std::string mime;
+  return tinygltf::DecodeDataURI(&out, mime, uri, size, check_size);
 }
 
-// path, once symbolic links are resolved, lies inside base_dir (also resolved).
-bool insideBase(std::string const& path, std::string const& base_dir) {
-  if (base_dir.empty()) return false;
-  std::error_code ec;
-  auto const base = std::filesystem::weakly_canonical(base_dir, ec);
-  if (ec) return false;
-  auto const p = std::filesystem::weakly_canonical(path, ec);
-  if (ec) return false;
-  auto const rel = p.lexically_relative(base);
-  return !rel.empty() && rel.native().rfind("..", 0) != 0;
-}
-
-bool readConfined(std::vector<unsigned char>* out, std::string* err, std::string const& path,
-                  std::string const& base_dir) {
-  if (!insideBase(path, base_dir)) {
-    if (err) *err += "external file refused: " + path + "\n";
-    return false;
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (err) *err += "cannot open " + path + "\n";
-    return false;
-  }
-  in.seekg(0, std::ios::end);
-  std::streamoff const n = in.tellg();
-  if (n < 0 || n > (std::streamoff(1) << 32)) {
-    if (err) *err += "file too large: " + path + "\n";
-    return false;
-  }
-  in.seekg(0);
-  out->resize(static_cast<size_t>(n));
-  if (n > 0) in.read(reinterpret_cast<char*>(out->data()), n);
-  return static_cast<bool>(in);
-}
-
-bool fsFileExists(std::string const& path, void* user) {
-  std::string const& base = *static_cast<std::string const*>(user);
-  std::error_code ec;
-  return insideBase(path, base) && std::filesystem::is_regular_file(path, ec);
-}
+bool fsFileExists(std::string const&, void*) { return false; }
 std::string fsExpand(std::string const& path, void*) { return path; }
-bool fsRead(std::vector<unsigned char>* out, std::string* err, std::string const& path, void* user) {
-  return readConfined(out, err, path, *static_cast<std::string const*>(user));
+bool fsRead(std::vector<unsigned char>*, std::string* err, std::string const& path, void*) {
+  if (err) *err += "external file refused: " + path + "\n";
+  return false;
 }
 bool fsWrite(std::string* err, std::string const&, std::vector<unsigned char> const&, void*) {
   if (err) *err += "writing refused\n";
@@ -80,56 +30,83 @@ bool refuseImage(tinygltf::Image*, int, std::string* err, std::string*, int, int
 
 }  // namespace
 
-bool isDataUri(std::string const& uri) { return uri.rfind("data:", 0) == 0; }
-
-std::string percentDecode(std::string const& s) {
-  std::string out;
-  for (size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
-        std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
-      out.push_back(static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16)));
-      i += 2;
-    } else {
-      out.push_back(s[i]);
+Status loadBuffers(GltfDocument const& doc, GltfLoadOptions const& o, Errors const& e,
+                   std::vector<tinygltf::Buffer>& buffers) {
+  json const& list = arrayOrEmpty(doc.root, "buffers");
+  buffers.assign(list.size(), tinygltf::Buffer{});
+  for (size_t i = 0; i < list.size(); ++i) {
+    json const& b = list[i];
+    std::string const where = "buffer " + std::to_string(i);
+    size_t const length = b.at("byteLength").get<size_t>();
+    std::vector<unsigned char>& data = buffers[i].data;
+    auto const uri = b.find("uri");
+    if (uri == b.end()) {  // prevalidateJson: buffer 0 of a GLB, within its BIN chunk
+      auto const* bin = reinterpret_cast<unsigned char const*>(doc.glb.bin.data());
+      data.assign(bin, bin + length);
+      continue;
     }
+    std::string const u = uri->get<std::string>();
+    buffers[i].uri = u;
+    if (isDataUri(u)) {
+      if (!decodeDataUri(u, data, length, true))
+        return e.invalid(where + ": data URI not decoded, or not of byteLength " + std::to_string(length) +
+                         " bytes (base64 of application/octet-stream or application/gltf-buffer)");
+      continue;
+    }
+    std::string bytes;
+    if (Status s = readLocalFile(o.base_dir, u, where, e, bytes); !s) return s;
+    if (bytes.size() < length)
+      return e.invalid(where + ": URI '" + shorten(u, 80) + "' holds " + std::to_string(bytes.size()) +
+                       " bytes, fewer than its byteLength " + std::to_string(length));
+    data.assign(bytes.begin(), bytes.begin() + std::ptrdiff_t(length));
   }
-  return out;
-}
-
-Status checkExternalUri(std::string const& uri, std::string const& where, GltfLoadOptions const& o,
-                        Errors const& e) {
-  if (o.base_dir.empty())
-    return e.invalid(where + ": external URI '" + shorten(uri, 80) +
-                     "' refused (only data: URIs are allowed without a base directory)");
-  if (!isSafeRelativeUri(uri))
-    return e.invalid(where + ": URI '" + shorten(uri, 80) +
-                     "' refused (absolute, with a scheme, or leaving the base directory)");
   return Status::ok();
 }
 
-bool decodeDataUri(std::string const& uri, std::string& out) {
-  std::vector<unsigned char> data;
-  std::string mime;
-  if (!tinygltf::DecodeDataURI(&data, mime, uri, 0, false)) return false;
-  out.assign(data.begin(), data.end());
-  return true;
+Status loadImages(json const& images, tinygltf::Model const& model, GltfLoadOptions const& o,
+                  Errors const& e, LoadedMesh& out) {
+  for (size_t i = 0; i < images.size(); ++i) {
+    json const& im = images[i];
+    GltfImageInfo info;
+    if (auto u = im.find("uri"); u != im.end()) info.uri = u->get<std::string>();
+    if (auto mt = im.find("mimeType"); mt != im.end()) info.mime_type = mt->get<std::string>();
+    std::string const where = "image " + std::to_string(i);
+    if (o.load_images) {
+      if (auto bv = im.find("bufferView"); bv != im.end()) {
+        int const v = bv->get<int>();
+        if (size_t(v) >= model.bufferViews.size())
+          return e.invalid(where + ": missing bufferView " + std::to_string(v));
+        auto const& view = model.bufferViews[size_t(v)];
+        auto const& buf = model.buffers[size_t(view.buffer)].data;
+        info.bytes.assign(reinterpret_cast<char const*>(buf.data()) + view.byteOffset, view.byteLength);
+      } else if (isDataUri(info.uri)) {
+        std::vector<unsigned char> data;
+        if (!decodeDataUri(info.uri, data, 0, false)) return e.invalid(where + ": malformed data URI");
+        info.bytes.assign(data.begin(), data.end());
+        if (info.mime_type.empty()) info.mime_type = info.uri.substr(5, info.uri.find(';') - 5);
+        info.uri.clear();
+      } else if (!info.uri.empty()) {
+        Status s = readLocalFile(o.base_dir, info.uri, where, e, info.bytes);
+        if (s.code() == StatusCode::kNotFound) {
+          out.warnings.push_back(where + ": could not read '" + shorten(info.uri, 80) + "'");
+          info.bytes.clear();
+        } else if (!s) {
+          return s;
+        }
+      }
+    }
+    out.images.push_back(std::move(info));
+  }
+  return Status::ok();
 }
 
-bool readExternal(std::string const& uri, GltfLoadOptions const& o, std::string& out, std::string& err) {
-  std::vector<unsigned char> data;
-  std::string const path = (std::filesystem::path(o.base_dir) / percentDecode(uri)).string();
-  if (!readConfined(&data, &err, path, o.base_dir)) return false;
-  out.assign(data.begin(), data.end());
-  return true;
-}
-
-void TinyGltfHooks::install(tinygltf::TinyGLTF& loader) {
+void disableTinyGltfIo(tinygltf::TinyGLTF& loader) {
   tinygltf::FsCallbacks fs{};
   fs.FileExists = &fsFileExists;
   fs.ExpandFilePath = &fsExpand;
   fs.ReadWholeFile = &fsRead;
   fs.WriteWholeFile = &fsWrite;
-  fs.user_data = &base_dir_;
+  fs.user_data = nullptr;
   loader.SetFsCallbacks(fs);
   loader.SetImageLoader(&refuseImage, nullptr);
 }

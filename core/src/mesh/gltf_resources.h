@@ -1,43 +1,33 @@
-// Internal: the resources a glTF file names by URI (buffers, images). data: URIs are decoded with
-// tinygltf's decoder; any other URI is a file relative to GltfLoadOptions::base_dir, refused when
-// there is none, and always refused when absolute, with a scheme or leaving the base directory.
-// tinygltf gets filesystem callbacks confined to the base directory and an image loader that refuses.
+// Internal: the bytes of the buffers and images a glTF names (docs/FORMAT.md §1). They are
+// resolved here, before tinygltf parses the document (which then sees neither buffers nor images):
+// buffer 0 of a GLB without a uri is its BIN chunk, data: URIs are decoded by tinygltf's decoder,
+// other URIs are files below GltfLoadOptions::base_dir read by readLocalFile (gltf_uri.h, which
+// refuses what leaves the folder). tinygltf gets filesystem callbacks that read nothing and an
+// image loader that refuses.
 #pragma once
 
 #include <tiny_gltf.h>
 
-#include <string>
+#include <vector>
 
+#include "gltf_document.h"
 #include "gltf_errors.h"
 #include "sigparam/mesh/gltf_io.h"
 
 namespace sigparam::gltf {
 
-// uri starts with "data:".
-bool isDataUri(std::string const& uri);
-// uri with its %XX escapes decoded.
-std::string percentDecode(std::string const& uri);
+// The bytes of every buffer of the prevalidated document, in order (a data: URI must hold exactly
+// byteLength bytes, a file at least byteLength, of which the first byteLength are taken).
+Status loadBuffers(GltfDocument const& doc, GltfLoadOptions const& o, Errors const& e,
+                   std::vector<tinygltf::Buffer>& buffers);
 
-// OK when uri (not a data: URI) may be read: a base directory is set and uri is a safe relative path.
-Status checkExternalUri(std::string const& uri, std::string const& where, GltfLoadOptions const& o,
-                        Errors const& e);
+// The file's images (their JSON, taken out of the document) listed in out.images; their bytes
+// only when o.load_images: from a buffer view of `model`, a data: URI or a file (an unsafe URI is
+// an error, an unreadable file a warning).
+Status loadImages(json const& images, tinygltf::Model const& model, GltfLoadOptions const& o,
+                  Errors const& e, LoadedMesh& out);
 
-// The bytes of a data: URI (base64) in `out`; false when it is not one tinygltf decodes.
-bool decodeDataUri(std::string const& uri, std::string& out);
-
-// Reads the external file `uri` (checked by checkExternalUri) below o.base_dir; false and `err`
-// when it cannot be read or leaves the base directory.
-bool readExternal(std::string const& uri, GltfLoadOptions const& o, std::string& out, std::string& err);
-
-// tinygltf's filesystem callbacks, confined to base_dir (which the object holds, and must outlive
-// the loader), and its image loader, which refuses (images never reach tinygltf's decoders).
-class TinyGltfHooks {
- public:
-  explicit TinyGltfHooks(std::string base_dir) : base_dir_(std::move(base_dir)) {}
-  void install(tinygltf::TinyGLTF& loader);
-
- private:
-  std::string base_dir_;
-};
+// Makes `loader` read no file and decode no image.
+void disableTinyGltfIo(tinygltf::TinyGLTF& loader);
 
 }  // namespace sigparam::gltf

@@ -149,11 +149,12 @@ Result<SaeResult> measureStored(std::string const& png, Mesh const& mesh, Signal
   return measureSae(mesh, *stored, encoding, signal, so);
 }
 
-Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, std::string const& what,
-                             BakeOptions const& o) {
+Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, std::string const& dir,
+                             std::string const& what, BakeOptions const& o) {
   if (bytes.empty()) return invalidArgument(what + ": empty input");
   MeshLoadOptions lo;
   lo.allow_external_uris = false;
+  lo.gltf.base_dir = dir;  // "" = self-contained bytes only
   lo.gltf.max_faces = static_cast<int>(std::min<int64_t>(o.max_faces, 2'000'000'000));
   std::string const label = name.empty() ? what : name;
   std::string const fmt = meshFormatFromName(label);
@@ -179,7 +180,7 @@ struct Inputs {
 };
 
 Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, BakeReport& rep) {
-  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, "mesh", o);
+  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o);
   if (!target) return target.status();
   if (target->mesh.numFaces() > o.max_faces) {
     return resourceExhausted("mesh: " + std::to_string(target->mesh.numFaces()) +
@@ -188,7 +189,7 @@ Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, BakeReport&
   for (auto const& w : target->warnings) rep.warnings.push_back("mesh: " + w);
   Inputs out{std::move(target).value(), nullptr};
   if (!in.signal_bytes.empty()) {
-    Result<LoadedMesh> h = loadInput(in.signal_bytes, in.signal_name, "signal", o);
+    Result<LoadedMesh> h = loadInput(in.signal_bytes, in.signal_name, in.signal_dir, "signal", o);
     if (!h) return h.status();
     for (auto const& w : h->warnings) rep.warnings.push_back("signal: " + w);
     out.high = std::make_unique<LoadedMesh>(std::move(h).value());

@@ -1,6 +1,8 @@
 #include "sigparam/mesh/gltf_io.h"
 
+#include <dlfcn.h>
 #include <gtest/gtest.h>
+#include <tiny_gltf.h>
 
 #include <cmath>
 #include <limits>
@@ -25,6 +27,15 @@ using testing::splitGlb;
 using testing::tetrahedron;
 
 constexpr StatusCode kInvalid = StatusCode::kInvalidArgument;
+
+// libdraco.a holds a copy of tinygltf (its transcoder's, another version); core/CMakeLists.txt links
+// it so that none of that copy is taken. The tinygltf code this process runs is libtinygltf.so's.
+TEST(GltfIo, TinygltfCodeIsLibtinygltfs) {
+  Dl_info info{};
+  ASSERT_NE(dladdr(reinterpret_cast<void*>(&tinygltf::DecodeDataURI), &info), 0);
+  ASSERT_NE(info.dli_fname, nullptr);
+  EXPECT_NE(std::string(info.dli_fname).find("libtinygltf.so"), std::string::npos) << info.dli_fname;
+}
 
 // ------------------------------------------------------------------------------- bundled models
 
@@ -306,10 +317,11 @@ TEST_F(Malformed, ExternalUriRefusedUnlessBaseDir) {
   e["buffers"][0]["uri"] = "../../etc/passwd";
   GltfLoadOptions o;
   o.base_dir = "/tmp";
-  expectError(loadGltf(e.dump(), "model.gltf", o), kInvalid, {"refused", "leaving the base directory"});
+  expectError(loadGltf(e.dump(), "model.gltf", o), kInvalid,
+              {"buffer 0: URI '../../etc/passwd' refused", "'..' segment leaves the folder"});
   json f = doc_;
   f["buffers"][0]["uri"] = "/etc/passwd";
-  expectError(loadGltf(f.dump(), "model.gltf", o), kInvalid, {"refused"});
+  expectError(loadGltf(f.dump(), "model.gltf", o), kInvalid, {"'/etc/passwd' refused", "absolute path"});
   // A data: URI buffer is fine in a .gltf.
   json g = doc_;
   g["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(bin_);

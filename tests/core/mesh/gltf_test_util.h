@@ -10,7 +10,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
+#include "core/mesh/gltf_bytes.h"
 #include "core/signal/test_meshes.h"
 #include "sigparam/mesh/gltf_io.h"
 
@@ -18,82 +21,8 @@ namespace sigparam::testing {
 
 using nlohmann::json;
 
-inline std::string readFile(std::string const& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 inline std::string dataPath(std::string const& file) {
   return std::string(SIGPARAM_TEST_DATA_DIR) + "/" + file;
-}
-
-inline void putU32(std::string& s, size_t at, uint32_t v) {
-  for (int i = 0; i < 4; ++i) s[at + i] = static_cast<char>((v >> (8 * i)) & 0xFF);
-}
-inline uint32_t getU32(std::string const& s, size_t at) {
-  uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= uint32_t(static_cast<unsigned char>(s[at + i])) << (8 * i);
-  return v;
-}
-
-// GLB from a JSON document and a BIN payload (both padded to 4 bytes).
-inline std::string makeGlb(json const& doc, std::string bin, bool with_bin = true) {
-  std::string text = doc.dump();
-  text.append((4 - text.size() % 4) % 4, ' ');
-  bin.append((4 - bin.size() % 4) % 4, '\0');
-  std::string g(12, '\0');
-  putU32(g, 0, 0x46546C67);
-  putU32(g, 4, 2);
-  std::string jh(8, '\0');
-  putU32(jh, 0, uint32_t(text.size()));
-  putU32(jh, 4, 0x4E4F534A);
-  g += jh + text;
-  if (with_bin) {
-    std::string bh(8, '\0');
-    putU32(bh, 0, uint32_t(bin.size()));
-    putU32(bh, 4, 0x004E4942);
-    g += bh + bin;
-  }
-  putU32(g, 8, uint32_t(g.size()));
-  return g;
-}
-
-// Splits a well-formed GLB into its JSON document and BIN payload.
-inline void splitGlb(std::string const& glb, json& doc, std::string& bin) {
-  uint32_t const jl = getU32(glb, 12);
-  doc = json::parse(glb.substr(20, jl));
-  bin.clear();
-  if (glb.size() > 20 + jl) {
-    uint32_t const bl = getU32(glb, 20 + jl);
-    bin = glb.substr(20 + jl + 8, bl);
-  }
-}
-
-inline std::string base64(std::string const& in) {
-  static char const* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  size_t i = 0;
-  for (; i + 2 < in.size(); i += 3) {
-    uint32_t v = (uint8_t(in[i]) << 16) | (uint8_t(in[i + 1]) << 8) | uint8_t(in[i + 2]);
-    for (int k = 3; k >= 0; --k) out.push_back(t[(v >> (6 * k)) & 63]);
-  }
-  if (i + 1 == in.size()) {
-    uint32_t v = uint8_t(in[i]) << 16;
-    out += {t[(v >> 18) & 63], t[(v >> 12) & 63], '=', '='};
-  } else if (i + 2 == in.size()) {
-    uint32_t v = (uint8_t(in[i]) << 16) | (uint8_t(in[i + 1]) << 8);
-    out += {t[(v >> 18) & 63], t[(v >> 12) & 63], t[(v >> 6) & 63], '='};
-  }
-  return out;
-}
-
-template <typename T>
-void appendRaw(std::string& bin, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  bin.append(b, sizeof(T));
 }
 
 // A small closed mesh: tetrahedron, 4 vertices, 4 faces, counter-clockwise seen from outside.
@@ -221,6 +150,65 @@ inline std::string hierarchyGlb(int sphere_n = 3, int grid_n = 4, int blob_n = 2
                                  {{"name", "Alt"}, {"nodes", {3}}}});
   g.doc["scene"] = 0;
   return g.glb();
+}
+
+// A file of the glTF assets tests/assets makes (the CTest fixture gltf_assets).
+inline std::string assetPath(std::string const& file) {
+  return std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/" + file;
+}
+
+// a and b hold the same triangles, in any order and with any vertex numbering: their face counts
+// agree and each triangle of a is matched to its own triangle of b, corner by corner in the same
+// cyclic order (the same orientation), with positions within pos_tol, NORMAL within normal_tol
+// and TEXCOORD_0 within uv_tol (the largest coordinate difference; 0 asks for equal values).
+// Both meshes must have NORMAL and TEXCOORD_0.
+inline void expectSameTriangles(Mesh const& a, Mesh const& b, double pos_tol, double normal_tol,
+                                double uv_tol) {
+  ASSERT_EQ(a.numFaces(), b.numFaces());
+  ASSERT_TRUE(a.hasUV() && b.hasUV() && a.hasAttribute("NORMAL") && b.hasAttribute("NORMAL"));
+  auto const& na = a.attributes.at("NORMAL");
+  auto const& nb = b.attributes.at("NORMAL");
+  auto centroid = [](Mesh const& m, int f) {
+    return ((m.V.row(m.F(f, 0)) + m.V.row(m.F(f, 1)) + m.V.row(m.F(f, 2))) / 3.0).eval();
+  };
+  // b's triangles bucketed by centroid on a grid of cells larger than the tolerance.
+  double const cell = std::max(4 * pos_tol, 1e-6 * boundingBoxDiagonal(b)) + 1e-12;
+  auto key = [&](Eigen::RowVector3d const& c, int dx, int dy, int dz) {
+    return std::to_string(int64_t(std::floor(c[0] / cell)) + dx) + "," +
+           std::to_string(int64_t(std::floor(c[1] / cell)) + dy) + "," +
+           std::to_string(int64_t(std::floor(c[2] / cell)) + dz);
+  };
+  std::unordered_map<std::string, std::vector<int>> grid;
+  for (int g = 0; g < b.numFaces(); ++g) grid[key(centroid(b, g), 0, 0, 0)].push_back(g);
+  std::vector<char> used(size_t(b.numFaces()), 0);
+  auto corners = [&](int f, int g, int r) {  // a's corner k against b's corner (k + r) % 3
+    for (int k = 0; k < 3; ++k) {
+      int const va = a.F(f, k), vb = b.F(g, (k + r) % 3);
+      if ((a.V.row(va) - b.V.row(vb)).cwiseAbs().maxCoeff() > pos_tol) return false;
+      if ((na.row(va) - nb.row(vb)).cwiseAbs().maxCoeff() > normal_tol) return false;
+      if ((a.UV.row(va) - b.UV.row(vb)).cwiseAbs().maxCoeff() > uv_tol) return false;
+    }
+    return true;
+  };
+  int unmatched = 0;
+  for (int f = 0; f < a.numFaces(); ++f) {
+    Eigen::RowVector3d const c = centroid(a, f);
+    bool found = false;
+    for (int dx = -1; dx <= 1 && !found; ++dx)
+      for (int dy = -1; dy <= 1 && !found; ++dy)
+        for (int dz = -1; dz <= 1 && !found; ++dz) {
+          auto it = grid.find(key(c, dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (int g : it->second) {
+            if (used[size_t(g)]) continue;
+            for (int r = 0; r < 3 && !found; ++r) found = corners(f, g, r);
+            if (found) used[size_t(g)] = 1;
+            if (found) break;
+          }
+        }
+    if (!found && ++unmatched <= 3) ADD_FAILURE() << "triangle " << f << " of a has no match in b";
+  }
+  EXPECT_EQ(unmatched, 0);
 }
 
 // Asserts that r is an error of `code` whose message contains every one of `parts`.

@@ -55,6 +55,13 @@ struct BakeInputs {
   std::string mesh_name;     // file name, used for error messages and the format
   std::string signal_bytes;  // the high-resolution mesh carrying the signal; empty = target itself
   std::string signal_name;
+  // The folders a glTF's relative URIs (external buffers and images) are resolved in, confined to
+  // them (docs/FORMAT.md §1); "" = the bytes must be self-contained (data: URIs, the GLB's BIN
+  // chunk). A local bake reads the files there; the SDK's bakes pack the file and the files it
+  // names into one self-contained GLB before the upload (mesh/gltf_pack.h), since a server reads
+  // only the bytes it is given (and never sets these).
+  std::string mesh_dir;
+  std::string signal_dir;
 };
 
 // One output file of a bake: its file name and its bytes.

@@ -156,7 +156,10 @@ class Client {
   // grpc.health.v1 Check of the whole server: true when SERVING.
   Result<bool> healthServing();
 
-  // One call: upload the mesh (and the signal mesh when inputs.signal_bytes is not empty), submit,
+  // One call: upload the mesh (and the signal mesh when inputs.signal_bytes is not empty; a glTF
+  // with inputs.mesh_dir / signal_dir is first packed with the files it names into one
+  // self-contained GLB, its URIs confined to that folder: a refused or unreadable file fails the
+  // upload step, the message naming the URI), submit,
   // watch (the progress of a RUNNING job forwarded; returning false from it cancels the job), then
   // fetch every artifact the finished job lists, in its order. A job that ends FAILED or CANCELLED
   // returns its error code and message ("job ID FAILED: message").
