@@ -1,11 +1,14 @@
 #include "sigparam/mesh/gltf_io.h"
 
+#include <dlfcn.h>
 #include <gtest/gtest.h>
+#include <tiny_gltf.h>
 
 #include <cmath>
 #include <limits>
 
 #include "gltf_test_util.h"
+#include "sigparam/mesh/mesh_io.h"
 #include "sigparam/mesh/topology.h"
 
 namespace sigparam {
@@ -25,6 +28,15 @@ using testing::tetrahedron;
 
 constexpr StatusCode kInvalid = StatusCode::kInvalidArgument;
 
+// libdraco.a holds a copy of tinygltf (its transcoder's, another version); core/CMakeLists.txt links
+// it so that none of that copy is taken. The tinygltf code this process runs is libtinygltf.so's.
+TEST(GltfIo, TinygltfCodeIsLibtinygltfs) {
+  Dl_info info{};
+  ASSERT_NE(dladdr(reinterpret_cast<void*>(&tinygltf::DecodeDataURI), &info), 0);
+  ASSERT_NE(info.dli_fname, nullptr);
+  EXPECT_NE(std::string(info.dli_fname).find("libtinygltf.so"), std::string::npos) << info.dli_fname;
+}
+
 // ------------------------------------------------------------------------------- bundled models
 
 struct Bundled {
@@ -39,7 +51,7 @@ TEST_P(BundledGlb, LoadsWithDocumentedCountsAndIsManifold) {
   Bundled const b = GetParam();
   std::string const bytes = readFile(dataPath(b.file));
   ASSERT_FALSE(bytes.empty()) << b.file;
-  Result<LoadedMesh> r = loadGltf(bytes, b.file);
+  Result<LoadedMesh> r = loadMeshBytes(bytes, b.file);  // loaded and repaired, as a bake does
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   Mesh const& m = r->mesh;
   EXPECT_EQ(m.numVertices(), b.vertices);
@@ -305,10 +317,11 @@ TEST_F(Malformed, ExternalUriRefusedUnlessBaseDir) {
   e["buffers"][0]["uri"] = "../../etc/passwd";
   GltfLoadOptions o;
   o.base_dir = "/tmp";
-  expectError(loadGltf(e.dump(), "model.gltf", o), kInvalid, {"refused", "leaving the base directory"});
+  expectError(loadGltf(e.dump(), "model.gltf", o), kInvalid,
+              {"buffer 0: URI '../../etc/passwd' refused", "'..' segment leaves the folder"});
   json f = doc_;
   f["buffers"][0]["uri"] = "/etc/passwd";
-  expectError(loadGltf(f.dump(), "model.gltf", o), kInvalid, {"refused"});
+  expectError(loadGltf(f.dump(), "model.gltf", o), kInvalid, {"'/etc/passwd' refused", "absolute path"});
   // A data: URI buffer is fine in a .gltf.
   json g = doc_;
   g["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(bin_);
@@ -502,7 +515,10 @@ TEST(GltfIo, StripWithRepeatedIndexDropsDegenerateTriangle) {
   s.doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(bin);
   s.doc["meshes"] = json::array(
       {{{"primitives", json::array({{{"attributes", {{"POSITION", s.pos}}}, {"indices", s.idx}, {"mode", 5}}})}}});
-  Result<LoadedMesh> r = loadGltf(s.doc.dump(), "strip.gltf");
+  Result<LoadedMesh> raw = loadGltf(s.doc.dump(), "strip.gltf");  // the reader does not repair
+  ASSERT_TRUE(raw.isOk()) << raw.status().toString();
+  EXPECT_EQ(raw->mesh.numFaces(), 3);
+  Result<LoadedMesh> r = loadMeshBytes(s.doc.dump(), "strip.gltf");  // the loader does
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   EXPECT_EQ(r->mesh.numFaces(), 1);
   EXPECT_EQ(r->repair.zero_area_faces, 2);
