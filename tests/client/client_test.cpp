@@ -417,6 +417,12 @@ TEST(Client, InstalledPackageBuildsAConsumerThatBakesOnALiveServer) {
             0)
       << readAll(log);
   EXPECT_EQ(readAll(dir.path + "/out/result.glb").substr(0, 4), "glTF");
+  // A .gltf with its external buffer and image, as target and as signal: packed by the installed SDK.
+  std::string const gltf = std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/scene.gltf";
+  ASSERT_EQ(run(dir.path + "/build/consumer " + server.address() + " " + gltf + " " + gltf + " " + dir.path + "/gltf"),
+            0)
+      << readAll(log);
+  EXPECT_EQ(readAll(dir.path + "/gltf/result.glb").substr(0, 4), "glTF");
 }
 
 TEST(Client, CliHealthExitCode) {

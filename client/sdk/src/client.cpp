@@ -427,6 +427,19 @@ Result<std::string> selfContained(std::string const& bytes, std::string const& n
   return packGltf(bytes, dir, name);
 }
 
+}  // namespace
+
+Result<std::string> packMeshFile(std::string const& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return notFound(path + ": cannot read");
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return notFound(path + ": read failed");
+  std::filesystem::path const dir = std::filesystem::path(path).parent_path();
+  return selfContained(bytes, std::filesystem::path(path).filename().string(), dir.empty() ? "." : dir.string());
+}
+
+namespace {
+
 Result<JobInfo> runBake(Client& c, BakeInputs const& inputs, BakeOptions const& options,
                         BakeEvents const& events, BakeFailure& failure) {
   failure.step = BakeStep::kUploadMesh;

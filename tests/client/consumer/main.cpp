@@ -1,4 +1,5 @@
-// consumer SERVER LOW HIGH OUTDIR: one-call remote bake through the installed SDK.
+// consumer SERVER LOW HIGH OUTDIR: one-call remote bake through the installed SDK (LOW and HIGH
+// may be .gltf files with their buffers and images beside them).
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -26,10 +27,19 @@ int main(int argc, char** argv) {
     std::cerr << "server not SERVING\n";
     return 1;
   }
+  // LOW is read as it is, with its folder: the SDK packs a .gltf and its files before the upload.
+  // HIGH goes through packMeshFile (the same packing, for callers that upload themselves).
+  std::string const low = argv[2];
   sigparam::BakeInputs in;
   in.mesh_bytes = slurp(argv[2]);
-  in.mesh_name = "low.glb";
-  in.signal_bytes = slurp(argv[3]);
+  in.mesh_name = low.substr(low.rfind('/') + 1);
+  in.mesh_dir = low.find('/') == std::string::npos ? "." : low.substr(0, low.rfind('/'));
+  auto high = sigparam::client::packMeshFile(argv[3]);
+  if (!high) {
+    std::cerr << high.status().toString() << "\n";
+    return 1;
+  }
+  in.signal_bytes = *high;
   in.signal_name = "high.glb";
   sigparam::BakeOptions opt;
   opt.size = 64;

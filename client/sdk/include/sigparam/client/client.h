@@ -128,6 +128,13 @@ struct BakeFailure {
   std::string artifact;  // with kFetch: the artifact that could not be fetched
 };
 
+// The bytes of the mesh file at `path` as a server takes them: a glTF packed with the files it
+// names (external buffers and images, read in its folder and never outside it) into one
+// self-contained GLB, other formats as they are (docs/FORMAT.md §1). What Client::bake does with
+// BakeInputs::mesh_dir, for callers that upload themselves. NOT_FOUND when the file cannot be read;
+// INVALID_ARGUMENT naming the URI for one that is refused.
+Result<std::string> packMeshFile(std::string const& path);
+
 class Client {
  public:
   static Result<std::unique_ptr<Client>> connect(ClientOptions const& options);
