@@ -1,17 +1,22 @@
 #!/usr/bin/env bash
 # Builds every libFuzzer target tests/fuzz/fuzz_<name>.cpp with clang-14 (ASan + UBSan, the whole core
-# instrumented) and runs each for ${FUZZ_SECONDS:-60} s on the seeds listed in tests/fuzz/fuzz_<name>.seeds
-# (one path or glob per line, relative to the repository root; # comments). A target passes when it
-# ran at least one input and found nothing; one that does not build, has no seed or stops on a
-# finding fails (the input is kept as ${FUZZ_BUILD_DIR:-build-fuzz}/<target>-crash-*).
+# instrumented) and runs each on the seeds listed in tests/fuzz/fuzz_<name>.seeds (one path or glob
+# per line, relative to the repository root; # comments). ${FUZZ_SECONDS:-90} s is the stage's total,
+# split evenly across the targets (at least 10 s each): with the loader and its two decoders (Draco,
+# meshopt), 30 s each, so that adding a target does not lengthen CI; raise FUZZ_SECONDS to fuzz
+# longer. A target passes when it ran at least one input and found nothing; one that does not build,
+# has no seed or stops on a finding fails (the input is kept as
+# ${FUZZ_BUILD_DIR:-build-fuzz}/<target>-crash-*).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${FUZZ_BUILD_DIR:-$root/build-fuzz}
-seconds=${FUZZ_SECONDS:-60}
+total=${FUZZ_SECONDS:-90}
 targets=()
 for src in "$root"/tests/fuzz/fuzz_*.cpp; do
   if [ -e "$src" ]; then targets+=("$(basename "$src" .cpp)"); fi
 done
+seconds=$((total / (${#targets[@]} > 0 ? ${#targets[@]} : 1)))
+if [ "$seconds" -lt 10 ]; then seconds=10; fi
 passed=0
 failed=0
 fail() {

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The test command: the repository's own checks, then a build with every target (the options forced
 # on, whatever an earlier command left in the CMake cache of ${BUILD_DIR:-build}), every ctest test
-# (unit, pipeline, server, client, e2e, deploy), the Khronos glTF validator on baked samples, and
-# ${FUZZ_SECONDS:-60} s of libFuzzer per fuzz target. Each stage ends with "NAME: P passed, F failed"
-# counted from what it ran (scripts/stages.sh adds them up); the last line is the total. Exits
-# non-zero when anything failed, was skipped or not run, or when a stage ran nothing.
+# (unit, pipeline, server, client, e2e, deploy), the Khronos glTF validator on baked samples and the
+# glTF test assets, and ${FUZZ_SECONDS:-90} s of libFuzzer split across the fuzz targets. Each
+# stage ends with "NAME: P passed, F failed" counted from what it ran (scripts/stages.sh adds them
+# up); the last line is the total. Exits non-zero when anything failed, was skipped or not run, or
+# when a stage ran nothing.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$root/build}

@@ -50,7 +50,8 @@ verdict "hierarchy result" "$out/hierarchy/result.glb" hierarchy_kept
 # each asset, the GLB `sigparam pack` makes of scene.gltf, and the result of baking each form.
 assets="$out/assets"
 bash "$root/tests/assets/make-assets.sh" "${BUILD_DIR:-$root/build}/make_gltf_assets" "$data" "$assets" >/dev/null || true
-forms=(scene.gltf scene.glb scene-embedded.gltf)
+forms=(scene.gltf scene.glb scene-embedded.gltf scene-draco.glb scene-meshopt.glb scene-meshopt-cc.glb
+  scene-meshopt.gltf scene-quantized.glb scene-quantized-vpn.glb)
 for f in "${forms[@]}"; do verdict "asset $f" "$assets/$f"; done
 "$cli" pack "$assets/scene.gltf" -o "$out/packed.glb" || true
 verdict "sigparam pack scene.gltf" "$out/packed.glb"

@@ -465,6 +465,42 @@ TEST(CliBake, GltfWithItsFilesBakesLikeItsSelfContainedForms) {
   fs::remove_all(dir);
 }
 
+// Every compressed and quantized form of the scene (tests/assets) bakes, as the target and as the
+// signal mesh: a valid atlas over the same 2,430 triangles, and an SAE within 10 % of that of the
+// uncompressed scene (1–2 % apart when measured: the codecs moved the surface and its normals by
+// their quantization only).
+TEST(CliBake, CompressedAndQuantizedFormsBake) {
+  fs::path dir = tempDir("compressed");
+  auto bake = [&](std::string const& file) {
+    fs::path const out = dir / file;
+    CliRun r = run("bake " + testing::assetPath(file) + " --size 128 -q -o " + out.string(), true);
+    EXPECT_EQ(r.code, 0) << file << ": " << r.out;
+    return out;
+  };
+  double const plain = reportWithoutSeconds(bake("scene.glb"))["sae"]["measured"].get<double>();
+  for (char const* file : {"scene-draco.glb", "scene-meshopt.glb", "scene-meshopt-cc.glb", "scene-meshopt.gltf",
+                           "scene-quantized.glb", "scene-quantized-vpn.glb"}) {
+    fs::path const out = bake(file);
+    Result<LoadedMesh> res = loadMeshFile((out / "result.glb").string());
+    ASSERT_TRUE(res.isOk()) << file << ": " << res.status().toString();
+    EXPECT_EQ(res->mesh.numFaces(), 2 * 934 + 562) << file;
+    EXPECT_TRUE(checkAtlas(res->mesh, 128, 128).valid()) << file;
+    double const sae = reportWithoutSeconds(out)["sae"]["measured"].get<double>();
+    EXPECT_NEAR(sae, plain, 0.1 * plain) << file;
+  }
+  // As the signal mesh: the plain scene baked with the normals shot from a compressed form, whose
+  // surface and normals moved by the codec's quantization only.
+  for (char const* file : {"scene-draco.glb", "scene-meshopt-cc.glb"}) {
+    fs::path const out = dir / (std::string("signal-") + file);
+    CliRun r = run("bake " + testing::assetPath("scene.glb") + " --signal " + testing::assetPath(file) +
+                       " --size 128 -q -o " + out.string(),
+                   true);
+    ASSERT_EQ(r.code, 0) << file << ": " << r.out;
+    EXPECT_NEAR(reportWithoutSeconds(out)["sae"]["measured"].get<double>(), plain, 0.1 * plain) << file;
+  }
+  fs::remove_all(dir);
+}
+
 // A URI that leaves the file's folder: the bake and the pack refuse it, naming it (exit 1).
 TEST(CliBake, GltfUriLeavingItsFolderIsRefused) {
   fs::path dir = tempDir("gltf_escape");

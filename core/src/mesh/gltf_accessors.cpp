@@ -82,16 +82,28 @@ bool isKeptAttribute(std::string const& name) {
          (!name.empty() && name[0] == '_');
 }
 
-AccessorSpec specFor(std::string const& name) {
+AccessorSpec specFor(std::string const& name, bool quantized) {
   using T = std::vector<int>;
-  if (name == "POSITION") return {"POSITION", T{TINYGLTF_TYPE_VEC3}, true, false, false, false};
-  if (name == "NORMAL") return {"NORMAL", T{TINYGLTF_TYPE_VEC3}, true, false, false, false};
-  if (name == "TEXCOORD_0") return {"TEXCOORD_0", T{TINYGLTF_TYPE_VEC2}, true, true, false, false};
-  if (name == "COLOR_0")
-    return {"COLOR_0", T{TINYGLTF_TYPE_VEC3, TINYGLTF_TYPE_VEC4}, true, true, false, false};
-  return {"attribute", T{TINYGLTF_TYPE_SCALAR, TINYGLTF_TYPE_VEC2, TINYGLTF_TYPE_VEC3,
-                         TINYGLTF_TYPE_VEC4},
-          true, true, true, false};
+  AccessorSpec spec;
+  if (name == "POSITION") {
+    spec = {"POSITION", T{TINYGLTF_TYPE_VEC3}, true, false, false, false};
+    spec.allow_small_ints = quantized;
+    spec.quantizable = true;
+  } else if (name == "NORMAL") {
+    spec = {"NORMAL", T{TINYGLTF_TYPE_VEC3}, true, false, false, false};
+    spec.allow_snorm = quantized;
+    spec.quantizable = true;
+  } else if (name == "TEXCOORD_0") {
+    spec = {"TEXCOORD_0", T{TINYGLTF_TYPE_VEC2}, true, true, false, false};
+    spec.allow_small_ints = quantized;
+    spec.quantizable = true;
+  } else if (name == "COLOR_0") {
+    spec = {"COLOR_0", T{TINYGLTF_TYPE_VEC3, TINYGLTF_TYPE_VEC4}, true, true, false, false};
+  } else {
+    spec = {"attribute", T{TINYGLTF_TYPE_SCALAR, TINYGLTF_TYPE_VEC2, TINYGLTF_TYPE_VEC3, TINYGLTF_TYPE_VEC4},
+            true, true, true, false};
+  }
+  return spec;
 }
 
 AccessorSpec indicesSpec() { return {"indices", {TINYGLTF_TYPE_SCALAR}, false, false, false, true}; }
@@ -132,11 +144,19 @@ Status AccessorReader::check(int index, AccessorSpec const& spec, std::string co
                            ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT);
   else if (spec.allow_any) ok = true;
   else if (ct == TINYGLTF_COMPONENT_TYPE_FLOAT) ok = spec.allow_float;
+  else if (ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) ok = false;
+  else if (spec.allow_small_ints) ok = true;
   else if (ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)
     ok = spec.allow_norm_u8_u16 && a.normalized;
+  else  // signed byte / short
+    ok = spec.allow_snorm && a.normalized;
   if (!ok)
     return e_.invalid(where + ": component type " + std::to_string(ct) +
-                      (a.normalized ? " (normalized)" : "") + " not allowed for " + spec.role);
+                      (a.normalized ? " (normalized)" : "") + " not allowed for " + spec.role +
+                      (spec.quantizable && !spec.allow_small_ints && !spec.allow_snorm &&
+                               ct != TINYGLTF_COMPONENT_TYPE_FLOAT && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT
+                           ? " (without KHR_mesh_quantization)"
+                           : ""));
   int const nc = numComponents(a.type);
   size_t const elem = size_t(cs) * size_t(nc);
   if (a.bufferView >= 0) {

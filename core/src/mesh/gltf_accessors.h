@@ -28,12 +28,16 @@ struct AccessorSpec {
   bool allow_norm_u8_u16 = false;  // normalized unsigned byte / short
   bool allow_any = false;          // any component type, normalized as declared
   bool indices = false;            // unsigned byte / short / int, not normalized
+  bool allow_snorm = false;        // normalized signed byte / short (KHR_mesh_quantization NORMAL)
+  bool allow_small_ints = false;   // byte / short, signed or not, normalized or not (KHR_mesh_quantization)
+  bool quantizable = false;        // KHR_mesh_quantization widens what this role accepts
 };
 
 // The vertex attributes the reader keeps: POSITION, NORMAL, COLOR_0, TEXCOORD_0 and '_' names.
 bool isKeptAttribute(std::string const& name);
-// The spec of a kept attribute.
-AccessorSpec specFor(std::string const& name);
+// The spec of a kept attribute; `quantized`: the file uses KHR_mesh_quantization (POSITION and
+// TEXCOORD_0 may then be 8/16-bit integers, NORMAL normalized signed 8/16-bit integers).
+AccessorSpec specFor(std::string const& name, bool quantized = false);
 // The spec of a primitive's indices.
 AccessorSpec indicesSpec();
 

@@ -51,6 +51,15 @@ Status checkIntArray(json const& obj, char const* key, std::string const& where,
   return Status::ok();
 }
 
+bool isMeshoptFallback(json const& buffer) {
+  auto ext = buffer.find("extensions");
+  if (ext == buffer.end() || !ext->is_object()) return false;
+  auto m = ext->find("EXT_meshopt_compression");
+  if (m == ext->end() || !m->is_object()) return false;
+  auto f = m->find("fallback");
+  return f != m->end() && f->is_boolean() && f->get<bool>();
+}
+
 json const& arrayOrEmpty(json const& root, char const* key) {
   static json const empty = json::array();
   auto it = root.find(key);
@@ -66,13 +75,14 @@ Status prevalidateJson(GltfDocument const& doc, Errors const& e) {
     if (Status s = checkObjectArray(root, key, e); !s) return s;
   if (auto it = root.find("asset"); it == root.end() || !it->is_object())
     return e.invalid("'asset' object missing (not a glTF 2.0 file)");
-  for (auto const& ext : arrayOrEmpty(root, "extensionsRequired")) {
-    if (!ext.is_string()) continue;
-    std::string const name = ext.get<std::string>();
-    if (name == "KHR_draco_mesh_compression" || name == "KHR_mesh_quantization" ||
-        name == "EXT_meshopt_compression")
-      return e.invalid("requires unsupported extension " + name);
-  }
+  // KHR_meshopt_compression is meshoptimizer's newer codec, which the 0.18 decoders cannot read
+  // (EXT_meshopt_compression they do).
+  std::string const newer_meshopt = "KHR_meshopt_compression";
+  std::string const why_newer = " (meshoptimizer's newer codec: this build decodes EXT_meshopt_compression "
+                                "only, with meshoptimizer 0.18)";
+  for (auto const& ext : arrayOrEmpty(root, "extensionsRequired"))
+    if (ext.is_string() && ext.get<std::string>() == newer_meshopt)
+      return e.invalid("requires unsupported extension " + newer_meshopt + why_newer);
   if (Status s = checkInt(root, "scene", "root", e, false); !s) return s;
 
   json const& buffers = arrayOrEmpty(root, "buffers");
@@ -83,8 +93,10 @@ Status prevalidateJson(GltfDocument const& doc, Errors const& e) {
         !s)
       return s;
     auto uri = b.find("uri");
-    if (uri != b.end()) {
-      if (!uri->is_string()) return e.invalid(where + ": 'uri' is not a string");
+    if (uri != b.end() && !uri->is_string()) return e.invalid(where + ": 'uri' is not a string");
+    if (isMeshoptFallback(b)) {
+      // No data needed: the views over it are decoded (a uri there is never read).
+    } else if (uri != b.end()) {
     } else if (!is_glb) {
       return e.invalid(where + ": missing buffer data (no 'uri' in a .gltf file)");
     } else if (i != 0) {
@@ -106,6 +118,8 @@ Status prevalidateJson(GltfDocument const& doc, Errors const& e) {
     if (Status s = checkInt(v, "byteOffset", where, e, false); !s) return s;
     if (Status s = checkInt(v, "byteLength", where, e, true, 1); !s) return s;
     if (Status s = checkInt(v, "byteStride", where, e, false, 4, 252); !s) return s;
+    if (auto ext = v.find("extensions"); ext != v.end() && ext->is_object() && ext->contains(newer_meshopt))
+      return e.invalid(where + ": " + newer_meshopt + " is not supported" + why_newer);
   }
   json const& accessors = arrayOrEmpty(root, "accessors");
   for (size_t i = 0; i < accessors.size(); ++i) {

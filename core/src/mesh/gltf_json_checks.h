@@ -22,6 +22,10 @@ Status checkInt(json const& obj, char const* key, std::string const& where, Erro
 // Absent, or an array of integers in [0, kMaxIndexField].
 Status checkIntArray(json const& obj, char const* key, std::string const& where, Errors const& e);
 
+// True when buffer (a JSON object) is a fallback buffer of EXT_meshopt_compression: it holds no
+// data, the views over it are decoded from other bytes (gltf_meshopt).
+bool isMeshoptFallback(json const& buffer);
+
 // root[key] when it is an array, else an empty array.
 json const& arrayOrEmpty(json const& root, char const* key);
 

@@ -23,8 +23,11 @@
 
 #include "gltf_accessors.h"
 #include "gltf_document.h"
+#include "gltf_draco.h"
 #include "gltf_errors.h"
 #include "gltf_json_checks.h"
+#include "gltf_meshopt.h"
+#include "gltf_quantization.h"
 #include "gltf_resources.h"
 #include "gltf_scene_read.h"
 #include "sigparam/mesh/gltf_io.h"
@@ -41,6 +44,7 @@ struct Document {
   gltf::GltfDocument file;
   json images = json::array();
   tinygltf::Model model;
+  bool quantized = false;  // KHR_mesh_quantization
 };
 
 // Layers 1–3 of the file comment.
@@ -48,16 +52,25 @@ Status parseDocument(std::string_view bytes, Errors const& e, GltfLoadOptions co
                      LoadedMesh& out, Document& doc) {
   if (Status s = gltf::readGltfDocument(bytes, e, out.warnings, doc.file); !s) return s;
   if (Status s = gltf::prevalidateJson(doc.file, e); !s) return s;
+  json& root = doc.file.root;
+  std::vector<gltf::MeshoptView> meshopt;
+  if (Status s = gltf::readMeshoptViews(root, options, e, meshopt); !s) return s;
+  std::vector<gltf::DracoPrimitive> draco;
+  if (Status s = gltf::readDracoPrimitives(root, e, draco); !s) return s;
+  doc.quantized = gltf::usesMeshQuantization(root);
   std::vector<tinygltf::Buffer> buffers;
   if (Status s = gltf::loadBuffers(doc.file, options, e, buffers); !s) return s;
 
-  // Metadata and images from the checked JSON; neither images nor buffers reach tinygltf.
-  json& root = doc.file.root;
+  // Metadata, materials and images from the checked JSON; neither images nor buffers reach tinygltf.
   if (auto a = root.find("asset"); a != root.end()) {
     out.asset_extras_json = gltf::extrasOf(*a);
     if (auto g = a->find("generator"); g != a->end() && g->is_string())
       out.generator = g->get<std::string>();
   }
+  for (auto [key, dst] : {std::pair{"materials", &out.materials.materials_json},
+                          std::pair{"textures", &out.materials.textures_json},
+                          std::pair{"samplers", &out.materials.samplers_json}})
+    if (auto it = root.find(key); it != root.end()) *dst = it->dump(-1, ' ', false, json::error_handler_t::replace);
   if (auto it = root.find("images"); it != root.end()) {
     doc.images = std::move(*it);
     root.erase("images");
@@ -78,7 +91,9 @@ Status parseDocument(std::string_view bytes, Errors const& e, GltfLoadOptions co
   if (!ok) return e.invalid("glTF parse error: " + gltf::shorten(err.empty() ? warn : err));
   if (!warn.empty()) out.warnings.push_back("tinygltf: " + gltf::shorten(warn));
   doc.model.buffers = std::move(buffers);
-  return Status::ok();
+  // Compressed data into plain buffers, before any accessor is read.
+  if (Status s = gltf::decodeMeshoptViews(meshopt, root, doc.model, e); !s) return s;
+  return gltf::decodeDracoPrimitives(draco, options, doc.model, e);
 }
 
 int modeOf(tinygltf::Primitive const& p) { return p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode; }
@@ -90,8 +105,8 @@ size_t triangleCount(int mode, size_t n) {
 
 // The attributes kept (name -> column count): those every distinct triangle primitive has, of one
 // width (COLOR_0: the widest), with warnings for the others. Checks each accessor's type.
-Status planAttributes(tinygltf::Model const& model, gltf::AccessorReader const& reader, Errors const& e,
-                      std::vector<std::string>& warnings, std::map<std::string, int>& kept) {
+Status planAttributes(tinygltf::Model const& model, bool quantized, gltf::AccessorReader const& reader,
+                      Errors const& e, std::vector<std::string>& warnings, std::map<std::string, int>& kept) {
   std::set<std::string> ignored_attrs;
   std::map<std::string, int> attr_count;
   std::map<std::string, std::set<int>> attr_widths;
@@ -110,7 +125,7 @@ Status planAttributes(tinygltf::Model const& model, gltf::AccessorReader const& 
         }
         int nc = 0;
         size_t cnt = 0;
-        if (Status s = reader.check(ai, gltf::specFor(an), ctx, &nc, &cnt); !s) return s;
+        if (Status s = reader.check(ai, gltf::specFor(an, quantized), ctx, &nc, &cnt); !s) return s;
         ++attr_count[an];
         attr_widths[an].insert(nc);
       }
@@ -152,7 +167,7 @@ struct Contribution {
 
 // The contributions of every triangle primitive of every instance, counted against the limits
 // before anything is read.
-Status planContributions(tinygltf::Model const& model, std::vector<gltf::Instance> const& instances,
+Status planContributions(tinygltf::Model const& model, bool quantized, std::vector<gltf::Instance> const& instances,
                          gltf::AccessorReader const& reader, Errors const& e,
                          GltfLoadOptions const& options, std::vector<std::string>& warnings,
                          std::vector<Contribution>& contribs, size_t& total_v, size_t& total_f) {
@@ -171,7 +186,8 @@ Status planContributions(tinygltf::Model const& model, std::vector<gltf::Instanc
       std::string const ctx = gltf::primitiveContext(mi, pi);
       int nc = 0;
       size_t nv = 0, ni = 0;
-      if (Status s = reader.check(p.attributes.at("POSITION"), gltf::specFor("POSITION"), ctx, &nc, &nv); !s)
+      if (Status s = reader.check(p.attributes.at("POSITION"), gltf::specFor("POSITION", quantized), ctx, &nc, &nv);
+          !s)
         return s;
       if (p.indices >= 0) {
         if (Status s = reader.check(p.indices, gltf::indicesSpec(), ctx, &nc, &ni); !s) return s;
@@ -205,12 +221,14 @@ Status planContributions(tinygltf::Model const& model, std::vector<gltf::Instanc
   return Status::ok();
 }
 
-// Reads contribution `ci` into M at vertex offset voff and face offset foff: positions in world
-// coordinates, kept attributes (NORMAL by the inverse transpose), faces (strips and fans turned
-// into triangles, winding flipped under a mirroring transform).
-Status readContribution(tinygltf::Model const& model, gltf::AccessorReader const& reader, Errors const& e,
-                        Contribution const& c, int ci, gltf::Instance const& inst,
-                        std::map<std::string, int> const& kept, size_t voff, size_t foff, Mesh& M) {
+// Reads contribution `ci` (from `src`) into M at vertex offset voff and face offset foff: positions
+// in world coordinates, kept attributes (NORMAL by the inverse transpose, TEXCOORD_0 by
+// src.texcoord_transform), faces (strips and fans turned into triangles, winding flipped under a
+// mirroring transform).
+Status readContribution(tinygltf::Model const& model, bool quantized, gltf::AccessorReader const& reader,
+                        Errors const& e, Contribution const& c, int ci, gltf::Instance const& inst,
+                        GltfPrimitiveSource const& src, std::map<std::string, int> const& kept, size_t voff,
+                        size_t foff, Mesh& M) {
   auto const& p = model.meshes[size_t(c.mesh)].primitives[size_t(c.primitive)];
   int const mode = modeOf(p);
   std::string const ctx = gltf::primitiveContext(c.mesh, c.primitive);
@@ -246,7 +264,7 @@ Status readContribution(tinygltf::Model const& model, gltf::AccessorReader const
     int const acc = p.attributes.at(an);
     int anc = 0;
     size_t cnt = 0;
-    if (Status s = reader.check(acc, gltf::specFor(an), ctx, &anc, &cnt); !s) return s;
+    if (Status s = reader.check(acc, gltf::specFor(an, quantized), ctx, &anc, &cnt); !s) return s;
     if (cnt != c.vertices)
       return e.invalid(ctx + ": " + an + " accessor " + std::to_string(acc) + ": count " +
                        std::to_string(cnt) + " differs from the POSITION count " +
@@ -257,7 +275,11 @@ Status readContribution(tinygltf::Model const& model, gltf::AccessorReader const
         return e.invalid(ctx + ": " + an + " accessor " + std::to_string(acc) +
                          ": non-finite value (NaN/Inf)");
     if (an == "TEXCOORD_0") {
-      for (size_t v = 0; v < cnt; ++v) M.UV.row(Eigen::Index(voff + v)) << buf[2 * v], buf[2 * v + 1];
+      Eigen::Matrix3d const& t = src.texcoord_transform;
+      for (size_t v = 0; v < cnt; ++v) {
+        double const u = buf[2 * v], w = buf[2 * v + 1];
+        M.UV.row(Eigen::Index(voff + v)) << t(0, 0) * u + t(0, 1) * w + t(0, 2), t(1, 0) * u + t(1, 1) * w + t(1, 2);
+      }
       continue;
     }
     Eigen::MatrixXd& dst = M.attributes[an];
@@ -334,10 +356,10 @@ Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
       instances.push_back({i, -1, Eigen::Matrix4d::Identity()});
   }
   std::map<std::string, int> kept;  // attribute -> column count
-  if (Status s = planAttributes(model, reader, e, out.warnings, kept); !s) return s;
+  if (Status s = planAttributes(model, doc.quantized, reader, e, out.warnings, kept); !s) return s;
   std::vector<Contribution> contribs;
   size_t total_v = 0, total_f = 0;
-  if (Status s = planContributions(model, instances, reader, e, options, out.warnings, contribs,
+  if (Status s = planContributions(model, doc.quantized, instances, reader, e, options, out.warnings, contribs,
                                    total_v, total_f);
       !s)
     return s;
@@ -363,8 +385,16 @@ Result<LoadedMesh> loadGltf(std::string_view bytes, std::string_view name,
     src.material = p.material;
     src.mode = modeOf(p);
     src.world = inst.world;
+    if (doc.quantized && kept.count("TEXCOORD_0") &&
+        model.accessors[size_t(p.attributes.at("TEXCOORD_0"))].componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
+      if (Status s = gltf::texcoordDequantization(doc.file.root, p.material, gltf::primitiveContext(c.mesh, c.primitive),
+                                                  e, out.warnings, src.texcoord_transform);
+          !s)
+        return s;
     out.primitives.push_back(src);
-    if (Status s = readContribution(model, reader, e, c, static_cast<int>(ci), inst, kept, voff, foff, M); !s)
+    if (Status s = readContribution(model, doc.quantized, reader, e, c, static_cast<int>(ci), inst, src, kept, voff,
+                                    foff, M);
+        !s)
       return s;
     voff += c.vertices;
     foff += c.faces;

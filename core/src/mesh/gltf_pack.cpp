@@ -33,15 +33,6 @@ std::string imageMimeType(std::string const& bytes, std::string const& uri) {
   return it == kByExtension.end() ? std::string() : it->second;
 }
 
-bool isMeshoptFallback(json const& buffer) {
-  auto ext = buffer.find("extensions");
-  if (ext == buffer.end() || !ext->is_object()) return false;
-  auto m = ext->find("EXT_meshopt_compression");
-  if (m == ext->end() || !m->is_object()) return false;
-  auto f = m->find("fallback");
-  return f != m->end() && f->is_boolean() && f->get<bool>();
-}
-
 void pad4(std::string& bin) { bin.append((4 - bin.size() % 4) % 4, '\0'); }
 
 // A buffer reference (obj["buffer"], obj["byteOffset"]) moved to the buffer's new place.
@@ -72,7 +63,7 @@ Result<std::string> packGltf(std::string_view bytes, std::string const& base_dir
   for (size_t i = 0; i < nb; ++i) {
     json& b = buffers[i];
     auto uri = b.find("uri");
-    if (isMeshoptFallback(b)) {
+    if (gltf::isMeshoptFallback(b)) {
       if (uri != b.end() && !gltf::isDataUri(uri->get<std::string>())) {
         b.erase("uri");  // its bytes are decoded, never read
         names_a_file = true;

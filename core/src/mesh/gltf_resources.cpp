@@ -39,6 +39,7 @@ Status loadBuffers(GltfDocument const& doc, GltfLoadOptions const& o, Errors con
     std::string const where = "buffer " + std::to_string(i);
     size_t const length = b.at("byteLength").get<size_t>();
     std::vector<unsigned char>& data = buffers[i].data;
+    if (isMeshoptFallback(b)) continue;  // no data: its views are decoded (gltf_meshopt)
     auto const uri = b.find("uri");
     if (uri == b.end()) {  // prevalidateJson: buffer 0 of a GLB, within its BIN chunk
       auto const* bin = reinterpret_cast<unsigned char const*>(doc.glb.bin.data());

@@ -17,7 +17,9 @@
 namespace sigparam::gltf {
 
 // The bytes of every buffer of the prevalidated document, in order (a data: URI must hold exactly
-// byteLength bytes, a file at least byteLength, of which the first byteLength are taken).
+// byteLength bytes, a file at least byteLength, of which the first byteLength are taken). A
+// fallback buffer of EXT_meshopt_compression gets none: tinygltf 2.7 would fill every URI-less
+// buffer from the BIN chunk and fail on the larger fallback, but it never sees the buffers.
 Status loadBuffers(GltfDocument const& doc, GltfLoadOptions const& o, Errors const& e,
                    std::vector<tinygltf::Buffer>& buffers);
 

@@ -421,10 +421,16 @@ TEST_F(Malformed, LimitsAreResourceExhausted) {
   expectError(load(d, bin_, q), StatusCode::kResourceExhausted, {"max_faces"});
 }
 
-TEST_F(Malformed, UnsupportedRequiredExtension) {
+// The compression and quantization extensions are read (gltf_compressed_test.cpp): requiring them
+// is fine for primitives that do not use them; the newer meshopt codec is refused by name.
+TEST_F(Malformed, RequiredExtensions) {
   json d = doc_;
-  d["extensionsRequired"] = {"KHR_draco_mesh_compression"};
-  expectError(load(d, bin_), kInvalid, {"unsupported extension KHR_draco_mesh_compression"});
+  d["extensionsRequired"] = {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_mesh_quantization"};
+  Result<LoadedMesh> r = load(d, bin_);
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  EXPECT_EQ(r->mesh.numFaces(), 4);
+  d["extensionsRequired"] = {"KHR_meshopt_compression"};
+  expectError(load(d, bin_), kInvalid, {"unsupported extension KHR_meshopt_compression"});
 }
 
 // ------------------------------------------------------------------------------- features

@@ -157,15 +157,13 @@ inline std::string assetPath(std::string const& file) {
   return std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/" + file;
 }
 
-// a and b hold the same triangles, in any order and with any vertex numbering: their face counts
-// agree and each triangle of a is matched to its own triangle of b, corner by corner in the same
-// cyclic order (the same orientation), with positions within pos_tol, NORMAL within normal_tol
-// and TEXCOORD_0 within uv_tol (the largest coordinate difference; 0 asks for equal values).
-// Both meshes must have NORMAL and TEXCOORD_0.
-inline void expectSameTriangles(Mesh const& a, Mesh const& b, double pos_tol, double normal_tol,
-                                double uv_tol) {
-  ASSERT_EQ(a.numFaces(), b.numFaces());
-  ASSERT_TRUE(a.hasUV() && b.hasUV() && a.hasAttribute("NORMAL") && b.hasAttribute("NORMAL"));
+// The triangles of a that have no triangle of b of their own, in any order and with any vertex
+// numbering: each triangle of a is matched to an unmatched one of b, corner by corner in the same
+// cyclic order (the same orientation), with positions within pos_tol, NORMAL within normal_tol and
+// TEXCOORD_0 within uv_tol (the largest coordinate difference; 0 asks for equal values). Both
+// meshes must have NORMAL and TEXCOORD_0 (else every triangle counts as unmatched).
+inline int unmatchedTriangles(Mesh const& a, Mesh const& b, double pos_tol, double normal_tol, double uv_tol) {
+  if (!a.hasUV() || !b.hasUV() || !a.hasAttribute("NORMAL") || !b.hasAttribute("NORMAL")) return a.numFaces();
   auto const& na = a.attributes.at("NORMAL");
   auto const& nb = b.attributes.at("NORMAL");
   auto centroid = [](Mesh const& m, int f) {
@@ -202,13 +200,22 @@ inline void expectSameTriangles(Mesh const& a, Mesh const& b, double pos_tol, do
           for (int g : it->second) {
             if (used[size_t(g)]) continue;
             for (int r = 0; r < 3 && !found; ++r) found = corners(f, g, r);
-            if (found) used[size_t(g)] = 1;
-            if (found) break;
+            if (found) {
+              used[size_t(g)] = 1;
+              break;
+            }
           }
         }
-    if (!found && ++unmatched <= 3) ADD_FAILURE() << "triangle " << f << " of a has no match in b";
+    unmatched += !found;
   }
-  EXPECT_EQ(unmatched, 0);
+  return unmatched;
+}
+
+// a and b hold the same triangles (unmatchedTriangles, with the same face count).
+inline void expectSameTriangles(Mesh const& a, Mesh const& b, double pos_tol, double normal_tol,
+                                double uv_tol) {
+  EXPECT_EQ(a.numFaces(), b.numFaces());
+  EXPECT_EQ(unmatchedTriangles(a, b, pos_tol, normal_tol, uv_tol), 0);
 }
 
 // Asserts that r is an error of `code` whose message contains every one of `parts`.

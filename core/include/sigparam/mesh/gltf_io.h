@@ -20,9 +20,10 @@
 namespace sigparam {
 
 struct GltfLoadOptions {
-  // Directory that relative external URIs (buffers, images) are resolved in. Default "" = every
-  // URI that is not a data: URI is refused. Absolute URIs, URIs with a scheme and ".." segments
-  // are always refused.
+  // Directory that relative external URIs (buffers, images) are resolved in, and confined to.
+  // Default "" = every URI that is not a data: URI is refused. Absolute paths, URIs with a scheme
+  // or a drive letter, ".." segments (also percent-encoded) and symbolic links that lead out of the
+  // directory are always refused, the message naming the URI (docs/FORMAT.md §1).
   std::string base_dir;
   // Bring positions (and normals, with the inverse transpose) into world coordinates through the
   // node hierarchy of the scene; a mesh instanced by several nodes contributes once per instance.
@@ -42,8 +43,22 @@ struct GltfPrimitiveSource {
   int primitive = -1;  // index in that mesh's primitives
   int node = -1;       // instancing node, -1 when loaded without node transforms
   int material = -1;   // the primitive's material or -1
-  int mode = 4;        // 4 triangles, 5 strip, 6 fan
+  int mode = 4;        // 4 triangles, 5 strip, 6 fan (a Draco primitive is decoded to triangles: 4)
   Eigen::Matrix4d world = Eigen::Matrix4d::Identity();  // transform applied to the positions
+  // The KHR_texture_transform applied to this primitive's TEXCOORD_0 (the dequantization of an
+  // integer TEXCOORD_0 under KHR_mesh_quantization, docs/FORMAT.md §1): uv = T·(u, v, 1).
+  // Identity when TEXCOORD_0 is absent, float, or the file has no KHR_mesh_quantization: then a
+  // texture's own transform is not applied, a sampler must apply it.
+  Eigen::Matrix3d texcoord_transform = Eigen::Matrix3d::Identity();
+};
+
+// The file's materials, textures and samplers, as given (each the JSON array, "" when absent), for
+// the stages that sample a source's textures; GltfPrimitiveSource::material indexes `materials`,
+// LoadedMesh::images the textures' sources.
+struct GltfMaterials {
+  std::string materials_json;
+  std::string textures_json;
+  std::string samplers_json;
 };
 
 struct GltfImageInfo {
@@ -103,6 +118,7 @@ struct LoadedMesh {
   std::string asset_extras_json;      // asset.extras serialized as JSON, "" when absent
   std::string generator;              // asset.generator, "" when absent
   std::vector<GltfImageInfo> images;  // the file's images, in order
+  GltfMaterials materials;            // the file's materials, textures, samplers
   GltfSceneInfo scene;                // the node hierarchy (see GltfSceneInfo), or empty
 };
 
@@ -112,7 +128,10 @@ struct LoadedMesh {
 // (float VEC3) is required; NORMAL (float VEC3), COLOR_0 (VEC3/VEC4, float or normalized
 // ubyte/ushort), TEXCOORD_0 (-> Mesh::UV; float or normalized ubyte/ushort) and attributes whose
 // name starts with '_' (any component type, normalized honoured) are kept when every triangle
-// primitive has them. Sparse accessors and byteStride are supported. The node hierarchy is
+// primitive has them. Sparse accessors and byteStride are supported, and so are
+// KHR_draco_mesh_compression, EXT_meshopt_compression and KHR_mesh_quantization (integer POSITION,
+// NORMAL and TEXCOORD_0; the texcoords dequantized by their material's KHR_texture_transform, see
+// GltfPrimitiveSource::texcoord_transform); KHR_meshopt_compression is refused. The node hierarchy is
 // recorded in LoadedMesh::scene (see GltfSceneInfo) for writeGlbWithScene(). The surface is
 // checked with validateMesh() but not repaired: loadMeshBytes and loadMeshFile (mesh_io.h) load
 // every format and repair it in one place (repairLoadedMesh, repair.h).

@@ -1,0 +1,221 @@
+#include "gltf_draco.h"
+
+#include <draco/compression/decode.h>
+#include <draco/mesh/mesh.h>
+
+#include <cstring>
+#include <limits>
+
+#include "gltf_accessors.h"
+#include "gltf_json_checks.h"
+
+namespace sigparam::gltf {
+namespace {
+
+char const* const kExt = "KHR_draco_mesh_compression";
+
+// The values of one point as `components` values of type T, appended to out.
+template <typename T>
+bool appendValue(draco::PointAttribute const& a, draco::AttributeValueIndex v, int components,
+                 std::vector<unsigned char>& out) {
+  T value[4] = {};
+  if (!a.ConvertValue<T>(v, int8_t(components), value)) return false;
+  size_t const at = out.size();
+  out.resize(at + sizeof(T) * size_t(components));
+  std::memcpy(out.data() + at, value, sizeof(T) * size_t(components));
+  return true;
+}
+
+bool appendValueOfType(draco::PointAttribute const& a, draco::AttributeValueIndex v, int ct, int components,
+                       std::vector<unsigned char>& out) {
+  switch (ct) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE: return appendValue<int8_t>(a, v, components, out);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return appendValue<uint8_t>(a, v, components, out);
+    case TINYGLTF_COMPONENT_TYPE_SHORT: return appendValue<int16_t>(a, v, components, out);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return appendValue<uint16_t>(a, v, components, out);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return appendValue<uint32_t>(a, v, components, out);
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: return appendValue<float>(a, v, components, out);
+    default: return false;
+  }
+}
+
+// A buffer holding `bytes`, a view over all of it and an accessor like `like` over the view.
+int addAccessor(tinygltf::Model& model, std::vector<unsigned char> bytes, tinygltf::Accessor like) {
+  tinygltf::Buffer buffer;
+  buffer.data = std::move(bytes);
+  tinygltf::BufferView view;
+  view.buffer = static_cast<int>(model.buffers.size());
+  view.byteOffset = 0;
+  view.byteLength = buffer.data.size();
+  model.buffers.push_back(std::move(buffer));
+  model.bufferViews.push_back(view);
+  like.bufferView = static_cast<int>(model.bufferViews.size() - 1);
+  like.byteOffset = 0;
+  like.sparse.isSparse = false;  // the decoded values are all there
+  model.accessors.push_back(std::move(like));
+  return static_cast<int>(model.accessors.size() - 1);
+}
+
+}  // namespace
+
+bool decodeDraco(std::string_view bitstream, std::vector<DracoRequest> const& requests, DracoDecoded& out,
+                 std::string& why) {
+  draco::DecoderBuffer buffer;
+  buffer.Init(bitstream.data(), bitstream.size());
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+  if (!decoded.ok()) {
+    why = "Draco: " + decoded.status().error_msg_string();
+    return false;
+  }
+  draco::Mesh const& mesh = *decoded.value();
+  out.points = mesh.num_points();
+  out.indices.clear();
+  out.indices.reserve(size_t(mesh.num_faces()) * 3);
+  for (draco::FaceIndex f(0); f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t const p = mesh.face(f)[k].value();
+      if (p >= out.points) {
+        why = "face " + std::to_string(f.value()) + " names point " + std::to_string(p) + " of " +
+              std::to_string(out.points);
+        return false;
+      }
+      out.indices.push_back(p);
+    }
+  out.attributes.assign(requests.size(), {});
+  for (size_t r = 0; r < requests.size(); ++r) {
+    DracoRequest const& q = requests[r];
+    draco::PointAttribute const* a = mesh.GetAttributeByUniqueId(q.id);
+    if (!a) {
+      why = "no attribute of Draco id " + std::to_string(q.id);
+      return false;
+    }
+    size_t const mapped = a->is_mapping_identity() ? size_t(out.points) : a->indices_map_size();
+    if (mapped < out.points) {
+      why = "attribute of Draco id " + std::to_string(q.id) + " maps " + std::to_string(mapped) + " of " +
+            std::to_string(out.points) + " points";
+      return false;
+    }
+    std::vector<unsigned char>& values = out.attributes[r];
+    values.reserve(size_t(out.points) * size_t(q.components) * 4);
+    for (uint32_t p = 0; p < out.points; ++p) {
+      draco::AttributeValueIndex const v = a->mapped_index(draco::PointIndex(p));
+      if (v.value() >= a->size() ||
+          !appendValueOfType(*a, v, q.component_type, q.components, values)) {
+        why = "attribute of Draco id " + std::to_string(q.id) + ": the value of point " + std::to_string(p) +
+              " cannot be read as component type " + std::to_string(q.component_type);
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+Status readDracoPrimitives(json& root, Errors const& e, std::vector<DracoPrimitive>& out) {
+  if (!root.contains("meshes")) return Status::ok();
+  size_t const nv = arrayOrEmpty(root, "bufferViews").size();
+  json& meshes = root["meshes"];
+  for (size_t m = 0; m < meshes.size(); ++m) {
+    json& prims = meshes[m]["primitives"];
+    for (size_t p = 0; p < prims.size(); ++p) {
+      json& prim = prims[p];
+      auto ext = prim.find("extensions");
+      if (ext == prim.end() || !ext->is_object() || !ext->contains(kExt)) continue;
+      int const mode = prim.value("mode", 4);
+      if (mode < 4) continue;  // points and lines are not read
+      std::string const where = primitiveContext(int(m), int(p)) + ": " + kExt;
+      json const& d = (*ext)[kExt];
+      if (!d.is_object()) return e.invalid(where + " is not an object");
+      if (Status s = checkInt(d, "bufferView", where, e, true); !s) return s;
+      DracoPrimitive dp;
+      dp.mesh = int(m);
+      dp.primitive = int(p);
+      dp.view = d["bufferView"].get<int>();
+      if (size_t(dp.view) >= nv)
+        return e.invalid(where + ": missing bufferView " + std::to_string(dp.view) + " (the file has " +
+                         std::to_string(nv) + ")");
+      auto ids = d.find("attributes");
+      if (ids == d.end() || !ids->is_object()) return e.invalid(where + ": 'attributes' object missing");
+      json const& attributes = prim["attributes"];
+      for (auto it = ids->begin(); it != ids->end(); ++it) {
+        if (Status s = checkInt(*ids, it.key().c_str(), where + " attributes", e, true); !s) return s;
+        if (!attributes.contains(it.key()))
+          return e.invalid(where + ": attribute " + it.key() + " is not one of the primitive's");
+        dp.ids[it.key()] = it->get<uint32_t>();
+      }
+      if (auto ix = prim.find("indices"); ix != prim.end()) {
+        dp.indices = ix->get<int>();  // prevalidateJson: an accessor index
+        prim.erase("indices");
+      }
+      out.push_back(std::move(dp));
+    }
+  }
+  return Status::ok();
+}
+
+Status decodeDracoPrimitives(std::vector<DracoPrimitive> const& prims, GltfLoadOptions const& o,
+                             tinygltf::Model& model, Errors const& e) {
+  for (DracoPrimitive const& dp : prims) {
+    tinygltf::Primitive& prim = model.meshes[size_t(dp.mesh)].primitives[size_t(dp.primitive)];
+    std::string const where =
+        primitiveContext(dp.mesh, dp.primitive) + ": " + kExt + " bufferView " + std::to_string(dp.view);
+    // The declared counts, against the limits, before Draco allocates anything.
+    std::vector<std::pair<std::string, int>> wanted;  // attribute name -> accessor
+    for (auto const& [name, id] : dp.ids) {
+      int const acc = prim.attributes.at(name);
+      if (acc < 0 || size_t(acc) >= model.accessors.size()) continue;  // the reader names it
+      if (model.accessors[size_t(acc)].count > size_t(std::max(o.max_vertices, 0)))
+        return e.exhausted(where + ": " + name + " accessor " + std::to_string(acc) + " declares " +
+                           std::to_string(model.accessors[size_t(acc)].count) + " vertices, more than max_vertices " +
+                           std::to_string(o.max_vertices));
+      wanted.emplace_back(name, acc);
+    }
+    if (dp.indices >= 0 && size_t(dp.indices) < model.accessors.size() &&
+        model.accessors[size_t(dp.indices)].count / 3 > size_t(std::max(o.max_faces, 0)))
+      return e.exhausted(where + ": indices accessor " + std::to_string(dp.indices) + " declares " +
+                         std::to_string(model.accessors[size_t(dp.indices)].count / 3) +
+                         " triangles, more than max_faces " + std::to_string(o.max_faces));
+    tinygltf::BufferView const& view = model.bufferViews[size_t(dp.view)];
+    if (view.buffer < 0 || size_t(view.buffer) >= model.buffers.size() ||
+        uint64_t(view.byteOffset) + view.byteLength > model.buffers[size_t(view.buffer)].data.size())
+      return e.invalid(where + ": the bitstream is outside its buffer " + std::to_string(view.buffer));
+    std::vector<DracoRequest> requests;
+    for (auto const& [name, acc] : wanted) {
+      tinygltf::Accessor const& a = model.accessors[size_t(acc)];
+      requests.push_back({dp.ids.at(name), a.componentType, numComponents(a.type)});
+      if (requests.back().components == 0 || componentSize(a.componentType) == 0)
+        return e.invalid(where + ": " + name + " accessor " + std::to_string(acc) + ": type " +
+                         typeName(a.type) + " / component type " + std::to_string(a.componentType) +
+                         " cannot hold decoded values");
+    }
+    auto const& bytes = model.buffers[size_t(view.buffer)].data;
+    std::string_view const bitstream(reinterpret_cast<char const*>(bytes.data()) + view.byteOffset, view.byteLength);
+    DracoDecoded decoded;
+    std::string why;
+    if (!decodeDraco(bitstream, requests, decoded, why)) return e.invalid(where + ": " + why);
+    for (size_t r = 0; r < wanted.size(); ++r) {
+      auto const& [name, acc] = wanted[r];
+      tinygltf::Accessor const like = model.accessors[size_t(acc)];
+      if (like.count != decoded.points)
+        return e.invalid(where + ": decoded " + std::to_string(decoded.points) + " points, but " + name +
+                         " accessor " + std::to_string(acc) + " has count " + std::to_string(like.count));
+      prim.attributes[name] = addAccessor(model, std::move(decoded.attributes[r]), like);
+    }
+    if (dp.indices >= 0 && size_t(dp.indices) < model.accessors.size() &&
+        model.accessors[size_t(dp.indices)].count != decoded.indices.size())
+      return e.invalid(where + ": decoded " + std::to_string(decoded.indices.size() / 3) + " triangles, but indices accessor " +
+                       std::to_string(dp.indices) + " has count " +
+                       std::to_string(model.accessors[size_t(dp.indices)].count));
+    tinygltf::Accessor indices;
+    indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+    indices.type = TINYGLTF_TYPE_SCALAR;
+    indices.count = decoded.indices.size();
+    std::vector<unsigned char> raw(decoded.indices.size() * 4);
+    std::memcpy(raw.data(), decoded.indices.data(), raw.size());
+    prim.indices = addAccessor(model, std::move(raw), indices);
+    prim.mode = TINYGLTF_MODE_TRIANGLES;
+  }
+  return Status::ok();
+}
+
+}  // namespace sigparam::gltf
