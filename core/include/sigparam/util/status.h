@@ -20,6 +20,8 @@ enum class StatusCode {
   kDeadlineExceeded,    // job time limit
   kUnavailable,         // draining / temporarily unavailable
   kInternal,            // a bug or an invariant the code could not keep
+  kUnauthenticated,     // no credentials, or credentials that are not well formed
+  kPermissionDenied,    // credentials that are well formed but not accepted
 };
 
 char const* statusCodeName(StatusCode code);
