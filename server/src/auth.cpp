@@ -23,16 +23,16 @@ Result<TokenAuth> TokenAuth::fromFile(std::string const& path) {
   return a;
 }
 
-TokenAuth::Outcome TokenAuth::authenticate(std::optional<std::string> const& header,
-                                           std::string const& peer_ip) const {
-  if (!enabled_) return {Outcome::kOk, "ip:" + peer_ip, ""};
+Result<std::string> TokenAuth::authenticate(std::optional<std::string> const& header,
+                                            std::string const& peer_ip) const {
+  if (!enabled_) return "ip:" + peer_ip;
   static constexpr std::string_view kPrefix = "Bearer ";
   if (!header || header->size() <= kPrefix.size() || header->compare(0, kPrefix.size(), kPrefix) != 0)
-    return {Outcome::kUnauthenticated, "",
-            "missing credentials: send metadata 'authorization: Bearer <token>'"};
+    return Status(StatusCode::kUnauthenticated,
+                  "missing credentials: send metadata 'authorization: Bearer <token>'");
   std::string token = header->substr(kPrefix.size());
-  if (!tokens_.count(token)) return {Outcome::kPermissionDenied, "", "unknown bearer token"};
-  return {Outcome::kOk, "token:" + wire::sha256Hex(token).substr(0, 12), ""};
+  if (!tokens_.count(token)) return Status(StatusCode::kPermissionDenied, "unknown bearer token");
+  return "token:" + wire::sha256Hex(token).substr(0, 12);
 }
 
 }  // namespace sigparam::server

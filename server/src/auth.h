@@ -18,16 +18,10 @@ class TokenAuth {
   TokenAuth() = default;  // disabled: every caller is accepted
   static Result<TokenAuth> fromFile(std::string const& path);
   bool enabled() const { return enabled_; }
-  // sigparam::StatusCode has no authentication codes, so the outcome is its own type; the RPC layer
-  // maps it to grpc::StatusCode::UNAUTHENTICATED / PERMISSION_DENIED.
-  struct Outcome {
-    enum Kind { kOk, kUnauthenticated, kPermissionDenied } kind = kOk;
-    std::string client_id;  // "token:<first 12 hex of sha256(token)>", or "ip:<peer ip>" without auth
-    std::string message;
-  };
-  // peer_ip identifies the client when auth is disabled.
-  Outcome authenticate(std::optional<std::string> const& authorization_header,
-                       std::string const& peer_ip) const;
+  // The client id ("token:<first 12 hex of sha256(token)>", or "ip:<peer ip>" without auth), or
+  // kUnauthenticated / kPermissionDenied. peer_ip identifies the client when auth is disabled.
+  Result<std::string> authenticate(std::optional<std::string> const& authorization_header,
+                                   std::string const& peer_ip) const;
 
  private:
   bool enabled_ = false;

@@ -19,6 +19,8 @@ grpc::StatusCode toGrpcCode(StatusCode code) {
     case StatusCode::kDeadlineExceeded: return grpc::StatusCode::DEADLINE_EXCEEDED;
     case StatusCode::kUnavailable: return grpc::StatusCode::UNAVAILABLE;
     case StatusCode::kInternal: return grpc::StatusCode::INTERNAL;
+    case StatusCode::kUnauthenticated: return grpc::StatusCode::UNAUTHENTICATED;
+    case StatusCode::kPermissionDenied: return grpc::StatusCode::PERMISSION_DENIED;
   }
   return grpc::StatusCode::UNKNOWN;
 }
@@ -66,17 +68,14 @@ grpc::Status RpcService::authenticate(grpc::CallbackServerContext* ctx, std::str
   auto const& md = ctx->client_metadata();
   auto it = md.find("authorization");
   if (it != md.end()) header = std::string(it->second.data(), it->second.size());
-  auto out = auth_.authenticate(header, peerIp(ctx->peer()));
-  switch (out.kind) {
-    case TokenAuth::Outcome::kOk: *client_id = out.client_id; return grpc::Status::OK;
-    case TokenAuth::Outcome::kUnauthenticated:
-      jobs_.metrics().rpcRefused("UNAUTHENTICATED");
-      return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, out.message);
-    case TokenAuth::Outcome::kPermissionDenied:
-      jobs_.metrics().rpcRefused("PERMISSION_DENIED");
-      return grpc::Status(grpc::StatusCode::PERMISSION_DENIED, out.message);
+  auto id = auth_.authenticate(header, peerIp(ctx->peer()));
+  if (!id) {
+    grpc::Status st = toGrpcStatus(id.status());
+    jobs_.metrics().rpcRefused(grpcCodeName(st.error_code()));
+    return st;
   }
-  return grpc::Status(grpc::StatusCode::INTERNAL, "auth");
+  *client_id = *id;
+  return grpc::Status::OK;
 }
 
 grpc::ServerUnaryReactor* RpcService::finishUnary(grpc::CallbackServerContext* ctx, grpc::Status const& st) {

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -545,4 +546,37 @@ TEST(Client, CliRemoteBake) {
             2);
   EXPECT_NE(readAll(log).find("sigparam: cannot read " + dir.path + "/none.glb"), std::string::npos)
       << readAll(log);
+}
+
+// Bearer tokens through the SDK and the CLI: no token is kUnauthenticated, an unknown one
+// kPermissionDenied (sigparam's own codes, not FAILED_PRECONDITION), and `bake --server` without a
+// token prints one status: "UNAUTHENTICATED: missing credentials ...".
+TEST(Client, MissingAndUnknownTokensAreTheirOwnCodes) {
+  TempDir dir;
+  std::string tokens = dir.path + "/tokens";
+  std::ofstream(tokens) << "secret-a\n";
+  ServerProcess server(dir.path + "/data", {"--auth-tokens-file", tokens});
+  auto none = connect(server.address());
+  auto st = none->getJob("j-x");
+  EXPECT_EQ(st.status().code(), sigparam::StatusCode::kUnauthenticated) << st.status().toString();
+  sc::ClientOptions o;
+  o.server = server.address();
+  o.token = "secret-b";
+  auto wrong = sc::Client::connect(o);
+  ASSERT_TRUE(wrong.isOk());
+  st = (*wrong)->getJob("j-x");
+  EXPECT_EQ(st.status().code(), sigparam::StatusCode::kPermissionDenied) << st.status().toString();
+  EXPECT_EQ(st.status().toString().rfind("PERMISSION_DENIED: unknown bearer token", 0), 0u)
+      << st.status().toString();
+  std::string log = dir.path + "/log.txt";
+  std::string cmd = std::string("env -u SIGPARAM_TOKEN ") + SIGPARAM_CLI_PATH + " bake " +
+                    dataPath("mushroom-low.glb") + " --size 64 -q --server " + server.address() +
+                    " -o " + dir.path + "/out > " + log + " 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 1);
+  std::string out = readAll(log);
+  EXPECT_NE(out.find("sigparam: upload " + dataPath("mushroom-low.glb") +
+                     ": UNAUTHENTICATED: missing credentials"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(out.find("FAILED_PRECONDITION"), std::string::npos) << out;
 }

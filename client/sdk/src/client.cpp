@@ -48,8 +48,9 @@ char const* grpcCodeName(grpc::StatusCode c) {
   }
 }
 
-// The one mapping of gRPC codes to sigparam codes. Codes sigparam lacks keep their gRPC name as a
-// message prefix (and in Client::lastError()).
+// The one mapping of gRPC codes to sigparam codes. The codes sigparam lacks (UNKNOWN, ABORTED,
+// DATA_LOSS, ...) become kInternal with their gRPC name as a message prefix (and in
+// Client::lastError()).
 Status fromGrpc(grpc::Status const& s) {
   if (s.ok()) return Status::ok();
   t_last_error = {grpcCodeName(s.error_code()), s.error_message()};
@@ -62,10 +63,8 @@ Status fromGrpc(grpc::Status const& s) {
     case grpc::StatusCode::DEADLINE_EXCEEDED: return {StatusCode::kDeadlineExceeded, s.error_message()};
     case grpc::StatusCode::UNAVAILABLE: return {StatusCode::kUnavailable, s.error_message()};
     case grpc::StatusCode::INTERNAL: return {StatusCode::kInternal, s.error_message()};
-    case grpc::StatusCode::UNAUTHENTICATED:
-    case grpc::StatusCode::PERMISSION_DENIED:
-      return {StatusCode::kFailedPrecondition,
-              std::string(grpcCodeName(s.error_code())) + ": " + s.error_message()};
+    case grpc::StatusCode::UNAUTHENTICATED: return {StatusCode::kUnauthenticated, s.error_message()};
+    case grpc::StatusCode::PERMISSION_DENIED: return {StatusCode::kPermissionDenied, s.error_message()};
     default:
       return {StatusCode::kInternal, std::string(grpcCodeName(s.error_code())) + ": " + s.error_message()};
   }
@@ -74,7 +73,8 @@ Status fromGrpc(grpc::Status const& s) {
 StatusCode codeFromName(std::string const& n) {
   for (StatusCode c : {StatusCode::kInvalidArgument, StatusCode::kNotFound, StatusCode::kResourceExhausted,
                        StatusCode::kFailedPrecondition, StatusCode::kCancelled, StatusCode::kDeadlineExceeded,
-                       StatusCode::kUnavailable, StatusCode::kInternal})
+                       StatusCode::kUnavailable, StatusCode::kInternal, StatusCode::kUnauthenticated,
+                       StatusCode::kPermissionDenied})
     if (n == statusCodeName(c)) return c;
   return StatusCode::kInternal;
 }

@@ -1,8 +1,8 @@
 // sigparam C++ client SDK: talks to sigparam-server (proto/sigparam/v1/sigparam.proto).
 // The header exposes no gRPC or protobuf types; errors are sigparam::Status with the server's
-// status code mapped back one to one where sigparam has the code. UNAUTHENTICATED and
-// PERMISSION_DENIED (sigparam::StatusCode has no such codes) arrive as kFailedPrecondition with the
-// gRPC code name as the message prefix; other gRPC codes as kInternal, prefixed the same way.
+// status code mapped back one to one where sigparam has the code (UNAUTHENTICATED and
+// PERMISSION_DENIED included); the gRPC codes sigparam lacks arrive as kInternal with the gRPC code
+// name as the message prefix.
 // Client::lastError() gives the exact gRPC code name of the last failed call on this thread.
 // Link: find_package(sigparam CONFIG) -> target sigparam::client (a shared library; consumers need
 // neither gRPC nor protobuf). The SDK's bakes are Client::bake (artifacts in memory) and
