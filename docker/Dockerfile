@@ -23,11 +23,18 @@ FROM debian:bookworm-slim
 #   gRPC/protobuf: libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libc-ares2 libre2-9 libssl3
 #   store, images, meshes: libsqlite3-0 libpng16-16 zlib1g libtinygltf2d libstb0
 #   logging, metrics: libspdlog1.10 libfmt9 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1
+#   PostgreSQL client (--store postgres://): libpqxx-6.4 libpq5 and what libpq links (Kerberos/GSSAPI,
+#   LDAP, SASL, GnuTLS): libgssapi-krb5-2 libkrb5-3 libk5crypto3 libkrb5support0 libcom-err2
+#   libkeyutils1 libldap-2.5-0 libsasl2-2 libgnutls30 libp11-kit0 libidn2-0 libunistring2 libtasn1-6
+#   libnettle8 libhogweed6 libgmp10 libffi8
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libc-ares2 libre2-9 libssl3 \
       libsqlite3-0 libpng16-16 zlib1g libtinygltf2d libstb0 \
       libspdlog1.10 libfmt9 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1 \
+      libpqxx-6.4 libpq5 libgssapi-krb5-2 libkrb5-3 libk5crypto3 libkrb5support0 libcom-err2 \
+      libkeyutils1 libldap-2.5-0 libsasl2-2 libgnutls30 libp11-kit0 libidn2-0 libunistring2 libtasn1-6 \
+      libnettle8 libhogweed6 libgmp10 libffi8 \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=builder /out/bin/ /usr/local/bin/
 COPY --from=builder /out/lib/ /usr/local/lib/

@@ -8,6 +8,7 @@ build_pkgs=(
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libtinygltf-dev libstb-dev nlohmann-json3-dev libpng-dev
   libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev libssl-dev openssl
+  libpqxx-dev postgresql
   libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev prometheus-cpp-dev
   yamllint python3-yaml

@@ -37,8 +37,7 @@ v1::JobState toProto(JobState s) {
   return v1::JOB_STATE_UNSPECIFIED;
 }
 
-void toProto(JobSnapshot const& j, v1::Job* out) {
-  JobRecord const& r = j.record;
+void toProto(JobRecord const& r, v1::Job* out) {
   out->set_id(r.id);
   out->set_state(toProto(r.state));
   out->set_request_id(r.request_id);
@@ -63,7 +62,20 @@ void toProto(JobSnapshot const& j, v1::Job* out) {
     x->set_sha256(a.blob_id);
   }
   out->set_cancel_requested(r.cancel_requested);
-  out->set_version(j.version);
+  out->set_version(r.version);
+  out->set_owner(r.owner);
+  for (auto const& a : r.attempts) {
+    auto* x = out->add_attempts();
+    x->set_attempt(a.attempt);
+    x->set_replica(a.replica);
+    x->set_start_time_ms(a.started_ms);
+    x->set_end_time_ms(a.ended_ms);
+    x->set_outcome(a.outcome);
+    if (!a.error_code.empty() || !a.error_message.empty()) {
+      x->mutable_error()->set_code(a.error_code);
+      x->mutable_error()->set_message(a.error_message);
+    }
+  }
 }
 
 }  // namespace sigparam::server

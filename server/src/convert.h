@@ -11,7 +11,7 @@ namespace sigparam::server {
 SubmitOptions fromProto(v1::BakeOptions const& o);
 SubmitParams fromProto(v1::SubmitJobRequest const& r);
 using wire::toProto;  // BakeOptions -> v1::BakeOptions, shared with the client SDK
-void toProto(JobSnapshot const& j, v1::Job* out);
+void toProto(JobRecord const& j, v1::Job* out);
 v1::JobState toProto(JobState s);
 
 }  // namespace sigparam::server

@@ -6,7 +6,6 @@
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 
-#include <mutex>
 
 namespace sigparam::server {
 
@@ -20,7 +19,9 @@ struct Metrics::Impl {
   prometheus::Family<prometheus::Histogram>* stage_duration = nullptr;
   prometheus::Family<prometheus::Counter>* failures = nullptr;
   prometheus::Family<prometheus::Counter>* refused = nullptr;
-  std::mutex mu;  // Family::Add is thread safe; this guards nothing else but keeps Add calls cheap.
+  prometheus::Family<prometheus::Gauge>* ready = nullptr;
+  prometheus::Family<prometheus::Counter>* expired = nullptr;
+  prometheus::Family<prometheus::Counter>* collected = nullptr;
 };
 
 namespace {
@@ -32,9 +33,9 @@ prometheus::Histogram::BucketBoundaries durationBuckets() {
 Metrics::Metrics(std::string const& listen_address) : impl_(std::make_unique<Impl>()) {
   auto& r = *impl_->registry;
   impl_->queue_depth = &prometheus::BuildGauge().Name("sigparam_queue_depth")
-                            .Help("Jobs waiting in the queue").Register(r);
+                            .Help("Jobs waiting in the queue (of the whole store: every replica reports the same)").Register(r);
   impl_->running = &prometheus::BuildGauge().Name("sigparam_running_jobs")
-                        .Help("Jobs running on the workers").Register(r);
+                        .Help("Jobs running on this replica's workers").Register(r);
   impl_->submitted = &prometheus::BuildCounter().Name("sigparam_jobs_submitted_total")
                           .Help("Jobs accepted by SubmitJob").Register(r);
   impl_->job_duration = &prometheus::BuildHistogram().Name("sigparam_job_duration_seconds")
@@ -45,6 +46,15 @@ Metrics::Metrics(std::string const& listen_address) : impl_(std::make_unique<Imp
                          .Help("Jobs that ended FAILED, by status code").Register(r);
   impl_->refused = &prometheus::BuildCounter().Name("sigparam_rpc_errors_total")
                         .Help("RPCs answered with an error, by status code").Register(r);
+  impl_->ready = &prometheus::BuildGauge().Name("sigparam_ready")
+                     .Help("1 while readiness is SERVING (the store answers, no drain)").Register(r);
+  impl_->expired = &prometheus::BuildCounter().Name("sigparam_leases_expired_total")
+                       .Help("Expired leases this replica's reaper re-queued or failed").Register(r);
+  impl_->collected = &prometheus::BuildCounter().Name("sigparam_collected_bytes_total")
+                         .Help("Bytes of blobs and partial uploads this replica's collector deleted").Register(r);
+  impl_->ready->Add({});
+  impl_->expired->Add({});
+  impl_->collected->Add({});
   impl_->queue_depth->Add({});
   impl_->running->Add({});
   impl_->submitted->Add({});
@@ -67,5 +77,8 @@ void Metrics::stageFinished(std::string const& stage, double seconds) {
 }
 void Metrics::jobFailed(std::string const& code) { impl_->failures->Add({{"code", code}}).Increment(); }
 void Metrics::rpcRefused(std::string const& code) { impl_->refused->Add({{"code", code}}).Increment(); }
+void Metrics::setReady(bool ready) { impl_->ready->Add({}).Set(ready ? 1 : 0); }
+void Metrics::leasesExpired(double n) { impl_->expired->Add({}).Increment(n); }
+void Metrics::collected(double bytes) { impl_->collected->Add({}).Increment(bytes); }
 
 }  // namespace sigparam::server

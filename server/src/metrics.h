@@ -1,4 +1,5 @@
-// Prometheus metrics (prometheus-cpp), served on --metrics-port when > 0.
+// Prometheus metrics (prometheus-cpp), served on --metrics-port when > 0, on the host of --listen
+// unless --metrics-address says otherwise.
 #pragma once
 
 #include <memory>
@@ -8,7 +9,7 @@ namespace sigparam::server {
 
 class Metrics {
  public:
-  // listen_address e.g. "0.0.0.0:9090"; empty = collect but do not serve.
+  // listen_address e.g. "127.0.0.1:9090"; empty = collect but do not serve.
   explicit Metrics(std::string const& listen_address);
   ~Metrics();
   void setQueueDepth(double n);
@@ -20,6 +21,10 @@ class Metrics {
   // code: StatusCode name
   void jobFailed(std::string const& code);
   void rpcRefused(std::string const& code);
+  // 1 while readiness is SERVING.
+  void setReady(bool ready);
+  void leasesExpired(double n);
+  void collected(double bytes);
 
  private:
   struct Impl;

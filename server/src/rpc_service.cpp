@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <mutex>
+#include <optional>
 
 #include "convert.h"
 
@@ -61,27 +62,45 @@ std::string peerIp(std::string const& peer) {
   return last == std::string::npos ? rest : rest.substr(0, last);
 }
 
+// The subject of the client certificate gRPC verified (mTLS), "" without one.
+std::string certSubject(grpc::CallbackServerContext* ctx) {
+  auto auth = ctx->auth_context();
+  if (!auth || !auth->IsPeerAuthenticated()) return "";
+  for (char const* property : {GRPC_X509_SUBJECT_PROPERTY_NAME, GRPC_X509_CN_PROPERTY_NAME}) {
+    auto v = auth->FindPropertyValues(property);
+    if (!v.empty()) return std::string(v.front().data(), v.front().size());
+  }
+  return "";
+}
+
+// Finishes a unary RPC with a sigparam status, counting errors.
+void finishUnary(grpc::ServerUnaryReactor* r, Metrics& m, Status const& st) {
+  grpc::Status g = toGrpcStatus(st);
+  if (!g.ok()) m.rpcRefused(grpcCodeName(g.error_code()));
+  r->Finish(g);
+}
+
 }  // namespace
 
-grpc::Status RpcService::authenticate(grpc::CallbackServerContext* ctx, std::string* client_id) {
+Result<Caller> RpcService::authenticate(grpc::CallbackServerContext* ctx) {
   std::optional<std::string> header;
   auto const& md = ctx->client_metadata();
   auto it = md.find("authorization");
   if (it != md.end()) header = std::string(it->second.data(), it->second.size());
-  auto id = auth_.authenticate(header, peerIp(ctx->peer()));
-  if (!id) {
-    grpc::Status st = toGrpcStatus(id.status());
-    jobs_.metrics().rpcRefused(grpcCodeName(st.error_code()));
-    return st;
-  }
-  *client_id = *id;
-  return grpc::Status::OK;
+  return auth_.authenticate(header, peerIp(ctx->peer()), certSubject(ctx));
 }
 
-grpc::ServerUnaryReactor* RpcService::finishUnary(grpc::CallbackServerContext* ctx, grpc::Status const& st) {
-  if (!st.ok()) jobs_.metrics().rpcRefused(grpcCodeName(st.error_code()));
+template <class Work>
+grpc::ServerUnaryReactor* RpcService::unary(grpc::CallbackServerContext* ctx, Work work) {
   auto* r = ctx->DefaultReactor();
-  r->Finish(st);
+  auto caller = authenticate(ctx);
+  if (!caller) {
+    finishUnary(r, jobs_.metrics(), caller.status());
+    return r;
+  }
+  pool_.post([this, r, c = std::move(*caller), work = std::move(work)]() mutable {
+    finishUnary(r, jobs_.metrics(), work(c));
+  });
   return r;
 }
 
@@ -91,213 +110,177 @@ namespace {
 
 class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest> {
  public:
-  UploadReactor(JobService& jobs, v1::UploadBlobResponse* resp, grpc::Status auth)
-      : stream_(jobs), resp_(resp) {
-    if (!auth.ok()) {
-      Finish(auth);
+  UploadReactor(Uploads& uploads, IoPool& pool, Metrics& metrics, v1::UploadBlobResponse* resp,
+                Result<Caller> caller)
+      : pool_(pool), metrics_(metrics), resp_(resp) {
+    if (!caller) {
+      end(caller.status());
       return;
     }
+    stream_.emplace(uploads, std::move(*caller));
     StartRead(&req_);
   }
 
   void OnReadDone(bool ok) override {
+    pool_.post([this, ok] { step(ok); });
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  void step(bool ok) {
     if (!ok) {  // client half-closed: the upload is complete
-      if (!stream_.begun()) return end(toGrpcStatus(invalidArgument("header: the stream carried no header")));
-      auto done = stream_.finish();
-      if (!done) return end(toGrpcStatus(done.status()));
+      if (!stream_->begun()) return end(invalidArgument("header: the stream carried no header"));
+      auto done = stream_->finish();
+      if (!done) return end(done.status());
       fill(*done);
-      return end(grpc::Status::OK);
+      return end(Status::ok());
     }
-    if (!stream_.begun()) {
-      if (!req_.has_header())
-        return end(toGrpcStatus(invalidArgument("header: the first message must carry the header")));
+    if (!stream_->begun()) {
+      if (!req_.has_header()) return end(invalidArgument("header: the first message must carry the header"));
       UploadHeaderParams h{req_.header().size(), req_.header().sha256(), req_.header().offset()};
-      auto present = stream_.begin(h);
-      if (!present) return end(toGrpcStatus(present.status()));
-      if (*present) {  // already stored: answer at once, ignore the rest of the stream
+      auto present = stream_->begin(h);
+      if (!present) return end(present.status());
+      if (*present) {  // already held: answer at once, ignore the rest of the stream
         fill(**present);
-        return end(grpc::Status::OK);
+        return end(Status::ok());
       }
     } else {
-      if (req_.has_header())
-        return end(toGrpcStatus(invalidArgument("header: sent twice")));
-      Status st = stream_.append(req_.chunk(), false);
-      if (!st) return end(toGrpcStatus(st));
+      if (req_.has_header()) return end(invalidArgument("header: sent twice"));
+      if (Status st = stream_->append(req_.chunk()); !st) return end(st);
     }
     StartRead(&req_);
   }
 
-  void OnDone() override { delete this; }
-
- private:
   // The upload is closed before the status goes out: a client that resumes as soon as it sees an
   // error must find the bytes this stream kept (and no claim of this stream on the blob).
-  void end(grpc::Status const& st) {
-    stream_.release();
-    Finish(st);
+  void end(Status const& st) {
+    if (stream_) stream_->release();
+    grpc::Status g = toGrpcStatus(st);
+    if (!g.ok()) metrics_.rpcRefused(grpcCodeName(g.error_code()));
+    Finish(g);
   }
   void fill(UploadDone const& d) {
     resp_->set_blob_id(d.blob_id);
     resp_->set_size(d.size);
     resp_->set_already_present(d.already_present);
   }
-  JobService::UploadStream stream_;
+  IoPool& pool_;
+  Metrics& metrics_;
+  std::optional<Uploads::Stream> stream_;
   v1::UploadBlobResponse* resp_;
   v1::UploadBlobRequest req_;
 };
 
-}  // namespace
-
-grpc::ServerReadReactor<v1::UploadBlobRequest>* RpcService::UploadBlob(grpc::CallbackServerContext* ctx,
-                                                                       v1::UploadBlobResponse* resp) {
-  std::string client;
-  return new UploadReactor(jobs_, resp, authenticate(ctx, &client));
-}
-
-// ------------------------------------------------------------------------------------ unary RPCs
-
-grpc::ServerUnaryReactor* RpcService::QueryUpload(grpc::CallbackServerContext* ctx,
-                                                  v1::QueryUploadRequest const* req,
-                                                  v1::QueryUploadResponse* resp) {
-  std::string client;
-  if (auto a = authenticate(ctx, &client); !a.ok()) return finishUnary(ctx, a);
-  auto r = jobs_.queryUpload(req->sha256());
-  if (!r) return finishUnary(ctx, toGrpcStatus(r.status()));
-  resp->set_received_bytes(r->received_bytes);
-  resp->set_complete(r->complete);
-  return finishUnary(ctx, grpc::Status::OK);
-}
-
-grpc::ServerUnaryReactor* RpcService::SubmitJob(grpc::CallbackServerContext* ctx,
-                                                v1::SubmitJobRequest const* req,
-                                                v1::SubmitJobResponse* resp) {
-  std::string client;
-  if (auto a = authenticate(ctx, &client); !a.ok()) return finishUnary(ctx, a);
-  auto r = jobs_.submit(fromProto(*req), client);
-  if (!r) {
-    spdlog::info("SubmitJob from {} refused: {}", client, r.status().toString());
-    return finishUnary(ctx, toGrpcStatus(r.status()));
-  }
-  toProto(r->job, resp->mutable_job());
-  resp->set_deduplicated(r->deduplicated);
-  return finishUnary(ctx, grpc::Status::OK);
-}
-
-grpc::ServerUnaryReactor* RpcService::GetJob(grpc::CallbackServerContext* ctx, v1::GetJobRequest const* req,
-                                             v1::Job* resp) {
-  std::string client;
-  if (auto a = authenticate(ctx, &client); !a.ok()) return finishUnary(ctx, a);
-  auto r = jobs_.get(req->job_id());
-  if (!r) return finishUnary(ctx, toGrpcStatus(r.status()));
-  toProto(*r, resp);
-  return finishUnary(ctx, grpc::Status::OK);
-}
-
-grpc::ServerUnaryReactor* RpcService::ListJobs(grpc::CallbackServerContext* ctx,
-                                               v1::ListJobsRequest const* req, v1::ListJobsResponse* resp) {
-  std::string client;
-  if (auto a = authenticate(ctx, &client); !a.ok()) return finishUnary(ctx, a);
-  auto r = jobs_.list(req->page_size(), req->page_token());
-  if (!r) return finishUnary(ctx, toGrpcStatus(r.status()));
-  for (auto const& j : r->jobs) toProto(j, resp->add_jobs());
-  resp->set_next_page_token(r->next_page_token);
-  return finishUnary(ctx, grpc::Status::OK);
-}
-
-grpc::ServerUnaryReactor* RpcService::CancelJob(grpc::CallbackServerContext* ctx,
-                                                v1::CancelJobRequest const* req, v1::Job* resp) {
-  std::string client;
-  if (auto a = authenticate(ctx, &client); !a.ok()) return finishUnary(ctx, a);
-  auto r = jobs_.cancel(req->job_id());
-  if (!r) return finishUnary(ctx, toGrpcStatus(r.status()));
-  toProto(*r, resp);
-  return finishUnary(ctx, grpc::Status::OK);
-}
-
 // ------------------------------------------------------------------------------------ WatchJob
-
-namespace {
 
 // Writes the latest snapshot after every change (coalescing changes that arrive while a write is in
 // flight) and a heartbeat when nothing changed; finishes after writing a terminal state.
 class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchJobResponse> {
  public:
-  WatchReactor(JobService& jobs, std::string id, grpc::Status auth) : jobs_(jobs), id_(std::move(id)) {
-    if (!auth.ok()) {
-      Finish(auth);
+  WatchReactor(JobService& jobs, WatchHub& hub, IoPool& pool, std::string id, Result<Caller> caller)
+      : hub_(hub) {
+    if (!caller) {
+      started_ = true;
+      Finish(toGrpcStatus(caller.status()));
       return;
     }
-    auto first = jobs_.get(id_);
-    if (!first) {
-      Finish(toGrpcStatus(first.status()));
-      return;
-    }
-    token_ = jobs_.subscribe(id_, [this](bool hb) { onEvent(hb); });
-    subscribed_ = true;
-    onEvent(false);  // the snapshot
+    pool.post([this, &jobs, id = std::move(id), c = std::move(*caller)] {
+      auto first = jobs.get(id, c);
+      std::optional<grpc::Status> fin;
+      {
+        std::lock_guard lock(mu_);
+        started_ = true;
+        if (!first) {
+          fin = finishLocked(toGrpcStatus(first.status()));
+        } else if (cancelled_) {
+          fin = finishLocked(grpc::Status::CANCELLED);
+        } else {
+          latest_ = *first;
+          change_pending_ = true;
+          token_ = hub_.subscribe(*first, [this](JobRecord const& j, bool hb) { onEvent(j, hb); });
+          subscribed_ = true;
+          writeNextLocked();
+        }
+      }
+      if (fin) Finish(*fin);
+    });
   }
 
   void OnWriteDone(bool ok) override {
-    std::lock_guard lock(mu_);
-    writing_ = false;
-    if (!ok || cancelled_) return finishLocked(grpc::Status::CANCELLED);
-    if (terminal_sent_) return finishLocked(grpc::Status::OK);
-    writeNextLocked();
+    std::optional<grpc::Status> fin;
+    {
+      std::lock_guard lock(mu_);
+      writing_ = false;
+      if (!ok || cancelled_) fin = finishLocked(grpc::Status::CANCELLED);
+      else if (terminal_sent_) fin = finishLocked(grpc::Status::OK);
+      else writeNextLocked();
+    }
+    if (fin) Finish(*fin);
   }
 
   void OnCancel() override {
-    std::lock_guard lock(mu_);
-    cancelled_ = true;
-    if (!writing_) finishLocked(grpc::Status::CANCELLED);
+    std::optional<grpc::Status> fin;
+    {
+      std::lock_guard lock(mu_);
+      cancelled_ = true;
+      // Before the first read the pool's task finishes the stream.
+      if (started_ && !writing_) fin = finishLocked(grpc::Status::CANCELLED);
+    }
+    if (fin) Finish(*fin);
   }
 
   void OnDone() override {
-    if (subscribed_) jobs_.unsubscribe(token_);
+    if (subscribed_) hub_.unsubscribe(token_);
     delete this;
   }
 
  private:
-  void onEvent(bool heartbeat) {
+  void onEvent(JobRecord const& job, bool heartbeat) {
     std::lock_guard lock(mu_);
     if (finished_) return;
-    (heartbeat ? heartbeat_pending_ : change_pending_) = true;
+    if (heartbeat) {
+      heartbeat_pending_ = true;
+    } else if (job.version > latest_.version) {
+      latest_ = job;
+      change_pending_ = true;
+    }
     if (!writing_) writeNextLocked();
   }
 
   void writeNextLocked() {
     if (finished_ || (!change_pending_ && !heartbeat_pending_)) return;
-    auto snap = jobs_.get(id_);
-    if (!snap) return finishLocked(toGrpcStatus(snap.status()));
-    bool changed = !sent_any_ || snap->version != last_version_ || snap->version == 0;
+    bool changed = !sent_any_ || latest_.version != last_version_;
     if (!changed && !heartbeat_pending_) {
       change_pending_ = false;
       return;
     }
     msg_.Clear();
-    toProto(*snap, msg_.mutable_job());
+    toProto(latest_, msg_.mutable_job());
     msg_.set_heartbeat(!changed);
     sent_any_ = true;
-    last_version_ = snap->version;
+    last_version_ = latest_.version;
     change_pending_ = heartbeat_pending_ = false;
-    terminal_sent_ = isTerminal(snap->record.state);
+    terminal_sent_ = isTerminal(latest_.state);
     writing_ = true;
     StartWrite(&msg_);
   }
 
-  void finishLocked(grpc::Status const& st) {
-    if (finished_) return;
+  // Marks the stream finished; the caller calls Finish with the value after unlocking (OnDone may
+  // delete this as soon as Finish is called).
+  std::optional<grpc::Status> finishLocked(grpc::Status const& st) {
+    if (finished_) return std::nullopt;
     finished_ = true;
-    Finish(st);
+    return st;
   }
 
-  JobService& jobs_;
-  std::string id_;
+  WatchHub& hub_;
   uint64_t token_ = 0;
   bool subscribed_ = false;
   std::mutex mu_;
-  bool writing_ = false, finished_ = false, cancelled_ = false, terminal_sent_ = false;
+  bool started_ = false, writing_ = false, finished_ = false, cancelled_ = false, terminal_sent_ = false;
   bool change_pending_ = false, heartbeat_pending_ = false, sent_any_ = false;
   uint64_t last_version_ = 0;
+  JobRecord latest_;
   v1::WatchJobResponse msg_;
 };
 
@@ -305,40 +288,43 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchJobResponse>
 
 class ArtifactReactor final : public grpc::ServerWriteReactor<v1::ArtifactChunk> {
  public:
-  ArtifactReactor(JobService& jobs, v1::ReadArtifactRequest const& req, grpc::Status auth) : jobs_(jobs) {
-    grpc::Status st = init(req, auth);
-    if (!st.ok()) {
-      Finish(st);
+  ArtifactReactor(JobService& jobs, IoPool& pool, v1::ReadArtifactRequest const& req, Result<Caller> caller)
+      : jobs_(jobs), pool_(pool) {
+    if (!caller) {
+      end(caller.status());
       return;
     }
-    next();
+    pool_.post([this, job = req.job_id(), name = req.name(), offset = req.offset(), chunk = req.chunk_size(),
+                c = std::move(*caller)] {
+      if (Status st = init(job, name, offset, chunk, c); !st) return end(st);
+      next();
+    });
   }
   void OnWriteDone(bool ok) override {
     if (!ok) return Finish(grpc::Status::CANCELLED);
-    next();
+    pool_.post([this] { next(); });
   }
   void OnDone() override { delete this; }
 
  private:
-  grpc::Status init(v1::ReadArtifactRequest const& req, grpc::Status const& auth) {
-    if (!auth.ok()) return auth;
-    auto ref = jobs_.artifact(req.job_id(), req.name());
-    if (!ref) return toGrpcStatus(ref.status());
+  Status init(std::string const& job, std::string const& name, uint64_t offset, uint32_t chunk, Caller const& c) {
+    auto ref = jobs_.artifact(job, name, c);
+    if (!ref) return ref.status();
     blob_ = ref->blob_id;
     size_ = ref->size;
-    offset_ = req.offset();
+    offset_ = offset;
     if (offset_ > size_)
-      return toGrpcStatus(invalidArgument("offset: " + std::to_string(offset_) + " is past the end (" +
-                                          std::to_string(size_) + " bytes)"));
-    chunk_ = req.chunk_size() == 0 ? 256 * 1024 : req.chunk_size();
-    if (chunk_ > JobService::kMaxChunk) return toGrpcStatus(invalidArgument("chunk_size: at most 1 MiB"));
-    return grpc::Status::OK;
+      return invalidArgument("offset: " + std::to_string(offset_) + " is past the end (" + std::to_string(size_) +
+                             " bytes)");
+    chunk_ = chunk == 0 ? 256 * 1024 : chunk;
+    if (chunk_ > Uploads::kMaxChunk) return invalidArgument("chunk_size: at most 1 MiB");
+    return Status::ok();
   }
 
   void next() {
     if (offset_ >= size_ && sent_any_) return Finish(grpc::Status::OK);
     auto data = jobs_.readBlobRange(blob_, offset_, chunk_);
-    if (!data) return Finish(toGrpcStatus(data.status()));
+    if (!data) return end(data.status());
     msg_.Clear();
     msg_.set_offset(offset_);
     msg_.set_total_size(size_);
@@ -347,7 +333,13 @@ class ArtifactReactor final : public grpc::ServerWriteReactor<v1::ArtifactChunk>
     sent_any_ = true;
     StartWrite(&msg_);
   }
+  void end(Status const& st) {
+    grpc::Status g = toGrpcStatus(st);
+    jobs_.metrics().rpcRefused(grpcCodeName(g.error_code()));
+    Finish(g);
+  }
   JobService& jobs_;
+  IoPool& pool_;
   std::string blob_;
   uint64_t size_ = 0, offset_ = 0, chunk_ = 0;
   bool sent_any_ = false;
@@ -356,16 +348,77 @@ class ArtifactReactor final : public grpc::ServerWriteReactor<v1::ArtifactChunk>
 
 }  // namespace
 
+grpc::ServerReadReactor<v1::UploadBlobRequest>* RpcService::UploadBlob(grpc::CallbackServerContext* ctx,
+                                                                       v1::UploadBlobResponse* resp) {
+  return new UploadReactor(uploads_, pool_, jobs_.metrics(), resp, authenticate(ctx));
+}
+
 grpc::ServerWriteReactor<v1::WatchJobResponse>* RpcService::WatchJob(grpc::CallbackServerContext* ctx,
                                                                      v1::WatchJobRequest const* req) {
-  std::string client;
-  return new WatchReactor(jobs_, req->job_id(), authenticate(ctx, &client));
+  return new WatchReactor(jobs_, hub_, pool_, req->job_id(), authenticate(ctx));
 }
 
 grpc::ServerWriteReactor<v1::ArtifactChunk>* RpcService::ReadArtifact(grpc::CallbackServerContext* ctx,
                                                                       v1::ReadArtifactRequest const* req) {
-  std::string client;
-  return new ArtifactReactor(jobs_, *req, authenticate(ctx, &client));
+  return new ArtifactReactor(jobs_, pool_, *req, authenticate(ctx));
+}
+
+// ------------------------------------------------------------------------------------ unary RPCs
+
+grpc::ServerUnaryReactor* RpcService::QueryUpload(grpc::CallbackServerContext* ctx,
+                                                  v1::QueryUploadRequest const* req, v1::QueryUploadResponse* resp) {
+  return unary(ctx, [this, sha = req->sha256(), resp](Caller const& c) {
+    auto r = uploads_.query(sha, c);
+    if (!r) return r.status();
+    resp->set_received_bytes(r->received_bytes);
+    resp->set_complete(r->complete);
+    return Status::ok();
+  });
+}
+
+grpc::ServerUnaryReactor* RpcService::SubmitJob(grpc::CallbackServerContext* ctx, v1::SubmitJobRequest const* req,
+                                                v1::SubmitJobResponse* resp) {
+  return unary(ctx, [this, p = fromProto(*req), resp](Caller const& c) {
+    auto r = jobs_.submit(p, c);
+    if (!r) {
+      spdlog::info("SubmitJob from {} refused: {}", c.id, r.status().toString());
+      return r.status();
+    }
+    toProto(r->job, resp->mutable_job());
+    resp->set_deduplicated(r->deduplicated);
+    return Status::ok();
+  });
+}
+
+grpc::ServerUnaryReactor* RpcService::GetJob(grpc::CallbackServerContext* ctx, v1::GetJobRequest const* req,
+                                             v1::Job* resp) {
+  return unary(ctx, [this, id = req->job_id(), resp](Caller const& c) {
+    auto r = jobs_.get(id, c);
+    if (!r) return r.status();
+    toProto(*r, resp);
+    return Status::ok();
+  });
+}
+
+grpc::ServerUnaryReactor* RpcService::ListJobs(grpc::CallbackServerContext* ctx, v1::ListJobsRequest const* req,
+                                               v1::ListJobsResponse* resp) {
+  return unary(ctx, [this, size = req->page_size(), token = req->page_token(), resp](Caller const& c) {
+    auto r = jobs_.list(c, size, token);
+    if (!r) return r.status();
+    for (auto const& j : r->jobs) toProto(j, resp->add_jobs());
+    resp->set_next_page_token(r->next_page_token);
+    return Status::ok();
+  });
+}
+
+grpc::ServerUnaryReactor* RpcService::CancelJob(grpc::CallbackServerContext* ctx, v1::CancelJobRequest const* req,
+                                                v1::Job* resp) {
+  return unary(ctx, [this, id = req->job_id(), resp](Caller const& c) {
+    auto r = jobs_.cancel(id, c);
+    if (!r) return r.status();
+    toProto(*r, resp);
+    return Status::ok();
+  });
 }
 
 }  // namespace sigparam::server

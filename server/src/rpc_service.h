@@ -1,12 +1,16 @@
-// The gRPC callback service: each handler authenticates, converts the request, forwards to the
-// JobService and converts the answer. No business logic lives here.
+// The gRPC callback service: each handler authenticates (cheap, on the gRPC thread), then posts
+// the conversion and the call into the service to the IoPool and finishes from there, so that no
+// gRPC thread waits for a store, a disk or a database. No business logic lives here.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
 
 #include "auth.h"
+#include "io_pool.h"
 #include "job_service.h"
 #include "sigparam/v1/sigparam.grpc.pb.h"
+#include "uploads.h"
+#include "watch_hub.h"
 
 namespace sigparam::server {
 
@@ -17,7 +21,8 @@ char const* grpcCodeName(grpc::StatusCode code);
 
 class RpcService final : public sigparam::v1::Sigparam::CallbackService {
  public:
-  RpcService(JobService& jobs, TokenAuth auth) : jobs_(jobs), auth_(std::move(auth)) {}
+  RpcService(JobService& jobs, Uploads& uploads, WatchHub& hub, IoPool& pool, Auth auth)
+      : jobs_(jobs), uploads_(uploads), hub_(hub), pool_(pool), auth_(std::move(auth)) {}
 
   grpc::ServerReadReactor<v1::UploadBlobRequest>* UploadBlob(grpc::CallbackServerContext* ctx,
                                                              v1::UploadBlobResponse* resp) override;
@@ -37,12 +42,17 @@ class RpcService final : public sigparam::v1::Sigparam::CallbackService {
                                                             v1::ReadArtifactRequest const* req) override;
 
  private:
-  // OK with the client id, or the UNAUTHENTICATED / PERMISSION_DENIED status.
-  grpc::Status authenticate(grpc::CallbackServerContext* ctx, std::string* client_id);
-  grpc::ServerUnaryReactor* finishUnary(grpc::CallbackServerContext* ctx, grpc::Status const& st);
+  // The caller, or the UNAUTHENTICATED / PERMISSION_DENIED status.
+  Result<Caller> authenticate(grpc::CallbackServerContext* ctx);
+  // Authenticates, then runs work(caller) on the pool and finishes the RPC with its status.
+  template <class Work>
+  grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* ctx, Work work);
 
   JobService& jobs_;
-  TokenAuth auth_;
+  Uploads& uploads_;
+  WatchHub& hub_;
+  IoPool& pool_;
+  Auth auth_;
 };
 
 }  // namespace sigparam::server

@@ -1,9 +1,11 @@
 # test_server: starts real sigparam-server processes on loopback ports and talks to them through the
-# generated gRPC stubs (not the SDK), so it can send malformed streams (server_test.cpp); and the
-# SQLite job store on real database files, rows written by earlier servers included
-# (sqlite_job_store_test.cpp).
-add_executable(test_server server_test.cpp sqlite_job_store_test.cpp)
-target_link_libraries(test_server PRIVATE sigparam_server_lib SQLite::SQLite3 gRPC::grpc++ GTest::gtest_main)
+# generated gRPC stubs (not the SDK), so it can send malformed streams (server_test.cpp), and checks
+# tenancy on both stores (tenancy_test.cpp); the store suite on SQLite and on a real PostgreSQL 15
+# each test starts (store_test.cpp, postgres_process.h); the SQLite store on database files earlier
+# servers wrote (sqlite_job_store_test.cpp).
+add_executable(test_server server_test.cpp sqlite_job_store_test.cpp store_test.cpp tenancy_test.cpp)
+target_link_libraries(test_server PRIVATE sigparam_server_lib SQLite::SQLite3 PkgConfig::PQXX gRPC::grpc++
+                      GTest::gtest_main)
 target_include_directories(test_server PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_compile_definitions(test_server PRIVATE
   SIGPARAM_TEST_DATA_DIR="${SIGPARAM_TEST_DATA_DIR}"

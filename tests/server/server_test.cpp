@@ -6,14 +6,18 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "server/raw_client.h"
 #include "server/server_process.h"
 #include "sigparam/v1/sigparam.grpc.pb.h"
 #include "sigparam/wire/sha256.h"
 
 namespace v1 = sigparam::v1;
+using sigparam::test::Conn;
 using sigparam::test::ServerProcess;
 using sigparam::test::TempDir;
 using sigparam::test::dataPath;
@@ -21,88 +25,6 @@ using sigparam::test::readAll;
 using sigparam::wire::sha256Hex;
 
 namespace {
-
-struct Conn {
-  std::shared_ptr<grpc::Channel> channel;
-  std::unique_ptr<v1::Sigparam::Stub> stub;
-  std::unique_ptr<grpc::health::v1::Health::Stub> health;
-  std::string token;
-  explicit Conn(std::string const& addr, std::string tok = "") : token(std::move(tok)) {
-    channel = grpc::CreateChannel(addr, grpc::InsecureChannelCredentials());
-    stub = v1::Sigparam::NewStub(channel);
-    health = grpc::health::v1::Health::NewStub(channel);
-  }
-  void prep(grpc::ClientContext& ctx) const {
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
-    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
-  }
-  // Sends header + chunks (each given explicitly); returns the status.
-  grpc::Status uploadRaw(uint64_t size, std::string const& sha, uint64_t offset,
-                         std::vector<std::string> const& chunks, v1::UploadBlobResponse* resp) {
-    grpc::ClientContext ctx;
-    prep(ctx);
-    auto w = stub->UploadBlob(&ctx, resp);
-    v1::UploadBlobRequest m;
-    m.mutable_header()->set_size(size);
-    m.mutable_header()->set_sha256(sha);
-    m.mutable_header()->set_offset(offset);
-    bool ok = w->Write(m);
-    for (auto const& c : chunks) {
-      if (!ok) break;
-      m.Clear();
-      m.set_chunk(c);
-      ok = w->Write(m);
-    }
-    w->WritesDone();
-    return w->Finish();
-  }
-  grpc::Status upload(std::string const& bytes, std::string* blob_id) {
-    std::vector<std::string> chunks;
-    for (size_t p = 0; p < bytes.size(); p += 1 << 20) chunks.push_back(bytes.substr(p, 1 << 20));
-    v1::UploadBlobResponse r;
-    auto st = uploadRaw(bytes.size(), sha256Hex(bytes), 0, chunks, &r);
-    if (blob_id) *blob_id = r.blob_id();
-    return st;
-  }
-  grpc::Status submit(v1::SubmitJobRequest const& req, v1::SubmitJobResponse* resp) {
-    grpc::ClientContext ctx;
-    prep(ctx);
-    return stub->SubmitJob(&ctx, req, resp);
-  }
-  grpc::Status getJob(std::string const& id, v1::Job* job) {
-    grpc::ClientContext ctx;
-    prep(ctx);
-    v1::GetJobRequest r;
-    r.set_job_id(id);
-    return stub->GetJob(&ctx, r, job);
-  }
-  grpc::Status cancel(std::string const& id, v1::Job* job) {
-    grpc::ClientContext ctx;
-    prep(ctx);
-    v1::CancelJobRequest r;
-    r.set_job_id(id);
-    return stub->CancelJob(&ctx, r, job);
-  }
-  bool serving() {
-    grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-    grpc::health::v1::HealthCheckRequest req;
-    grpc::health::v1::HealthCheckResponse resp;
-    auto st = health->Check(&ctx, req, &resp);
-    return st.ok() && resp.status() == grpc::health::v1::HealthCheckResponse::SERVING;
-  }
-  // Polls GetJob until a terminal state (bounded).
-  v1::Job waitDone(std::string const& id, double seconds = 60) {
-    auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    v1::Job j;
-    while (std::chrono::steady_clock::now() < deadline) {
-      j.Clear();
-      if (getJob(id, &j).ok() && j.state() >= v1::JOB_STATE_SUCCEEDED) return j;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return j;
-  }
-};
 
 // A GLB with one triangle primitive: float32 positions, uint32 indices.
 std::string makeGlb(std::vector<float> const& pos, std::vector<uint32_t> const& idx) {
@@ -144,13 +66,19 @@ TEST(Server, HealthServingAndHelpListsEveryFlag) {
   ServerProcess server(dir.path + "/data");
   Conn c(server.address());
   EXPECT_TRUE(c.serving());
+  EXPECT_TRUE(c.serving("liveness"));
+  EXPECT_TRUE(c.serving("sigparam.v1.Sigparam"));
   std::string help_file = dir.path + "/help.txt";
   ASSERT_EQ(std::system((std::string(SIGPARAM_SERVER_PATH) + " --help > " + help_file).c_str()), 0);
   std::string help = readAll(help_file);
-  for (char const* flag : {"--listen", "--data-dir", "--workers", "--queue-size", "--max-jobs-per-client",
-                           "--max-blob-bytes", "--max-faces", "--max-texture-size", "--max-job-seconds",
-                           "--drain-seconds", "--metrics-port", "--tls-cert", "--tls-key", "--tls-client-ca",
-                           "--auth-tokens-file", "--log-level"})
+  for (char const* flag : {"--listen", "--data-dir", "--store", "--store-pool-size", "--replica-id", "--workers",
+                           "--queue-size", "--max-jobs-per-client", "--max-blob-bytes", "--max-faces",
+                           "--max-texture-size", "--max-job-seconds", "--max-attempts", "--lease-seconds",
+                           "--reaper-seconds", "--retry-backoff-seconds", "--job-retention-seconds",
+                           "--blob-retention-seconds", "--collect-seconds", "--store-check-seconds", "--worker-nice",
+                           "--io-threads", "--heartbeat-seconds", "--drain-seconds", "--metrics-port",
+                           "--metrics-address", "--tls-cert", "--tls-key", "--tls-client-ca", "--admin-subject",
+                           "--auth-tokens-file", "--log-level", "--port-file"})
     EXPECT_NE(help.find(flag), std::string::npos) << flag;
 }
 
@@ -224,7 +152,11 @@ TEST(Server, UploadIsContentAddressedResumableAndChecked) {
   EXPECT_TRUE(c.serving());
 }
 
-TEST(Server, MalformedMeshesAreInvalidArgumentAtSubmit) {
+// SubmitJob keeps to cheap checks on its thread: a GLB whose 20-byte header is wrong is refused at
+// once; a mesh that needs the full parse to be found malformed is accepted, and its job FAILS with
+// INVALID_ARGUMENT when a worker loads it. Either way the message names the problem and the server
+// keeps serving.
+TEST(Server, MalformedMeshesAreInvalidArgumentAtSubmitOrInTheirJob) {
   TempDir dir;
   ServerProcess server(dir.path + "/data");
   Conn c(server.address());
@@ -243,14 +175,15 @@ TEST(Server, MalformedMeshesAreInvalidArgumentAtSubmit) {
     char const* what;
     std::string bytes;
     std::vector<char const*> any_of;  // the message names the problem (one of these, lower case)
+    bool at_submit;                   // refused by SubmitJob (else: the job fails)
   };
   std::vector<Case> cases = {
-      {"truncated GLB", truncated, {"truncated", "length"}},
-      {"bad chunk length", bad_chunk, {"chunk"}},
-      {"indices out of range", makeGlb(tetPositions(), oob), {"out of range"}},
-      {"NaN position", makeGlb(nan_pos, tetIndices()), {"nan", "finite"}},
-      {"2 GB declared size", huge_declared, {"length", "truncated"}},
-      {"not glTF", std::string("solid cube\nfacet normal 0 0 1\n") + std::string(200, 'z'), {"not gltf", "gltf"}},
+      {"truncated GLB", truncated, {"truncated", "length"}, true},
+      {"bad chunk length", bad_chunk, {"chunk"}, true},
+      {"2 GB declared size", huge_declared, {"length", "truncated"}, true},
+      {"not glTF", std::string("solid cube\nfacet normal 0 0 1\n") + std::string(200, 'z'), {"not gltf", "gltf"}, true},
+      {"indices out of range", makeGlb(tetPositions(), oob), {"out of range"}, false},
+      {"NaN position", makeGlb(nan_pos, tetIndices()), {"nan", "finite"}, false},
   };
   for (auto const& cs : cases) {
     std::string blob;
@@ -261,13 +194,22 @@ TEST(Server, MalformedMeshesAreInvalidArgumentAtSubmit) {
     req.mutable_options()->set_size(64);
     v1::SubmitJobResponse resp;
     auto st = c.submit(req, &resp);
-    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << cs.what << ": " << st.error_message();
     std::string m = lower(st.error_message());
-    EXPECT_NE(m.find("mesh_blob_id"), std::string::npos) << cs.what << ": " << st.error_message();
+    if (cs.at_submit) {
+      EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << cs.what << ": " << st.error_message();
+      EXPECT_NE(m.find("mesh_blob_id"), std::string::npos) << cs.what << ": " << st.error_message();
+    } else {
+      ASSERT_TRUE(st.ok()) << cs.what << ": " << st.error_message();
+      v1::Job j = c.waitDone(resp.job().id(), 60);
+      EXPECT_EQ(j.state(), v1::JOB_STATE_FAILED) << cs.what << ": " << j.DebugString();
+      EXPECT_EQ(j.error().code(), "INVALID_ARGUMENT") << cs.what;
+      m = lower(j.error().message());
+      EXPECT_NE(m.find("mesh.glb"), std::string::npos) << cs.what << ": " << j.error().message();
+    }
     bool named = false;
     for (char const* k : cs.any_of) named |= m.find(k) != std::string::npos;
-    EXPECT_TRUE(named) << cs.what << ": " << st.error_message();
-    std::cout << "[malformed] " << cs.what << " -> " << st.error_message() << "\n";
+    EXPECT_TRUE(named) << cs.what << ": " << m;
+    std::cout << "[malformed] " << cs.what << (cs.at_submit ? " -> SubmitJob " : " -> job FAILED ") << m << "\n";
     EXPECT_TRUE(c.serving()) << "after " << cs.what;
   }
   // The valid mesh is accepted.
@@ -452,6 +394,34 @@ TEST(Server, SubmitIsIdempotentAndListJobsPages) {
   }
 }
 
+// GET /metrics from host:port; false when the connection is refused.
+bool httpGet(char const* host, int port, std::string* body) {
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(port);
+  ::inet_pton(AF_INET, host, &a.sin_addr);
+  bool connected = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+  if (connected) {
+    std::string rq = "GET /metrics HTTP/1.0\r\nHost: " + std::string(host) + "\r\n\r\n";
+    (void)!::write(fd, rq.data(), rq.size());
+    char buf[4096];
+    ssize_t n;
+    while ((n = ::read(fd, buf, sizeof buf)) > 0) body->append(buf, n);
+  }
+  ::close(fd);
+  return connected;
+}
+
+std::string metricsBody(char const* host, int port) {
+  std::string body;
+  for (int attempt = 0; attempt < 50 && body.find("sigparam_queue_depth") == std::string::npos; ++attempt) {
+    body.clear();
+    if (!httpGet(host, port, &body)) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return body;
+}
+
 TEST(Server, MetricsEndpointServesPrometheusText) {
   TempDir dir;
   int mport = sigparam::test::freeLoopbackPort();
@@ -459,25 +429,123 @@ TEST(Server, MetricsEndpointServesPrometheusText) {
   Conn c(server.address());
   v1::Job j;
   (void)c.getJob("j-nope", &j);
-  std::string body;
-  for (int attempt = 0; attempt < 50 && body.find("sigparam_queue_depth") == std::string::npos; ++attempt) {
-    int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(mport);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
-      std::string rq = "GET /metrics HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
-      (void)!::write(fd, rq.data(), rq.size());
-      char buf[4096];
-      ssize_t n;
-      while ((n = ::read(fd, buf, sizeof buf)) > 0) body.append(buf, n);
-    }
-    ::close(fd);
-    if (body.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  for (char const* m : {"sigparam_queue_depth", "sigparam_running_jobs", "sigparam_rpc_errors_total"})
+  std::string body = metricsBody("127.0.0.1", mport);
+  for (char const* m : {"sigparam_queue_depth", "sigparam_running_jobs", "sigparam_rpc_errors_total",
+                        "sigparam_ready 1", "sigparam_leases_expired_total", "sigparam_collected_bytes_total"})
     EXPECT_NE(body.find(m), std::string::npos) << m << "\n" << body.substr(0, 2000);
+}
+
+// /metrics has neither TLS nor auth: it binds to the host of --listen (the whole 127.0.0.0/8 is
+// loopback, so 127.0.0.2 reaches a socket bound to 0.0.0.0 but not one bound to 127.0.0.1), unless
+// --metrics-address widens it.
+TEST(Server, MetricsBindToTheListenAddressByDefault) {
+  TempDir dir;
+  int narrow = sigparam::test::freeLoopbackPort();
+  ServerProcess server(dir.path + "/a", {"--listen", "127.0.0.1:0", "--metrics-port", std::to_string(narrow)});
+  EXPECT_NE(metricsBody("127.0.0.1", narrow).find("sigparam_queue_depth"), std::string::npos);
+  std::string body;
+  EXPECT_FALSE(httpGet("127.0.0.2", narrow, &body)) << "/metrics answered on 127.0.0.2: " << body.substr(0, 200);
+  int wide = sigparam::test::freeLoopbackPort();
+  ServerProcess open(dir.path + "/b", {"--listen", "127.0.0.1:0", "--metrics-port", std::to_string(wide),
+                                       "--metrics-address", "0.0.0.0"});
+  EXPECT_NE(metricsBody("127.0.0.2", wide).find("sigparam_queue_depth"), std::string::npos)
+      << "--metrics-address 0.0.0.0 listens on every address";
+}
+
+// Client strings reach log lines (the mesh name and the request id of every submission): none of
+// them can end a line or start another one.
+TEST(Server, AClientStringCannotForgeALogLine) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  Conn c(server.address());
+  std::string blob;
+  ASSERT_TRUE(c.upload(readAll(dataPath("mushroom-low.glb")), &blob).ok());
+  std::string forged = "2099-01-01T00:00:00.000 info [1] job=j-forged SUCCEEDED after 0.01s";
+  v1::SubmitJobRequest req;
+  req.set_mesh_blob_id(blob);
+  req.set_mesh_name("x.glb\n" + forged);
+  req.set_request_id("r\r\n" + forged + "\u2028" + forged);
+  req.mutable_options()->set_size(16);
+  req.mutable_options()->set_metric("stretch");
+  v1::SubmitJobResponse resp;
+  auto st = c.submit(req, &resp);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  req.set_request_id("again");
+  req.mutable_options()->set_bits(12);  // refused: the refusal is logged with the request's strings
+  v1::SubmitJobResponse refused;
+  (void)c.submit(req, &refused);
+  c.waitDone(resp.job().id(), 60);
+  std::string log = server.log();
+  std::istringstream lines(log);
+  std::string line;
+  int forged_lines = 0, escaped = 0;
+  for (size_t at = log.find("\\n2099-01-01"); at != std::string::npos; at = log.find("\\n2099-01-01", at + 1))
+    ++escaped;
+  while (std::getline(lines, line)) {
+    forged_lines += line.rfind("2099-", 0) == 0;
+    EXPECT_EQ(line.find('\r'), std::string::npos) << line;
+    EXPECT_EQ(line.find("\u2028"), std::string::npos) << line;
+  }
+  EXPECT_EQ(forged_lines, 0) << log;
+  EXPECT_GE(escaped, 2) << "the mesh name and request id appear escaped:\n" << log;
+}
+
+// A blob no job uses (a 3 MB upload that is not glTF, say) and a partial upload are deleted after
+// --blob-retention-seconds; a finished job after --job-retention-seconds, and then its blobs.
+TEST(Server, UnusedBlobsAndOldJobsAreCollected) {
+  TempDir dir;
+  std::string data = dir.path + "/data";
+  ServerProcess server(data, {"--blob-retention-seconds", "1", "--job-retention-seconds", "2",
+                              "--collect-seconds", "0.2"});
+  Conn c(server.address());
+  std::string junk(3'000'000, 'j');
+  std::string junk_id;
+  ASSERT_TRUE(c.upload(junk, &junk_id).ok());
+  std::string mesh;
+  ASSERT_TRUE(c.upload(readAll(dataPath("mushroom-low.glb")), &mesh).ok());
+  v1::SubmitJobRequest req;
+  req.set_mesh_blob_id(mesh);
+  req.mutable_options()->set_size(64);
+  req.mutable_options()->set_metric("stretch");
+  v1::SubmitJobResponse resp;
+  ASSERT_TRUE(c.submit(req, &resp).ok());
+  v1::Job done = c.waitDone(resp.job().id(), 60);
+  ASSERT_TRUE(done.state() == v1::JOB_STATE_SUCCEEDED) << done.DebugString();
+  auto query = [&](std::string const& sha) {
+    grpc::ClientContext ctx;
+    c.prep(ctx);
+    v1::QueryUploadRequest q;
+    q.set_sha256(sha);
+    v1::QueryUploadResponse qr;
+    EXPECT_TRUE(c.stub->QueryUpload(&ctx, q, &qr).ok());
+    return qr;
+  };
+  std::string junk_file = data + "/blobs/" + junk_id.substr(0, 2) + "/" + junk_id;
+  EXPECT_TRUE(std::filesystem::exists(junk_file));
+  EXPECT_TRUE(query(junk_id).complete());
+  bool gone = false;
+  for (int i = 0; i < 100 && !gone; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    gone = !std::filesystem::exists(junk_file);
+  }
+  EXPECT_TRUE(gone) << "the unused upload is still on disk";
+  EXPECT_FALSE(query(junk_id).complete());
+  EXPECT_TRUE(query(mesh).complete()) << "the job's mesh stays while the job exists";
+  v1::Job j;
+  EXPECT_TRUE(c.getJob(resp.job().id(), &j).ok());
+  bool job_gone = false;
+  for (int i = 0; i < 100 && !job_gone; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    job_gone = c.getJob(resp.job().id(), &j).error_code() == grpc::StatusCode::NOT_FOUND;
+  }
+  EXPECT_TRUE(job_gone) << "the job outlived --job-retention-seconds";
+  bool artifacts_gone = false;
+  std::string glb = done.artifacts(0).sha256();
+  for (int i = 0; i < 100 && !artifacts_gone; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    artifacts_gone = !std::filesystem::exists(data + "/blobs/" + glb.substr(0, 2) + "/" + glb);
+  }
+  EXPECT_TRUE(artifacts_gone) << "the job's artifacts outlived it";
 }
 
 // Uploads lion-head-low/high and fills a request baking them at `size`; false if an upload failed.
@@ -529,7 +597,7 @@ TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
   EXPECT_TRUE(done.state() == v1::JOB_STATE_SUCCEEDED ||
               (done.state() == v1::JOB_STATE_FAILED && !done.error().message().empty()))
       << done.DebugString();
-  EXPECT_EQ(done.attempt(), 1);
+  EXPECT_EQ(done.attempt(), 1) << readAll(dir.path + "/data/server-1.log") << server.log();
 }
 
 TEST(Server, WatchSendsASnapshotThenHeartbeats) {
