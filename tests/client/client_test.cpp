@@ -380,6 +380,8 @@ TEST(Client, CliHealthExitCode) {
   ServerProcess server(dir.path + "/data");
   std::string cli = SIGPARAM_CLI_PATH;
   EXPECT_EQ(std::system((cli + " health --server " + server.address() + " > /dev/null").c_str()), 0);
+  EXPECT_EQ(std::system((cli + " health --service liveness --server " + server.address() + " > /dev/null").c_str()), 0);
+  EXPECT_NE(std::system((cli + " health --service no-such-service --server " + server.address() + " > /dev/null 2>&1").c_str()), 0);
   int dead = sigparam::test::freeLoopbackPort();
   EXPECT_NE(std::system((cli + " health --server 127.0.0.1:" + std::to_string(dead) + " > /dev/null 2>&1").c_str()), 0);
 }
@@ -445,6 +447,14 @@ TEST(Client, CliJobsCommands) {
   EXPECT_NE(readAll(out).find(s->job.id), std::string::npos) << readAll(out);
   EXPECT_EQ(run("jobs show " + s->job.id), 0);
   EXPECT_NE(readAll(out).find(sc::jobStateName(fin->state)), std::string::npos) << readAll(out);
+  // The record's owner and its one attempt, as JSON.
+  nlohmann::json shown = nlohmann::json::parse(readAll(out));
+  EXPECT_EQ(shown["owner"], "ip:127.0.0.1");
+  ASSERT_EQ(shown["attempts"].size(), 1u) << readAll(out);
+  EXPECT_EQ(shown["attempts"][0]["attempt"], 1);
+  EXPECT_EQ(shown["attempts"][0]["outcome"], sc::jobStateName(fin->state));
+  EXPECT_EQ(fin->attempts.size(), 1u);
+  EXPECT_EQ(fin->owner, "ip:127.0.0.1");
   bool ok = fin->state == sc::JobState::kSucceeded;
   EXPECT_EQ(run("jobs watch --quiet " + s->job.id) == 0, ok) << readAll(out);
   if (ok) {

@@ -124,7 +124,16 @@ std::string jobJson(sc::JobInfo const& j) {
     << "  \"attempt\": " << j.attempt << ",\n"
     << "  \"error\": {\"code\": \"" << j.error_code << "\", \"message\": \"" << jsonEscape(j.error_message) << "\"},\n"
     << "  \"create_time_ms\": " << j.create_time_ms << ", \"start_time_ms\": " << j.start_time_ms
-    << ", \"finish_time_ms\": " << j.finish_time_ms << ",\n  \"artifacts\": [";
+    << ", \"finish_time_ms\": " << j.finish_time_ms << ",\n  \"owner\": \"" << jsonEscape(j.owner) << "\",\n"
+    << "  \"attempts\": [";
+  for (size_t i = 0; i < j.attempts.size(); ++i) {
+    auto const& a = j.attempts[i];
+    o << (i ? ",\n    " : "\n    ") << "{\"attempt\": " << a.attempt << ", \"replica\": \"" << jsonEscape(a.replica)
+      << "\", \"start_time_ms\": " << a.start_time_ms << ", \"end_time_ms\": " << a.end_time_ms
+      << ", \"outcome\": \"" << a.outcome << "\", \"error\": {\"code\": \"" << a.error_code
+      << "\", \"message\": \"" << jsonEscape(a.error_message) << "\"}}";
+  }
+  o << (j.attempts.empty() ? "" : "\n  ") << "],\n  \"artifacts\": [";
   for (size_t i = 0; i < j.artifacts.size(); ++i)
     o << (i ? ", " : "") << "{\"name\": \"" << j.artifacts[i].name << "\", \"size\": " << j.artifacts[i].size
       << ", \"sha256\": \"" << j.artifacts[i].sha256 << "\"}";
@@ -199,6 +208,7 @@ void addRemoteCommands(CLI::App& app) {
     std::string out_dir = ".";
     std::vector<std::string> names;
     bool quiet = false;
+    std::string service;
   };
   static Args a;  // one remote subcommand runs per process
 
@@ -287,9 +297,12 @@ void addRemoteCommands(CLI::App& app) {
 
   CLI::App* health = app.add_subcommand("health", "grpc.health.v1 check of a server: exit 0 when SERVING");
   addConnOptions(health, a.conn);
+  health->add_option("--service", a.service,
+                     "health service: \"\" = readiness (the store answers, no drain), \"liveness\" = the process")
+      ->capture_default_str();
   health->callback([] {
     auto c = connectOrExit(a.conn);
-    auto s = c->healthServing();
+    auto s = c->healthServing(a.service);
     if (!s) {
       std::cerr << "sigparam: health: " << s.status().toString() << "\n";
       exitWith(1);

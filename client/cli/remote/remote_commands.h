@@ -12,7 +12,8 @@ namespace sigparam::cli {
 // Adds `jobs` (list, show, watch, cancel, fetch) and `health`. Every one takes --server HOST:PORT,
 // --token (or env SIGPARAM_TOKEN), --tls-ca, --tls-cert, --tls-key. Exit codes: 0 success,
 // 1 the server refused (message on stderr), 2 bad usage / cannot connect; `health` exits 0 only
-// when the server reports SERVING; `jobs watch` exits 0 only when the job SUCCEEDED.
+// when the server reports SERVING for --service ("" = readiness, "liveness" = the process);
+// `jobs watch` exits 0 only when the job SUCCEEDED. `jobs show` prints the job's owner and attempts.
 void addRemoteCommands(CLI::App& app);
 
 // Bakes through the server with Client::bakeToDirectory: uploads args.mesh_path (and

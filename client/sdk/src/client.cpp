@@ -112,6 +112,10 @@ JobInfo fromProto(v1::Job const& j) {
   for (auto const& a : j.artifacts()) i.artifacts.push_back({a.name(), a.size(), a.sha256()});
   i.cancel_requested = j.cancel_requested();
   i.version = j.version();
+  for (auto const& a : j.attempts())
+    i.attempts.push_back({a.attempt(), a.replica(), a.start_time_ms(), a.end_time_ms(), a.outcome(),
+                          a.error().code(), a.error().message()});
+  i.owner = j.owner();
   return i;
 }
 
@@ -402,10 +406,11 @@ Status Client::fetchToFile(std::string const& job_id, std::string const& name,
   return Status::ok();
 }
 
-Result<bool> Client::healthServing() {
+Result<bool> Client::healthServing(std::string const& service) {
   grpc::ClientContext ctx;
   impl_->prepare(ctx);
   grpc::health::v1::HealthCheckRequest req;
+  req.set_service(service);
   grpc::health::v1::HealthCheckResponse resp;
   auto st = impl_->health->Check(&ctx, req, &resp);
   if (!st.ok()) return fromGrpc(st);

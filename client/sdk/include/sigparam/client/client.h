@@ -56,6 +56,16 @@ struct ArtifactInfo {
   std::string sha256;
 };
 
+// One run of a job on a replica (sigparam.v1.JobAttempt).
+struct AttemptInfo {
+  int attempt = 0;
+  std::string replica;
+  int64_t start_time_ms = 0, end_time_ms = 0;
+  // "" while it runs; "SUCCEEDED", "FAILED", "CANCELLED", "LEASE_EXPIRED", "INTERRUPTED".
+  std::string outcome;
+  std::string error_code, error_message;
+};
+
 struct JobInfo {
   std::string id;
   JobState state = JobState::kUnspecified;
@@ -69,7 +79,9 @@ struct JobInfo {
   int64_t create_time_ms = 0, start_time_ms = 0, finish_time_ms = 0;
   std::vector<ArtifactInfo> artifacts;
   bool cancel_requested = false;
-  uint64_t version = 0;
+  uint64_t version = 0;  // grows with every change of the job, on any replica
+  std::vector<AttemptInfo> attempts;  // every run, oldest first
+  std::string owner;     // the identity that submitted it
 };
 
 struct UploadResult {
@@ -153,8 +165,9 @@ class Client {
   Result<std::string> fetch(std::string const& job_id, std::string const& name);
   // fetch() streamed into a file as the chunks arrive (written to path.part, then renamed).
   Status fetchToFile(std::string const& job_id, std::string const& name, std::string const& path);
-  // grpc.health.v1 Check of the whole server: true when SERVING.
-  Result<bool> healthServing();
+  // grpc.health.v1 Check: true when SERVING. service "" (and "sigparam.v1.Sigparam") is readiness:
+  // the server's store answers and it does not drain; "liveness": the process serves.
+  Result<bool> healthServing(std::string const& service = "");
 
   // One call: upload the mesh (and the signal mesh when inputs.signal_bytes is not empty), submit,
   // watch (the progress of a RUNNING job forwarded; returning false from it cancels the job), then
