@@ -13,11 +13,14 @@
 #include <mutex>
 #include <thread>
 
+#include "client/sdk_testing.h"
 #include "server/server_process.h"
 #include "sigparam/client/client.h"
 #include "sigparam/pipeline/bake.h"
 
 namespace sc = sigparam::client;
+using sigparam::test::artifact;
+using sigparam::test::mushroom;
 using sigparam::test::ServerProcess;
 using sigparam::test::TempDir;
 using sigparam::test::dataPath;
@@ -25,32 +28,7 @@ using sigparam::test::readAll;
 
 namespace {
 
-std::unique_ptr<sc::Client> connect(std::string const& addr) {
-  sc::ClientOptions o;
-  o.server = addr;
-  o.max_retries = 40;
-  o.retry_backoff_seconds = 0.1;
-  auto c = sc::Client::connect(o);
-  EXPECT_TRUE(c.isOk()) << c.status().toString();
-  return std::move(*c);
-}
-
-// The bytes of one artifact of a bake; a missing artifact fails the test (and compares as empty).
-std::string const& artifact(sigparam::BakeOutputs const& out, std::string const& name) {
-  static std::string const kNone;
-  std::string const* b = out.find(name);
-  if (!b) ADD_FAILURE() << "no artifact " << name;
-  return b ? *b : kNone;
-}
-
-sigparam::BakeInputs mushroom() {
-  sigparam::BakeInputs in;
-  in.mesh_bytes = readAll(dataPath("mushroom-low.glb"));
-  in.mesh_name = "mushroom-low.glb";
-  in.signal_bytes = readAll(dataPath("mushroom-high.glb"));
-  in.signal_name = "mushroom-high.glb";
-  return in;
-}
+std::unique_ptr<sc::Client> connect(std::string const& addr) { return sigparam::test::connectSdk(addr); }
 
 sigparam::BakeOptions small() {
   sigparam::BakeOptions o;
@@ -102,11 +80,7 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
   EXPECT_EQ(artifact(*remote, "result.glb"), artifact(*local, "result.glb"));
   EXPECT_EQ(artifact(*remote, "texture.png"), artifact(*local, "texture.png"));
   // The reports agree but for the measured stage durations.
-  auto withoutSeconds = [](std::string const& r) {
-    nlohmann::json j = nlohmann::json::parse(r);
-    j.erase("seconds");
-    return j.dump();
-  };
+  using sigparam::test::withoutSeconds;
   EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")));
   EXPECT_GE(stages.size(), 3u);
   // The job record carries the artifacts' hashes; a finished job cannot be cancelled.

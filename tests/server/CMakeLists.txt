@@ -12,3 +12,17 @@ target_compile_definitions(test_server PRIVATE
   SIGPARAM_SERVER_PATH="$<TARGET_FILE:sigparam-server>")
 add_dependencies(test_server sigparam-server)
 gtest_discover_tests(test_server DISCOVERY_TIMEOUT 120 PROPERTIES LABELS server TIMEOUT 120)
+
+# test_farm: three replicas on one PostgreSQL through the C++ SDK (farm_test.cpp): 60 jobs equal to
+# local bakes, kill -9 of a replica, PostgreSQL restarted under load; health through a burst of 30
+# clients on one server. Label `farm`.
+add_executable(test_farm farm_test.cpp)
+target_link_libraries(test_farm PRIVATE sigparam_client sigparam_core PkgConfig::PQXX nlohmann_json::nlohmann_json
+                      GTest::gtest_main)
+target_include_directories(test_farm PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+target_compile_definitions(test_farm PRIVATE
+  SIGPARAM_TEST_DATA_DIR="${SIGPARAM_TEST_DATA_DIR}"
+  SIGPARAM_SERVER_PATH="$<TARGET_FILE:sigparam-server>"
+  SIGPARAM_CLI_PATH="$<TARGET_FILE:sigparam>")
+add_dependencies(test_farm sigparam-server sigparam)
+gtest_discover_tests(test_farm DISCOVERY_TIMEOUT 120 PROPERTIES LABELS farm TIMEOUT 300)
