@@ -1,7 +1,11 @@
 ---
-# Scales on CPU: a running bake keeps one core busy per worker, so CPU utilisation of the request
-# tracks running jobs / workers. Scale-down is slow: a removed replica's queued jobs wait on its
-# PersistentVolumeClaim until that ordinal is scheduled again (docs/DEPLOY.md, "Autoscaling").
+# Scales on the farm's queue and on CPU, whichever asks for more replicas.
+#  - sigparam_queue_depth: jobs waiting in the shared store. Every replica reports the same value
+#    (it counts the whole store), so it is an External metric (Prometheus Adapter rule in
+#    docs/DEPLOY.md, "Autoscaling") and the target is per replica: 4 waiting jobs each.
+#  - CPU: a running bake keeps one core busy per worker.
+# Scale-down strands nothing (a removed replica drains and gives its running jobs back to the
+# queue), so it only waits out short dips.
 apiVersion: autoscaling/v2
 kind: HorizontalPodAutoscaler
 metadata:
@@ -12,11 +16,18 @@ metadata:
 spec:
   scaleTargetRef:
     apiVersion: apps/v1
-    kind: StatefulSet
+    kind: Deployment
     name: sigparam
   minReplicas: 2
-  maxReplicas: 8
+  maxReplicas: 12
   metrics:
+    - type: External
+      external:
+        metric:
+          name: sigparam_queue_depth
+        target:
+          type: AverageValue
+          averageValue: "4"
     - type: Resource
       resource:
         name: cpu
@@ -25,14 +36,14 @@ spec:
           averageUtilization: 70
   behavior:
     scaleUp:
-      stabilizationWindowSeconds: 60
+      stabilizationWindowSeconds: 30
+      policies:
+        - type: Pods
+          value: 4
+          periodSeconds: 60
+    scaleDown:
+      stabilizationWindowSeconds: 300
       policies:
         - type: Pods
           value: 2
-          periodSeconds: 60
-    scaleDown:
-      stabilizationWindowSeconds: 900
-      policies:
-        - type: Pods
-          value: 1
-          periodSeconds: 300
+          periodSeconds: 120

@@ -1,5 +1,5 @@
 ---
-# kubectl apply -k deploy/
+# kubectl apply -k deploy/   (first the Secret sigparam-store: docs/DEPLOY.md, "Kubernetes")
 apiVersion: kustomize.config.k8s.io/v1beta1
 kind: Kustomization
 namespace: sigparam
@@ -7,6 +7,6 @@ resources:
   - namespace.yaml
   - configmap.yaml
   - service.yaml
-  - statefulset.yaml
+  - deployment.yaml
   - hpa.yaml
   - pdb.yaml

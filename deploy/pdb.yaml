@@ -1,6 +1,6 @@
 ---
 # Voluntary disruptions (node drains, upgrades) take at most one replica at a time; the one that
-# goes drains its running jobs for --drain-seconds and its queue resumes when it comes back.
+# goes drains its running jobs for --drain-seconds and gives the rest back to the shared queue.
 apiVersion: policy/v1
 kind: PodDisruptionBudget
 metadata:

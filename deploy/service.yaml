@@ -1,8 +1,7 @@
 ---
-# Headless Service: DNS returns every ready pod's IP (A records), so gRPC clients can balance
-# client-side (round_robin over dns:///sigparam.sigparam.svc.cluster.local:50051), and each pod keeps
-# a stable name sigparam-N.sigparam.sigparam.svc.cluster.local (a job must stay on the replica
-# that accepted it: docs/DEPLOY.md, "Several nodes").
+# One address for the farm: any replica answers any RPC about any job (the store is shared), so
+# clients may connect to whichever pod the Service picks, and a gRPC-aware balancer may spread
+# single RPCs over replicas (docs/DEPLOY.md, "Clients").
 apiVersion: v1
 kind: Service
 metadata:
@@ -11,7 +10,6 @@ metadata:
   labels:
     app.kubernetes.io/name: sigparam-server
 spec:
-  clusterIP: None
   selector:
     app.kubernetes.io/name: sigparam-server
   ports:

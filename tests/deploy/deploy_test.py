@@ -1,10 +1,23 @@
 #!/usr/bin/python3
-"""Consistency checks of the container and Kubernetes deployment (issue 6).
+"""Consistency checks of the container and Kubernetes deployment (issues 6 and 16).
 
 Usage: deploy_test.py --root REPO --server PATH/sigparam-server [--cli PATH/sigparam]
 
-Parses docker/Dockerfile, docker/compose.yml and every manifest of deploy/ and checks
+Parses docker/Dockerfile, docker/postgres/Dockerfile, docker/compose.yml and every manifest of
+deploy/ and checks
   * kustomization.yaml lists exactly the other YAML files of deploy/;
+  * the farm: a Deployment of interchangeable replicas (replicas >= 2, no per-pod volume claims)
+    whose store URL reaches --store as the environment variable SIGPARAM_STORE (the flag's
+    fallback, per `sigparam-server --help`) from a Secret, never as an argument or a ConfigMap
+    value; the compose file runs at least three sigparam-server replicas on one postgres
+    service (built from Debian's postgresql-15 in docker/postgres) that has a volume and a
+    health check they wait for;
+  * the probes' health services exist on a running sigparam-server (readiness "" SERVING, startup
+    and liveness "liveness" SERVING, and liveness is not the readiness service, so that a
+    database outage never restarts pods), and the HPA scales the Deployment on CPU and on
+    sigparam_queue_depth as a metric that server exports on /metrics;
+  * docker/postgres/entrypoint.sh creates its cluster, user, password and database (run for real
+    on a free port, as the postgres user when root);
   * ports agree: the ENTRYPOINT's --listen port = EXPOSE = HEALTHCHECK = compose healthcheck and
     container port = containerPort "grpc" = Service port "grpc" = every probe's grpc.port; the
     metrics port of --metrics-port = EXPOSE = containerPort "metrics" = Service "metrics" =
@@ -12,7 +25,7 @@ Parses docker/Dockerfile, docker/compose.yml and every manifest of deploy/ and c
   * every probe is a native gRPC probe (startup, readiness, liveness all present);
   * the user is numeric and non-root everywhere (Dockerfile USER, compose user, pod and container
     securityContext runAsUser/runAsGroup, runAsNonRoot), readOnlyRootFilesystem with the data dir
-    on a volume;
+    on a volume (an emptyDir / tmpfs: nothing is kept there with the PostgreSQL store);
   * ENTRYPOINT and HEALTHCHECK are exec form (JSON arrays);
   * terminationGracePeriodSeconds and compose stop_grace_period exceed --drain-seconds, and the
     liveness probe cannot kill a draining pod (periodSeconds x failureThreshold > drain);
@@ -29,10 +42,16 @@ Exit status 0 when all checks pass; every failure is printed.
 import argparse
 import json
 import os
+import pwd
 import re
 import shlex
+import shutil
+import signal
+import socket
 import subprocess
 import sys
+import tempfile
+import time
 
 import yaml
 
@@ -123,6 +142,89 @@ def numeric_user(spec):
     if not m:
         return None
     return int(m.group(1)), int(m.group(2)) if m.group(2) else None
+
+
+def free_port():
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def live_checks(server, cli, probe_services, metric_names):
+    tmp = tempfile.mkdtemp(prefix="deploy-test-")
+    mport = free_port()
+    log = open(os.path.join(tmp, "server.log"), "w")
+    proc = subprocess.Popen([server, "--listen", "127.0.0.1:0", "--port-file", os.path.join(tmp, "port"),
+                             "--data-dir", os.path.join(tmp, "data"), "--metrics-port", str(mport)],
+                            stdout=log, stderr=log)
+    try:
+        deadline = time.time() + 30
+        while not os.path.exists(os.path.join(tmp, "port")) and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        if not check(os.path.exists(os.path.join(tmp, "port")), "sigparam-server did not start"):
+            return
+        addr = "127.0.0.1:" + open(os.path.join(tmp, "port")).read().strip()
+        for probe, service in probe_services.items():
+            r = subprocess.run([cli, "health", "--service", service, "--server", addr], capture_output=True, text=True)
+            check(r.returncode == 0 and r.stdout.strip() == "SERVING",
+                  f"{probe}: health service {service!r} on a running server: {r.stdout.strip()} {r.stderr.strip()}")
+        body = ""
+        for _ in range(50):
+            try:
+                with socket.create_connection(("127.0.0.1", mport), timeout=2) as sock:
+                    sock.sendall(b"GET /metrics HTTP/1.0\r\n\r\n")
+                    body = b"".join(iter(lambda: sock.recv(65536), b"")).decode()
+                break
+            except OSError:
+                time.sleep(0.1)
+        for name in metric_names:
+            check(re.search(rf"^{re.escape(name)}[ {{]", body, re.M) is not None,
+                  f"HPA metric {name} is not on the server's /metrics")
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def postgres_entrypoint_check(script):
+    """Runs the database image's entrypoint on a free port and logs in with its password."""
+    tmp = tempfile.mkdtemp(prefix="deploy-test-pg-")
+    as_postgres = []
+    if os.geteuid() == 0:
+        pw = pwd.getpwnam("postgres")
+        os.chown(tmp, pw.pw_uid, pw.pw_gid)
+        as_postgres = ["runuser", "-u", "postgres", "--"]
+    # A copy the postgres user can read wherever the checkout is.
+    shutil.copy(script, os.path.join(tmp, "entrypoint.sh"))
+    script = os.path.join(tmp, "entrypoint.sh")
+    port = free_port()
+    env = ["env", f"PGDATA={tmp}/data", f"PGPORT={port}", "POSTGRES_USER=farm", "POSTGRES_PASSWORD=s3cret",
+           "POSTGRES_DB=jobs"]
+    log = open(os.path.join(tmp, "log"), "w")
+    # (the unix socket in tmp: the server is not the machine's own)
+    proc = subprocess.Popen(as_postgres + env + ["sh", script, "-k", tmp], stdout=log, stderr=log)
+    try:
+        url = f"postgres://farm@127.0.0.1:{port}/jobs"
+        ok = False
+        for _ in range(150):
+            r = subprocess.run(["psql", url, "-tAc", "SELECT current_database()"], capture_output=True, text=True,
+                               env=dict(os.environ, PGPASSWORD="s3cret", PGCONNECT_TIMEOUT="2"))
+            if r.returncode == 0:
+                ok = r.stdout.strip() == "jobs"
+                break
+            time.sleep(0.2)
+        check(ok, "docker/postgres/entrypoint.sh: no database 'jobs' for user 'farm' with its password: " +
+              open(os.path.join(tmp, "log")).read()[-2000:])
+        r = subprocess.run(["psql", url, "-tAc", "SELECT 1"], capture_output=True, text=True,
+                           env=dict(os.environ, PGPASSWORD="wrong", PGCONNECT_TIMEOUT="2"))
+        check(r.returncode != 0, "docker/postgres/entrypoint.sh: a wrong password is accepted")
+    finally:
+        proc.send_signal(signal.SIGINT)  # the image's STOPSIGNAL: a fast shutdown
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def main():
@@ -274,14 +376,15 @@ def main():
     # ---- compose
     compose = load_yaml_docs(os.path.join(root, "docker", "compose.yml"))[0]
     services = compose.get("services", {})
-    check(len(services) >= 2, "compose: fewer than two servers")
-    data_volumes = []
+    servers = {n: v for n, v in services.items() if str(v.get("image", "")).startswith("sigparam-server")}
+    check(len(servers) >= 3, f"compose: fewer than three sigparam-server replicas ({sorted(servers)})")
     host_ports = []
-    for name, svc in services.items():
+    for name, svc in servers.items():
         where = f"compose {name}"
         argv = [str(x) for x in svc.get("command", cmd)]
         check(isinstance(svc.get("command", []), list), f"{where}: command is not a list")
         check_flags(where, argv)
+        check(flag_value(argv, "--store") is None, f"{where}: --store in the command (use SIGPARAM_STORE)")
         drain = float(flag_value(argv, "--drain-seconds") or drain_default)
         sgp = str(svc.get("stop_grace_period", "10s"))
         m = re.fullmatch(r"(?:(\d+)m)?(?:(\d+)s)?", sgp)
@@ -297,6 +400,8 @@ def main():
         u = numeric_user(svc.get("user", ""))
         check(u is not None and u[0] != 0 and u == uid, f"{where}: user {svc.get('user')!r} != image's {uid}")
         check(svc.get("read_only") is True, f"{where}: read_only root filesystem not set")
+        check(data_dir in svc.get("tmpfs", []) or any(str(v).endswith(":" + data_dir) for v in svc.get("volumes", [])),
+              f"{where}: the data dir {data_dir} is neither a tmpfs nor a volume (read-only root)")
         container_ports = set()
         for p in svc.get("ports", []):
             hp, cp = str(p).rsplit(":", 1)
@@ -304,13 +409,30 @@ def main():
             host_ports.append(hp)
         check(grpc_port in container_ports and metrics_port in container_ports,
               f"{where}: ports {sorted(container_ports)} do not publish {grpc_port} and {metrics_port}")
-        vols = [v for v in svc.get("volumes", []) if str(v).endswith(":" + data_dir)]
-        check(len(vols) == 1, f"{where}: no volume on {data_dir}")
-        data_volumes += [str(v).split(":")[0] for v in vols]
-    check(len(set(data_volumes)) == len(data_volumes), f"compose: servers share a data volume {data_volumes}")
+        store = str(svc.get("environment", {}).get("SIGPARAM_STORE", ""))
+        m = re.match(r"postgres(?:ql)?://(?:[^@/]*@)?([^:/]+)", store)
+        check(m is not None, f"{where}: SIGPARAM_STORE {store!r} is not a postgres:// URL")
+        db = m.group(1) if m else ""
+        check(db in services, f"{where}: the store's host {db!r} is not a compose service")
+        dep = svc.get("depends_on", {})
+        check(isinstance(dep, dict) and dep.get(db, {}).get("condition") == "service_healthy",
+              f"{where}: does not wait for {db} to be healthy")
     check(len(set(host_ports)) == len(host_ports), f"compose: host ports collide {host_ports}")
-    for v in data_volumes:
-        check(v in (compose.get("volumes") or {}), f"compose: volume {v} not declared")
+    pg_services = [n for n in services if n not in servers]
+    check(len(pg_services) == 1, f"compose: expected one database service besides the servers, got {pg_services}")
+    for name in pg_services:
+        pg = services[name]
+        check(pg.get("build", {}).get("context") == "postgres", f"compose {name}: not built from docker/postgres")
+        check("healthcheck" in pg, f"compose {name}: no healthcheck")
+        vols = [str(v).split(":")[0] for v in pg.get("volumes", [])]
+        check(vols and all(v in (compose.get("volumes") or {}) for v in vols),
+              f"compose {name}: its data is not on a declared volume ({vols})")
+    pg_instrs = parse_dockerfile(os.path.join(root, "docker", "postgres", "Dockerfile"))
+    check([a.split()[0] for _, n, a in pg_instrs if n == "FROM"] == ["debian:bookworm-slim"],
+          "docker/postgres/Dockerfile: not FROM debian:bookworm-slim")
+    pg_runs = " ".join(a for _, n, a in pg_instrs if n == "RUN")
+    check(re.search(r"apt-get install .*\bpostgresql-15\b", pg_runs) is not None,
+          "docker/postgres/Dockerfile: does not install Debian's postgresql-15")
 
     # ---- Kubernetes
     ddir = os.path.join(root, "deploy")
@@ -326,7 +448,7 @@ def main():
             check("apiVersion" in d and "kind" in d and "name" in d.get("metadata", {}),
                   f"{f}: object without apiVersion/kind/metadata.name")
             objs.setdefault(d["kind"], []).append(d)
-    for kind in ["Namespace", "ConfigMap", "StatefulSet", "Service", "HorizontalPodAutoscaler",
+    for kind in ["Namespace", "ConfigMap", "Deployment", "Service", "HorizontalPodAutoscaler",
                  "PodDisruptionBudget"]:
         check(kind in objs, f"deploy/: no {kind}")
     ns = objs.get("Namespace", [{}])[0].get("metadata", {}).get("name")
@@ -335,48 +457,57 @@ def main():
             if kind != "Namespace":
                 check(o["metadata"].get("namespace") == ns, f"{kind} {o['metadata']['name']}: not in namespace {ns}")
 
-    sts = objs.get("StatefulSet", [{}])[0]
+    check("StatefulSet" not in objs, "deploy/: a StatefulSet (replicas of a farm are interchangeable)")
+    sts = objs.get("Deployment", [{}])[0]
     spec = sts.get("spec", {})
     pod = spec.get("template", {}).get("spec", {})
     labels = spec.get("template", {}).get("metadata", {}).get("labels", {})
-    check(spec.get("replicas", 1) >= 2, "StatefulSet: replicas < 2")
+    check(spec.get("replicas", 1) >= 2, "Deployment: replicas < 2")
+    check("volumeClaimTemplates" not in spec, "Deployment: per-replica volume claims")
     check(spec.get("selector", {}).get("matchLabels", {}).items() <= labels.items(),
-          "StatefulSet: selector does not match the pod labels")
+          "Deployment: selector does not match the pod labels")
     svc = objs.get("Service", [{}])[0]
-    check(spec.get("serviceName") == svc.get("metadata", {}).get("name"), "StatefulSet: serviceName != Service")
-    check(svc.get("spec", {}).get("clusterIP") == "None", "Service: not headless (clusterIP: None)")
     check(svc.get("spec", {}).get("selector", {}).items() <= labels.items(), "Service: selector misses the pods")
     cms = {c["metadata"]["name"]: c.get("data", {}) for c in objs.get("ConfigMap", [])}
 
     containers = pod.get("containers", [])
-    check(len(containers) == 1, "StatefulSet: expected one container")
+    check(len(containers) == 1, "Deployment: expected one container")
     c = containers[0] if containers else {}
     env_keys = set()
     for ef in c.get("envFrom", []):
         name = ef.get("configMapRef", {}).get("name")
-        check(name in cms, f"StatefulSet: envFrom ConfigMap {name} not in deploy/")
+        check(name in cms, f"Deployment: envFrom ConfigMap {name} not in deploy/")
         env_keys |= set(cms.get(name, {}))
     for e in c.get("env", []):
         env_keys.add(e["name"])
+    # The store's URL: from a Secret into SIGPARAM_STORE, the --store flag's environment fallback.
+    check(re.search(r"--store\b[^\n]*\(Env:SIGPARAM_STORE\)", help_text) is not None,
+          "sigparam-server --help: --store does not read the environment variable SIGPARAM_STORE")
+    store_env = [e for e in c.get("env", []) if e.get("name") == "SIGPARAM_STORE"]
+    check(len(store_env) == 1 and "secretKeyRef" in store_env[0].get("valueFrom", {}),
+          "Deployment: SIGPARAM_STORE does not come from a Secret (secretKeyRef)")
+    for data in cms.values():
+        check("SIGPARAM_STORE" not in data and not any("postgres://" in str(v) for v in data.values()),
+              "ConfigMap: holds the store's URL (it belongs in the Secret)")
 
     def resolve(v):
         def sub(m):
-            check(m.group(1) in env_keys, f"StatefulSet args: $({m.group(1)}) is not a ConfigMap key")
+            check(m.group(1) in env_keys, f"Deployment args: $({m.group(1)}) is not a ConfigMap key or env variable")
             for data in cms.values():
                 if m.group(1) in data:
                     return str(data[m.group(1)])
             return m.group(0)
         return re.sub(r"\$\((\w+)\)", sub, str(v))
 
-    check("command" not in c, "StatefulSet: container overrides the image ENTRYPOINT with command:")
+    check("command" not in c, "Deployment: container overrides the image ENTRYPOINT with command:")
     k_args = [resolve(a) for a in c.get("args", [])]
-    check_flags("StatefulSet args", k_args)
-    for fixed in ("--listen", "--data-dir"):
-        check(flag_value(k_args, fixed) is None, f"StatefulSet args repeat the ENTRYPOINT's {fixed}")
+    check_flags("Deployment args", k_args)
+    for fixed in ("--listen", "--data-dir", "--store"):
+        check(flag_value(k_args, fixed) is None, f"Deployment args carry {fixed}")
     k_drain = float(flag_value(k_args, "--drain-seconds") or drain_default)
     k_metrics = int(flag_value(k_args, "--metrics-port") or 0)
     tgps = pod.get("terminationGracePeriodSeconds", 30)
-    check(tgps > k_drain, f"StatefulSet: terminationGracePeriodSeconds {tgps} <= --drain-seconds {k_drain}")
+    check(tgps > k_drain, f"Deployment: terminationGracePeriodSeconds {tgps} <= --drain-seconds {k_drain}")
     check(image_drain < tgps, f"image --drain-seconds {image_drain} >= terminationGracePeriodSeconds {tgps}")
 
     cports = {p.get("name"): p.get("containerPort") for p in c.get("ports", [])}
@@ -393,10 +524,16 @@ def main():
 
     for probe in ("startupProbe", "readinessProbe", "livenessProbe"):
         p = c.get(probe)
-        if not check(p is not None, f"StatefulSet: no {probe}"):
+        if not check(p is not None, f"Deployment: no {probe}"):
             continue
         check(set(p) & {"grpc", "httpGet", "tcpSocket", "exec"} == {"grpc"}, f"{probe}: not a gRPC probe")
         check(p.get("grpc", {}).get("port") == grpc_port, f"{probe}: grpc.port {p.get('grpc', {}).get('port')}")
+    probe_services = {probe: (c.get(probe) or {}).get("grpc", {}).get("service", "")
+                      for probe in ("startupProbe", "readinessProbe", "livenessProbe")}
+    for probe in ("startupProbe", "livenessProbe"):
+        check(probe_services[probe] != probe_services["readinessProbe"],
+              f"{probe}: asks the readiness service {probe_services['readinessProbe']!r} (a database outage "
+              "would restart the pods)")
     lp = c.get("livenessProbe", {})
     check(lp.get("periodSeconds", 10) * lp.get("failureThreshold", 3) > k_drain,
           "livenessProbe: periodSeconds x failureThreshold <= --drain-seconds (kills draining pods)")
@@ -410,8 +547,8 @@ def main():
     check(csc.get("readOnlyRootFilesystem") is True, "container: readOnlyRootFilesystem not true")
     check(csc.get("allowPrivilegeEscalation") is False, "container: allowPrivilegeEscalation not false")
     mounts = {m["mountPath"]: m["name"] for m in c.get("volumeMounts", [])}
-    claims = [t["metadata"]["name"] for t in spec.get("volumeClaimTemplates", [])]
-    check(mounts.get(data_dir) in claims, f"data dir {data_dir} is not on a volumeClaimTemplate ({mounts}, {claims})")
+    volumes = {v["name"]: v for v in pod.get("volumes", [])}
+    check(mounts.get(data_dir) in volumes, f"data dir {data_dir} is not on a volume ({mounts}, {sorted(volumes)})")
 
     res = c.get("resources", {})
     for kind in ("requests", "limits"):
@@ -420,10 +557,18 @@ def main():
     hpa = objs.get("HorizontalPodAutoscaler", [{}])[0]
     check(hpa.get("apiVersion") == "autoscaling/v2", "HPA: not autoscaling/v2")
     ref = hpa.get("spec", {}).get("scaleTargetRef", {})
-    check(ref.get("kind") == "StatefulSet" and ref.get("name") == sts.get("metadata", {}).get("name"),
-          f"HPA: scaleTargetRef {ref} is not the StatefulSet")
-    check(any(m.get("resource", {}).get("name") == "cpu" for m in hpa.get("spec", {}).get("metrics", [])),
-          "HPA: no CPU metric")
+    check(ref.get("kind") == "Deployment" and ref.get("name") == sts.get("metadata", {}).get("name"),
+          f"HPA: scaleTargetRef {ref} is not the Deployment")
+    hpa_metrics = hpa.get("spec", {}).get("metrics", [])
+    check(any(m.get("resource", {}).get("name") == "cpu" for m in hpa_metrics), "HPA: no CPU metric")
+    queue_metrics = [m.get("external", {}).get("metric", {}).get("name") for m in hpa_metrics if m.get("type") == "External"]
+    check("sigparam_queue_depth" in queue_metrics, f"HPA: no External metric sigparam_queue_depth ({queue_metrics})")
+
+    # ---- a running server answers the probes' health services and exports the HPA's metrics
+    if args.cli:
+        live_checks(args.server, args.cli, probe_services, [m for m in queue_metrics if m])
+    # ---- the local farm's database image script, for real
+    postgres_entrypoint_check(os.path.join(root, "docker", "postgres", "entrypoint.sh"))
     pdb = objs.get("PodDisruptionBudget", [{}])[0]
     check(pdb.get("spec", {}).get("selector", {}).get("matchLabels", {}).items() <= labels.items(),
           "PDB: selector misses the pods")
