@@ -171,6 +171,9 @@ int main(int argc, char** argv) {
       if (!s) throw std::runtime_error(s.status().toString());
       store = *s;
     } else {
+      // The database hashes an upload as one bytea value, and such a value is at most 1 GiB.
+      if (cfg.max_blob_bytes >= (1ull << 30))
+        throw std::runtime_error("--max-blob-bytes must be below 1 GiB with a PostgreSQL --store");
       pg.url = store_spec;
       auto s = makePostgresStore(pg);
       if (!s) throw std::runtime_error(s.status().toString());

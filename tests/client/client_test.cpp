@@ -37,18 +37,7 @@ sigparam::BakeOptions small() {
 }
 
 // A job that runs for seconds (for cancel / kill tests).
-sc::SubmitRequest longJob(sc::Client& c) {
-  auto low = c.upload(readAll(dataPath("lion-head-low.glb")));
-  auto high = c.upload(readAll(dataPath("lion-head-high.glb")));
-  EXPECT_TRUE(low.isOk() && high.isOk());
-  sc::SubmitRequest r;
-  r.mesh_blob_id = low->blob_id;
-  r.mesh_name = "lion-head-low.glb";
-  r.signal_blob_id = high->blob_id;
-  r.signal_name = "lion-head-high.glb";
-  r.options.size = 1024;
-  return r;
-}
+sc::SubmitRequest longJob(sc::Client& c) { return sigparam::test::lionHeadRequest(c, 1024); }
 
 bool waitState(sc::Client& c, std::string const& id, sc::JobState s, double seconds) {
   auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);

@@ -1,6 +1,6 @@
 // Test helpers shared by the tests that drive servers through the C++ SDK (tests/client,
-// tests/server/farm_test.cpp): a client with patient retries, the mushroom pair, and the
-// comparison of report.json files that differ only in their measured durations.
+// tests/server/farm_test.cpp): a client with patient retries, the mushroom pair, a lion-head
+// request, and the comparison of report.json files that differ only in their measured durations.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -33,6 +33,21 @@ inline BakeInputs mushroom() {
   in.signal_bytes = readAll(dataPath("mushroom-high.glb"));
   in.signal_name = "mushroom-high.glb";
   return in;
+}
+
+// Uploads lion-head-low.glb and lion-head-high.glb through c: a request to bake them at `size`
+// (seconds at 1024, for cancel and kill tests).
+inline client::SubmitRequest lionHeadRequest(client::Client& c, int size = 1024) {
+  auto low = c.upload(readAll(dataPath("lion-head-low.glb")));
+  auto high = c.upload(readAll(dataPath("lion-head-high.glb")));
+  EXPECT_TRUE(low.isOk() && high.isOk());
+  client::SubmitRequest r;
+  r.mesh_blob_id = low ? low->blob_id : "";
+  r.mesh_name = "lion-head-low.glb";
+  r.signal_blob_id = high ? high->blob_id : "";
+  r.signal_name = "lion-head-high.glb";
+  r.options.size = size;
+  return r;
 }
 
 // The bytes of one artifact of a bake; a missing artifact fails the test (and compares as empty).

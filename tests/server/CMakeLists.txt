@@ -26,3 +26,13 @@ target_compile_definitions(test_farm PRIVATE
   SIGPARAM_CLI_PATH="$<TARGET_FILE:sigparam>")
 add_dependencies(test_farm sigparam-server sigparam)
 gtest_discover_tests(test_farm DISCOVERY_TIMEOUT 120 PROPERTIES LABELS farm TIMEOUT 300)
+
+# farm_bench: jobs per second of 1, 2, 3 replicas and the store's cost per job on SQLite and
+# PostgreSQL (docs/BENCHMARKS.md, "The farm"); a command that prints numbers, not a test.
+add_executable(farm_bench farm_bench.cpp)
+target_link_libraries(farm_bench PRIVATE sigparam_server_lib gRPC::grpc++)
+target_include_directories(farm_bench PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+target_compile_definitions(farm_bench PRIVATE
+  SIGPARAM_TEST_DATA_DIR="${SIGPARAM_TEST_DATA_DIR}"
+  SIGPARAM_SERVER_PATH="$<TARGET_FILE:sigparam-server>")
+add_dependencies(farm_bench sigparam-server)

@@ -203,21 +203,14 @@ TEST(Farm, KillDashNineOfAReplicaMidBakeFiveTrials) {
              "--reaper-seconds", "0.5", "--retry-backoff-seconds", "0.5", "--heartbeat-seconds", "0.5"});
   std::vector<std::unique_ptr<sc::Client>> via;
   for (int r = 0; r < 3; ++r) via.push_back(connect(farm.address(r)));
-  auto low = via[0]->upload(readAll(dataPath("lion-head-low.glb")));
-  auto high = via[0]->upload(readAll(dataPath("lion-head-high.glb")));
-  ASSERT_TRUE(low.isOk() && high.isOk());
+  sc::SubmitRequest lion = sigparam::test::lionHeadRequest(*via[0], 256);
   double worst = 0;
   for (int trial = 0; trial < 5; ++trial) {
     SCOPED_TRACE("trial " + std::to_string(trial));
     // Three jobs on six worker slots: whichever replica dies, the other two have room for its jobs.
     std::vector<std::string> ids;
     for (int k = 0; k < 3; ++k) {
-      sc::SubmitRequest r;
-      r.mesh_blob_id = low->blob_id;
-      r.mesh_name = "lion-head-low.glb";
-      r.signal_blob_id = high->blob_id;
-      r.signal_name = "lion-head-high.glb";
-      r.options.size = 256;
+      sc::SubmitRequest r = lion;
       r.options.seed = 100 * trial + k;
       auto s = via[k]->submit(r);
       ASSERT_TRUE(s.isOk()) << s.status().toString();
@@ -269,6 +262,47 @@ TEST(Farm, KillDashNineOfAReplicaMidBakeFiveTrials) {
     via[victim] = connect(farm.address(victim));
   }
   std::cout << "[kill -9] worst re-claim " << worst << " s after the kill, bound " << lease + reaper + backoff << " s\n";
+}
+
+// A job running on one replica, watched through a second (its stages arrive) and cancelled
+// through the third: the bake stops within a second (the cancel travels as a notification).
+TEST(Farm, WatchAndCancelThroughOtherReplicas) {
+  Farm farm(StoreKind::kPostgres, 3, {"--workers", "1", "--heartbeat-seconds", "0.5"});
+  std::vector<std::unique_ptr<sc::Client>> via;
+  for (int r = 0; r < 3; ++r) via.push_back(connect(farm.address(r)));
+  auto ls = via[0]->submit(sigparam::test::lionHeadRequest(*via[0], 1024));
+  ASSERT_TRUE(ls.isOk());
+  std::string id = ls->job.id;
+  int holder = -1;
+  ASSERT_TRUE(eventually(60, [&] {
+    auto j = via[0]->getJob(id);
+    if (j && j->state == sc::JobState::kRunning) holder = j->attempts.back().replica.back() - '0';
+    return holder >= 0;
+  }));
+  int watcher = (holder + 1) % 3, canceller = (holder + 2) % 3;
+  std::vector<std::string> stages;
+  Clock::time_point cancelled_at;
+  bool cancel_sent = false;
+  auto done = via[watcher]->watch(id, [&](sc::JobInfo const& j, bool) {
+    if (j.state == sc::JobState::kRunning && !j.progress.stage.empty() &&
+        (stages.empty() || stages.back() != j.progress.stage))
+      stages.push_back(j.progress.stage);
+    if (!cancel_sent && j.progress.stage == "param") {
+      cancel_sent = true;
+      cancelled_at = Clock::now();
+      EXPECT_TRUE(via[canceller]->cancel(id).isOk());
+    }
+    return true;
+  });
+  double latency = std::chrono::duration<double>(Clock::now() - cancelled_at).count();
+  ASSERT_TRUE(done.isOk()) << done.status().toString();
+  ASSERT_TRUE(cancel_sent) << "the watch never saw the param stage";
+  EXPECT_EQ(done->state, sc::JobState::kCancelled);
+  EXPECT_EQ(done->attempts.back().outcome, "CANCELLED");
+  EXPECT_GE(stages.size(), 3u) << "the watch on r" << watcher << " saw the stages of the bake on r" << holder;
+  std::cout << "[cancel] running on r" << holder << ", watched through r" << watcher << " (" << stages.size()
+            << " stages), cancelled through r" << canceller << ": CANCELLED after " << latency * 1000 << " ms\n";
+  EXPECT_LT(latency, 1.0);
 }
 
 // PostgreSQL restarted under load: every replica reports NOT_SERVING on readiness (liveness stays
