@@ -180,7 +180,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchJobResponse>
   WatchReactor(JobService& jobs, WatchHub& hub, IoPool& pool, std::string id, Result<Caller> caller)
       : hub_(hub) {
     if (!caller) {
-      started_ = true;
+      started_ = finished_ = true;
       Finish(toGrpcStatus(caller.status()));
       return;
     }

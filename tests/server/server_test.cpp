@@ -341,6 +341,12 @@ TEST(Server, BearerTokens) {
   EXPECT_EQ(st.error_code(), grpc::StatusCode::PERMISSION_DENIED) << st.error_message();
   std::string blob;
   EXPECT_EQ(bad.upload("abc", &blob).error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  // The streaming RPCs refuse before they start, and the server stays up.
+  v1::WatchJobResponse w;
+  EXPECT_EQ(none.watchFirst("j-x", &w).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(bad.watchFirst("j-x", &w).error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  std::string data;
+  EXPECT_EQ(none.readArtifact("j-x", "result.glb", &data).error_code(), grpc::StatusCode::UNAUTHENTICATED);
   Conn good(server.address(), "secret-two");
   EXPECT_EQ(good.getJob("j-x", &j).error_code(), grpc::StatusCode::NOT_FOUND);  // authenticated
   EXPECT_TRUE(none.serving());  // health needs no token
