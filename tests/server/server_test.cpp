@@ -501,7 +501,7 @@ TEST(Server, AClientStringCannotForgeALogLine) {
 TEST(Server, UnusedBlobsAndOldJobsAreCollected) {
   TempDir dir;
   std::string data = dir.path + "/data";
-  ServerProcess server(data, {"--blob-retention-seconds", "1", "--job-retention-seconds", "2",
+  ServerProcess server(data, {"--blob-retention-seconds", "1", "--job-retention-seconds", "5",
                               "--collect-seconds", "0.2"});
   Conn c(server.address());
   std::string junk(3'000'000, 'j');

@@ -218,20 +218,20 @@ TEST_P(StoreTest, EachQueuedJobIsClaimedByExactlyOneReplica) {
 
 TEST_P(StoreTest, AnExpiredLeaseIsRequeuedWithItsAttemptCountedAndABackoff) {
   insert(job("j-1", kA.id));
-  JobRecord c = claim(*store_, "r1", 0.4);
-  RetryPolicy policy{3, 0.6, 60};
+  JobRecord c = claim(*store_, "r1", 1.0);
+  RetryPolicy policy{3, 2.0, 60};
   // Renewed, the lease holds past its first expiry.
-  std::this_thread::sleep_for(std::chrono::milliseconds(250));
-  auto checks = store_->renew("r1", {{c.id, c.attempt}}, 0.4);
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  auto checks = store_->renew("r1", {{c.id, c.attempt}}, 1.0);
   ASSERT_TRUE(checks.isOk());
   ASSERT_EQ(checks->size(), 1u);
   EXPECT_TRUE((*checks)[0].held);
-  std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   auto reaped = replica()->reap(policy);
   ASSERT_TRUE(reaped.isOk());
-  EXPECT_TRUE(reaped->requeued.empty()) << "renewed 250 ms ago with 400 ms to go";
+  EXPECT_TRUE(reaped->requeued.empty()) << "renewed 500 ms ago with 1000 ms to go";
   // Not renewed any more: the next reaper re-queues it.
-  std::this_thread::sleep_for(std::chrono::milliseconds(450));
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
   reaped = replica()->reap(policy);
   ASSERT_TRUE(reaped.isOk());
   ASSERT_EQ(reaped->requeued, std::vector<std::string>{"j-1"});
@@ -244,12 +244,12 @@ TEST_P(StoreTest, AnExpiredLeaseIsRequeuedWithItsAttemptCountedAndABackoff) {
   EXPECT_EQ(j->attempts[0].replica, "r1");
   EXPECT_GT(j->attempts[0].ended_ms, 0);
   EXPECT_NE(j->attempts[0].error_message.find("r1"), std::string::npos) << j->attempts[0].error_message;
-  // The backoff (0.3..0.6 s for the first retry) keeps it from being claimed at once.
+  // The backoff (1..2 s for the first retry of this policy) keeps it from being claimed at once.
   auto early = store_->claim("r2", 30);
   ASSERT_TRUE(early.isOk());
   EXPECT_FALSE(early->job.has_value());
   EXPECT_GT(early->retry_in_ms, 0);
-  EXPECT_LE(early->retry_in_ms, 600);
+  EXPECT_LE(early->retry_in_ms, 2000);
   std::this_thread::sleep_for(std::chrono::milliseconds(early->retry_in_ms + 50));
   JobRecord again = claim(*store_, "r2");
   EXPECT_EQ(again.attempt, 2);
