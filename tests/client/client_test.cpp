@@ -8,55 +8,28 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <thread>
 
+#include "client/sdk_testing.h"
 #include "server/server_process.h"
 #include "sigparam/client/client.h"
 #include "sigparam/pipeline/bake.h"
 
 namespace sc = sigparam::client;
+using sigparam::test::artifact;
+using sigparam::test::mushroom;
 using sigparam::test::ServerProcess;
 using sigparam::test::TempDir;
 using sigparam::test::dataPath;
 using sigparam::test::readAll;
+using sigparam::test::withoutSeconds;
 
 namespace {
 
-std::unique_ptr<sc::Client> connect(std::string const& addr) {
-  sc::ClientOptions o;
-  o.server = addr;
-  o.max_retries = 40;
-  o.retry_backoff_seconds = 0.1;
-  auto c = sc::Client::connect(o);
-  EXPECT_TRUE(c.isOk()) << c.status().toString();
-  return std::move(*c);
-}
-
-// The bytes of one artifact of a bake; a missing artifact fails the test (and compares as empty).
-std::string const& artifact(sigparam::BakeOutputs const& out, std::string const& name) {
-  static std::string const kNone;
-  std::string const* b = out.find(name);
-  if (!b) ADD_FAILURE() << "no artifact " << name;
-  return b ? *b : kNone;
-}
-
-// A report.json without its measured stage durations (the rest of two bakes of the same input agrees).
-std::string withoutSeconds(std::string const& report) {
-  nlohmann::json j = nlohmann::json::parse(report);
-  j.erase("seconds");
-  return j.dump();
-}
-
-sigparam::BakeInputs mushroom() {
-  sigparam::BakeInputs in;
-  in.mesh_bytes = readAll(dataPath("mushroom-low.glb"));
-  in.mesh_name = "mushroom-low.glb";
-  in.signal_bytes = readAll(dataPath("mushroom-high.glb"));
-  in.signal_name = "mushroom-high.glb";
-  return in;
-}
+std::unique_ptr<sc::Client> connect(std::string const& addr) { return sigparam::test::connectSdk(addr); }
 
 sigparam::BakeOptions small() {
   sigparam::BakeOptions o;
@@ -65,18 +38,7 @@ sigparam::BakeOptions small() {
 }
 
 // A job that runs for seconds (for cancel / kill tests).
-sc::SubmitRequest longJob(sc::Client& c) {
-  auto low = c.upload(readAll(dataPath("lion-head-low.glb")));
-  auto high = c.upload(readAll(dataPath("lion-head-high.glb")));
-  EXPECT_TRUE(low.isOk() && high.isOk());
-  sc::SubmitRequest r;
-  r.mesh_blob_id = low->blob_id;
-  r.mesh_name = "lion-head-low.glb";
-  r.signal_blob_id = high->blob_id;
-  r.signal_name = "lion-head-high.glb";
-  r.options.size = 1024;
-  return r;
-}
+sc::SubmitRequest longJob(sc::Client& c) { return sigparam::test::lionHeadRequest(c, 1024); }
 
 bool waitState(sc::Client& c, std::string const& id, sc::JobState s, double seconds) {
   auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
@@ -430,6 +392,8 @@ TEST(Client, CliHealthExitCode) {
   ServerProcess server(dir.path + "/data");
   std::string cli = SIGPARAM_CLI_PATH;
   EXPECT_EQ(std::system((cli + " health --server " + server.address() + " > /dev/null").c_str()), 0);
+  EXPECT_EQ(std::system((cli + " health --service liveness --server " + server.address() + " > /dev/null").c_str()), 0);
+  EXPECT_NE(std::system((cli + " health --service no-such-service --server " + server.address() + " > /dev/null 2>&1").c_str()), 0);
   int dead = sigparam::test::freeLoopbackPort();
   EXPECT_NE(std::system((cli + " health --server 127.0.0.1:" + std::to_string(dead) + " > /dev/null 2>&1").c_str()), 0);
 }
@@ -495,6 +459,14 @@ TEST(Client, CliJobsCommands) {
   EXPECT_NE(readAll(out).find(s->job.id), std::string::npos) << readAll(out);
   EXPECT_EQ(run("jobs show " + s->job.id), 0);
   EXPECT_NE(readAll(out).find(sc::jobStateName(fin->state)), std::string::npos) << readAll(out);
+  // The record's owner and its one attempt, as JSON.
+  nlohmann::json shown = nlohmann::json::parse(readAll(out));
+  EXPECT_EQ(shown["owner"], "ip:127.0.0.1");
+  ASSERT_EQ(shown["attempts"].size(), 1u) << readAll(out);
+  EXPECT_EQ(shown["attempts"][0]["attempt"], 1);
+  EXPECT_EQ(shown["attempts"][0]["outcome"], sc::jobStateName(fin->state));
+  EXPECT_EQ(fin->attempts.size(), 1u);
+  EXPECT_EQ(fin->owner, "ip:127.0.0.1");
   bool ok = fin->state == sc::JobState::kSucceeded;
   EXPECT_EQ(run("jobs watch --quiet " + s->job.id) == 0, ok) << readAll(out);
   if (ok) {
@@ -596,4 +568,37 @@ TEST(Client, CliRemoteBake) {
             2);
   EXPECT_NE(readAll(log).find("sigparam: cannot read " + dir.path + "/none.glb"), std::string::npos)
       << readAll(log);
+}
+
+// Bearer tokens through the SDK and the CLI: no token is kUnauthenticated, an unknown one
+// kPermissionDenied (sigparam's own codes, not FAILED_PRECONDITION), and `bake --server` without a
+// token prints one status: "UNAUTHENTICATED: missing credentials ...".
+TEST(Client, MissingAndUnknownTokensAreTheirOwnCodes) {
+  TempDir dir;
+  std::string tokens = dir.path + "/tokens";
+  std::ofstream(tokens) << "secret-a\n";
+  ServerProcess server(dir.path + "/data", {"--auth-tokens-file", tokens});
+  auto none = connect(server.address());
+  auto st = none->getJob("j-x");
+  EXPECT_EQ(st.status().code(), sigparam::StatusCode::kUnauthenticated) << st.status().toString();
+  sc::ClientOptions o;
+  o.server = server.address();
+  o.token = "secret-b";
+  auto wrong = sc::Client::connect(o);
+  ASSERT_TRUE(wrong.isOk());
+  st = (*wrong)->getJob("j-x");
+  EXPECT_EQ(st.status().code(), sigparam::StatusCode::kPermissionDenied) << st.status().toString();
+  EXPECT_EQ(st.status().toString().rfind("PERMISSION_DENIED: unknown bearer token", 0), 0u)
+      << st.status().toString();
+  std::string log = dir.path + "/log.txt";
+  std::string cmd = std::string("env -u SIGPARAM_TOKEN ") + SIGPARAM_CLI_PATH + " bake " +
+                    dataPath("mushroom-low.glb") + " --size 64 -q --server " + server.address() +
+                    " -o " + dir.path + "/out > " + log + " 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 1);
+  std::string out = readAll(log);
+  EXPECT_NE(out.find("sigparam: upload " + dataPath("mushroom-low.glb") +
+                     ": UNAUTHENTICATED: missing credentials"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(out.find("FAILED_PRECONDITION"), std::string::npos) << out;
 }

@@ -50,8 +50,9 @@ char const* grpcCodeName(grpc::StatusCode c) {
   }
 }
 
-// The one mapping of gRPC codes to sigparam codes. Codes sigparam lacks keep their gRPC name as a
-// message prefix (and in Client::lastError()).
+// The one mapping of gRPC codes to sigparam codes. The codes sigparam lacks (UNKNOWN, ABORTED,
+// DATA_LOSS, ...) become kInternal with their gRPC name as a message prefix (and in
+// Client::lastError()).
 Status fromGrpc(grpc::Status const& s) {
   if (s.ok()) return Status::ok();
   t_last_error = {grpcCodeName(s.error_code()), s.error_message()};
@@ -64,10 +65,8 @@ Status fromGrpc(grpc::Status const& s) {
     case grpc::StatusCode::DEADLINE_EXCEEDED: return {StatusCode::kDeadlineExceeded, s.error_message()};
     case grpc::StatusCode::UNAVAILABLE: return {StatusCode::kUnavailable, s.error_message()};
     case grpc::StatusCode::INTERNAL: return {StatusCode::kInternal, s.error_message()};
-    case grpc::StatusCode::UNAUTHENTICATED:
-    case grpc::StatusCode::PERMISSION_DENIED:
-      return {StatusCode::kFailedPrecondition,
-              std::string(grpcCodeName(s.error_code())) + ": " + s.error_message()};
+    case grpc::StatusCode::UNAUTHENTICATED: return {StatusCode::kUnauthenticated, s.error_message()};
+    case grpc::StatusCode::PERMISSION_DENIED: return {StatusCode::kPermissionDenied, s.error_message()};
     default:
       return {StatusCode::kInternal, std::string(grpcCodeName(s.error_code())) + ": " + s.error_message()};
   }
@@ -76,7 +75,8 @@ Status fromGrpc(grpc::Status const& s) {
 StatusCode codeFromName(std::string const& n) {
   for (StatusCode c : {StatusCode::kInvalidArgument, StatusCode::kNotFound, StatusCode::kResourceExhausted,
                        StatusCode::kFailedPrecondition, StatusCode::kCancelled, StatusCode::kDeadlineExceeded,
-                       StatusCode::kUnavailable, StatusCode::kInternal})
+                       StatusCode::kUnavailable, StatusCode::kInternal, StatusCode::kUnauthenticated,
+                       StatusCode::kPermissionDenied})
     if (n == statusCodeName(c)) return c;
   return StatusCode::kInternal;
 }
@@ -114,6 +114,10 @@ JobInfo fromProto(v1::Job const& j) {
   for (auto const& a : j.artifacts()) i.artifacts.push_back({a.name(), a.size(), a.sha256()});
   i.cancel_requested = j.cancel_requested();
   i.version = j.version();
+  for (auto const& a : j.attempts())
+    i.attempts.push_back({a.attempt(), a.replica(), a.start_time_ms(), a.end_time_ms(), a.outcome(),
+                          a.error().code(), a.error().message()});
+  i.owner = j.owner();
   return i;
 }
 
@@ -404,10 +408,11 @@ Status Client::fetchToFile(std::string const& job_id, std::string const& name,
   return Status::ok();
 }
 
-Result<bool> Client::healthServing() {
+Result<bool> Client::healthServing(std::string const& service) {
   grpc::ClientContext ctx;
   impl_->prepare(ctx);
   grpc::health::v1::HealthCheckRequest req;
+  req.set_service(service);
   grpc::health::v1::HealthCheckResponse resp;
   auto st = impl_->health->Check(&ctx, req, &resp);
   if (!st.ok()) return fromGrpc(st);
