@@ -13,7 +13,7 @@ build_pkgs=(
   libgtest-dev libgmock-dev libbenchmark-dev prometheus-cpp-dev
   yamllint python3-yaml
   clang-14 libclang-rt-14-dev
-  python3 python3-grpcio python3-protobuf python3-matplotlib
+  python3 python3-grpcio python3-protobuf python3-matplotlib time
 
 )
 

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# bench-scaling.sh: how a bake scales with the mesh and the threads (docs/BENCHMARKS.md, "Scaling").
+#
+#   scripts/bench-scaling.sh [BUILD_DIR]        (default build/, made by scripts/build.sh)
+#
+# Makes the larger inputs from the bundled models with build/sigparam_bench_models (Loop subdivision,
+# reproducible, offline), bakes each at its size with --threads 1 and 2, and prints one table row per
+# run, measured here and now: wall seconds and peak RSS (GNU time), report.json's per-stage seconds,
+# and the peak RSS per target face. Environment:
+#   CASES    which inputs (default "fandisk-l1 mushroom-l2"; add mushroom-l3 for 295k target faces
+#            shot from a 1.18M-face source, several minutes per run)
+#   THREADS  thread counts (default "1 2")
+#   WORK     scratch directory for the models and outputs (default a fresh temporary directory)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build}
+cases=${CASES:-fandisk-l1 mushroom-l2}
+threads=${THREADS:-1 2}
+work=${WORK:-$(mktemp -d /tmp/sigparam-scaling.XXXXXX)}
+mkdir -p "$work"
+cli=$build/sigparam
+models=$build/sigparam_bench_models
+for tool in "$cli" "$models"; do
+  [[ -x $tool ]] || { echo "bench-scaling: $tool is missing (run scripts/build.sh)" >&2; exit 1; }
+done
+[[ -x /usr/bin/time ]] || { echo "bench-scaling: GNU time (/usr/bin/time) is missing (scripts/install-deps.sh installs it)" >&2; exit 1; }
+
+# model NAME: make $work/NAME.glb once.  NAME = BASE-lLEVELS, BASE a bundled model's file stem.
+model() {
+  local name=$1 base=${1%-l*} levels=${1##*-l}
+  [[ -s $work/$name.glb ]] || "$models" loop "tests/data/$base.glb" "$work/$name.glb" "$levels" >/dev/null
+  echo "$work/$name.glb"
+}
+
+# A case: target, signal source and texture size.
+declare -A target source size
+target[fandisk-l1]=fandisk-low-l1;  source[fandisk-l1]=tests/data/fandisk-high.glb; size[fandisk-l1]=2048
+target[mushroom-l2]=mushroom-high-l2; source[mushroom-l2]=mushroom-high-l3;      size[mushroom-l2]=2048
+target[mushroom-l3]=mushroom-high-l3; source[mushroom-l3]=mushroom-high-l4;      size[mushroom-l3]=4096
+
+printf '%-12s %8s %6s %3s %8s %8s %7s %7s %7s %7s %7s %7s %7s %9s %8s\n' \
+  case faces size thr wall_s load signal charts tensors param pack bake eval peak_MB KB/face
+for c in $cases; do
+  [[ -n ${target[$c]:-} ]] || { echo "bench-scaling: unknown case '$c' (fandisk-l1, mushroom-l2, mushroom-l3)" >&2; exit 1; }
+  low=$(model "${target[$c]}")
+  src=${source[$c]}
+  [[ $src == */* ]] || src=$(model "$src")
+  for t in $threads; do
+    out=$work/out-$c-t$t
+    rm -rf "$out"
+    /usr/bin/time -f '%e %M' -o "$work/time.txt" \
+      "$cli" bake "$low" --signal "$src" --size "${size[$c]}" --threads "$t" -q -o "$out"
+    read -r wall rss_kb <"$work/time.txt"
+    python3 - "$c" "${size[$c]}" "$t" "$wall" "$rss_kb" "$out/report.json" <<'EOF'
+import json, sys
+c, size, t, wall, rss_kb, path = sys.argv[1:]
+r = json.load(open(path))
+s = r["seconds"]
+stages = [s.get(k, 0.0) for k in ("load", "signal", "charts", "tensors", "param", "pack", "bake", "eval")]
+faces = r["faces"]
+print("%-12s %8d %6s %3s %8.1f %s %9.0f %8.2f" % (c, faces, size, t, float(wall),
+      " ".join("%7.2f" % x for x in stages), int(rss_kb) / 1024, int(rss_kb) / faces))
+EOF
+  done
+done
+echo "bench-scaling: models and outputs in $work"
