@@ -250,7 +250,10 @@ int main(int argc, char** argv) {
     maintenance.poke();
     set_ready(false);
     runner.drain(drain_seconds);
-    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+    hub.closeAll();  // open WatchJob streams end now (UNAVAILABLE: the SDK watches again)
+    // The grace period was the RPCs' too (new work refused, watch streams closed): what is still in
+    // flight gets 0.5 s, then it is cancelled (an upload resumes at its offset on another replica).
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
     maintenance.stop();
     runner.stop();
     store->stopNotifications();

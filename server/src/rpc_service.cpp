@@ -178,7 +178,7 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
 class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchJobResponse> {
  public:
   WatchReactor(JobService& jobs, WatchHub& hub, IoPool& pool, std::string id, Result<Caller> caller)
-      : hub_(hub) {
+      : hub_(hub), pool_(pool) {
     if (!caller) {
       started_ = finished_ = true;
       Finish(toGrpcStatus(caller.status()));
@@ -194,6 +194,8 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchJobResponse>
           fin = finishLocked(toGrpcStatus(first.status()));
         } else if (cancelled_) {
           fin = finishLocked(grpc::Status::CANCELLED);
+        } else if (hub_.closing()) {
+          fin = finishLocked(closingStatus());
         } else {
           latest_ = *first;
           change_pending_ = true;
@@ -213,6 +215,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchJobResponse>
       writing_ = false;
       if (!ok || cancelled_) fin = finishLocked(grpc::Status::CANCELLED);
       else if (terminal_sent_) fin = finishLocked(grpc::Status::OK);
+      else if (closing_) fin = finishLocked(closingStatus());
       else writeNextLocked();
     }
     if (fin) Finish(*fin);
@@ -235,9 +238,23 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchJobResponse>
   }
 
  private:
+  // The replica shuts down: the stream ends with UNAVAILABLE, which the SDK answers by watching
+  // again (through any replica, or this one once it is back).
+  static grpc::Status closingStatus() {
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE, "this replica is shutting down; watch the job again");
+  }
+
   void onEvent(JobRecord const& job, bool heartbeat) {
     std::lock_guard lock(mu_);
     if (finished_) return;
+    if (hub_.closing()) {
+      closing_ = true;
+      // The hub's thread must not finish the stream (OnDone unsubscribes, which waits for the hub's
+      // calls to end): the pool does. A write in flight finishes it in OnWriteDone.
+      if (!writing_)
+        if (auto fin = finishLocked(closingStatus())) pool_.post([this, st = *fin] { Finish(st); });
+      return;
+    }
     if (heartbeat) {
       heartbeat_pending_ = true;
     } else if (job.version > latest_.version) {
@@ -274,10 +291,12 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchJobResponse>
   }
 
   WatchHub& hub_;
+  IoPool& pool_;
   uint64_t token_ = 0;
   bool subscribed_ = false;
   std::mutex mu_;
   bool started_ = false, writing_ = false, finished_ = false, cancelled_ = false, terminal_sent_ = false;
+  bool closing_ = false;
   bool change_pending_ = false, heartbeat_pending_ = false, sent_any_ = false;
   uint64_t last_version_ = 0;
   JobRecord latest_;

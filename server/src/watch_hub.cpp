@@ -44,6 +44,18 @@ void WatchHub::unsubscribe(uint64_t token) {
   subscribers_.erase(it);
 }
 
+void WatchHub::closeAll() {
+  closing_ = true;
+  std::lock_guard calls(call_mu_);
+  std::vector<std::pair<Fn*, JobRecord>> todo;
+  {
+    std::lock_guard lock(mu_);
+    for (auto& [id, w] : watched_)
+      for (uint64_t t : w.subscribers) todo.emplace_back(&subscribers_[t].second, w.last);
+  }
+  for (auto& [fn, job] : todo) (*fn)(job, true);
+}
+
 void WatchHub::jobChanged(std::string const& id, uint64_t version, bool) {
   std::lock_guard lock(mu_);
   auto it = watched_.find(id);

@@ -5,6 +5,7 @@
 // heartbeat = true. Store reads happen on the hub's own thread, never on a gRPC thread.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -33,6 +34,11 @@ class WatchHub final : public StoreListener {
   uint64_t subscribe(JobRecord const& first, Fn fn);
   void unsubscribe(uint64_t token);
 
+  // At shutdown, before the RPC server stops: from now on closing() is true, and every subscriber is
+  // called once more (heartbeat = true) so that its stream can end instead of holding the shutdown.
+  void closeAll();
+  bool closing() const { return closing_; }
+
   void jobChanged(std::string const& id, uint64_t version, bool cancel_requested) override;
   void queueChanged() override {}
   void resync() override;
@@ -53,6 +59,7 @@ class WatchHub final : public StoreListener {
   std::map<uint64_t, std::pair<std::string, Fn>> subscribers_;
   uint64_t next_token_ = 1;
   bool stop_ = false;
+  std::atomic<bool> closing_{false};
   std::mutex call_mu_;  // held while subscribers are called
   std::thread thread_;
 };

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -617,6 +618,61 @@ TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
               (done.state() == v1::JOB_STATE_FAILED && !done.error().message().empty()))
       << done.DebugString();
   EXPECT_EQ(done.attempt(), 1) << readAll(dir.path + "/data/server-1.log") << server.log();
+}
+
+// A large bake (fandisk-low with the normals of fandisk-high at 4096², about a minute of one core)
+// running when SIGTERM comes: the server exits within the grace period + 2 s whichever stage the
+// bake is in, and the stopped job is queued again for the next start.
+TEST(Server, SigtermWithALargeBakeRunningExitsWithinTheGracePlus2s) {
+  double const grace = 1;
+  for (std::string const stage : {"tensors", "pack", "bake"}) {
+    TempDir dir;
+    ServerProcess server(dir.path + "/data", {"--drain-seconds", "1"});
+    Conn c(server.address());
+    std::string low, high;
+    ASSERT_TRUE(c.upload(readAll(dataPath("fandisk-low.glb")), &low).ok());
+    ASSERT_TRUE(c.upload(readAll(dataPath("fandisk-high.glb")), &high).ok());
+    v1::SubmitJobRequest req;
+    req.set_mesh_blob_id(low);
+    req.set_mesh_name("fandisk-low.glb");
+    req.set_signal_blob_id(high);
+    req.mutable_options()->set_size(4096);
+    v1::SubmitJobResponse resp;
+    ASSERT_TRUE(c.submit(req, &resp).ok());
+    std::string const id = resp.job().id();
+    v1::Job j;
+    for (int i = 0; i < 1200; ++i) {  // up to 60 s
+      if (c.getJob(id, &j).ok() && (j.progress().stage() == stage || j.state() >= v1::JOB_STATE_SUCCEEDED))
+        break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ASSERT_EQ(j.state(), v1::JOB_STATE_RUNNING) << stage << ": " << j.DebugString();
+    ASSERT_EQ(j.progress().stage(), stage) << j.DebugString();
+    // A watch open at the SIGTERM ends with UNAVAILABLE (the SDK watches again), not by the cut.
+    grpc::ClientContext wctx;
+    c.prep(wctx);
+    v1::WatchJobRequest wr;
+    wr.set_job_id(id);
+    auto reader = c.stub->WatchJob(&wctx, wr);
+    v1::WatchJobResponse m;
+    ASSERT_TRUE(reader->Read(&m));
+    grpc::Status watch_end;
+    std::thread watcher([&] {
+      while (reader->Read(&m)) {
+      }
+      watch_end = reader->Finish();
+    });
+    auto const t0 = std::chrono::steady_clock::now();
+    server.kill(SIGTERM);
+    EXPECT_EQ(server.wait(30), 0) << server.log();
+    double const seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    watcher.join();
+    EXPECT_EQ(watch_end.error_code(), grpc::StatusCode::UNAVAILABLE) << watch_end.error_message();
+    EXPECT_NE(watch_end.error_message().find("shutting down"), std::string::npos) << watch_end.error_message();
+    EXPECT_LE(seconds, grace + 2) << "SIGTERM in " << stage << ": exited after " << seconds << " s\n"
+                                  << server.log();
+    std::printf("SIGTERM in %s: exited after %.2f s (grace %.0f s)\n", stage.c_str(), seconds, grace);
+  }
 }
 
 TEST(Server, WatchSendsASnapshotThenHeartbeats) {
