@@ -4,10 +4,13 @@
 
 #include <chrono>
 #include <cstring>
+#include <fstream>
+#include <unistd.h>
 #include <mutex>
 #include <random>
 
 #include "sigparam/pipeline/bake.h"
+#include "sigparam/pipeline/memory_estimate.h"
 #include "sigparam/util/parallel.h"
 #include "sigparam/wire/sha256.h"
 
@@ -70,6 +73,26 @@ int threadsPerJob(ServiceConfig const& cfg) {
   return std::max(1, resolveThreads(0) / std::max(1, cfg.workers));
 }
 
+namespace {
+// The bytes this process may use: physical memory, or less under a cgroup (v2 memory.max, v1
+// memory.limit_in_bytes) as in a container with a memory limit.
+int64_t usableMemoryBytes() {
+  int64_t bytes = static_cast<int64_t>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGESIZE);
+  for (char const* path : {"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
+    std::ifstream f(path);
+    int64_t limit = 0;
+    if (f >> limit && limit > 0 && limit < bytes) bytes = limit;  // "max" does not parse: no limit
+  }
+  return bytes;
+}
+}  // namespace
+
+int64_t jobMemoryBytes(ServiceConfig const& cfg) {
+  if (cfg.max_job_memory_mb > 0) return cfg.max_job_memory_mb << 20;
+  static int64_t const usable = usableMemoryBytes();
+  return std::max<int64_t>(usable / 10 * 8 / std::max(1, cfg.workers), 256LL << 20);
+}
+
 Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const& cfg) {
   BakeOptions o = in.bake;
   o.max_faces = std::min<int64_t>(in.max_faces.value_or(cfg.max_faces), cfg.max_faces);
@@ -83,6 +106,10 @@ Result<BakeOptions> resolveOptions(SubmitOptions const& in, ServiceConfig const&
   o.threads = o.threads == 0 ? share : std::min(o.threads, share);
   // Everything else exactly as the bake itself checks it, so a job that is accepted can run.
   if (Status s = validateBakeOptions(o); !s) return s;
+  // The texture alone must fit in a job's memory (the meshes are checked once a worker loads them).
+  o.max_memory_bytes = jobMemoryBytes(cfg);
+  if (Status s = checkBakeMemory(0, 0, o.size > 0 ? o.size : o.target_sae > 0 ? 64 : 512, o); !s)
+    return Status(s.code(), "options.size: " + s.message() + " (--max-job-memory-mb)");
   return o;
 }
 

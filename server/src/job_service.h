@@ -25,6 +25,7 @@ struct ServiceConfig {
   int queue_size = 64;                     // --queue-size [64] queued jobs of the whole store
   int max_jobs_per_client = 16;            // --max-jobs-per-client [16] queued + running per identity; 0 = no limit
   int workers = 1;                         // --workers [1]
+  int64_t max_job_memory_mb = 0;           // --max-job-memory-mb [0: 80 % of the memory / workers]
   int threads_per_job = 0;                 // --threads-per-job [0: cores / workers, at least 1]
   int max_attempts = 3;                    // --max-attempts [3] runs of one job before it is FAILED
   double heartbeat_seconds = 5;            // --heartbeat-seconds [5] WatchJob heartbeat period
@@ -70,6 +71,11 @@ struct ListResult {
 // The threads a job runs on: cfg.threads_per_job, or (0) the hardware threads divided among the
 // workers, at least 1.
 int threadsPerJob(ServiceConfig const& cfg);
+
+// The memory one job may use (BakeOptions::max_memory_bytes): cfg.max_job_memory_mb, or (0) 80 % of
+// the memory this process may use (the machine's, or its cgroup's limit in a container) divided
+// among the workers.
+int64_t jobMemoryBytes(ServiceConfig const& cfg);
 
 // Checks options against the server limits and fills in defaults (threads: 0 = threadsPerJob, a
 // larger request is capped to it); INVALID_ARGUMENT names the field.

@@ -85,6 +85,10 @@ int main(int argc, char** argv) {
   app.add_option("--replica-id", cfg.replica_id, "this replica's name in leases and attempts (default HOSTNAME-PID-RANDOM)");
   app.add_option("--workers", cfg.workers, "worker threads running jobs")->capture_default_str()
       ->check(CLI::Range(1, 256));
+  app.add_option("--max-job-memory-mb", cfg.max_job_memory_mb,
+                 "memory one job may use, estimated before it runs (beyond: RESOURCE_EXHAUSTED); 0 = 80 % of the "
+                 "machine's or container's memory divided among --workers")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("--threads-per-job", cfg.threads_per_job,
                  "threads of each running job (a client's request is capped to it); 0 = the cores divided among --workers")
       ->capture_default_str()->check(CLI::Range(0, 256));
@@ -233,8 +237,9 @@ int main(int argc, char** argv) {
     runner.start();
     Maintenance maintenance(cfg, *store, *store, runner, metrics, state, set_ready);
     maintenance.start();  // the first readiness check runs before it returns
-    spdlog::info("sigparam-server {} listening on port {} ({}), store {}, {} worker(s), queue {}{}{}", cfg.replica_id,
-                 port, listen, store->describe(), cfg.workers, cfg.queue_size, tls_cert.empty() ? "" : ", TLS",
+    spdlog::info("sigparam-server {} listening on port {} ({}), store {}, {} worker(s) of {} thread(s) and {} MiB "
+                 "each, queue {}{}{}", cfg.replica_id, port, listen, store->describe(), cfg.workers, threadsPerJob(cfg),
+                 jobMemoryBytes(cfg) >> 20, cfg.queue_size, tls_cert.empty() ? "" : ", TLS",
                  tokens_file.empty() ? "" : ", bearer tokens");
     if (!port_file.empty()) {
       std::string tmp = port_file + ".tmp";

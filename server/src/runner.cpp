@@ -209,7 +209,9 @@ void Runner::runJob(JobRecord rec, std::shared_ptr<Run> const& run, int worker) 
     return true;
   };
 
-  Result<BakeOutputs> out = st ? sigparam::bake(in, rec.options, cb) : Result<BakeOutputs>(st);
+  BakeOptions options = rec.options;
+  options.max_memory_bytes = jobMemoryBytes(cfg_);  // this replica's limit (not stored with the job)
+  Result<BakeOutputs> out = st ? sigparam::bake(in, options, cb) : Result<BakeOutputs>(st);
   auto now = Clock::now();
   if (!stage.empty()) metrics_.stageFinished(stage, std::chrono::duration<double>(now - stage_t0).count());
   double seconds = std::chrono::duration<double>(now - t0).count();

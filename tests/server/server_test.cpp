@@ -620,6 +620,36 @@ TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
   EXPECT_EQ(done.attempt(), 1) << readAll(dir.path + "/data/server-1.log") << server.log();
 }
 
+// --max-job-memory-mb: a texture that cannot fit is refused at submit; meshes that cannot fit with
+// their texture fail the job with RESOURCE_EXHAUSTED once a worker has loaded them, before the bake.
+TEST(Server, AJobThatCannotFitItsMemoryIsRefusedBeforeItRuns) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data", {"--max-job-memory-mb", "100"});
+  Conn c(server.address());
+  std::string low, high;
+  ASSERT_TRUE(c.upload(readAll(dataPath("fandisk-low.glb")), &low).ok());
+  ASSERT_TRUE(c.upload(readAll(dataPath("fandisk-high.glb")), &high).ok());
+  v1::SubmitJobRequest req;
+  req.set_mesh_blob_id(low);
+  req.set_mesh_name("fandisk-low.glb");
+  req.set_signal_blob_id(high);
+  req.mutable_options()->set_size(4096);  // about 0.7 GiB of texels
+  v1::SubmitJobResponse resp;
+  grpc::Status st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  EXPECT_NE(st.error_message().find("--max-job-memory-mb"), std::string::npos) << st.error_message();
+  // 512² fits alone, but not with 12,946 faces shot from 207,136.
+  req.mutable_options()->set_size(512);
+  req.set_request_id("fits-at-submit");
+  ASSERT_TRUE(c.submit(req, &resp).ok());
+  v1::Job done = c.waitDone(resp.job().id(), 60);
+  EXPECT_EQ(done.state(), v1::JOB_STATE_FAILED) << done.DebugString();
+  EXPECT_EQ(done.error().code(), "RESOURCE_EXHAUSTED") << done.DebugString();
+  EXPECT_NE(done.error().message().find("12946 faces, 207136 source faces"), std::string::npos)
+      << done.error().message();
+  EXPECT_EQ(done.attempt(), 1) << "a refusal is not retried";
+}
+
 // A large bake (fandisk-low with the normals of fandisk-high at 4096², about a minute of one core)
 // running when SIGTERM comes: the server exits within the grace period + 2 s whichever stage the
 // bake is in, and the stopped job is queued again for the next start.

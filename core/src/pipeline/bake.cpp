@@ -2,6 +2,7 @@
 // → eval.
 #include "sigparam/pipeline/bake.h"
 #include "sigparam/pipeline/bake_report.h"
+#include "sigparam/pipeline/memory_estimate.h"
 
 #include <algorithm>
 #include <chrono>
@@ -342,12 +343,17 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
 
 // The size: BakeOptions::size (512 when 0), or with a target SAE the smallest power of two from 64
 // whose predicted SAE meets it.
-Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& param,
+Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& param, int64_t source_faces,
                              BakeOptions const& o, ProgressCallback const& progress,
                              BakeReport& rep) {
   if (o.target_sae <= 0) return packAt(p, param, o.size > 0 ? o.size : 512, o, stageProgress(progress, "pack"));
   Result<SizedAtlas> sized = internalError("no atlas");
   for (int size = 64; size <= o.max_size; size *= 2) {
+    if (size > 64 && !checkBakeMemory(p.mesh.numFaces(), source_faces, size, o)) {
+      rep.warnings.push_back("target SAE: the memory limit per job stops the size search at " +
+                             std::to_string(size / 2));
+      return sized;
+    }
     if (!report(progress, {"pack", 0, 0, 0, "trying " + std::to_string(size)})) return cancelled("cancelled");
     sized = packAt(p, param, size, o, stageProgress(progress, "pack"));
     if (!sized) return sized.status();
@@ -494,8 +500,8 @@ constexpr double kMinGainPerDoubling = 1.3;
 // can be several times below the measurement (docs/RESULTS.md).
 Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& param, SizedAtlas sized,
                              std::string png, Signal const& signal, SignalEncoding const& encoding,
-                             BakeOptions const& o, ProgressCallback const& progress, StageTimer& timer,
-                             BakeReport& rep) {
+                             int64_t source_faces, BakeOptions const& o, ProgressCallback const& progress,
+                             StageTimer& timer, BakeReport& rep) {
   bool const by_target = o.target_sae > 0;
   double previous_rms = 0;
   for (;;) {
@@ -523,6 +529,10 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
     if (!last && rep.sae.baked_sizes.size() > 1 && m->rms * kMinGainPerDoubling > previous_rms) {
       rep.warnings.push_back("doubling the size to " + std::to_string(size) +
                              " lowered the measured SAE by less than 1.3x; stopped there");
+      last = true;
+    }
+    if (!last && !checkBakeMemory(p.mesh.numFaces(), source_faces, size * 2, o)) {
+      rep.warnings.push_back("target SAE: the memory limit per job stops the size at " + std::to_string(size));
       last = true;
     }
     if (last) {
@@ -616,6 +626,8 @@ std::string reportJson(BakeReport const& r) {
   rj["bits"] = r.bits;
   rj["gutter"] = r.gutter;
   rj["faces"] = r.faces;
+  rj["source_faces"] = r.source_faces;
+  rj["memory_estimate_mb"] = std::round(static_cast<double>(r.memory_estimate_bytes) / (1 << 20));
   rj["vertices"] = r.vertices;
   rj["energy"] = r.energy;
   rj["energies"] = r.energies;
@@ -678,7 +690,11 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   Result<Inputs> inputs = loadStage(in, o, rep);
   if (!inputs) return inputs.status();
   Mesh const& mesh = inputs->target.mesh;
-  meter.estimate(mesh.numFaces(), inputs->high ? inputs->high->mesh.numFaces() : 0);
+  int64_t const source_faces = inputs->high ? inputs->high->mesh.numFaces() : 0;
+  meter.estimate(mesh.numFaces(), static_cast<double>(source_faces));
+  // The smallest texture this bake can have (a --target-sae search starts at 64).
+  if (Status s = checkBakeMemory(mesh.numFaces(), source_faces, o.size > 0 ? o.size : o.target_sae > 0 ? 64 : 512, o); !s)
+    return s;
   timer.lap("load");
 
   if (!begin("signal")) return cancelled("cancelled");
@@ -703,7 +719,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!param) return param.status();
   timer.lap("param");
 
-  Result<SizedAtlas> sized = packStage(p, *param, o, progress, rep);
+  Result<SizedAtlas> sized = packStage(p, *param, source_faces, o, progress, rep);
   if (!sized) return sized.status();
   timer.lap("pack");
 
@@ -716,8 +732,11 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   }
 
   Result<BakedAtlas> baked = bakeStage(p, *param, std::move(sized).value(), std::move(png), **signal,
-                                       encoding, o, progress, timer, rep);
+                                       encoding, source_faces, o, progress, timer, rep);
   if (!baked) return baked.status();
+  rep.source_faces = source_faces;
+  rep.memory_estimate_bytes =
+      estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction);
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
 
   Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, rep);

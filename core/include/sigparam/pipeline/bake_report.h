@@ -18,6 +18,8 @@ struct BakeReport {
   int bits = 8;
   int gutter = 0;
   int faces = 0;             // faces of the target mesh
+  int64_t source_faces = 0;  // faces of the signal mesh (0 without one)
+  int64_t memory_estimate_bytes = 0;  // pipeline/memory_estimate.h at the final size
   int vertices = 0;          // vertices of result.glb's mesh (seams duplicate vertices)
   double energy = 0;         // the optimized metric's energy of the atlas
   std::map<std::string, double> energies;  // the energy of every metric on the same atlas

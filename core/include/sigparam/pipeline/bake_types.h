@@ -38,6 +38,10 @@ struct BakeOptions {
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)
   int max_size = 8192;               // refuse larger textures (RESOURCE_EXHAUSTED)
+  // > 0: refuse (RESOURCE_EXHAUSTED) a bake whose estimated peak memory (pipeline/memory_estimate.h)
+  // exceeds it, once the meshes are loaded and before any heavy stage; with target_sae the size
+  // search stops below the first size that does not fit. Set by the server (--max-job-memory-mb).
+  int64_t max_memory_bytes = 0;
 };
 
 // Bounds of an explicit BakeOptions::stretch_fraction. Below the minimum the optimizer is free to

@@ -1,0 +1,30 @@
+// The peak resident memory of one bake, estimated from its sizes before the heavy stages run, so
+// that a bake that cannot fit is refused with RESOURCE_EXHAUSTED instead of being killed. The
+// coefficients are measured peaks (GNU time's maximum RSS, docs/BENCHMARKS.md "Memory"): per target
+// face (mesh, charts, H̃, the optimizer's state), per source face (the shot mesh and its BVH) and
+// per texel (the texture in doubles, the raster, the PNG), summed although the stages' peaks do not
+// all coincide, so the estimate is an upper bound (measured peaks are 65–100 % of it).
+#pragma once
+
+#include <cstdint>
+
+#include "sigparam/pipeline/bake_types.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+inline constexpr int64_t kBakeBaseBytes = 32LL << 20;
+inline constexpr int64_t kBakeBytesPerFace = 2300;
+inline constexpr int64_t kBakeBytesPerSourceFace = 260;
+inline constexpr int64_t kBakeBytesPerTexel = 44;
+// --tune-stretch-fraction keeps the best try's texture beside the one being baked.
+inline constexpr int64_t kBakeTuneBytesPerTexel = 24;
+
+// faces: the target's triangles; source_faces: the signal mesh's (0 without one); size: texels per side.
+int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune);
+
+// OK when o.max_memory_bytes is 0 or the estimate fits in it; RESOURCE_EXHAUSTED naming the
+// estimate, its parts and the limit otherwise.
+Status checkBakeMemory(int64_t faces, int64_t source_faces, int size, BakeOptions const& o);
+
+}  // namespace sigparam

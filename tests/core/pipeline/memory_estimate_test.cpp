@@ -1,0 +1,83 @@
+// The memory estimate of a bake (pipeline/memory_estimate.h) and the refusals it drives.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "sigparam/pipeline/bake.h"
+#include "sigparam/pipeline/memory_estimate.h"
+
+namespace sigparam {
+namespace {
+
+std::string readData(std::string const& name) {
+  std::ifstream f(std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+BakeInputs mushroom() {
+  BakeInputs in;
+  in.mesh_bytes = readData("mushroom-low.glb");
+  in.mesh_name = "mushroom-low.glb";
+  in.signal_bytes = readData("mushroom-high.glb");
+  in.signal_name = "mushroom-high.glb";
+  return in;
+}
+
+TEST(MemoryEstimate, SumsItsMeasuredParts) {
+  EXPECT_EQ(estimateBakeBytes(0, 0, 0, false), kBakeBaseBytes);
+  EXPECT_EQ(estimateBakeBytes(1000, 4000, 512, false),
+            kBakeBaseBytes + 1000 * kBakeBytesPerFace + 4000 * kBakeBytesPerSourceFace + 512 * 512 * kBakeBytesPerTexel);
+  EXPECT_EQ(estimateBakeBytes(0, 0, 512, true) - estimateBakeBytes(0, 0, 512, false), 512 * 512 * kBakeTuneBytesPerTexel);
+  // No overflow at the largest inputs the server admits: 2M faces, a 4M-face source, 8192².
+  int64_t const big = estimateBakeBytes(2'000'000, 4'000'000, 8192, true);
+  EXPECT_GT(big, int64_t(7) << 30);
+  EXPECT_LT(big, int64_t(12) << 30);
+}
+
+TEST(MemoryEstimate, CheckNamesTheEstimateAndTheLimit) {
+  BakeOptions o;
+  EXPECT_TRUE(checkBakeMemory(1'000'000, 4'000'000, 8192, o).isOk()) << "0 = no limit";
+  o.max_memory_bytes = 100LL << 20;
+  EXPECT_TRUE(checkBakeMemory(1000, 1000, 512, o).isOk());
+  Status s = checkBakeMemory(1000, 1000, 2048, o);
+  EXPECT_EQ(s.code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(s.message().find("2048x2048"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("100 MiB"), std::string::npos) << s.message();
+}
+
+TEST(MemoryEstimate, ABakeOverItsLimitIsRefusedBeforeAnyHeavyStage) {
+  BakeOptions o;
+  o.size = 4096;  // about 0.7 GiB of texels
+  o.max_memory_bytes = 256LL << 20;
+  std::vector<std::string> stages;
+  auto out = bake(mushroom(), o, [&](Progress const& p) {
+    if (stages.empty() || stages.back() != p.stage) stages.push_back(p.stage);
+    return true;
+  });
+  ASSERT_FALSE(out.isOk());
+  EXPECT_EQ(out.status().code(), StatusCode::kResourceExhausted) << out.status().toString();
+  EXPECT_NE(out.status().message().find("934 faces, 4608 source faces"), std::string::npos) << out.status().message();
+  EXPECT_EQ(stages, std::vector<std::string>{"load"});
+}
+
+TEST(MemoryEstimate, TheTargetSaeSearchStopsAtTheLimitWithAWarning) {
+  BakeOptions o;
+  o.target_sae = 1e-9;  // unreachable: the search climbs until something stops it
+  o.max_memory_bytes = estimateBakeBytes(934, 4608, 256, false) + 1;
+  auto out = bake(mushroom(), o, {});
+  ASSERT_TRUE(out.isOk()) << out.status().toString();
+  nlohmann::json const r = nlohmann::json::parse(*out->find("report.json"));
+  EXPECT_LE(r["size"][0].get<int>(), 256);
+  EXPECT_LE(r["memory_estimate_mb"].get<double>() * (1 << 20), static_cast<double>(o.max_memory_bytes) + (1 << 20));
+  bool warned = false;
+  for (auto const& w : r["warnings"]) warned |= w.get<std::string>().find("memory limit") != std::string::npos;
+  EXPECT_TRUE(warned) << r["warnings"].dump();
+}
+
+}  // namespace
+}  // namespace sigparam
