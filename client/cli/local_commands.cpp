@@ -122,6 +122,9 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
   c->add_option("--gutter", a.options.gutter, "Gutter between charts, in texels")->capture_default_str();
   c->add_option("--stretch-fraction", a.options.stretch_fraction,
                 "Weight of normalized geometric stretch in the signal metrics, 0.001..100 (default: 0.005 linear, 0.05 constant)");
+  c->add_option("--texels", a.options.texels,
+                "point: the signal at texel centres; lsq: least-squares texel values (lowest bilinear error over the surface)")
+      ->capture_default_str()->check(CLI::IsMember({"point", "lsq"}));
   c->add_flag("--tune-stretch-fraction", a.options.tune_stretch_fraction,
               "Choose the stretch fraction by measured SAE: bake with each of 0.002..0.1, keep the lowest (2-6x slower)");
   a.options.threads = 0;  // the CLI uses every core by default (a server caps it to its share)

@@ -16,6 +16,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_max_faces(o.max_faces);
   out->set_max_size(o.max_size);
   out->set_tune_stretch_fraction(o.tune_stretch_fraction);
+  out->set_texels(o.texels);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -33,6 +34,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_max_faces()) b.max_faces = o.max_faces();
   if (o.has_max_size()) b.max_size = o.max_size();
   if (o.has_tune_stretch_fraction()) b.tune_stretch_fraction = o.tune_stretch_fraction();
+  if (o.has_texels()) b.texels = o.texels();
   return b;
 }
 

@@ -18,6 +18,7 @@
 
 #include "sigparam/atlas/atlas.h"
 #include "sigparam/bake/bake.h"
+#include "sigparam/bake/lsq_texels.h"
 #include "sigparam/image/png_io.h"
 #include "sigparam/charts/chart.h"
 #include "sigparam/charts/segment.h"
@@ -92,6 +93,8 @@ Status validateBakeOptions(BakeOptions const& o) {
     return invalidArgument("options.size and options.target_sae: give one or the other");
   }
   if (o.bits != 8 && o.bits != 16) return invalidArgument("options.bits: must be 8 or 16");
+  if (o.texels != "point" && o.texels != "lsq")
+    return invalidArgument("options.texels: '" + o.texels + "' is not point or lsq");
   if (o.gutter < 0 || o.gutter > 64) return invalidArgument("options.gutter: must be in 0..64");
   if (!std::isfinite(o.stretch_fraction) || o.stretch_fraction > kMaxStretchFraction ||
       (o.stretch_fraction >= 0 && o.stretch_fraction < kMinStretchFraction)) {
@@ -374,17 +377,24 @@ struct BakedAtlas {
 
 Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEncoding const& encoding,
                             BakeOptions const& o, ProgressCallback const& progress) {
-  // The texture's share of the stage: 90 %, its PNG encoding the rest.
-  ProgressCallback texture_progress;
-  if (progress) {
-    texture_progress = [&progress](Progress const& p) {
+  // The texture's share of the stage: 90 % (least-squares texels: half of it), its PNG encoding the rest.
+  bool const lsq = o.texels == "lsq";
+  auto part = [&progress](double lo, double hi) -> ProgressCallback {
+    if (!progress) return {};
+    return [&progress, lo, hi](Progress const& p) {
       Progress q = p;
-      q.fraction = 0.9 * p.fraction;
+      q.fraction = lo + (hi - lo) * p.fraction;
       return progress(q);
     };
-  }
-  Result<Image> image = bakeTexture(a.atlas.mesh, signal, encoding, textureOptions(o, a.size), texture_progress);
+  };
+  Result<Image> image =
+      bakeTexture(a.atlas.mesh, signal, encoding, textureOptions(o, a.size), part(0, lsq ? 0.45 : 0.9));
   if (!image) return image.status();
+  if (lsq) {
+    LsqTexelOptions lo;
+    lo.threads = o.threads;
+    if (Status s = solveLeastSquaresTexels(a.atlas.mesh, signal, encoding, *image, lo, part(0.45, 0.9)); !s) return s;
+  }
   ProgressTicker tick(progress, "bake");
   return encodePng(*image, o.bits, [&](double f) { return tick(0.9 + 0.1 * f, "encoding the PNG"); });
 }
@@ -736,7 +746,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!baked) return baked.status();
   rep.source_faces = source_faces;
   rep.memory_estimate_bytes =
-      estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction);
+      estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction, o.texels == "lsq");
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
 
   Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, rep);

@@ -34,6 +34,10 @@ struct BakeOptions {
   // (docs/RESULTS.md, "Tuning λ per bake"). Not with an explicit stretch_fraction or the stretch
   // metric.
   bool tune_stretch_fraction = false;
+  // How texel values are chosen: "point" (the signal at texel centres, the gutter continued:
+  // bake/bake.h) or "lsq" (then the values that minimize the bilinear reconstruction's L2 error over
+  // the surface: bake/lsq_texels.h, warm-started from the point samples).
+  std::string texels = "point";
   int threads = 1;            // worker threads inside this bake (results do not depend on it)
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)

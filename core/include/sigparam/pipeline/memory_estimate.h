@@ -19,9 +19,12 @@ inline constexpr int64_t kBakeBytesPerSourceFace = 260;
 inline constexpr int64_t kBakeBytesPerTexel = 44;
 // --tune-stretch-fraction keeps the best try's texture beside the one being baked.
 inline constexpr int64_t kBakeTuneBytesPerTexel = 24;
+// --texels lsq: the normal equations' 13-tap stencil, the right-hand sides and the solver's vectors
+// per texel a footprint touches (bake/lsq_texels.h), counted for every texel.
+inline constexpr int64_t kBakeLsqBytesPerTexel = 250;
 
 // faces: the target's triangles; source_faces: the signal mesh's (0 without one); size: texels per side.
-int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune);
+int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq = false);
 
 // OK when o.max_memory_bytes is 0 or the estimate fits in it; RESOURCE_EXHAUSTED naming the
 // estimate, its parts and the limit otherwise.

@@ -1,0 +1,55 @@
+// Least-squares texels (docs/ARCHITECTURE.md "Pipeline"): the texel values that minimize the L2
+// error of the bilinear reconstruction (docs/FORMAT.md §3) over the surface, instead of point
+// samples at texel centres.
+//
+// For each channel k of the encoded signal c_k = encodeChannel(g_k) (affine per channel, so the
+// encoded and the signal-space problems have one minimizer), the texels T touched by a chart's
+// bilinear footprint minimize
+//
+//   Σ_p w_p (bilinear(T)(u_p) − c_k(p))²  +  μ · ā · Σ_rows,cols (T_{t−1} − 2 T_t + T_{t+1})²,
+//
+// p the quadrature points: the centroids of an L×L subdivision of every face (L chosen so that each
+// subtriangle covers at most 1/4 of a texel in UV), w_p = (the face's 3-D area) / L², so the sum is
+// the surface integral of the squared error the SAE (docs/FORMAT.md §6) samples at other points.
+// The second term is a small smoothness term (μ = smoothness, ā = the mean data weight per texel)
+// on second differences along rows and columns, taken only over three texels that one chart alone
+// touches: it vanishes on any function bilinear in texture space (so such a signal is reproduced
+// exactly) and keeps texels that the data barely constrain (a footprint corner clipped by the chart
+// border) close to their neighbours' trend. Texels no footprint touches keep their value (the
+// gutter fill of bakeTexture), which is also the warm start of the solve.
+//
+// The normal equations have a 5×5 stencil (a footprint spans 2×2 texels; a second difference 3):
+// they are solved per channel by conjugate gradients with a Jacobi preconditioner, from the
+// image's values, to a relative residual of `tolerance`. Values are clamped to [0, 1] afterwards
+// (quantization is encodePng's). Deterministic whatever `threads`: the points are accumulated in
+// face order, and every reduction of the solve sums fixed blocks in order.
+#pragma once
+
+#include "sigparam/image/image.h"
+#include "sigparam/mesh/mesh.h"
+#include "sigparam/signal/signal.h"
+#include "sigparam/util/progress.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+struct LsqTexelOptions {
+  double points_per_texel = 4;  // quadrature density in UV: subtriangles per texel of area, ≥ 1
+  double smoothness = 0.01;     // μ above, ≥ 0
+  int max_iterations = 500;     // conjugate-gradient iterations per channel
+  double tolerance = 1e-10;     // relative residual norm at which the solve stops
+  int threads = 1;              // the result does not depend on it
+};
+
+// Replaces the values of every texel a face's bilinear footprint touches in `image` (width ×
+// height × signal.channels() encoded values, e.g. bakeTexture's output, which is the warm start
+// and stays for the other texels) by the least-squares solution above. `mesh` has UVs (seams as
+// duplicated vertices; a chart is a set of faces connected through shared vertex indices).
+// Progress: stage "bake", fraction in [0, 1] of this step. INVALID_ARGUMENT for a mesh without
+// UVs, an image that does not match the signal, or bad options; CANCELLED when progress returns
+// false.
+Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEncoding const& encoding,
+                               Image& image, LsqTexelOptions const& options,
+                               ProgressCallback const& progress = {});
+
+}  // namespace sigparam

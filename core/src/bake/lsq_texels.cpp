@@ -1,0 +1,319 @@
+#include "sigparam/bake/lsq_texels.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+#include "sigparam/util/parallel.h"
+
+namespace sigparam {
+namespace {
+
+// The stencil of the normal equations: offsets (di, dj) of texels coupled to a texel.
+constexpr int kTaps = 13;
+constexpr std::array<int, kTaps> kDi = {-1, 0, 1, -1, 0, 1, -1, 0, 1, -2, 2, 0, 0};
+constexpr std::array<int, kTaps> kDj = {-1, -1, -1, 0, 0, 0, 1, 1, 1, 0, 0, -2, 2};
+constexpr int kCentre = 4;
+
+int tapOf(int di, int dj) {
+  if (di >= -1 && di <= 1 && dj >= -1 && dj <= 1) return (dj + 1) * 3 + (di + 1);
+  if (dj == 0) return di < 0 ? 9 : 10;
+  return dj < 0 ? 11 : 12;
+}
+
+// A chart id per face: faces connected through shared vertex indices (seams are duplicated
+// vertices, so a chart's faces share vertices and two charts share none).
+std::vector<int> chartOfFace(Mesh const& mesh) {
+  int const nv = static_cast<int>(mesh.V.rows()), nf = mesh.numFaces();
+  std::vector<int> parent(nv);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (int f = 0; f < nf; ++f)
+    for (int c = 1; c < 3; ++c) {
+      int a = find(mesh.F(f, 0)), b = find(mesh.F(f, c));
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::vector<int> chart(nf);
+  for (int f = 0; f < nf; ++f) chart[f] = find(mesh.F(f, 0));
+  return chart;
+}
+
+// Quadrature of face f: the centroids of its L×L subdivision (L² subtriangles), L from its UV area.
+int subdivisionOf(Mesh const& mesh, int f, int width, int height, double density) {
+  Eigen::Vector2d const a = mesh.UV.row(mesh.F(f, 0)), b = mesh.UV.row(mesh.F(f, 1)), c = mesh.UV.row(mesh.F(f, 2));
+  double const texels = 0.5 * std::abs((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) * width * height;
+  double const l = std::ceil(std::sqrt(std::max(texels * density, 1.0)));
+  return static_cast<int>(std::min(l, 4096.0));
+}
+
+template <typename Fn>
+void forEachQuadraturePoint(int L, Fn&& fn) {
+  // Upward subtriangles (a, b), a + b ≤ L − 1, and downward ones, a + b ≤ L − 2: centroids in
+  // barycentric coordinates (weights of corners 1 and 2), each 1/L² of the face.
+  double const inv = 1.0 / L;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a + b < L; ++a) {
+      fn((a + 1.0 / 3) * inv, (b + 1.0 / 3) * inv);
+      if (a + b + 1 < L) fn((a + 2.0 / 3) * inv, (b + 2.0 / 3) * inv);
+    }
+}
+
+struct Footprint {
+  int t[4];
+  double w[4];
+};
+
+// docs/FORMAT.md §3: the four texels of the bilinear reconstruction at (u, v) and their weights.
+Footprint footprint(double u, double v, int width, int height) {
+  double const x = u * width - 0.5, y = v * height - 0.5;
+  double const fi = std::floor(x), fj = std::floor(y);
+  double const fx = x - fi, fy = y - fj;
+  auto clampi = [](double q, int n) { return static_cast<int>(std::clamp(q, 0.0, static_cast<double>(n - 1))); };
+  int const i0 = clampi(fi, width), i1 = clampi(fi + 1, width);
+  int const j0 = clampi(fj, height), j1 = clampi(fj + 1, height);
+  Footprint p;
+  p.t[0] = j0 * width + i0;
+  p.t[1] = j0 * width + i1;
+  p.t[2] = j1 * width + i0;
+  p.t[3] = j1 * width + i1;
+  p.w[0] = (1 - fy) * (1 - fx);
+  p.w[1] = (1 - fy) * fx;
+  p.w[2] = fy * (1 - fx);
+  p.w[3] = fy * fx;
+  return p;
+}
+
+constexpr int64_t kBlock = 4096;  // unknowns per block of the solve's parallel loops and sums
+
+}  // namespace
+
+Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEncoding const& encoding,
+                               Image& image, LsqTexelOptions const& o, ProgressCallback const& progress) {
+  if (!mesh.hasUV()) return invalidArgument("least-squares texels: the mesh has no UVs");
+  int const C = signal.channels();
+  if (image.channels != C || image.width < 1 || image.height < 1 ||
+      image.data.size() != static_cast<size_t>(image.width) * image.height * C)
+    return invalidArgument("least-squares texels: the image does not match the signal's channels");
+  if (!(o.points_per_texel >= 1) || !(o.smoothness >= 0) || o.max_iterations < 0 || !(o.tolerance > 0))
+    return invalidArgument("least-squares texels: points_per_texel >= 1, smoothness >= 0, tolerance > 0");
+  if (Status s = validateEncoding(encoding, C); !s) return s;
+  int const W = image.width, H = image.height, nf = mesh.numFaces();
+  ProgressTicker tick(progress, "bake");
+
+  // 1. Which texels the footprints of a chart's points touch, and which chart alone (-2: several):
+  //    texel (i, j) is in the footprint of the points with ⌊x⌋ ∈ {i − 1, i}, ⌊y⌋ ∈ {j − 1, j}
+  //    (x = uW − 0.5, y = vH − 0.5), i.e. the square [i − 1, i + 1] × [j − 1, j + 1] meeting the
+  //    face's triangle in those coordinates (the image's outermost texels also hold the clamped
+  //    footprints beyond the edge). Texels the quadrature points weigh little or not at all are held
+  //    by the smoothness term and the warm start.
+  std::vector<int> const chart = chartOfFace(mesh);
+  std::vector<int> owner(static_cast<size_t>(W) * H, -1);
+  std::vector<int> levels(nf);
+  for (int f = 0; f < nf; ++f) {
+    levels[f] = subdivisionOf(mesh, f, W, H, o.points_per_texel);
+    Eigen::Vector2d q[3];
+    for (int c = 0; c < 3; ++c) q[c] = Eigen::Vector2d(mesh.UV(mesh.F(f, c), 0) * W - 0.5, mesh.UV(mesh.F(f, c), 1) * H - 0.5);
+    double const x0 = std::min({q[0].x(), q[1].x(), q[2].x()}), x1 = std::max({q[0].x(), q[1].x(), q[2].x()});
+    double const y0 = std::min({q[0].y(), q[1].y(), q[2].y()}), y1 = std::max({q[0].y(), q[1].y(), q[2].y()});
+    if (!std::isfinite(x0 + x1 + y0 + y1)) return invalidArgument("least-squares texels: non-finite UVs");
+    int const i0 = std::max(0, static_cast<int>(std::floor(x0))), i1 = std::min(W - 1, static_cast<int>(std::ceil(x1)) + 1);
+    int const j0 = std::max(0, static_cast<int>(std::floor(y0))), j1 = std::min(H - 1, static_cast<int>(std::ceil(y1)) + 1);
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        // The square, extended past the image's edge for the outermost texels (clamping).
+        double const sx0 = i == 0 ? -1e300 : i - 1, sx1 = i == W - 1 ? 1e300 : i + 1;
+        double const sy0 = j == 0 ? -1e300 : j - 1, sy1 = j == H - 1 ? 1e300 : j + 1;
+        if (x1 < sx0 || x0 > sx1 || y1 < sy0 || y0 > sy1) continue;
+        // Separating axes: the triangle's edge normals (the box's axes are the bounds above).
+        bool apart = false;
+        for (int e = 0; e < 3 && !apart; ++e) {
+          Eigen::Vector2d const a = q[e], b = q[(e + 1) % 3], other = q[(e + 2) % 3];
+          Eigen::Vector2d const nrm(b.y() - a.y(), a.x() - b.x());
+          double const side = nrm.dot(other - a);
+          if (side == 0) continue;  // degenerate: the bounds decide
+          // The box corner farthest towards the triangle's side: if even it is outside, apart.
+          double const cx = (nrm.x() * side > 0) ? std::min(sx1, 1e150) : std::max(sx0, -1e150);
+          double const cy = (nrm.y() * side > 0) ? std::min(sy1, 1e150) : std::max(sy0, -1e150);
+          apart = nrm.dot(Eigen::Vector2d(cx, cy) - a) * side < 0;
+        }
+        if (apart) continue;
+        int const t = j * W + i;
+        owner[t] = owner[t] == -1 || owner[t] == chart[f] ? chart[f] : -2;
+      }
+    if ((f & 1023) == 0 && !tick(0.05 * f / std::max(1, nf), "least-squares texels")) return cancelled("bake: cancelled");
+  }
+  std::vector<int> index(owner.size(), -1);
+  std::vector<int> texel;  // unknown -> texel
+  for (size_t t = 0; t < owner.size(); ++t)
+    if (owner[t] != -1) {
+      index[t] = static_cast<int>(texel.size());
+      texel.push_back(static_cast<int>(t));
+    }
+  int64_t const n = static_cast<int64_t>(texel.size());
+  if (n == 0) return Status::ok();
+
+  // 2. The normal equations' data part: faces in blocks whose signal is evaluated in parallel, then
+  //    accumulated in face order.
+  std::vector<double> A(static_cast<size_t>(n) * kTaps, 0.0);
+  std::vector<double> rhs(static_cast<size_t>(n) * C, 0.0);
+  double total_weight = 0;
+  int const faces_per_block = 256;
+  int const blocks = (nf + faces_per_block - 1) / faces_per_block;
+  int const group = 16 * std::max(1, resolveThreads(o.threads));  // blocks evaluated at once
+  std::vector<std::vector<SurfacePoint>> pts(group);
+  std::vector<Eigen::MatrixXd> vals(group);
+  for (int g0 = 0; g0 < blocks; g0 += group) {
+    int const gn = std::min(group, blocks - g0);
+    bool const ok = parallelFor(gn, o.threads, [&](int64_t bi) {
+      auto& ps = pts[bi];
+      ps.clear();
+      int const f0 = (g0 + static_cast<int>(bi)) * faces_per_block, f1 = std::min(nf, f0 + faces_per_block);
+      for (int f = f0; f < f1; ++f)
+        forEachQuadraturePoint(levels[f], [&](double s1, double s2) {
+          SurfacePoint sp;
+          sp.face = f;
+          sp.bary = Eigen::Vector3d(1 - s1 - s2, s1, s2);
+          ps.push_back(sp);
+        });
+      signal.evaluateMany(ps, vals[bi]);
+    });
+    if (!ok) return cancelled("bake: cancelled");
+    for (int bi = 0; bi < gn; ++bi) {
+      auto const& ps = pts[bi];
+      if (vals[bi].rows() != static_cast<Eigen::Index>(ps.size()) || vals[bi].cols() != C)
+        return internalError("least-squares texels: the signal returned a wrong shape");
+      size_t at = 0;
+      while (at < ps.size()) {
+        int const f = ps[at].face;
+        Eigen::Vector3d const p0 = mesh.V.row(mesh.F(f, 0)), p1 = mesh.V.row(mesh.F(f, 1)), p2 = mesh.V.row(mesh.F(f, 2));
+        double const w = 0.5 * (p1 - p0).cross(p2 - p0).norm() / (static_cast<double>(levels[f]) * levels[f]);
+        Eigen::Vector2d const a = mesh.UV.row(mesh.F(f, 0)), b = mesh.UV.row(mesh.F(f, 1)), c = mesh.UV.row(mesh.F(f, 2));
+        for (; at < ps.size() && ps[at].face == f; ++at) {
+          Eigen::Vector2d const uv = a + ps[at].bary[1] * (b - a) + ps[at].bary[2] * (c - a);
+          Footprint const fp = footprint(uv.x(), uv.y(), W, H);
+          double enc[4];
+          for (int k = 0; k < C; ++k) {
+            double const s = vals[bi](static_cast<Eigen::Index>(at), k);
+            enc[k] = std::isfinite(s) ? encodeChannel(s, encoding, k) : 0.0;
+          }
+          total_weight += w;
+          for (int q = 0; q < 4; ++q) {
+            if (fp.w[q] == 0) continue;
+            int const r = index[fp.t[q]];
+            int const ri = fp.t[q] % W, rj = fp.t[q] / W;
+            for (int s = 0; s < 4; ++s) {
+              if (fp.w[s] == 0) continue;
+              A[static_cast<size_t>(r) * kTaps + tapOf(fp.t[s] % W - ri, fp.t[s] / W - rj)] += w * fp.w[q] * fp.w[s];
+            }
+            for (int k = 0; k < C; ++k) rhs[static_cast<size_t>(r) * C + k] += w * fp.w[q] * enc[k];
+          }
+        }
+      }
+    }
+    if (!tick(0.05 + 0.45 * std::min(1.0, double(g0 + gn) / blocks), "least-squares texels")) return cancelled("bake: cancelled");
+  }
+
+  // 3. Smoothness: second differences of three texels in a row or a column that one chart alone
+  //    touches, weighted by μ times the mean data weight per unknown.
+  double const mu = o.smoothness * total_weight / static_cast<double>(n);
+  if (mu > 0) {
+    for (int64_t u = 0; u < n; ++u) {
+      int const t = texel[u], i = t % W, j = t / W, c = owner[t];
+      if (c < 0) continue;
+      for (int dir = 0; dir < 2; ++dir) {
+        int const di = dir == 0 ? 1 : 0, dj = dir == 0 ? 0 : 1;
+        if (i - di < 0 || i + di >= W || j - dj < 0 || j + dj >= H) continue;
+        int const tm = t - di - dj * W, tp = t + di + dj * W;
+        if (owner[tm] != c || owner[tp] != c) continue;
+        int const rows[3] = {index[tm], static_cast<int>(u), index[tp]};
+        int const off[3] = {-1, 0, 1};
+        double const e[3] = {1, -2, 1};
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b)
+            A[static_cast<size_t>(rows[a]) * kTaps + tapOf((off[b] - off[a]) * di, (off[b] - off[a]) * dj)] +=
+                mu * e[a] * e[b];
+      }
+    }
+  }
+
+  // 4. Conjugate gradients per channel with a Jacobi preconditioner, from the image's values.
+  std::vector<int> neighbour(static_cast<size_t>(n) * kTaps, -1);
+  for (int64_t u = 0; u < n; ++u) {
+    int const t = texel[u], i = t % W, j = t / W;
+    for (int s = 0; s < kTaps; ++s) {
+      int const ii = i + kDi[s], jj = j + kDj[s];
+      if (ii >= 0 && ii < W && jj >= 0 && jj < H) neighbour[static_cast<size_t>(u) * kTaps + s] = index[jj * W + ii];
+    }
+  }
+  int64_t const nblocks = (n + kBlock - 1) / kBlock;
+  std::vector<double> partial(nblocks);
+  auto multiply = [&](std::vector<double> const& x, std::vector<double>& y) {
+    parallelFor(nblocks, o.threads, [&](int64_t b) {
+      for (int64_t u = b * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
+        double sum = 0;
+        for (int s = 0; s < kTaps; ++s) {
+          int const v = neighbour[static_cast<size_t>(u) * kTaps + s];
+          if (v >= 0) sum += A[static_cast<size_t>(u) * kTaps + s] * x[v];
+        }
+        y[u] = sum;
+      }
+    });
+  };
+  auto dot = [&](std::vector<double> const& a, std::vector<double> const& b) {
+    parallelFor(nblocks, o.threads, [&](int64_t blk) {
+      double s = 0;
+      for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) s += a[u] * b[u];
+      partial[blk] = s;
+    });
+    return std::accumulate(partial.begin(), partial.end(), 0.0);
+  };
+  std::vector<double> x(n), r(n), z(n), p(n), q(n), b(n), inv_diag(n);
+  for (int64_t u = 0; u < n; ++u) {
+    double const d = A[static_cast<size_t>(u) * kTaps + kCentre];
+    inv_diag[u] = d > 0 ? 1.0 / d : 0.0;
+  }
+  for (int k = 0; k < C; ++k) {
+    for (int64_t u = 0; u < n; ++u) {
+      x[u] = image.data[static_cast<size_t>(texel[u]) * C + k];
+      b[u] = rhs[static_cast<size_t>(u) * C + k];
+    }
+    double const bnorm = std::sqrt(dot(b, b));
+    multiply(x, q);
+    for (int64_t u = 0; u < n; ++u) {
+      r[u] = b[u] - q[u];
+      z[u] = inv_diag[u] * r[u];
+      p[u] = z[u];
+    }
+    double rz = dot(r, z);
+    for (int it = 0; it < o.max_iterations && bnorm > 0; ++it) {
+      if (std::sqrt(dot(r, r)) <= o.tolerance * bnorm) break;
+      multiply(p, q);
+      double const pq = dot(p, q);
+      if (!(pq > 0)) break;
+      double const alpha = rz / pq;
+      for (int64_t u = 0; u < n; ++u) {
+        x[u] += alpha * p[u];
+        r[u] -= alpha * q[u];
+        z[u] = inv_diag[u] * r[u];
+      }
+      double const rz_next = dot(r, z);
+      double const beta = rz_next / rz;
+      rz = rz_next;
+      for (int64_t u = 0; u < n; ++u) p[u] = z[u] + beta * p[u];
+      if ((it & 7) == 0 &&
+          !tick(0.5 + 0.5 * (k + double(it) / std::max(1, o.max_iterations)) / C, "least-squares texels"))
+        return cancelled("bake: cancelled");
+    }
+    for (int64_t u = 0; u < n; ++u)
+      image.data[static_cast<size_t>(texel[u]) * C + k] = std::isfinite(x[u]) ? std::clamp(x[u], 0.0, 1.0) : 0.0;
+  }
+  if (!tick(1.0, "least-squares texels")) return cancelled("bake: cancelled");
+  return Status::ok();
+}
+
+}  // namespace sigparam

@@ -1,0 +1,162 @@
+// Least-squares texels (bake/lsq_texels.h): exact on signals the bilinear reconstruction can hold,
+// never worse than point samples, the same whatever the thread count.
+#include "sigparam/bake/lsq_texels.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sigparam/bake/bake.h"
+#include "sigparam/eval/sae.h"
+#include "sigparam/signal/analytic_signal.h"
+
+namespace sigparam {
+namespace {
+
+constexpr int kSize = 48;
+
+// An n×n grid of the rectangle [x0, x0 + 1] × [0, 1] (z = 0), two triangles per cell, its UVs the
+// affine map uv = o + A (x − x0, y), appended to m (its own vertices: a chart of its own).
+void addGridChart(Mesh& m, double x0, Eigen::Vector2d const& o, Eigen::Matrix2d const& A, int n = 4) {
+  int const v0 = static_cast<int>(m.V.rows()), f0 = static_cast<int>(m.F.rows());
+  m.V.conservativeResize(v0 + (n + 1) * (n + 1), 3);
+  m.UV.conservativeResize(v0 + (n + 1) * (n + 1), 2);
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      Eigen::Vector2d const q(double(i) / n, double(j) / n);
+      m.V.row(v0 + j * (n + 1) + i) << x0 + q.x(), q.y(), 0;
+      m.UV.row(v0 + j * (n + 1) + i) = (o + A * q).transpose();
+    }
+  m.F.conservativeResize(f0 + 2 * n * n, 3);
+  int f = f0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      int const a = v0 + j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
+      m.F.row(f++) << a, b, d;
+      m.F.row(f++) << a, d, c;
+    }
+}
+
+LsqTexelOptions precise() {
+  LsqTexelOptions o;
+  o.tolerance = 1e-14;
+  o.max_iterations = 5000;
+  return o;
+}
+
+// The bilinear reconstruction at the UV of (face, bary) against the signal there, at many points of
+// every face; returns the largest difference.
+double largestReconstructionError(Mesh const& m, Image const& img, Signal const& s) {
+  double worst = 0;
+  for (int f = 0; f < m.numFaces(); ++f)
+    for (int a = 0; a <= 10; ++a)
+      for (int b = 0; a + b <= 10; ++b) {
+        SurfacePoint p;
+        p.face = f;
+        p.bary = Eigen::Vector3d(10 - a - b, a, b) / 10;
+        Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+        for (int c = 0; c < 3; ++c) uv += p.bary[c] * m.UV.row(m.F(f, c)).transpose();
+        double want[4], got[4];
+        s.evaluate(p, want);
+        bilinear(img, uv.x(), uv.y(), got);
+        for (int k = 0; k < s.channels(); ++k) worst = std::max(worst, std::abs(got[k] - want[k]));
+      }
+  return worst;
+}
+
+TEST(LsqTexels, ReproduceASignalBilinearInTextureSpaceExactly) {
+  Mesh m;
+  Eigen::Matrix2d A;
+  A << 0.55, 0.05, -0.04, 0.6;  // sheared, not aligned with texel centres
+  addGridChart(m, 0, Eigen::Vector2d(0.2, 0.17), A);
+  // g = a bilinear function of the texel coordinates X = u W − 0.5, Y = v H − 0.5 (the UV map is
+  // affine, so g is a function of the position).
+  AnalyticSignal s(m, 2, [&](Eigen::Vector3d const& p, double* out) {
+    Eigen::Vector2d const uv = Eigen::Vector2d(0.2, 0.17) + A * Eigen::Vector2d(p.x(), p.y());
+    double const X = uv.x() * kSize - 0.5, Y = uv.y() * kSize - 0.5;
+    out[0] = 0.2 + 0.008 * X + 0.006 * Y + 0.0001 * X * Y;
+    out[1] = 0.9 - 0.01 * X + 0.0002 * X * Y;
+  });
+  TextureBakeOptions bo;
+  bo.width = bo.height = kSize;
+  auto img = bakeTexture(m, s, s.encoding(), bo);
+  ASSERT_TRUE(img.isOk()) << img.status().toString();
+  double const point_error = largestReconstructionError(m, *img, s);
+  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), *img, precise()).isOk());
+  double const lsq_error = largestReconstructionError(m, *img, s);
+  EXPECT_LE(lsq_error, 1e-9) << "point samples: " << point_error;
+  // The point samples are exact inside but not at the border, where the gutter continues the
+  // signal from inside a triangle: the test can tell the two apart.
+  EXPECT_GT(point_error, 1e-6);
+}
+
+TEST(LsqTexels, ReproduceALinearSignalOnBothSidesOfAChartBorder) {
+  // Two charts meeting at x = 1 on the surface, apart in UV (B mirrored in v), a signal linear in
+  // the position: affine in each chart's UVs, so both charts hold it exactly up to their border.
+  Mesh m;
+  Eigen::Matrix2d A, B;
+  A << 0.35, 0.0, 0.0, 0.5;
+  B << 0.0, 0.3, -0.45, 0.0;  // rotated by 90°
+  addGridChart(m, 0, Eigen::Vector2d(0.08, 0.2), A);
+  addGridChart(m, 1, Eigen::Vector2d(0.55, 0.75), B);
+  AnalyticSignal s(m, 3, [](Eigen::Vector3d const& p, double* out) {
+    out[0] = 0.3 + 0.2 * p.x() + 0.1 * p.y();
+    out[1] = 0.5 - 0.15 * p.x();
+    out[2] = 0.1 + 0.3 * p.y();
+  });
+  TextureBakeOptions bo;
+  bo.width = bo.height = kSize;
+  auto img = bakeTexture(m, s, s.encoding(), bo);
+  ASSERT_TRUE(img.isOk()) << img.status().toString();
+  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), *img, precise()).isOk());
+  EXPECT_LE(largestReconstructionError(m, *img, s), 1e-9);
+}
+
+TEST(LsqTexels, LowerTheSaeOfPointSamplesAndDoNotDependOnThreads) {
+  // A curved signal on a sheared chart at a coarse size: least squares beats point samples on the
+  // SAE (measured at independent random points), and two thread counts give the same texels.
+  Mesh m;
+  Eigen::Matrix2d A;
+  A << 0.7, 0.1, -0.1, 0.75;
+  addGridChart(m, 0, Eigen::Vector2d(0.1, 0.12), A, 8);
+  AnalyticSignal s(m, 1, [](Eigen::Vector3d const& p, double* out) {
+    out[0] = 0.5 + 0.4 * std::sin(7 * p.x()) * std::cos(5 * p.y());
+  });
+  TextureBakeOptions bo;
+  bo.width = bo.height = 16;
+  auto point = bakeTexture(m, s, s.encoding(), bo);
+  ASSERT_TRUE(point.isOk());
+  Image one = *point, two = *point;
+  LsqTexelOptions o;
+  o.threads = 1;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), one, o).isOk());
+  o.threads = 2;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), two, o).isOk());
+  EXPECT_EQ(one.data, two.data);
+  SaeOptions so;
+  so.samples = 100000;
+  auto sae_point = measureSae(m, *point, s.encoding(), s, so);
+  auto sae_lsq = measureSae(m, one, s.encoding(), s, so);
+  ASSERT_TRUE(sae_point.isOk() && sae_lsq.isOk());
+  EXPECT_LT(sae_lsq->rms, 0.8 * sae_point->rms) << "point " << sae_point->rms << ", lsq " << sae_lsq->rms;
+}
+
+TEST(LsqTexels, RefusesBadInputAndHonoursCancel) {
+  Mesh m;
+  addGridChart(m, 0, Eigen::Vector2d(0.1, 0.1), Eigen::Matrix2d::Identity() * 0.5);
+  AnalyticSignal s(m, 1, [](Eigen::Vector3d const& p, double* out) { out[0] = p.x(); });
+  Image wrong(16, 16, 2);
+  EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), wrong, {}).code(), StatusCode::kInvalidArgument);
+  Image img(16, 16, 1);
+  LsqTexelOptions bad;
+  bad.points_per_texel = 0;
+  EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), img, bad).code(), StatusCode::kInvalidArgument);
+  Mesh no_uv = m;
+  no_uv.UV.resize(0, 2);
+  EXPECT_EQ(solveLeastSquaresTexels(no_uv, s, s.encoding(), img, {}).code(), StatusCode::kInvalidArgument);
+  Status st = solveLeastSquaresTexels(m, s, s.encoding(), img, {}, [](Progress const&) { return false; });
+  EXPECT_EQ(st.code(), StatusCode::kCancelled);
+}
+
+}  // namespace
+}  // namespace sigparam

@@ -1,0 +1,72 @@
+// --texels lsq in a whole bake (BakeOptions::texels): on the bundled models the measured SAE is
+// never above the point samples' of the same atlas, and the texture does not depend on the threads.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "sigparam/pipeline/bake.h"
+
+namespace sigparam {
+namespace {
+
+std::string readModel(std::string const& name) {
+  std::ifstream f(std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+BakeInputs model(std::string const& name) {
+  BakeInputs in;
+  in.mesh_bytes = readModel(name + "-low.glb");
+  in.mesh_name = name + "-low.glb";
+  in.signal_bytes = readModel(name + "-high.glb");
+  in.signal_name = name + "-high.glb";
+  return in;
+}
+
+double measured(BakeOutputs const& out) {
+  return nlohmann::json::parse(*out.find("report.json"))["sae"]["measured"].get<double>();
+}
+
+TEST(LsqTexelsPipeline, NeverWorseThanPointSamplesOnTheBundledModels) {
+  for (std::string const name : {"mushroom", "lion-head", "nefertiti"}) {
+    BakeOptions o;
+    o.size = 128;
+    o.bits = 16;
+    o.threads = 0;
+    auto point = bake(model(name), o, {});
+    o.texels = "lsq";
+    auto lsq = bake(model(name), o, {});
+    ASSERT_TRUE(point.isOk() && lsq.isOk()) << name;
+    EXPECT_EQ(*point->find("result.glb"), *lsq->find("result.glb")) << name << ": the same atlas";
+    EXPECT_LE(measured(*lsq), measured(*point)) << name;
+    std::printf("%s 128 16-bit: SAE point %.6f, lsq %.6f\n", name.c_str(), measured(*point), measured(*lsq));
+  }
+}
+
+TEST(LsqTexelsPipeline, TheTextureDoesNotDependOnTheThreads) {
+  BakeOptions o;
+  o.size = 128;
+  o.texels = "lsq";
+  o.threads = 1;
+  auto one = bake(model("mushroom"), o, {});
+  o.threads = 2;
+  auto two = bake(model("mushroom"), o, {});
+  ASSERT_TRUE(one.isOk() && two.isOk());
+  EXPECT_EQ(*one->find("texture.png"), *two->find("texture.png"));
+}
+
+TEST(LsqTexelsPipeline, AnUnknownTexelModeIsRefused) {
+  BakeOptions o;
+  o.texels = "best";
+  auto out = bake(model("mushroom"), o, {});
+  EXPECT_EQ(out.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(out.status().message().find("options.texels"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sigparam
