@@ -6,6 +6,10 @@ and prints the Markdown tables of docs/RESULTS.md; writes docs/results.png (log-
 
   scripts/results.py [--cli build/sigparam] [--models lion-head,mushroom] [--sizes 64,128,256,512] [--jobs 2] [--seed 1]
 
+With --compare-texels it instead bakes the linear metric with point and with least-squares texels
+(--texels point|lsq) on every bundled model at 64-512, and prints the table of docs/RESULTS.md
+"Least-squares texels" (measured SAE of each, their ratio, the utilization); plot docs/texels.png.
+
 With --stretch-fractions L1,L2,... it instead bakes the two signal metrics at every λ of the list (on
 lion-head and mushroom at 64-512 and fandisk at 256-1024 unless --models/--sizes say otherwise), prints
 the table of docs/RESULTS.md "Stretch fraction" and, per metric and λ, the geometric mean over models
@@ -104,6 +108,41 @@ def sweep_stretch_fractions(args):
     print("\n".join(lines))
 
 
+def compare_texels(args):
+    models = args.models.split(",") if args.models else ["lion-head", "mushroom", "nefertiti", "fandisk"]
+    sizes = [int(x) for x in args.sizes.split(",")] if args.sizes else [64, 128, 256, 512]
+    modes = ["point", "lsq"]
+    cells = [(m, s, mode) for m in models for s in sizes for mode in modes]
+    with tempfile.TemporaryDirectory() as tmp:
+        def run(cell):
+            m, s, mode = cell
+            r = bake(args.cli, m, "linear", s, os.path.join(tmp, f"{m}-{s}-{mode}"), ["--texels", mode])
+            print(f"{m} {s} {mode}: SAE {r['sae']['measured']:.6g}", file=sys.stderr)
+            return {"sae": r["sae"]["measured"], "utilization": r["utilization"], "charts": r["charts"],
+                    "bake_seconds": r["seconds"]["bake"]}
+        res = dict(run_all(run, cells, args.jobs))
+    with open(args.json, "w") as f:
+        json.dump([{"model": c[0], "size": c[1], "texels": c[2], **v} for c, v in res.items()], f, indent=1)
+    lines = ["| model | size | point SAE | lsq SAE | lsq / point | utilization | charts |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    fig, axes = plt.subplots(1, len(models), figsize=(4.5 * len(models), 4), squeeze=False)
+    for ax, m in zip(axes[0], models):
+        for mode, style in zip(modes, ["o-", "s--"]):
+            ax.loglog(sizes, [res[(m, s, mode)]["sae"] for s in sizes], style, label=f"{mode} texels", base=2)
+        ax.set_title(m)
+        ax.set_xlabel("texture size N")
+        ax.set_ylabel("measured RMS SAE")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+        for s in sizes:
+            p, q = res[(m, s, "point")], res[(m, s, "lsq")]
+            lines.append(f"| {m} | {s} | {p['sae']:.5g} | {q['sae']:.5g} | {q['sae'] / p['sae']:.3f} | "
+                         f"{p['utilization']:.3f} | {p['charts']} |")
+    fig.tight_layout()
+    fig.savefig(args.plot, dpi=110)
+    print("\n".join(lines))
+
+
 def area_to_reach(sizes, sae, target):
     """Texture area (texels) at which the log-log SAE curve reaches `target` (interpolated)."""
     pts = list(zip([s * s for s in sizes], sae))
@@ -129,11 +168,18 @@ def main():
     ap.add_argument("--jobs", type=int, default=1, help="bakes run at once (>= 1); seconds in the JSON "
                     "are then measured under load")
     ap.add_argument("--stretch-fractions", default=None, help="sweep these λ instead (see above)")
+    ap.add_argument("--compare-texels", action="store_true", help="point versus least-squares texels (see above)")
     args = ap.parse_args()
     if args.jobs < 1:
         ap.error("--jobs must be at least 1")
     global SEED
     SEED = args.seed
+    if args.compare_texels:
+        args.json = args.json or os.path.join(ROOT, "docs", "texels.json")
+        if args.plot == os.path.join(ROOT, "docs", "results.png"):
+            args.plot = os.path.join(ROOT, "docs", "texels.png")
+        compare_texels(args)
+        return
     if args.stretch_fractions:
         args.json = args.json or os.path.join(ROOT, "docs", "stretch-fractions.json")
         sweep_stretch_fractions(args)

@@ -51,17 +51,23 @@ int subdivisionOf(Mesh const& mesh, int f, int width, int height, double density
   return static_cast<int>(std::min(l, 4096.0));
 }
 
+// Rows b0 ≤ b < b1 of face's quadrature: the centroids of its L×L subdivision (L² subtriangles):
+// in row b the upward subtriangles (a, b), a + b ≤ L − 1, and the downward ones, a + b ≤ L − 2,
+// in barycentric coordinates (the weights of corners 1 and 2), each 1/L² of the face.
 template <typename Fn>
-void forEachQuadraturePoint(int L, Fn&& fn) {
-  // Upward subtriangles (a, b), a + b ≤ L − 1, and downward ones, a + b ≤ L − 2: centroids in
-  // barycentric coordinates (weights of corners 1 and 2), each 1/L² of the face.
+void forEachQuadraturePoint(int L, int b0, int b1, Fn&& fn) {
   double const inv = 1.0 / L;
-  for (int b = 0; b < L; ++b)
+  for (int b = b0; b < b1; ++b)
     for (int a = 0; a + b < L; ++a) {
       fn((a + 1.0 / 3) * inv, (b + 1.0 / 3) * inv);
       if (a + b + 1 < L) fn((a + 2.0 / 3) * inv, (b + 2.0 / 3) * inv);
     }
 }
+
+// A piece of the quadrature evaluated at once: rows [b0, b1) of face f.
+struct Piece {
+  int f, b0, b1;
+};
 
 struct Footprint {
   int t[4];
@@ -162,9 +168,28 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   std::vector<double> A(static_cast<size_t>(n) * kTaps, 0.0);
   std::vector<double> rhs(static_cast<size_t>(n) * C, 0.0);
   double total_weight = 0;
-  int const faces_per_block = 256;
-  int const blocks = (nf + faces_per_block - 1) / faces_per_block;
-  int const group = 16 * std::max(1, resolveThreads(o.threads));  // blocks evaluated at once
+  // Blocks of about kPointsPerBlock points (whole rows of a face; a face may span several blocks),
+  // a group of them evaluated at once: memory stays bounded whatever the face sizes.
+  constexpr int64_t kPointsPerBlock = 32768;
+  std::vector<std::vector<Piece>> block_pieces(1);
+  int64_t in_block = 0;
+  for (int f = 0; f < nf; ++f) {
+    int const L = levels[f];
+    for (int b = 0; b < L;) {
+      int e = b;
+      int64_t count = 0;
+      while (e < L && (count == 0 || in_block + count + (2 * (L - e) - 1) <= kPointsPerBlock)) count += 2 * (L - e++) - 1;
+      block_pieces.back().push_back({f, b, e});
+      in_block += count;
+      b = e;
+      if (in_block >= kPointsPerBlock) {
+        block_pieces.emplace_back();
+        in_block = 0;
+      }
+    }
+  }
+  int const blocks = static_cast<int>(block_pieces.size());
+  int const group = 4 * std::max(1, resolveThreads(o.threads));  // blocks evaluated at once
   std::vector<std::vector<SurfacePoint>> pts(group);
   std::vector<Eigen::MatrixXd> vals(group);
   for (int g0 = 0; g0 < blocks; g0 += group) {
@@ -172,11 +197,10 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     bool const ok = parallelFor(gn, o.threads, [&](int64_t bi) {
       auto& ps = pts[bi];
       ps.clear();
-      int const f0 = (g0 + static_cast<int>(bi)) * faces_per_block, f1 = std::min(nf, f0 + faces_per_block);
-      for (int f = f0; f < f1; ++f)
-        forEachQuadraturePoint(levels[f], [&](double s1, double s2) {
+      for (Piece const& pc : block_pieces[g0 + bi])
+        forEachQuadraturePoint(levels[pc.f], pc.b0, pc.b1, [&](double s1, double s2) {
           SurfacePoint sp;
-          sp.face = f;
+          sp.face = pc.f;
           sp.bary = Eigen::Vector3d(1 - s1 - s2, s1, s2);
           ps.push_back(sp);
         });
@@ -242,23 +266,18 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   }
 
   // 4. Conjugate gradients per channel with a Jacobi preconditioner, from the image's values.
-  std::vector<int> neighbour(static_cast<size_t>(n) * kTaps, -1);
-  for (int64_t u = 0; u < n; ++u) {
-    int const t = texel[u], i = t % W, j = t / W;
-    for (int s = 0; s < kTaps; ++s) {
-      int const ii = i + kDi[s], jj = j + kDj[s];
-      if (ii >= 0 && ii < W && jj >= 0 && jj < H) neighbour[static_cast<size_t>(u) * kTaps + s] = index[jj * W + ii];
-    }
-  }
   int64_t const nblocks = (n + kBlock - 1) / kBlock;
   std::vector<double> partial(nblocks);
   auto multiply = [&](std::vector<double> const& x, std::vector<double>& y) {
     parallelFor(nblocks, o.threads, [&](int64_t b) {
       for (int64_t u = b * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
+        int const t = texel[u], i = t % W, j = t / W;
         double sum = 0;
         for (int s = 0; s < kTaps; ++s) {
-          int const v = neighbour[static_cast<size_t>(u) * kTaps + s];
-          if (v >= 0) sum += A[static_cast<size_t>(u) * kTaps + s] * x[v];
+          double const a = A[static_cast<size_t>(u) * kTaps + s];
+          if (a == 0) continue;  // also every tap beyond the image's edge or on a texel not solved for
+          int const v = index[(j + kDj[s]) * W + i + kDi[s]];
+          sum += a * x[v];
         }
         y[u] = sum;
       }

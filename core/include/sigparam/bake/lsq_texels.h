@@ -35,9 +35,14 @@ namespace sigparam {
 
 struct LsqTexelOptions {
   double points_per_texel = 4;  // quadrature density in UV: subtriangles per texel of area, ≥ 1
-  double smoothness = 0.01;     // μ above, ≥ 0
+  // μ above, ≥ 0. 0.001 measured best of 0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 0.1 on fandisk,
+  // lion-head and mushroom at 128 and 256 (16-bit): 0 leaves weakly held texels wild (SAE 2×
+  // point sampling's), 0.01 smooths across creases (fandisk 3 % worse than point sampling).
+  double smoothness = 0.001;
   int max_iterations = 500;     // conjugate-gradient iterations per channel
-  double tolerance = 1e-10;     // relative residual norm at which the solve stops
+  // Relative residual norm at which the solve stops: against 1e-10, 1e-7 changes fandisk's SAE at
+  // 256² by 0.002 % (0.0022743 both) and its bake stage takes 0.26 s instead of 0.30 s.
+  double tolerance = 1e-7;
   int threads = 1;              // the result does not depend on it
 };
 

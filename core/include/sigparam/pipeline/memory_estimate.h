@@ -21,7 +21,7 @@ inline constexpr int64_t kBakeBytesPerTexel = 44;
 inline constexpr int64_t kBakeTuneBytesPerTexel = 24;
 // --texels lsq: the normal equations' 13-tap stencil, the right-hand sides and the solver's vectors
 // per texel a footprint touches (bake/lsq_texels.h), counted for every texel.
-inline constexpr int64_t kBakeLsqBytesPerTexel = 250;
+inline constexpr int64_t kBakeLsqBytesPerTexel = 160;
 
 // faces: the target's triangles; source_faces: the signal mesh's (0 without one); size: texels per side.
 int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq = false);
