@@ -1,4 +1,5 @@
-// Validates glTF/GLB files with the Khronos glTF validator; exits 1 if any file has an error.
+// Validates glTF/GLB files with the Khronos glTF validator; exits 1 if any file has an error or a
+// warning (a result must have neither: docs/FORMAT.md §7.1).
 // Usage: node scripts/validate-gltf.js FILE...   (external resources resolved next to each file)
 const fs = require('fs');
 const path = require('path');
@@ -18,13 +19,13 @@ async function validate(file) {
   for (const m of issues.messages) {
     if (m.severity <= 1) console.log(`  [${m.severity === 0 ? 'error' : 'warning'}] ${m.code}: ${m.message} ${m.pointer || ''}`);
   }
-  return issues.numErrors;
+  return issues.numErrors + issues.numWarnings;
 }
 
 (async () => {
-  let errors = 0;
-  for (const f of process.argv.slice(2)) errors += await validate(f);
-  process.exit(errors > 0 ? 1 : 0);
+  let issues = 0;
+  for (const f of process.argv.slice(2)) issues += await validate(f);
+  process.exit(issues > 0 ? 1 : 0);
 })().catch((e) => {
   console.error(e);
   process.exit(2);

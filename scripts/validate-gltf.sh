@@ -2,7 +2,7 @@
 # Bakes the bundled samples with the CLI, and a scene with a node hierarchy made from one of them
 # (scripts/make-hierarchy-sample.py), makes the glTF assets of the tests (tests/assets), packs and
 # bakes them, and validates each file with the Khronos glTF validator: one verdict per file, failed
-# on any validator error, on a bake that wrote no file, and for the hierarchy sample when its result
+# on any validator error or warning, on a bake that wrote no file, and for the hierarchy sample when its result
 # lost the node hierarchy. Uses ${BUILD_DIR:-build}/sigparam and ${BUILD_DIR:-build}/make_gltf_assets.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)

@@ -39,9 +39,12 @@ namespace {
 }
 
 // repair = false for results under evaluation: they are measured as they are.
-LoadedMesh loadOrFail(std::string const& path, std::string const& what, bool repair = true) {
+// images: also read the bytes of the file's images (LoadedMesh::images).
+LoadedMesh loadOrFail(std::string const& path, std::string const& what, bool repair = true,
+                      bool images = false) {
   MeshLoadOptions options;
   options.repair = repair;
+  options.gltf.load_images = images;
   Result<LoadedMesh> m = loadMeshFile(path, options);
   if (!m) fail(what + " " + path + ": " + m.status().message(), 1);
   for (auto const& w : m->warnings) std::cerr << "sigparam: warning: " << path << ": " << w << "\n";
@@ -130,6 +133,13 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
       ->capture_default_str();
   c->add_option("--seed", a.options.seed, "Seed of the SAE sample points")->capture_default_str();
   c->add_option("--max-size", a.options.max_size, "Largest texture size allowed")->capture_default_str();
+  c->add_option("--normal-space", a.options.normal_space,
+                "tangent | object: a normal map in the tangent frame of result.glb's NORMAL/TANGENT "
+                "(a normalTexture), or object space (described in asset.extras only)")
+      ->check(CLI::IsMember({"tangent", "object"}))
+      ->capture_default_str();
+  c->add_flag("--external-textures", a.options.external_textures,
+              "result.glb names texture.png by a relative URI instead of embedding it");
   c->add_option("-o,--out", a.out_dir, "Output directory (result.glb, texture.png, report.json)")
       ->required();
   c->add_option("--server", a.server, "Bake through a sigparam server at HOST:PORT");
@@ -339,7 +349,7 @@ void addEvalCommand(CLI::App& app) {
   c->add_option("--per-face", a->per_face,
                 "Write a CSV with one row per face: measured and predicted integrated squared error");
   c->callback([a]() {
-    LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false);
+    LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false, /*images=*/true);
     Mesh const& mesh = result.mesh;
     if (!mesh.hasUV()) fail("result " + a->result + " has no TEXCOORD_0");
     Result<std::optional<SignalExtras>> declared = readSignalExtras(result.asset_extras_json);
@@ -348,13 +358,24 @@ void addEvalCommand(CLI::App& app) {
     std::string kind = a->kind.empty() ? sig.spec.kindString() : a->kind;
     Result<SignalSpec> spec = parseSignalSpec(kind);
     if (!spec) fail("signal kind: " + spec.status().message(), 2);
+    // The texture: --texture, else the image embedded in the result (asset.extras.signal.image),
+    // else the file asset.extras.signal.texture names (docs/FORMAT.md §4).
     std::string texture = a->texture;
-    if (texture.empty()) {
-      if (sig.texture.empty()) fail("no --texture and no asset.extras.signal.texture in " + a->result, 2);
-      texture = (std::filesystem::path(a->result).parent_path() / sig.texture).string();
-    }
     std::string png, err;
-    if (!readFile(texture, png, err)) fail(err);
+    if (texture.empty() && sig.image >= 0) {
+      if (size_t(sig.image) >= result.images.size() || result.images[size_t(sig.image)].bytes.empty())
+        fail("result " + a->result + ": asset.extras.signal.image " + std::to_string(sig.image) +
+                 " is not an image of the file",
+             2);
+      texture = a->result + " image " + std::to_string(sig.image);
+      png = result.images[size_t(sig.image)].bytes;
+    } else {
+      if (texture.empty()) {
+        if (sig.texture.empty()) fail("no --texture and no asset.extras.signal.texture in " + a->result, 2);
+        texture = (std::filesystem::path(a->result).parent_path() / sig.texture).string();
+      }
+      if (!readFile(texture, png, err)) fail(err);
+    }
     Result<Image> image = decodePng(png);
     if (!image) fail("texture " + texture + ": " + image.status().message());
     LoadedMesh high;
@@ -366,6 +387,8 @@ void addEvalCommand(CLI::App& app) {
     so.seed = a->seed;
     so.breakdown = a->breakdown;
     so.per_face = !a->per_face.empty();
+    // A tangent-space map is decoded to object space with the result's NORMAL and TANGENT.
+    so.tangent_space = spec->kind == SignalKind::kNormal && sig.normal_space == "tangent";
     Result<SaeResult> sae = measureSae(mesh, *image, *enc, *truth, so);
     if (!sae) fail(sae.status().toString());
     if (!a->per_face.empty()) writePerFaceCsv(a->per_face, mesh, *truth, *image, *sae);

@@ -16,6 +16,8 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_max_faces(o.max_faces);
   out->set_max_size(o.max_size);
   out->set_tune_stretch_fraction(o.tune_stretch_fraction);
+  out->set_normal_space(o.normal_space);
+  out->set_external_textures(o.external_textures);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -33,6 +35,8 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_max_faces()) b.max_faces = o.max_faces();
   if (o.has_max_size()) b.max_size = o.max_size();
   if (o.has_tune_stretch_fraction()) b.tune_stretch_fraction = o.tune_stretch_fraction();
+  if (o.has_normal_space()) b.normal_space = o.normal_space();
+  if (o.has_external_textures()) b.external_textures = o.external_textures();
   return b;
 }
 

@@ -152,10 +152,124 @@ TEST(CliBake, MushroomOutputsAreValidAndEvalAgrees) {
               " --json");
   ASSERT_EQ(e.code, 0) << e.out;
   nlohmann::json ej = nlohmann::json::parse(e.out);
-  // The same samples and texture; positions and UVs went through float32 in the GLB.
-  EXPECT_NEAR(ej["sae_rms"].get<double>(), measured, 1e-6 * measured);
+  // The same samples and texture; UVs went through float32 in the GLB, which moves the samples'
+  // texture positions by ~1e-8: where the tangent frame turns fast inside a texel (the sliver at
+  // the input's vertex 495, whose NORMAL is 17° off its neighbours') that shows at ~2e-6.
+  EXPECT_NEAR(ej["sae_rms"].get<double>(), measured, 1e-5 * measured);
   EXPECT_EQ(ej["samples"].get<int>(), 200000);
   EXPECT_TRUE(ej.contains("sae_max"));
+  fs::remove_all(dir);
+}
+
+// The report of a bake without its measured durations.
+nlohmann::json reportWithoutSeconds(fs::path const& out_dir) {
+  nlohmann::json rep = nlohmann::json::parse(readAll(out_dir / "report.json"));
+  rep.erase("seconds");
+  return rep;
+}
+
+// FNV-1a 64 of some bytes: a fixed expectation for a file's bytes.
+uint64_t fnv1a(std::string const& bytes) {
+  uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+// The JSON chunk of a GLB file.
+nlohmann::json glbJson(fs::path const& file) {
+  nlohmann::json doc;
+  std::string bin;
+  testing::splitGlb(readAll(file), doc, bin);
+  return doc;
+}
+
+// The default output renders (docs/FORMAT.md §7.1): NORMAL and TANGENT on every primitive, a
+// tangent-space map as the material's normalTexture, embedded in result.glb (the same bytes as
+// texture.png); eval reads the embedded image and decodes it to object space to the bake's SAE.
+TEST(CliBake, TangentSpaceNormalMapEmbeddedAsTheNormalTextureByDefault) {
+  fs::path dir = tempDir("tangent");
+  ASSERT_EQ(run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                " --size 128 -q -o " + dir.string())
+                .code,
+            0);
+  nlohmann::json const doc = glbJson(dir / "result.glb");
+  nlohmann::json const& sig = doc["asset"]["extras"]["signal"];
+  EXPECT_EQ(sig["normal_space"], "tangent");
+  EXPECT_EQ(sig["image"], 0);
+  EXPECT_EQ(sig["texture"], "texture.png");
+  ASSERT_EQ(doc["materials"].size(), 1u);
+  EXPECT_EQ(doc["materials"][0]["normalTexture"]["index"], 0);
+  EXPECT_EQ(doc["materials"][0]["normalTexture"]["scale"], 1.0);
+  EXPECT_EQ(doc["textures"][0]["source"], 0);
+  EXPECT_EQ(doc["images"][0]["mimeType"], "image/png");
+  EXPECT_FALSE(doc["images"][0].contains("uri"));
+  for (auto const& m : doc["meshes"])
+    for (auto const& p : m["primitives"]) {
+      EXPECT_EQ(p["material"], 0);
+      EXPECT_EQ(doc["accessors"][p["attributes"]["TANGENT"].get<size_t>()]["type"], "VEC4");
+      EXPECT_EQ(doc["accessors"][p["attributes"]["NORMAL"].get<size_t>()]["type"], "VEC3");
+    }
+  GltfLoadOptions lo;
+  lo.load_images = true;
+  Result<LoadedMesh> res = loadGltf(readAll(dir / "result.glb"), "result.glb", lo);
+  ASSERT_TRUE(res.isOk()) << res.status().toString();
+  ASSERT_EQ(res->images.size(), 1u);
+  EXPECT_EQ(res->images[0].bytes, readAll(dir / "texture.png"));
+  Eigen::MatrixXd const& t = res->mesh.attributes.at("TANGENT");
+  Eigen::MatrixXd const& n = res->mesh.attributes.at("NORMAL");
+  for (int v = 0; v < res->mesh.numVertices(); ++v) {
+    EXPECT_NEAR(t.row(v).head<3>().norm(), 1, 1e-6) << v;
+    EXPECT_NEAR(t.row(v).head<3>().dot(n.row(v)), 0, 1e-6) << v;
+    EXPECT_EQ(std::abs(t(v, 3)), 1) << v;
+  }
+
+  double const measured = nlohmann::json::parse(readAll(dir / "report.json"))["sae"]["measured"].get<double>();
+  // The embedded image, and the file (moved away so that only --texture can find it).
+  fs::rename(dir / "texture.png", dir / "copy.png");
+  for (std::string const extra : {std::string(), " --texture " + (dir / "copy.png").string()}) {
+    CliRun e = run("eval " + (dir / "result.glb").string() + " --signal " + data("mushroom-high.glb") + extra +
+                   " --json");
+    ASSERT_EQ(e.code, 0) << e.out;
+    // As in MushroomOutputsAreValidAndEvalAgrees: float32 UVs, a fast-turning frame.
+    EXPECT_NEAR(nlohmann::json::parse(e.out)["sae_rms"].get<double>(), measured, 1e-5 * measured) << extra;
+  }
+  fs::remove_all(dir);
+}
+
+// --normal-space object keeps the object-space texture of the bakes before tangent-space maps
+// (its bytes fixed here), with no material (glTF's normalTexture is tangent space) and
+// "normal_space": "object"; --external-textures names texture.png by URI instead of embedding it.
+TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
+  fs::path dir = tempDir("object");
+  std::string const args = "bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+                           " --size 64 -q ";
+  ASSERT_EQ(run(args + "--normal-space object -o " + (dir / "object").string()).code, 0);
+  ASSERT_EQ(run(args + "-o " + (dir / "tangent").string()).code, 0);
+  ASSERT_EQ(run(args + "--external-textures -o " + (dir / "external").string()).code, 0);
+  std::string const object_png = readAll(dir / "object" / "texture.png");
+  EXPECT_EQ(fnv1a(object_png), 0x7c998381dd6590c2ull) << std::hex << fnv1a(object_png);
+  EXPECT_NE(object_png, readAll(dir / "tangent" / "texture.png"));
+  nlohmann::json const object = glbJson(dir / "object" / "result.glb");
+  EXPECT_FALSE(object.contains("materials"));
+  EXPECT_FALSE(object.contains("images"));
+  EXPECT_EQ(object["asset"]["extras"]["signal"]["normal_space"], "object");
+  EXPECT_FALSE(object["asset"]["extras"]["signal"].contains("image"));
+
+  EXPECT_EQ(readAll(dir / "external" / "texture.png"), readAll(dir / "tangent" / "texture.png"));
+  nlohmann::json const external = glbJson(dir / "external" / "result.glb");
+  EXPECT_EQ(external["images"], nlohmann::json::parse(R"([{"uri": "texture.png"}])"));
+  EXPECT_EQ(external["materials"][0]["normalTexture"]["index"], 0);
+  EXPECT_FALSE(external["asset"]["extras"]["signal"].contains("image"));
+  for (char const* form : {"object", "tangent", "external"}) {
+    double const measured = reportWithoutSeconds(dir / form)["sae"]["measured"].get<double>();
+    CliRun e = run("eval " + (dir / form / "result.glb").string() + " --signal " + data("nefertiti-high.glb") +
+                   " --json");
+    ASSERT_EQ(e.code, 0) << form << ": " << e.out;
+    EXPECT_NEAR(nlohmann::json::parse(e.out)["sae_rms"].get<double>(), measured, 1e-6 * measured) << form;
+  }
+  CliRun bad = run(args + "--normal-space world -o " + (dir / "bad").string(), true);
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("normal-space"), std::string::npos) << bad.out;
   fs::remove_all(dir);
 }
 
@@ -434,13 +548,6 @@ TEST(CliBake, TuneWithTargetSaeBakesEachSteppedSizeAfresh) {
   fs::remove_all(dir);
 }
 
-// The report of a bake without its measured durations.
-nlohmann::json reportWithoutSeconds(fs::path const& out_dir) {
-  nlohmann::json rep = nlohmann::json::parse(readAll(out_dir / "report.json"));
-  rep.erase("seconds");
-  return rep;
-}
-
 // The scene of tests/assets bakes from a .gltf with its files, and to the same bytes as from its
 // GLB, its data: URI form and the GLB `sigparam pack` makes of the .gltf (they hold the same numbers).
 TEST(CliBake, GltfWithItsFilesBakesLikeItsSelfContainedForms) {
@@ -473,7 +580,10 @@ TEST(CliBake, CompressedAndQuantizedFormsBake) {
   fs::path dir = tempDir("compressed");
   auto bake = [&](std::string const& file) {
     fs::path const out = dir / file;
-    CliRun r = run("bake " + testing::assetPath(file) + " --size 128 -q -o " + out.string(), true);
+    // In object space: a tangent-space map of a mesh's own normals stores (0, 0, 1), whose 8-bit
+    // rounding (128/255) would dominate the SAE that this test compares between the codecs.
+    CliRun r = run("bake " + testing::assetPath(file) + " --size 128 --normal-space object -q -o " + out.string(),
+                   true);
     EXPECT_EQ(r.code, 0) << file << ": " << r.out;
     return out;
   };
@@ -493,7 +603,7 @@ TEST(CliBake, CompressedAndQuantizedFormsBake) {
   for (char const* file : {"scene-draco.glb", "scene-meshopt-cc.glb"}) {
     fs::path const out = dir / (std::string("signal-") + file);
     CliRun r = run("bake " + testing::assetPath("scene.glb") + " --signal " + testing::assetPath(file) +
-                       " --size 128 -q -o " + out.string(),
+                       " --size 128 --normal-space object -q -o " + out.string(),
                    true);
     ASSERT_EQ(r.code, 0) << file << ": " << r.out;
     EXPECT_NEAR(reportWithoutSeconds(out)["sae"]["measured"].get<double>(), plain, 0.1 * plain) << file;

@@ -25,6 +25,8 @@ inline BakeOptions unusualOptions() {
   o.seed = 18446744073709551557ull;
   o.max_faces = 123456789012;
   o.max_size = 4096;
+  o.normal_space = "object";
+  o.external_textures = true;
   return o;
 }
 
@@ -42,6 +44,8 @@ inline void expectSameOptions(BakeOptions const& a, BakeOptions const& b) {
   EXPECT_EQ(a.seed, b.seed);
   EXPECT_EQ(a.max_faces, b.max_faces);
   EXPECT_EQ(a.max_size, b.max_size);
+  EXPECT_EQ(a.normal_space, b.normal_space);
+  EXPECT_EQ(a.external_textures, b.external_textures);
 }
 
 }  // namespace sigparam::test

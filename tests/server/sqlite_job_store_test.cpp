@@ -100,7 +100,11 @@ TEST_F(SqliteStoreTest, LoadsARowInTheFormEarlierServersWrote) {
   EXPECT_EQ(r.mesh_name, "low.glb");
   EXPECT_EQ(r.signal_blob_id, "bb");
   EXPECT_EQ(r.signal_name, "high.glb");
-  expectSameOptions(r.options, unusualOptions());
+  // The row predates normal_space and external_textures: they keep their defaults.
+  BakeOptions expected = unusualOptions();
+  expected.normal_space = BakeOptions().normal_space;
+  expected.external_textures = BakeOptions().external_textures;
+  expectSameOptions(r.options, expected);
   EXPECT_EQ(r.progress.stage, "param");
   EXPECT_EQ(r.progress.fraction, 0.25);
   EXPECT_EQ(r.progress.iteration, 7);

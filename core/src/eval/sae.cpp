@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "sigparam/eval/atlas_check.h"
+#include "sigparam/mesh/tangents.h"
 #include "sigparam/mesh/topology.h"
 #include "sigparam/util/parallel.h"
 
@@ -80,6 +81,14 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
                            " channels for a signal of " + std::to_string(nc));
   }
   if (Status s = validateEncoding(encoding, nc); !s) return s;
+  if (options.tangent_space) {
+    auto const n = result.attributes.find("NORMAL");
+    auto const t = result.attributes.find("TANGENT");
+    if (nc != 3) return invalidArgument("tangent space: the signal has " + std::to_string(nc) + " channels, not 3");
+    if (n == result.attributes.end() || n->second.rows() != result.numVertices() || n->second.cols() != 3 ||
+        t == result.attributes.end() || t->second.rows() != result.numVertices() || t->second.cols() != 4)
+      return invalidArgument("tangent space: the mesh needs NORMAL (VEC3) and TANGENT (VEC4) on every vertex");
+  }
 
   std::vector<SurfacePoint> const pts = samplePointsByArea(result, options.samples, options.seed);
   int64_t const kChunk = 8192;
@@ -139,9 +148,15 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
         v += p.bary[k] * result.UV(result.F(p.face, k), 1);
       }
       bilinear(texture, u, v, rec.data());
+      for (int k = 0; k < nc; ++k) rec[size_t(k)] = decodeChannel(rec[size_t(k)], encoding, k);
+      if (options.tangent_space) {
+        Eigen::Vector3d const n = tangentToObject(renderedFrame(result, p.face, p.bary),
+                                                  Eigen::Vector3d(rec[0], rec[1], rec[2]));
+        for (int k = 0; k < 3; ++k) rec[size_t(k)] = n[k];
+      }
       double d2 = 0;
       for (int k = 0; k < nc; ++k) {
-        double const d = decodeChannel(rec[k], encoding, k) - vals(Eigen::Index(r), k);
+        double const d = rec[size_t(k)] - vals(Eigen::Index(r), k);
         d2 += d * d;
       }
       if (!std::isfinite(d2)) d2 = std::numeric_limits<double>::infinity();

@@ -19,8 +19,8 @@ Status checkWrite(Mesh const& mesh, GltfWriteOptions const& options, json& extra
     }
     if (!extras.is_object()) return invalidArgument("writeGlb: asset_extras_json is not an object");
   }
-  if (options.material_texture && !mesh.hasUV())
-    return invalidArgument("writeGlb: material_texture needs TEXCOORD_0 (mesh.UV)");
+  if (options.material != GltfWriteOptions::Material::kNone && !mesh.hasUV())
+    return invalidArgument("writeGlb: a material texture needs TEXCOORD_0 (mesh.UV)");
   return Status::ok();
 }
 
@@ -37,6 +37,11 @@ Result<json> GlbBuilder::addPrimitive(Mesh const& mesh) {
   if (auto it = mesh.attributes.find("NORMAL"); it != mesh.attributes.end()) {
     if (it->second.cols() != 3) return invalidArgument("writeGlb: NORMAL must have 3 columns");
     streams.emplace_back("NORMAL", it->second);
+  }
+  if (auto it = mesh.attributes.find("TANGENT"); it != mesh.attributes.end()) {
+    if (it->second.cols() != 4) return invalidArgument("writeGlb: TANGENT must have 4 columns");
+    if (!mesh.hasAttribute("NORMAL")) return invalidArgument("writeGlb: TANGENT needs NORMAL");
+    streams.emplace_back("TANGENT", it->second);
   }
   if (mesh.hasUV()) streams.emplace_back("TEXCOORD_0", mesh.UV);
   if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end()) {
@@ -98,7 +103,7 @@ Result<json> GlbBuilder::addPrimitive(Mesh const& mesh) {
 Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOptions const& options) {
   doc["asset"] = {{"version", "2.0"}, {"generator", options.generator}};
   if (!extras.is_null()) doc["asset"]["extras"] = extras;
-  if (options.material_texture) {
+  if (options.material != GltfWriteOptions::Material::kNone) {
     json image;
     if (!options.embedded_png.empty()) {
       pad4();
@@ -113,10 +118,12 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
     doc["samplers"] = json::array(
         {{{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}}});
     doc["textures"] = json::array({{{"sampler", 0}, {"source", 0}}});
-    doc["materials"] = json::array({{{"pbrMetallicRoughness",
-                                      {{"baseColorTexture", {{"index", 0}}},
-                                       {"metallicFactor", 0.0},
-                                       {"roughnessFactor", 1.0}}}}});
+    json material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}};
+    if (options.material == GltfWriteOptions::Material::kBaseColor)
+      material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+    else
+      material["normalTexture"] = {{"index", 0}, {"scale", 1.0}};
+    doc["materials"] = json::array({material});
     for (auto& m : doc["meshes"])
       for (auto& p : m["primitives"]) p["material"] = 0;
   }

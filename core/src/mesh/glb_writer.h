@@ -23,7 +23,7 @@ class GlbBuilder {
   Result<json> addPrimitive(Mesh const& mesh);
 
   // The GLB of `doc` (its meshes, nodes, scenes and scene already set) with the asset, the
-  // material (options.material_texture: put on every primitive) and the buffers added.
+  // material (options.material: put on every primitive) and the buffers added.
   Result<std::string> finish(json doc, json const& extras, GltfWriteOptions const& options);
 
  private:

@@ -78,7 +78,7 @@ double decodeComponent(unsigned char const* p, int ct, bool normalized) {
 }
 
 bool isKeptAttribute(std::string const& name) {
-  return name == "POSITION" || name == "NORMAL" || name == "COLOR_0" || name == "TEXCOORD_0" ||
+  return name == "POSITION" || name == "NORMAL" || name == "TANGENT" || name == "COLOR_0" || name == "TEXCOORD_0" ||
          (!name.empty() && name[0] == '_');
 }
 
@@ -91,6 +91,10 @@ AccessorSpec specFor(std::string const& name, bool quantized) {
     spec.quantizable = true;
   } else if (name == "NORMAL") {
     spec = {"NORMAL", T{TINYGLTF_TYPE_VEC3}, true, false, false, false};
+    spec.allow_snorm = quantized;
+    spec.quantizable = true;
+  } else if (name == "TANGENT") {
+    spec = {"TANGENT", T{TINYGLTF_TYPE_VEC4}, true, false, false, false};
     spec.allow_snorm = quantized;
     spec.quantizable = true;
   } else if (name == "TEXCOORD_0") {

@@ -33,10 +33,10 @@ struct AccessorSpec {
   bool quantizable = false;        // KHR_mesh_quantization widens what this role accepts
 };
 
-// The vertex attributes the reader keeps: POSITION, NORMAL, COLOR_0, TEXCOORD_0 and '_' names.
+// The vertex attributes the reader keeps: POSITION, NORMAL, TANGENT, COLOR_0, TEXCOORD_0 and '_' names.
 bool isKeptAttribute(std::string const& name);
 // The spec of a kept attribute; `quantized`: the file uses KHR_mesh_quantization (POSITION and
-// TEXCOORD_0 may then be 8/16-bit integers, NORMAL normalized signed 8/16-bit integers).
+// TEXCOORD_0 may then be 8/16-bit integers, NORMAL and TANGENT normalized signed 8/16-bit integers).
 AccessorSpec specFor(std::string const& name, bool quantized = false);
 // The spec of a primitive's indices.
 AccessorSpec indicesSpec();

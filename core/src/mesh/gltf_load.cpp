@@ -222,7 +222,8 @@ Status planContributions(tinygltf::Model const& model, bool quantized, std::vect
 }
 
 // Reads contribution `ci` (from `src`) into M at vertex offset voff and face offset foff: positions
-// in world coordinates, kept attributes (NORMAL by the inverse transpose, TEXCOORD_0 by
+// in world coordinates, kept attributes (NORMAL by the inverse transpose, TANGENT's xyz by the
+// linear part, TEXCOORD_0 by
 // src.texcoord_transform), faces (strips and fans turned into triangles, winding flipped under a
 // mirroring transform).
 Status readContribution(tinygltf::Model const& model, bool quantized, gltf::AccessorReader const& reader,
@@ -286,6 +287,13 @@ Status readContribution(tinygltf::Model const& model, bool quantized, gltf::Acce
     for (size_t v = 0; v < cnt; ++v) {
       for (int k = 0; k < nc; ++k)
         dst(Eigen::Index(voff + v), k) = k < anc ? buf[v * anc + k] : 1.0;  // COLOR_0 alpha
+      if (an == "TANGENT" && !identity) {
+        Eigen::Vector3d t = A * Eigen::Vector3d(dst.row(Eigen::Index(voff + v)).head<3>().transpose());
+        double const len = t.norm();
+        if (len > 0 && std::isfinite(len)) t /= len;
+        else t.setZero();
+        dst.row(Eigen::Index(voff + v)).head<3>() = t.transpose();
+      }
       if (an == "NORMAL" && !identity) {
         Eigen::Vector3d n = cof * Eigen::Vector3d(dst.row(Eigen::Index(voff + v)).transpose());
         double const len = n.norm();

@@ -100,6 +100,19 @@ Mesh primitiveInNodeFrame(Mesh const& mesh, std::vector<int> const& faces,
     }
     out.attributes[name] = std::move(x);
   }
+  auto const tangent = out.attributes.find("TANGENT");
+  auto const normal = out.attributes.find("NORMAL");
+  if (tangent != out.attributes.end() && tangent->second.cols() == 4 && normal != out.attributes.end()) {
+    // loadGltf mapped tangents by a; back by its inverse, kept orthogonal to the normal and unit;
+    // w is kept (docs/FORMAT.md §7.1).
+    for (Eigen::Index v = 0; v < nv; ++v) {
+      Eigen::Vector3d const n = normal->second.row(v).transpose();
+      Eigen::Vector3d t = a_inv * tangent->second.row(v).head<3>().transpose();
+      t -= n * n.dot(t);
+      double const len = t.norm();
+      if (len > 0 && std::isfinite(len)) tangent->second.row(v).head<3>() = (t / len).transpose();
+    }
+  }
   return out;
 }
 

@@ -24,6 +24,7 @@
 #include "sigparam/eval/sae.h"
 #include "sigparam/mesh/gltf_io.h"
 #include "sigparam/mesh/mesh_io.h"
+#include "sigparam/mesh/tangents.h"
 #include "sigparam/mesh/topology.h"
 #include "sigparam/metric/energy.h"
 #include "sigparam/metric/face_tensors.h"
@@ -31,6 +32,7 @@
 #include "sigparam/signal/normal_shooting.h"
 #include "sigparam/signal/signal_extras.h"
 #include "sigparam/signal/signal_spec.h"
+#include "sigparam/signal/tangent_space_signal.h"
 #include "sigparam/signal/vertex_attribute_signal.h"
 
 namespace sigparam {
@@ -108,6 +110,9 @@ Status validateBakeOptions(BakeOptions const& o) {
   }
   if (o.threads < 0 || o.threads > 256) return invalidArgument("options.threads: must be in 0..256");
   if (o.max_faces < 1) return invalidArgument("options.max_faces: must be positive");
+  if (o.normal_space != "tangent" && o.normal_space != "object") {
+    return invalidArgument("options.normal_space: '" + o.normal_space + "' is not tangent or object");
+  }
   return Status::ok();
 }
 
@@ -197,6 +202,11 @@ uint64_t tuneSeed(uint64_t seed) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return z ^ (z >> 31);
+}
+
+// A normal signal stored in tangent space (BakeOptions::normal_space, docs/FORMAT.md §4).
+bool tangentSpace(BakeOptions const& o, SignalEncoding const& encoding) {
+  return o.normal_space == "tangent" && encoding.kind == "normal";
 }
 
 TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
@@ -336,6 +346,10 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
                           BakeOptions const& o, ProgressCallback const& progress) {
   Result<AtlasResult> atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads);
   if (!atlas) return atlas.status();
+  // Every result carries NORMAL and TANGENT (docs/FORMAT.md §7.1); the frame follows the packed UVs.
+  Result<Mesh> framed = withTangentFrames(atlas->mesh);
+  if (!framed) return framed.status();
+  atlas->mesh = std::move(framed).value();
   SaePrediction const predicted = predictedSae(p.tensors, atlas->mesh, p.all_faces, size, size);
   return SizedAtlas{size, std::move(atlas).value(), predicted};
 }
@@ -377,7 +391,10 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
       return progress(q);
     };
   }
-  Result<Image> image = bakeTexture(a.atlas.mesh, signal, encoding, textureOptions(o, a.size), texture_progress);
+  std::unique_ptr<Signal> tangent;
+  if (tangentSpace(o, encoding)) tangent = makeTangentSpaceSignal(signal, a.atlas.mesh);
+  Result<Image> image = bakeTexture(a.atlas.mesh, tangent ? *tangent : signal, encoding, textureOptions(o, a.size),
+                                    texture_progress);
   if (!image) return image.status();
   ProgressTicker tick(progress, "bake");
   return encodePng(*image, o.bits, [&](double f) { return tick(0.9 + 0.1 * f, "encoding the PNG"); });
@@ -395,6 +412,7 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
   so.samples = kTuneSamples;
   so.seed = tuneSeed(o.seed);  // not the reported measurement's points
   so.threads = o.threads;
+  so.tangent_space = tangentSpace(o, encoding);
   AtlasCheckOptions tco;
   tco.threads = o.threads;
   size_t const n = std::size(kTuneStretchFractions);
@@ -515,6 +533,7 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
     SaeOptions eo;
     eo.seed = o.seed;
     eo.threads = o.threads;
+    eo.tangent_space = tangentSpace(o, encoding);  // the SAE of the map decoded to object space
     Result<SaeResult> m = measureStored(png, sized.atlas.mesh, encoding, signal, eo, progress, "eval");
     if (!m) return m.status();
     timer.lap("eval");
@@ -544,11 +563,21 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
 // result.glb: the atlas mesh with the signal's encoding in asset.extras; for glTF input written
 // back into its node hierarchy (atlas mesh faces are the input's, in order, with face_primitive).
 Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target, SignalSpec const& spec,
-                               SignalEncoding const& encoding, BakeReport& rep) {
+                               SignalEncoding const& encoding, std::string const& png, BakeOptions const& o,
+                               BakeReport& rep) {
   GltfWriteOptions wo;
-  wo.asset_extras_json = writeSignalExtras(spec, encoding, "texture.png");
-  wo.material_texture = spec.kind == SignalKind::kColor;
+  bool const tangent = tangentSpace(o, encoding);
+  SignalStorage storage;
+  storage.texture = "texture.png";
+  if (spec.kind == SignalKind::kNormal) storage.normal_space = tangent ? "tangent" : "object";
+  if (spec.kind == SignalKind::kColor) wo.material = GltfWriteOptions::Material::kBaseColor;
+  if (tangent) wo.material = GltfWriteOptions::Material::kNormal;
   wo.texture_uri = "texture.png";
+  if (wo.material != GltfWriteOptions::Material::kNone && !o.external_textures) {
+    wo.embedded_png = png;
+    storage.image = 0;  // the material's one image
+  }
+  wo.asset_extras_json = writeSignalExtras(spec, encoding, storage);
   std::string flat_reason;
   Result<std::string> glb = writeGlbWithScene(atlas_mesh, target, wo, &flat_reason);
   if (!glb) return glb.status();
@@ -720,7 +749,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!baked) return baked.status();
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
 
-  Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, rep);
+  Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, baked->png, o, rep);
   if (!glb) return glb.status();
   timer.lap("write");
   timer.total();

@@ -44,12 +44,14 @@ Result<std::vector<double>> perChannel(std::vector<double> const& declared,
 }  // namespace
 
 std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& encoding,
-                              std::string const& texture) {
+                              SignalStorage const& storage) {
   json sig;
   sig["kind"] = spec.kindString();
   sig["lo"] = encoding.lo;
   sig["hi"] = encoding.hi;
-  if (!texture.empty()) sig["texture"] = texture;
+  if (!storage.texture.empty()) sig["texture"] = storage.texture;
+  if (!storage.normal_space.empty()) sig["normal_space"] = storage.normal_space;
+  if (storage.image >= 0) sig["image"] = storage.image;
   json extras;
   extras["signal"] = sig;
   return extras.dump();
@@ -80,6 +82,20 @@ Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extr
   if (sig.contains("texture")) {
     if (!sig["texture"].is_string()) return invalidArgument("asset.extras.signal.texture: not a string");
     out.texture = sig["texture"].get<std::string>();
+  }
+  if (sig.contains("normal_space")) {
+    json const& ns = sig["normal_space"];
+    if (!ns.is_string() || (ns != "tangent" && ns != "object"))
+      return invalidArgument("asset.extras.signal.normal_space: not \"tangent\" or \"object\"");
+    if (out.spec.kind != SignalKind::kNormal)
+      return invalidArgument("asset.extras.signal.normal_space: given for a " + out.spec.kindString() + " signal");
+    out.normal_space = ns.get<std::string>();
+  }
+  if (sig.contains("image")) {
+    json const& im = sig["image"];
+    if (!im.is_number_integer() || im.get<int64_t>() < 0 || im.get<int64_t>() > 1'000'000)
+      return invalidArgument("asset.extras.signal.image: not an image index");
+    out.image = im.get<int>();
   }
   return std::optional<SignalExtras>(std::move(out));
 }

@@ -117,7 +117,7 @@ TEST(GltfIo, RoundTripWriteThenLoadIsExact) {
   m.attributes["_SIGNAL"] = signal;
   GltfWriteOptions wo;
   wo.asset_extras_json = R"({"signal":{"kind":"normal","lo":[-1,-1,-1],"hi":[1,1,1]}})";
-  wo.material_texture = true;
+  wo.material = GltfWriteOptions::Material::kBaseColor;
   Result<std::string> glb = writeGlb(m, wo);
   ASSERT_TRUE(glb.isOk()) << glb.status().toString();
   EXPECT_EQ(glb->size() % 4, 0u);
@@ -157,7 +157,7 @@ TEST(GltfIo, WriteEmbedsPngAndLoadImagesReturnsItsBytes) {
   Mesh m = tetrahedron();
   m.UV = MatrixX2d::Zero(4, 2);
   GltfWriteOptions wo;
-  wo.material_texture = true;
+  wo.material = GltfWriteOptions::Material::kBaseColor;
   wo.embedded_png = std::string("\x89PNG\r\n\x1a\n", 8) + "not really a png";
   Result<std::string> glb = writeGlb(m, wo);
   ASSERT_TRUE(glb.isOk());
@@ -172,6 +172,41 @@ TEST(GltfIo, WriteEmbedsPngAndLoadImagesReturnsItsBytes) {
   Result<LoadedMesh> r2 = loadGltf(*glb, "t.glb");
   ASSERT_TRUE(r2.isOk());
   EXPECT_TRUE(r2->images[0].bytes.empty());
+}
+
+// A tangent-space normal map's material: normalTexture (scale 1) on the embedded PNG, TANGENT as a
+// VEC4 stream that reads back as written.
+TEST(GltfIo, NormalTextureMaterialAndTangentsRoundTrip) {
+  Mesh m = tetrahedron();
+  m.UV = MatrixX2d::Zero(4, 2);
+  m.attributes["NORMAL"] = Eigen::MatrixXd::Zero(4, 3);
+  m.attributes["NORMAL"].col(2).setOnes();
+  Eigen::MatrixXd t = Eigen::MatrixXd::Zero(4, 4);
+  t.col(0).setOnes();
+  t(1, 3) = 1;
+  t(0, 3) = t(2, 3) = t(3, 3) = -1;
+  m.attributes["TANGENT"] = t;
+  GltfWriteOptions wo;
+  wo.material = GltfWriteOptions::Material::kNormal;
+  wo.embedded_png = std::string("\x89PNG\r\n\x1a\n", 8) + "bytes";
+  Result<std::string> glb = writeGlb(m, wo);
+  ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+  json doc;
+  std::string bin;
+  splitGlb(*glb, doc, bin);
+  ASSERT_EQ(doc["materials"].size(), 1u);
+  EXPECT_EQ(doc["materials"][0]["normalTexture"], json({{"index", 0}, {"scale", 1.0}}));
+  EXPECT_FALSE(doc["materials"][0]["pbrMetallicRoughness"].contains("baseColorTexture"));
+  EXPECT_EQ(doc["images"][0]["mimeType"], "image/png");
+  EXPECT_TRUE(doc["images"][0].contains("bufferView"));
+  auto const& acc = doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["TANGENT"].get<size_t>()];
+  EXPECT_EQ(acc["type"], "VEC4");
+  Result<LoadedMesh> back = loadGltf(*glb, "t.glb");
+  ASSERT_TRUE(back.isOk()) << back.status().toString();
+  EXPECT_TRUE(back->mesh.attributes.at("TANGENT") == t);
+  // TANGENT without NORMAL is refused (glTF renders such a mesh flat and ignores TANGENT).
+  m.attributes.erase("NORMAL");
+  expectError(writeGlb(m, wo), kInvalid, {"TANGENT needs NORMAL"});
 }
 
 TEST(GltfIo, WriteRejectsBadMeshes) {
@@ -572,7 +607,7 @@ TEST(GltfIo, NormalizedColorsTexcoordsSparseAndStride) {
   int const tex = addAccessor(d, {{"bufferView", uv}, {"componentType", 5123}, {"normalized", true}, {"count", 3}, {"type", "VEC2"}});
   int const sig = addAccessor(d, {{"bufferView", gv}, {"componentType", 5122}, {"normalized", true}, {"count", 3}, {"type", "SCALAR"}});
   d["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", pos}, {"COLOR_0", col},
-                                                                          {"TEXCOORD_0", tex}, {"_SIG", sig}, {"TANGENT", sig}}}}})}}});
+                                                                          {"TEXCOORD_0", tex}, {"_SIG", sig}, {"TEXCOORD_1", sig}}}}})}}});
   Result<LoadedMesh> r = loadGltf(d.dump(), "attrs.gltf");
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   Mesh const& m = r->mesh;
@@ -586,7 +621,11 @@ TEST(GltfIo, NormalizedColorsTexcoordsSparseAndStride) {
   EXPECT_DOUBLE_EQ(m.UV(2, 1), 2000.0 / 65535.0);
   EXPECT_DOUBLE_EQ(m.attributes.at("_SIG")(0, 0), -1.0);
   EXPECT_DOUBLE_EQ(m.attributes.at("_SIG")(2, 0), 1.0);
-  EXPECT_FALSE(m.hasAttribute("TANGENT"));
+  EXPECT_FALSE(m.hasAttribute("TEXCOORD_1"));
+  // TANGENT is read (docs/FORMAT.md §1) and checked as NORMAL is: a scalar one is refused.
+  json t = d;
+  t["meshes"][0]["primitives"][0]["attributes"]["TANGENT"] = sig;
+  expectError(loadGltf(t.dump(), "attrs.gltf"), kInvalid, {"TANGENT accessor", "SCALAR"});
 
   // TEXCOORD_0 as non-normalized bytes is invalid.
   json e = d;

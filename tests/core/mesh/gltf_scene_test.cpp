@@ -7,6 +7,7 @@
 
 #include "gltf_test_util.h"
 #include "sigparam/mesh/gltf_io.h"
+#include "sigparam/mesh/tangents.h"
 
 namespace sigparam {
 namespace {
@@ -110,7 +111,7 @@ TEST(GltfScene, WriteKeepsNodesTransformsMeshesAndWorldGeometry) {
   LoadedMesh in = load(input);
   giveUv(in.mesh);
   GltfWriteOptions wo;
-  wo.material_texture = true;
+  wo.material = GltfWriteOptions::Material::kBaseColor;
   std::string why = "unset";
   Result<std::string> glb = writeGlbWithScene(in.mesh, in, wo, &why);
   ASSERT_TRUE(glb.isOk()) << glb.status().toString();
@@ -185,6 +186,36 @@ TEST(GltfScene, WriteKeepsNodesTransformsMeshesAndWorldGeometry) {
   EXPECT_EQ(
       out["accessors"][meshOf(2)["primitives"][0]["attributes"]["POSITION"].get<size_t>()]["min"],
       out["accessors"][meshOf(3)["primitives"][0]["attributes"]["POSITION"].get<size_t>()]["min"]);
+}
+
+// NORMAL and TANGENT written into node frames (by the transpose and the inverse of each node's
+// linear part, docs/FORMAT.md §7.1) read back in world space as they were, through rotations,
+// a non-uniform scale and a mirror; TANGENT stays unit, orthogonal to NORMAL, w kept.
+TEST(GltfScene, TangentFramesSurviveTheNodeTransforms) {
+  LoadedMesh in = load(hierarchyGlb());
+  giveUv(in.mesh);
+  Result<Mesh> framed = withTangentFrames(in.mesh);
+  ASSERT_TRUE(framed.isOk()) << framed.status().toString();
+  Result<std::string> glb = writeGlbWithScene(*framed, in, {});
+  ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+  for (auto const& m : docOf(*glb)["meshes"])
+    for (auto const& p : m["primitives"]) EXPECT_TRUE(p["attributes"].contains("TANGENT"));
+  LoadedMesh const back = load(*glb);
+  ASSERT_EQ(back.mesh.numFaces(), framed->numFaces());
+  ASSERT_TRUE(back.mesh.hasAttribute("TANGENT"));
+  Eigen::MatrixXd const& t0 = framed->attributes.at("TANGENT");
+  Eigen::MatrixXd const& t1 = back.mesh.attributes.at("TANGENT");
+  Eigen::MatrixXd const& n1 = back.mesh.attributes.at("NORMAL");
+  double worst = 0;
+  for (int f = 0; f < framed->numFaces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      int const a = framed->F(f, k), b = back.mesh.F(f, k);
+      worst = std::max(worst, (t0.row(a).head<3>() - t1.row(b).head<3>()).norm());
+      EXPECT_EQ(t0(a, 3), t1(b, 3));
+      EXPECT_NEAR(t1.row(b).head<3>().norm(), 1, 1e-6);
+      EXPECT_NEAR(t1.row(b).head<3>().dot(n1.row(b)), 0, 1e-5);
+    }
+  EXPECT_LT(worst, 1e-5);
 }
 
 TEST(GltfScene, VertexUsedByTwoPrimitivesIsDuplicated) {
@@ -264,7 +295,7 @@ TEST(GltfScene, FallsBackToOneNodeWithoutAUsableHierarchy) {
   bad.F(0, 0) = bad.numVertices();
   EXPECT_FALSE(writeGlbWithScene(bad, in).isOk());
   GltfWriteOptions needs_uv;
-  needs_uv.material_texture = true;
+  needs_uv.material = GltfWriteOptions::Material::kBaseColor;
   EXPECT_FALSE(writeGlbWithScene(in.mesh, in, needs_uv).isOk());
 }
 

@@ -14,7 +14,7 @@ TEST(SignalExtras, WhatIsWrittenReadsBack) {
   SignalEncoding enc;
   enc.lo = {-2, 0, 0.5};
   enc.hi = {2, 1, 0.75};
-  std::string const json = writeSignalExtras(spec, enc, "texture.png");
+  std::string const json = writeSignalExtras(spec, enc, {"texture.png", "", -1});
   EXPECT_EQ(json,
             R"({"signal":{"hi":[2.0,1.0,0.75],"kind":"attribute:_SIGNAL","lo":[-2.0,0.0,0.5],)"
             R"("texture":"texture.png"}})");
@@ -30,6 +30,33 @@ TEST(SignalExtras, WhatIsWrittenReadsBack) {
   EXPECT_EQ(decoded->lo, enc.lo);
   EXPECT_EQ(decoded->hi, enc.hi);
   EXPECT_EQ(decoded->kind, "attribute:_SIGNAL");
+}
+
+// normal_space and image (docs/FORMAT.md §4): written and read back; absent is object space and no
+// embedded image; malformed values and a normal space on another kind are refused by name.
+TEST(SignalExtras, NormalSpaceAndEmbeddedImage) {
+  SignalSpec const normal = *parseSignalSpec("normal");
+  std::string const json = writeSignalExtras(normal, defaultEncoding(normal, 3), {"texture.png", "tangent", 0});
+  EXPECT_NE(json.find(R"("image":0)"), std::string::npos) << json;
+  EXPECT_NE(json.find(R"("normal_space":"tangent")"), std::string::npos) << json;
+  auto read = readSignalExtras(json);
+  ASSERT_TRUE(read.isOk() && read->has_value()) << read.status().toString();
+  EXPECT_EQ((*read)->normal_space, "tangent");
+  EXPECT_EQ((*read)->image, 0);
+  auto old = readSignalExtras(R"({"signal":{"kind":"normal","texture":"texture.png"}})");
+  ASSERT_TRUE(old.isOk() && old->has_value());
+  EXPECT_EQ((*old)->normal_space, "");
+  EXPECT_EQ((*old)->image, -1);
+  for (char const* bad : {R"({"signal":{"normal_space":"world"}})", R"({"signal":{"normal_space":1}})",
+                          R"({"signal":{"kind":"color","normal_space":"tangent"}})", R"({"signal":{"image":-1}})",
+                          R"({"signal":{"image":"0"}})"}) {
+    auto r = readSignalExtras(bad);
+    ASSERT_FALSE(r.isOk()) << bad;
+    EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << bad;
+    EXPECT_TRUE(r.status().message().find("normal_space") != std::string::npos ||
+                r.status().message().find("image") != std::string::npos)
+        << r.status().message();
+  }
 }
 
 TEST(SignalExtras, AbsentSignalAndAbsentRangesGiveTheDefaults) {

@@ -20,6 +20,10 @@ struct SaeOptions {
   int threads = 1;           // worker threads; the result does not depend on it; default 1
   bool breakdown = false;    // also fill SaeResult::bands; default false
   bool per_face = false;     // also fill SaeResult::face_error; default false
+  // The texture holds tangent-space normals (docs/FORMAT.md §4): each decoded reconstruction m is
+  // compared as tangentToObject(renderedFrame(result, face, bary), m) (mesh/tangents.h), the normal a
+  // renderer shades with, built from the result's NORMAL and TANGENT; default false.
+  bool tangent_space = false;
 };
 
 // Where the error is: the samples grouped by the distance from their texture position to the nearest

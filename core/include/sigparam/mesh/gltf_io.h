@@ -142,17 +142,21 @@ struct GltfWriteOptions {
   // JSON object placed in asset.extras (e.g. {"signal": {...}}, docs/FORMAT.md §4).
   // Default "" = no extras. Invalid JSON or a non-object is INVALID_ARGUMENT.
   std::string asset_extras_json;
-  // Add a material whose pbrMetallicRoughness.baseColorTexture references texture_uri (or the
-  // embedded PNG below) with clamp-to-edge linear sampling. Default false.
-  bool material_texture = false;
+  // The material put on every primitive (docs/FORMAT.md §7.1): none, or one whose texture is
+  // texture_uri (or the embedded PNG below), sampled linearly with clamp to edge, as
+  // pbrMetallicRoughness.baseColorTexture (metallic 0, roughness 1) or as a tangent-space
+  // normalTexture (scale 1; metallic 0, roughness 1). Default kNone.
+  enum class Material { kNone, kBaseColor, kNormal };
+  Material material = Material::kNone;
   std::string texture_uri = "texture.png";  // default "texture.png" (relative to the .glb)
-  // When non-empty, these PNG bytes are embedded in the GLB instead of referencing texture_uri.
+  // When non-empty, these PNG bytes are embedded in the GLB (a buffer view, image/png) instead of
+  // referencing texture_uri.
   std::string embedded_png;  // default empty
   std::string generator = "sigparam";  // asset.generator, default "sigparam"
 };
 
 // Writes mesh as a GLB with one mesh, one primitive, one node: POSITION (float32 with min/max),
-// NORMAL if present, TEXCOORD_0 if mesh.hasUV(), COLOR_0 and '_' attributes as float32 (1-4
+// NORMAL if present, TANGENT (4 columns) if present, TEXCOORD_0 if mesh.hasUV(), COLOR_0 and '_' attributes as float32 (1-4
 // columns), uint32 indices. Other attribute names are skipped. INVALID_ARGUMENT when the mesh
 // fails validateMesh(), has no face, or an attribute has an unsupported column count.
 Result<std::string> writeGlb(Mesh const& mesh, GltfWriteOptions const& options = {});
@@ -169,7 +173,8 @@ Result<std::string> writeGlb(Mesh const& mesh, GltfWriteOptions const& options =
 //    (source.primitives[face_primitive[f]]) in input order, holding that instance's faces in
 //    face order;
 //  - positions brought back into the node's frame by the inverse of the instance's world matrix,
-//    NORMAL by the transpose of its linear part (renormalized), the winding flipped back where the
+//    NORMAL by the transpose of its linear part (renormalized), TANGENT's xyz by the inverse of it
+//    (made orthogonal to NORMAL and renormalized, w kept: docs/FORMAT.md §7.1), the winding flipped back where the
 //    world matrix mirrors; other attributes copied; each primitive has its own vertices (a vertex
 //    used by several primitives is duplicated), accessors as writeGlb (POSITION min/max each).
 // options as in writeGlb (the material goes on every primitive). When the hierarchy cannot be

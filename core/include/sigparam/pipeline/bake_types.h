@@ -38,6 +38,15 @@ struct BakeOptions {
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)
   int max_size = 8192;               // refuse larger textures (RESOURCE_EXHAUSTED)
+  // How a normal signal is stored (docs/FORMAT.md §4): "tangent" (default), in the tangent frame
+  // a renderer rebuilds from result.glb's NORMAL and TANGENT, with a normalTexture material; or
+  // "object", object-space normals described only in asset.extras.signal (no material). The
+  // optimizer's metric is the object-space normal's either way (docs/ARCHITECTURE.md "The metric").
+  // Other signal kinds ignore it.
+  std::string normal_space = "tangent";
+  // true: result.glb names texture.png by a relative URI; false (default): the PNG is embedded in
+  // result.glb (a buffer view). texture.png is an artifact either way (docs/FORMAT.md §7.1).
+  bool external_textures = false;
 };
 
 // Bounds of an explicit BakeOptions::stretch_fraction. Below the minimum the optimizer is free to

@@ -20,16 +20,29 @@ struct SignalExtras {
   std::vector<double> lo;   // as declared: empty (absent: the kind's default), 1 value (every
   std::vector<double> hi;   // channel) or one value per channel
   std::string texture;      // "texture": URI of the PNG relative to the glTF file; "" when absent
+  // "normal_space": "tangent" or "object" (a normal signal); "" when absent, which is object space
+  // (results written before tangent-space maps).
+  std::string normal_space;
+  // "image": index of the glTF image holding the same PNG embedded in the file; -1 when absent.
+  int image = -1;
 };
 
-// The JSON of asset.extras for a result: {"signal": {"kind", "lo", "hi", "texture"}} with one lo
-// and one hi per channel of `encoding`; texture omitted when empty.
+// Where and how a result stores its texture, as written into asset.extras.signal.
+struct SignalStorage {
+  std::string texture;       // "texture", omitted when empty
+  std::string normal_space;  // "normal_space", omitted when empty
+  int image = -1;            // "image", omitted when < 0
+};
+
+// The JSON of asset.extras for a result: {"signal": {"kind", "lo", "hi", "texture", "normal_space",
+// "image"}} with one lo and one hi per channel of `encoding` (docs/FORMAT.md §4).
 std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& encoding,
-                              std::string const& texture);
+                              SignalStorage const& storage);
 
 // Reads asset.extras.signal from the JSON text of asset.extras ("" = no extras). std::nullopt when
 // there is no "signal" member. INVALID_ARGUMENT naming the member for a malformed one (not an
-// object, unknown kind, lo/hi not numbers, texture not a string).
+// object, unknown kind, lo/hi not numbers, texture not a string, normal_space not "tangent" or
+// "object" or given for another kind than normal, image not an integer >= 0).
 Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extras_json);
 
 // The encoding to decode a `channels`-channel texture of `spec` with: the declared lo/hi of

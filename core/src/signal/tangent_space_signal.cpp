@@ -1,0 +1,51 @@
+// The tangent-space view of a normal signal (signal/tangent_space_signal.h).
+#include "sigparam/signal/tangent_space_signal.h"
+
+#include <cassert>
+
+#include "sigparam/mesh/tangents.h"
+
+namespace sigparam {
+namespace {
+
+class TangentSpaceSignal final : public Signal {
+ public:
+  TangentSpaceSignal(Signal const& object, Mesh const& framed) : object_(object), framed_(framed) {
+    assert(object.channels() == 3);
+  }
+  int channels() const override { return 3; }
+  void evaluate(SurfacePoint const& p, double* out) const override {
+    double n[3];
+    object_.evaluate(p, n);
+    toTangent(p, n, out);
+  }
+  void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const override {
+    Eigen::MatrixXd object;
+    object_.evaluateMany(points, object);
+    out.resize(Eigen::Index(points.size()), 3);
+    for (size_t i = 0; i < points.size(); ++i) {
+      double const n[3] = {object(Eigen::Index(i), 0), object(Eigen::Index(i), 1), object(Eigen::Index(i), 2)};
+      double m[3];
+      toTangent(points[i], n, m);
+      for (int k = 0; k < 3; ++k) out(Eigen::Index(i), k) = m[k];
+    }
+  }
+  SignalEncoding encoding() const override { return object_.encoding(); }
+
+ private:
+  void toTangent(SurfacePoint const& p, double const* n, double* out) const {
+    Eigen::Vector3d const m =
+        objectToTangent(renderedFrame(framed_, p.face, p.bary), Eigen::Vector3d(n[0], n[1], n[2]).normalized());
+    for (int k = 0; k < 3; ++k) out[k] = m[k];
+  }
+  Signal const& object_;
+  Mesh const& framed_;
+};
+
+}  // namespace
+
+std::unique_ptr<Signal> makeTangentSpaceSignal(Signal const& object_normals, Mesh const& framed) {
+  return std::make_unique<TangentSpaceSignal>(object_normals, framed);
+}
+
+}  // namespace sigparam
