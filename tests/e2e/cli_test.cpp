@@ -273,6 +273,41 @@ TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
   fs::remove_all(dir);
 }
 
+// A colour signal's map is the material's baseColorTexture, which glTF reads as sRGB: the PNG holds
+// sRGB-encoded values ("transfer": "srgb", docs/FORMAT.md §4), and eval decodes them back to the
+// linear colours to the bake's SAE.
+TEST(CliBake, ColourMapIsAnSrgbBaseColorTexture) {
+  fs::path dir = tempDir("colour");
+  Mesh m = grid(12);
+  Eigen::MatrixXd color(m.numVertices(), 3);
+  for (int v = 0; v < m.numVertices(); ++v) color.row(v) << m.V(v, 0), 0.2 + 0.6 * m.V(v, 1), 0.5;
+  m.attributes["COLOR_0"] = color;
+  Result<std::string> glb = writeGlb(m);
+  ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+  writeAll(dir / "colour.glb", *glb);
+  ASSERT_EQ(run("bake " + (dir / "colour.glb").string() + " --signal-kind color --size 64 -q -o " +
+                (dir / "out").string())
+                .code,
+            0);
+  nlohmann::json const doc = glbJson(dir / "out" / "result.glb");
+  EXPECT_EQ(doc["asset"]["extras"]["signal"]["transfer"], "srgb");
+  EXPECT_FALSE(doc["asset"]["extras"]["signal"].contains("normal_space"));
+  EXPECT_EQ(doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"], 0);
+  EXPECT_FALSE(doc["materials"][0].contains("normalTexture"));
+  EXPECT_EQ(doc["images"][0]["mimeType"], "image/png");
+  // Blue is 0.5 everywhere: sRGB 0.7354, stored 188 (linear would be 128).
+  Result<Image> png = decodePng(readAll(dir / "out" / "texture.png"));
+  ASSERT_TRUE(png.isOk());
+  for (size_t i = 2; i < png->data.size(); i += size_t(png->channels))
+    ASSERT_EQ(std::lround(png->data[i] * 255), 188) << "texel " << i / size_t(png->channels);
+  double const measured = reportWithoutSeconds(dir / "out")["sae"]["measured"].get<double>();
+  EXPECT_LT(measured, 2.0 / 255);
+  CliRun e = run("eval " + (dir / "out" / "result.glb").string() + " --json");
+  ASSERT_EQ(e.code, 0) << e.out;
+  EXPECT_NEAR(nlohmann::json::parse(e.out)["sae_rms"].get<double>(), measured, 1e-6 * measured);
+  fs::remove_all(dir);
+}
+
 TEST(CliBake, DeterministicWhateverTheThreadCount) {
   fs::path dir = tempDir("det");
   for (int t : {1, 2}) {

@@ -38,13 +38,16 @@ double encodingHi(SignalEncoding const& enc, int k) {
 
 double encodeChannel(double s, SignalEncoding const& enc, int k) {
   double const lo = encodingLo(enc, k), hi = encodingHi(enc, k);
-  double const c = (s - lo) / (hi - lo);
+  double c = (s - lo) / (hi - lo);
   if (!(c > 0)) return 0.0;  // also NaN
-  return c < 1 ? c : 1.0;
+  c = c < 1 ? c : 1.0;
+  if (enc.srgb) c = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
+  return c;
 }
 
 double decodeChannel(double c, SignalEncoding const& enc, int k) {
   double const lo = encodingLo(enc, k), hi = encodingHi(enc, k);
+  if (enc.srgb) c = c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
   return lo + c * (hi - lo);
 }
 

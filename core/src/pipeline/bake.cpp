@@ -713,7 +713,9 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!begin("signal")) return cancelled("cancelled");
   Result<std::unique_ptr<Signal>> signal = signalStage(*inputs, spec, o);
   if (!signal) return signal.status();
-  SignalEncoding const encoding = defaultEncoding(spec, (*signal)->channels());
+  SignalEncoding encoding = defaultEncoding(spec, (*signal)->channels());
+  // A colour map is result.glb's baseColorTexture, which glTF reads as sRGB (docs/FORMAT.md §4).
+  encoding.srgb = spec.kind == SignalKind::kColor;
   timer.lap("signal");
 
   if (!begin("charts")) return cancelled("cancelled");

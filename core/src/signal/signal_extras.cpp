@@ -49,6 +49,7 @@ std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& enco
   sig["kind"] = spec.kindString();
   sig["lo"] = encoding.lo;
   sig["hi"] = encoding.hi;
+  if (encoding.srgb) sig["transfer"] = "srgb";
   if (!storage.texture.empty()) sig["texture"] = storage.texture;
   if (!storage.normal_space.empty()) sig["normal_space"] = storage.normal_space;
   if (storage.image >= 0) sig["image"] = storage.image;
@@ -91,6 +92,12 @@ Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extr
       return invalidArgument("asset.extras.signal.normal_space: given for a " + out.spec.kindString() + " signal");
     out.normal_space = ns.get<std::string>();
   }
+  if (sig.contains("transfer")) {
+    json const& tf = sig["transfer"];
+    if (!tf.is_string() || (tf != "srgb" && tf != "linear"))
+      return invalidArgument("asset.extras.signal.transfer: not \"srgb\" or \"linear\"");
+    out.srgb = tf == "srgb";
+  }
   if (sig.contains("image")) {
     json const& im = sig["image"];
     if (!im.is_number_integer() || im.get<int64_t>() < 0 || im.get<int64_t>() > 1'000'000)
@@ -116,6 +123,7 @@ Result<SignalEncoding> declaredEncoding(SignalExtras const& extras, SignalSpec c
   }
   enc.lo = std::move(*lo);
   enc.hi = std::move(*hi);
+  enc.srgb = extras.srgb;
   return enc;
 }
 

@@ -20,6 +20,23 @@ TEST(Image, EncodeDecodeChannelPerFormat4) {
   EXPECT_FALSE(validateEncoding(bad, 3).isOk());
 }
 
+// "transfer": "srgb" (docs/FORMAT.md §4): the sRGB curve's reference values, and decode ∘ encode
+// the identity on both pieces of the curve.
+TEST(Image, SrgbEncodingFollowsTheSrgbCurve) {
+  SignalEncoding enc{"color", {0, 0, 0}, {1, 1, 1}, true};
+  EXPECT_DOUBLE_EQ(encodeChannel(0.0, enc, 0), 0.0);
+  EXPECT_DOUBLE_EQ(encodeChannel(1.0, enc, 0), 1.0);
+  EXPECT_NEAR(encodeChannel(0.002, enc, 1), 12.92 * 0.002, 1e-15);
+  EXPECT_NEAR(encodeChannel(0.5, enc, 2), 0.735356983, 1e-9);    // linear 0.5 is sRGB 188/255
+  EXPECT_NEAR(encodeChannel(0.214041, enc, 0), 0.5, 1e-6);        // and sRGB 0.5 is linear 0.214
+  EXPECT_DOUBLE_EQ(encodeChannel(1.5, enc, 0), 1.0);  // clamped before the curve
+  for (double s : {0.0, 0.001, 0.0031308, 0.01, 0.2, 0.5, 0.9, 1.0})
+    EXPECT_NEAR(decodeChannel(encodeChannel(s, enc, 0), enc, 0), s, 1e-12) << s;
+  SignalEncoding linear = enc;
+  linear.srgb = false;
+  EXPECT_DOUBLE_EQ(encodeChannel(0.5, linear, 0), 0.5);
+}
+
 TEST(Image, QuantizeRoundsAndClamps) {
   EXPECT_EQ(quantizeChannel(0.5, 8), 128);  // round(127.5) = 128
   EXPECT_EQ(quantizeChannel(0.5, 16), 32768);

@@ -59,6 +59,30 @@ TEST(SignalExtras, NormalSpaceAndEmbeddedImage) {
   }
 }
 
+// "transfer" (docs/FORMAT.md §4): "srgb" is written for an sRGB encoding and read back into
+// declaredEncoding; absent or "linear" is linear; anything else is refused.
+TEST(SignalExtras, SrgbTransfer) {
+  SignalSpec const color = *parseSignalSpec("color");
+  SignalEncoding enc = defaultEncoding(color, 3);
+  enc.srgb = true;
+  std::string const json = writeSignalExtras(color, enc, {"texture.png", "", 0});
+  EXPECT_NE(json.find(R"("transfer":"srgb")"), std::string::npos) << json;
+  auto read = readSignalExtras(json);
+  ASSERT_TRUE(read.isOk() && read->has_value()) << read.status().toString();
+  auto decoded = declaredEncoding(**read, color, 3);
+  ASSERT_TRUE(decoded.isOk());
+  EXPECT_TRUE(decoded->srgb);
+  for (char const* linear : {R"({"signal":{"kind":"color"}})", R"({"signal":{"kind":"color","transfer":"linear"}})"}) {
+    auto r = readSignalExtras(linear);
+    ASSERT_TRUE(r.isOk() && r->has_value()) << linear;
+    EXPECT_FALSE(declaredEncoding(**r, color, 3)->srgb) << linear;
+  }
+  auto bad = readSignalExtras(R"({"signal":{"kind":"color","transfer":"gamma"}})");
+  ASSERT_FALSE(bad.isOk());
+  EXPECT_NE(bad.status().message().find("transfer"), std::string::npos);
+  EXPECT_EQ(writeSignalExtras(color, defaultEncoding(color, 3), {}).find("transfer"), std::string::npos);
+}
+
 TEST(SignalExtras, AbsentSignalAndAbsentRangesGiveTheDefaults) {
   for (char const* none : {"", "{}", R"({"author":"x"})"}) {
     auto r = readSignalExtras(none);

@@ -33,9 +33,10 @@ Status validateEncoding(SignalEncoding const& enc, int channels);
 double encodingLo(SignalEncoding const& enc, int k);
 double encodingHi(SignalEncoding const& enc, int k);
 
-// docs/FORMAT.md §4: c = clamp((s - lo) / (hi - lo), 0, 1) of channel k (NaN -> 0). Not quantized.
+// docs/FORMAT.md §4: c = clamp((s - lo) / (hi - lo), 0, 1) of channel k (NaN -> 0), sRGB-encoded
+// when enc.srgb. Not quantized.
 double encodeChannel(double s, SignalEncoding const& enc, int k);
-// docs/FORMAT.md §4: s = lo + c * (hi - lo) of channel k.
+// docs/FORMAT.md §4: s = lo + c * (hi - lo) of channel k (c sRGB-decoded first when enc.srgb).
 double decodeChannel(double c, SignalEncoding const& enc, int k);
 
 // The stored integer of c at `bits` (8 or 16): round(clamp(c, 0, 1) * (2^bits - 1)).

@@ -20,6 +20,9 @@ struct SignalEncoding {
   std::string kind;       // "normal", "color" or "attribute:NAME"
   std::vector<double> lo;  // per channel
   std::vector<double> hi;  // per channel, hi != lo
+  // The normalized value c is stored sRGB-encoded (glTF's baseColorTexture transfer function,
+  // docs/FORMAT.md §4); false: stored as is (linear).
+  bool srgb = false;
 };
 
 class Signal {

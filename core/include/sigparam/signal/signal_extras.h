@@ -25,6 +25,9 @@ struct SignalExtras {
   std::string normal_space;
   // "image": index of the glTF image holding the same PNG embedded in the file; -1 when absent.
   int image = -1;
+  // "transfer": "srgb" (the values are sRGB-encoded: a colour map, glTF's baseColorTexture) or
+  // "linear"; absent is linear.
+  bool srgb = false;
 };
 
 // Where and how a result stores its texture, as written into asset.extras.signal.
@@ -34,8 +37,9 @@ struct SignalStorage {
   int image = -1;            // "image", omitted when < 0
 };
 
-// The JSON of asset.extras for a result: {"signal": {"kind", "lo", "hi", "texture", "normal_space",
-// "image"}} with one lo and one hi per channel of `encoding` (docs/FORMAT.md §4).
+// The JSON of asset.extras for a result: {"signal": {"kind", "lo", "hi", "transfer", "texture",
+// "normal_space", "image"}} with one lo and one hi per channel of `encoding`, "transfer": "srgb"
+// when encoding.srgb (docs/FORMAT.md §4).
 std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& encoding,
                               SignalStorage const& storage);
 
@@ -47,7 +51,7 @@ Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extr
 
 // The encoding to decode a `channels`-channel texture of `spec` with: the declared lo/hi of
 // `extras` where given (one value for all channels, or one per channel), else the kind's defaults
-// (defaultEncoding). INVALID_ARGUMENT when a declared range has another channel count or hi == lo.
+// (defaultEncoding), sRGB when extras.srgb. INVALID_ARGUMENT when a declared range has another channel count or hi == lo.
 Result<SignalEncoding> declaredEncoding(SignalExtras const& extras, SignalSpec const& spec,
                                         int channels);
 
