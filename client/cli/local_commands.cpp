@@ -333,6 +333,7 @@ void addEvalCommand(CLI::App& app) {
     bool json = false;
     bool breakdown = false;
     std::string per_face;
+    std::string frame = "three";
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
@@ -344,6 +345,11 @@ void addEvalCommand(CLI::App& app) {
   c->add_option("--samples", a->samples, "Number of surface sample points")->capture_default_str();
   c->add_option("--seed", a->seed, "Seed of the sample points")->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");
+  c->add_option("--frame", a->frame,
+                "three | mikktspace: where a tangent-space map's frame is rebuilt when it is decoded "
+                "(docs/FORMAT.md §4; bakes use three.js's)")
+      ->check(CLI::IsMember({"three", "mikktspace"}))
+      ->capture_default_str();
   c->add_flag("--breakdown", a->breakdown,
               "Also split the error by distance (texels) to the nearest interior edge or chart border");
   c->add_option("--per-face", a->per_face,
@@ -389,6 +395,7 @@ void addEvalCommand(CLI::App& app) {
     so.per_face = !a->per_face.empty();
     // A tangent-space map is decoded to object space with the result's NORMAL and TANGENT.
     so.tangent_space = spec->kind == SignalKind::kNormal && sig.normal_space == "tangent";
+    so.frame = a->frame == "mikktspace" ? FrameRule::kMikkTSpace : FrameRule::kThreeJs;
     Result<SaeResult> sae = measureSae(mesh, *image, *enc, *truth, so);
     if (!sae) fail(sae.status().toString());
     if (!a->per_face.empty()) writePerFaceCsv(a->per_face, mesh, *truth, *image, *sae);

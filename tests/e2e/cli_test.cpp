@@ -233,6 +233,15 @@ TEST(CliBake, TangentSpaceNormalMapEmbeddedAsTheNormalTextureByDefault) {
     // As in MushroomOutputsAreValidAndEvalAgrees: float32 UVs, a fast-turning frame.
     EXPECT_NEAR(nlohmann::json::parse(e.out)["sae_rms"].get<double>(), measured, 1e-5 * measured) << extra;
   }
+  // Decoded with the MikkTSpace reference's per-pixel frame instead of the one baked against: a
+  // different number, of the same order (docs/RESULTS.md "Tangent-space normal maps").
+  CliRun mikk = run("eval " + (dir / "result.glb").string() + " --signal " + data("mushroom-high.glb") +
+                    " --frame mikktspace --json");
+  ASSERT_EQ(mikk.code, 0) << mikk.out;
+  double const other = nlohmann::json::parse(mikk.out)["sae_rms"].get<double>();
+  EXPECT_NE(other, measured);
+  EXPECT_LT(other, 2 * measured);
+  EXPECT_GT(other, 0.5 * measured);
   fs::remove_all(dir);
 }
 

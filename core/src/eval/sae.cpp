@@ -150,7 +150,7 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
       bilinear(texture, u, v, rec.data());
       for (int k = 0; k < nc; ++k) rec[size_t(k)] = decodeChannel(rec[size_t(k)], encoding, k);
       if (options.tangent_space) {
-        Eigen::Vector3d const n = tangentToObject(renderedFrame(result, p.face, p.bary),
+        Eigen::Vector3d const n = tangentToObject(renderedFrame(result, p.face, p.bary, options.frame),
                                                   Eigen::Vector3d(rec[0], rec[1], rec[2]));
         for (int k = 0; k < 3; ++k) rec[size_t(k)] = n[k];
       }

@@ -148,7 +148,7 @@ Result<Mesh> withTangentFrames(Mesh const& in) {
   return out;
 }
 
-Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const& bary) {
+Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const& bary, FrameRule rule) {
   Eigen::MatrixXd const& normals = mesh.attributes.at("NORMAL");
   Eigen::MatrixXd const& tangents = mesh.attributes.at("TANGENT");
   Vector3d t = Vector3d::Zero(), b = Vector3d::Zero(), n = Vector3d::Zero();
@@ -161,6 +161,12 @@ Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const&
     n += bary[k] * nv;
   }
   Eigen::Matrix3d frame;
+  if (rule == FrameRule::kMikkTSpace) {
+    frame.col(0) = t;
+    frame.col(1) = tangents(mesh.F(face, 0), 3) * n.cross(t);
+    frame.col(2) = n;
+    return frame;
+  }
   frame.col(0) = t.normalized();
   frame.col(1) = b.normalized();
   frame.col(2) = n.normalized();

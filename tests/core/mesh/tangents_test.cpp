@@ -220,6 +220,30 @@ TEST(Tangents, TheQuantizedTangentSpaceRoundTripIsWithinHalfAStepPerChannel) {
   }
 }
 
+// The MikkTSpace reference's per-pixel frame (docs/FORMAT.md §4): on a plane, where the vertex
+// frames agree, it decodes as three.js's does; on a curved surface its columns are the
+// interpolated, unnormalized N and T and B = w·cross(N, T), and the decoded normals differ a little.
+TEST(Tangents, MikkTSpaceFrameRule) {
+  Mesh const flat = *withTangentFrames(heightField(4, 4, 0.0));
+  Eigen::Vector3d const bary(0.2, 0.3, 0.5);
+  Eigen::Vector3d const m = Eigen::Vector3d(0.3, -0.2, 0.9).normalized();
+  EXPECT_NEAR((tangentToObject(renderedFrame(flat, 5, bary, FrameRule::kMikkTSpace), m) -
+               tangentToObject(renderedFrame(flat, 5, bary), m)).norm(), 0, 1e-12);
+  Mesh const curved = *withTangentFrames(heightField(4, 4, 0.4));
+  Eigen::Matrix3d const mikk = renderedFrame(curved, 5, bary, FrameRule::kMikkTSpace);
+  Eigen::Vector3d n = Eigen::Vector3d::Zero(), t = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) {
+    n += bary[k] * curved.attributes.at("NORMAL").row(curved.F(5, k)).transpose();
+    t += bary[k] * curved.attributes.at("TANGENT").row(curved.F(5, k)).head<3>().transpose();
+  }
+  EXPECT_NEAR((mikk.col(0) - t).norm(), 0, 1e-15);
+  EXPECT_NEAR((mikk.col(2) - n).norm(), 0, 1e-15);
+  EXPECT_NEAR((mikk.col(1) - curved.attributes.at("TANGENT")(curved.F(5, 0), 3) * n.cross(t)).norm(), 0, 1e-15);
+  double const d = (tangentToObject(mikk, m) - tangentToObject(renderedFrame(curved, 5, bary), m)).norm();
+  EXPECT_GT(d, 0);
+  EXPECT_LT(d, 0.05);
+}
+
 TEST(Tangents, AMeshWithoutUvsIsRefused) {
   Mesh m = heightField(2, 2, 0.0);
   m.UV.resize(0, 2);

@@ -9,6 +9,7 @@
 
 #include "sigparam/image/image.h"
 #include "sigparam/mesh/mesh.h"
+#include "sigparam/mesh/tangents.h"
 #include "sigparam/signal/signal.h"
 #include "sigparam/util/status.h"
 
@@ -24,6 +25,8 @@ struct SaeOptions {
   // compared as tangentToObject(renderedFrame(result, face, bary), m) (mesh/tangents.h), the normal a
   // renderer shades with, built from the result's NORMAL and TANGENT; default false.
   bool tangent_space = false;
+  // With tangent_space: the frame rule of the decoding (default three.js's, the bake's).
+  FrameRule frame = FrameRule::kThreeJs;
 };
 
 // Where the error is: the samples grouped by the distance from their texture position to the nearest

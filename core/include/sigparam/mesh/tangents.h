@@ -29,11 +29,19 @@ namespace sigparam {
 // that is not #V by 3.
 Result<Mesh> withTangentFrames(Mesh const& mesh);
 
+// Where a renderer rebuilds the tangent frame (docs/FORMAT.md §4).
+enum class FrameRule {
+  kThreeJs,     // N, T and B = cross(N, T.xyz)·w per vertex, each interpolated and normalized (baked)
+  kMikkTSpace,  // the MikkTSpace reference shader: N and T interpolated, not normalized, and
+                // B = w·cross(N, T) per pixel (w of the face's first corner)
+};
+
 // The frame a renderer rebuilds at a point (face f, barycentric bary) from the vertex NORMAL and
-// TANGENT of `mesh`, as three.js does (docs/FORMAT.md §4): N, T and B = cross(N, T.xyz)·w per
-// vertex, each interpolated barycentrically and normalized. The columns are T, B, N (not
-// orthonormal between vertices). Precondition: withTangentFrames produced the attributes.
-Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const& bary);
+// TANGENT of `mesh`, by `rule` (default three.js's, the one sigparam bakes against). The columns
+// are T, B, N (not orthonormal between vertices). Precondition: NORMAL (#V by 3) and TANGENT
+// (#V by 4), as withTangentFrames makes them.
+Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const& bary,
+                              FrameRule rule = FrameRule::kThreeJs);
 
 // The unit tangent-space normal m with normalize(frame · m) = n (n unit, object space): the
 // normalized frame⁻¹·n. A singular frame gives (0, 0, 1).
