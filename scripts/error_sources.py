@@ -26,8 +26,8 @@ def run(cmd):
 
 def bake(cli, low, high, kind, metric, size, out, charts):
     run([cli, "bake", low, "--signal", high, "--signal-kind", kind, "--metric", metric,
-         "--size", str(size), "--bits", "16", "--charts", charts, "--threads", "2", "-q",
-         "-o", out])
+         "--size", str(size), "--bits", "16", "--charts", charts, "--threads", "2",
+         "--normal-space", "object", "-q", "-o", out])  # the signal the metric sees
     with open(os.path.join(out, "report.json")) as f:
         return json.load(f)
 

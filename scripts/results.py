@@ -31,10 +31,12 @@ SEED = 1  # --seed: the SAE sample points of every bake
 
 
 def bake(cli, model, metric, size, out, extra):
+    # Object space: the metrics are compared on the signal they optimize (docs/ARCHITECTURE.md,
+    # "The metric"); tangent-space maps are measured by scripts/normal-space-results.sh.
     data = os.path.join(ROOT, "tests", "data")
     cmd = [cli, "bake", os.path.join(data, model + "-low.glb"), "--signal",
            os.path.join(data, model + "-high.glb"), "--metric", metric, "--size", str(size),
-           "--bits", "16", "--seed", str(SEED), "-q", "-o", out] + extra
+           "--bits", "16", "--seed", str(SEED), "--normal-space", "object", "-q", "-o", out] + extra
     subprocess.run(cmd, check=True)
     with open(os.path.join(out, "report.json")) as f:
         return json.load(f)
