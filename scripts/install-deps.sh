@@ -14,6 +14,7 @@ build_pkgs=(
   yamllint python3-yaml
   clang-14 libclang-rt-14-dev
   python3 python3-grpcio python3-protobuf python3-matplotlib
+  chromium
 
 )
 
@@ -39,12 +40,13 @@ if ! command -v npm >/dev/null 2>&1; then
 fi
 
 # npm packages, pinned, in .tools/node: the Khronos glTF validator (gltf-validator, used by
-# scripts/validate-gltf.sh) and gltfpack (the WASM build of meshoptimizer's gltfpack, which writes the
+# scripts/validate-gltf.sh), three.js (three, which scripts/render-normals.js renders results with in
+# the chromium above) and gltfpack (the WASM build of meshoptimizer's gltfpack, which writes the
 # EXT_meshopt_compression and KHR_mesh_quantization test assets: tests/assets/make-assets.sh; 0.18,
 # the version of Debian's libmeshoptimizer-dev, whose decoders read what it writes).
 root=$(cd "$(dirname "$0")/.." && pwd)
 tools="$root/.tools/node"
-for pkg in gltf-validator@2.0.0-dev.3.10 gltfpack@0.18.0; do
+for pkg in gltf-validator@2.0.0-dev.3.10 gltfpack@0.18.0 three@0.160.0; do
   name=${pkg%@*}
   version=${pkg##*@}
   if ! grep -q "\"version\": *\"$version\"" "$tools/node_modules/$name/package.json" 2>/dev/null; then

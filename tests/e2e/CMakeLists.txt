@@ -11,3 +11,18 @@ target_compile_definitions(test_e2e PRIVATE
   SIGPARAM_CLI_PATH="$<TARGET_FILE:sigparam>")
 add_dependencies(test_e2e sigparam)
 gtest_discover_tests(test_e2e DISCOVERY_TIMEOUT 120 PROPERTIES LABELS e2e FIXTURES_REQUIRED gltf_assets)
+
+# The result rendered by three.js in headless chromium (scripts/render-normals.js): the tangent-space
+# normal map must lower the view-space normal error against the source to at most 0.9 of the bare
+# mesh's, and be within 5 % of the object-space map of the same atlas rendered as three.js's
+# ObjectSpaceNormalMap; the same render with the map's green channel flipped (the other bitangent convention) must
+# exceed that bound (--flip-y passes only then), so the check can fail.
+set(SIGPARAM_RENDER_DIR ${CMAKE_BINARY_DIR}/render-test)
+set(SIGPARAM_RENDER_BAKE "'$<TARGET_FILE:sigparam>' bake '${SIGPARAM_TEST_DATA_DIR}/mushroom-low.glb' --signal '${SIGPARAM_TEST_DATA_DIR}/mushroom-high.glb' --size 512 -q")
+add_test(NAME render_normal_map COMMAND sh -c
+  "rm -rf '${SIGPARAM_RENDER_DIR}' && ${SIGPARAM_RENDER_BAKE} -o '${SIGPARAM_RENDER_DIR}' && ${SIGPARAM_RENDER_BAKE} --normal-space object -o '${SIGPARAM_RENDER_DIR}/object' && node '${CMAKE_SOURCE_DIR}/scripts/render-normals.js' '${SIGPARAM_RENDER_DIR}/result.glb' '${SIGPARAM_TEST_DATA_DIR}/mushroom-high.glb' '${SIGPARAM_RENDER_DIR}/object/texture.png'")
+set_tests_properties(render_normal_map PROPERTIES LABELS e2e FIXTURES_SETUP render_result TIMEOUT 300)
+add_test(NAME render_normal_map_flipped_green_fails COMMAND node ${CMAKE_SOURCE_DIR}/scripts/render-normals.js --flip-y
+  ${SIGPARAM_RENDER_DIR}/result.glb ${SIGPARAM_TEST_DATA_DIR}/mushroom-high.glb)
+set_tests_properties(render_normal_map_flipped_green_fails PROPERTIES LABELS e2e
+  FIXTURES_REQUIRED render_result TIMEOUT 300)
