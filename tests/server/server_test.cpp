@@ -520,6 +520,19 @@ TEST(Server, UnusedBlobsAndOldJobsAreCollected) {
   std::string junk(3'000'000, 'j');
   std::string junk_id;
   ASSERT_TRUE(c.upload(junk, &junk_id).ok());
+  auto query = [&](std::string const& sha) {
+    grpc::ClientContext ctx;
+    c.prep(ctx);
+    v1::QueryUploadRequest q;
+    q.set_sha256(sha);
+    v1::QueryUploadResponse qr;
+    EXPECT_TRUE(c.stub->QueryUpload(&ctx, q, &qr).ok());
+    return qr;
+  };
+  // Checked right after the upload: the bake below can outlast the 1 s retention on a loaded machine.
+  std::string junk_file = data + "/blobs/" + junk_id.substr(0, 2) + "/" + junk_id;
+  EXPECT_TRUE(std::filesystem::exists(junk_file));
+  EXPECT_TRUE(query(junk_id).complete());
   std::string mesh;
   ASSERT_TRUE(c.upload(readAll(dataPath("mushroom-low.glb")), &mesh).ok());
   v1::SubmitJobRequest req;
@@ -530,18 +543,6 @@ TEST(Server, UnusedBlobsAndOldJobsAreCollected) {
   ASSERT_TRUE(c.submit(req, &resp).ok());
   v1::Job done = c.waitDone(resp.job().id(), 60);
   ASSERT_TRUE(done.state() == v1::JOB_STATE_SUCCEEDED) << done.DebugString();
-  auto query = [&](std::string const& sha) {
-    grpc::ClientContext ctx;
-    c.prep(ctx);
-    v1::QueryUploadRequest q;
-    q.set_sha256(sha);
-    v1::QueryUploadResponse qr;
-    EXPECT_TRUE(c.stub->QueryUpload(&ctx, q, &qr).ok());
-    return qr;
-  };
-  std::string junk_file = data + "/blobs/" + junk_id.substr(0, 2) + "/" + junk_id;
-  EXPECT_TRUE(std::filesystem::exists(junk_file));
-  EXPECT_TRUE(query(junk_id).complete());
   bool gone = false;
   for (int i = 0; i < 100 && !gone; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
