@@ -46,6 +46,15 @@ struct BakeOptions {
   // exceeds it, once the meshes are loaded and before any heavy stage; with target_sae the size
   // search stops below the first size that does not fit. Set by the server (--max-job-memory-mb).
   int64_t max_memory_bytes = 0;
+  // How a normal signal is stored (docs/FORMAT.md §4): "tangent" (default), in the tangent frame
+  // a renderer rebuilds from result.glb's NORMAL and TANGENT, with a normalTexture material; or
+  // "object", object-space normals described only in asset.extras.signal (no material). The
+  // optimizer's metric is the object-space normal's either way (docs/ARCHITECTURE.md "The metric").
+  // Other signal kinds ignore it.
+  std::string normal_space = "tangent";
+  // true: result.glb names texture.png by a relative URI; false (default): the PNG is embedded in
+  // result.glb (a buffer view). texture.png is an artifact either way (docs/FORMAT.md §7.1).
+  bool external_textures = false;
 };
 
 // Bounds of an explicit BakeOptions::stretch_fraction. Below the minimum the optimizer is free to
