@@ -38,6 +38,7 @@ TEST(LsqTexelsPipeline, NeverWorseThanPointSamplesOnTheBundledModels) {
     o.size = 128;
     o.bits = 16;
     o.threads = 0;
+    o.external_textures = true;  // result.glb then differs only if the atlas does
     auto point = bake(model(name), o, {});
     o.texels = "lsq";
     auto lsq = bake(model(name), o, {});
