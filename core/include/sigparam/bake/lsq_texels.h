@@ -2,9 +2,10 @@
 // error of the bilinear reconstruction (docs/FORMAT.md §3) over the surface, instead of point
 // samples at texel centres.
 //
-// For each channel k of the encoded signal c_k = encodeChannel(g_k) (affine per channel, so the
-// encoded and the signal-space problems have one minimizer), the texels T touched by a chart's
-// bilinear footprint minimize
+// For each channel k of the encoded signal c_k = encodeChannel(g_k) (the values stored: affine per
+// channel for normals and attributes, so the encoded and the signal-space problems have one
+// minimizer; for an sRGB colour map the solve is in the encoded values, not in linear light), the
+// texels T touched by a chart's bilinear footprint minimize
 //
 //   Σ_p w_p (bilinear(T)(u_p) − c_k(p))²  +  μ · ā · Σ_rows,cols (T_{t−1} − 2 T_t + T_{t+1})²,
 //
