@@ -35,7 +35,9 @@ struct TensorOptions {
   int fit_points = 15;         // default 15: subvertices per least-squares quadratic; allowed 6..64
   int threads = 1;             // default 1: worker threads, 0 = all hardware threads; the result is
                                // bit-identical for any thread count
-  int batch_size = 1 << 18;    // default 262144: sample points per Signal::evaluateMany call
+  // default 32768: sample points per Signal::evaluateMany call, also the grain at which a cancel
+  // is seen while the signal is sampled (262,144 took over a second per batch on a loaded machine)
+  int batch_size = 1 << 15;
 };
 
 // Tensors of every face of a mesh (all vectors have #F entries), in the face's canonical frame
