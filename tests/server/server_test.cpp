@@ -621,20 +621,27 @@ TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {
   EXPECT_EQ(done.attempt(), 1) << readAll(dir.path + "/data/server-1.log") << server.log();
 }
 
+// Uploads fandisk-low/high (12,946 faces shot from 207,136) and fills a request baking them at
+// `size`; false if an upload failed.
+bool fandiskRequest(Conn& c, int size, v1::SubmitJobRequest* req) {
+  std::string low, high;
+  if (!c.upload(readAll(dataPath("fandisk-low.glb")), &low).ok()) return false;
+  if (!c.upload(readAll(dataPath("fandisk-high.glb")), &high).ok()) return false;
+  req->set_mesh_blob_id(low);
+  req->set_mesh_name("fandisk-low.glb");
+  req->set_signal_blob_id(high);
+  req->mutable_options()->set_size(size);
+  return true;
+}
+
 // --max-job-memory-mb: a texture that cannot fit is refused at submit; meshes that cannot fit with
 // their texture fail the job with RESOURCE_EXHAUSTED once a worker has loaded them, before the bake.
 TEST(Server, AJobThatCannotFitItsMemoryIsRefusedBeforeItRuns) {
   TempDir dir;
   ServerProcess server(dir.path + "/data", {"--max-job-memory-mb", "100"});
   Conn c(server.address());
-  std::string low, high;
-  ASSERT_TRUE(c.upload(readAll(dataPath("fandisk-low.glb")), &low).ok());
-  ASSERT_TRUE(c.upload(readAll(dataPath("fandisk-high.glb")), &high).ok());
   v1::SubmitJobRequest req;
-  req.set_mesh_blob_id(low);
-  req.set_mesh_name("fandisk-low.glb");
-  req.set_signal_blob_id(high);
-  req.mutable_options()->set_size(4096);  // about 0.7 GiB of texels
+  ASSERT_TRUE(fandiskRequest(c, 4096, &req));  // about 0.7 GiB of texels
   v1::SubmitJobResponse resp;
   grpc::Status st = c.submit(req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
@@ -660,14 +667,8 @@ TEST(Server, SigtermWithALargeBakeRunningExitsWithinTheGracePlus2s) {
     TempDir dir;
     ServerProcess server(dir.path + "/data", {"--drain-seconds", "1"});
     Conn c(server.address());
-    std::string low, high;
-    ASSERT_TRUE(c.upload(readAll(dataPath("fandisk-low.glb")), &low).ok());
-    ASSERT_TRUE(c.upload(readAll(dataPath("fandisk-high.glb")), &high).ok());
     v1::SubmitJobRequest req;
-    req.set_mesh_blob_id(low);
-    req.set_mesh_name("fandisk-low.glb");
-    req.set_signal_blob_id(high);
-    req.mutable_options()->set_size(4096);
+    ASSERT_TRUE(fandiskRequest(c, 4096, &req));
     v1::SubmitJobResponse resp;
     ASSERT_TRUE(c.submit(req, &resp).ok());
     std::string const id = resp.job().id();
