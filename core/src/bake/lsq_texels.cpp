@@ -229,6 +229,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
           for (int q = 0; q < 4; ++q) {
             if (fp.w[q] == 0) continue;
             int const r = index[fp.t[q]];
+            if (r < 0) continue;  // cannot happen (step 1 holds every footprint texel of a face's points)
             int const ri = fp.t[q] % W, rj = fp.t[q] / W;
             for (int s = 0; s < 4; ++s) {
               if (fp.w[s] == 0) continue;
