@@ -3,30 +3,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <fstream>
-#include <sstream>
 #include <string>
 
+#include "pipeline_inputs.h"
 #include "sigparam/pipeline/bake.h"
 
 namespace sigparam {
 namespace {
 
-std::string readModel(std::string const& name) {
-  std::ifstream f(std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-BakeInputs model(std::string const& name) {
-  BakeInputs in;
-  in.mesh_bytes = readModel(name + "-low.glb");
-  in.mesh_name = name + "-low.glb";
-  in.signal_bytes = readModel(name + "-high.glb");
-  in.signal_name = name + "-high.glb";
-  return in;
-}
+BakeInputs model(std::string const& name) { return testing::bundledPair(name); }
 
 double measured(BakeOutputs const& out) {
   return nlohmann::json::parse(*out.find("report.json"))["sae"]["measured"].get<double>();

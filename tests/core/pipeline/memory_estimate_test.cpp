@@ -2,31 +2,16 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <fstream>
-#include <sstream>
 #include <string>
 
+#include "pipeline_inputs.h"
 #include "sigparam/pipeline/bake.h"
 #include "sigparam/pipeline/memory_estimate.h"
 
 namespace sigparam {
 namespace {
 
-std::string readData(std::string const& name) {
-  std::ifstream f(std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-BakeInputs mushroom() {
-  BakeInputs in;
-  in.mesh_bytes = readData("mushroom-low.glb");
-  in.mesh_name = "mushroom-low.glb";
-  in.signal_bytes = readData("mushroom-high.glb");
-  in.signal_name = "mushroom-high.glb";
-  return in;
-}
+BakeInputs mushroom() { return testing::bundledPair("mushroom"); }
 
 TEST(MemoryEstimate, SumsItsMeasuredParts) {
   EXPECT_EQ(estimateBakeBytes(0, 0, 0, false), kBakeBaseBytes);

@@ -5,12 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "pipeline_inputs.h"
 #include "sigparam/pipeline/bake.h"
 
 namespace sigparam {
@@ -18,21 +17,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string readAll(std::string const& name) {
-  std::ifstream f(std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-BakeInputs fandisk() {
-  BakeInputs in;
-  in.mesh_bytes = readAll("fandisk-low.glb");
-  in.mesh_name = "fandisk-low.glb";
-  in.signal_bytes = readAll("fandisk-high.glb");
-  in.signal_name = "fandisk-high.glb";
-  return in;
-}
+BakeInputs fandisk() { return testing::bundledPair("fandisk"); }
 
 BakeOptions large(int threads) {
   BakeOptions o;

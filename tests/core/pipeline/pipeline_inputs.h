@@ -1,0 +1,29 @@
+// The bundled low/high pairs as bake inputs, for the pipeline tests.
+#pragma once
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "sigparam/pipeline/bake_types.h"
+
+namespace sigparam::testing {
+
+inline std::string readData(std::string const& name) {
+  std::ifstream f(std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// MODEL-low.glb as the target with the normals of MODEL-high.glb.
+inline BakeInputs bundledPair(std::string const& model) {
+  BakeInputs in;
+  in.mesh_bytes = readData(model + "-low.glb");
+  in.mesh_name = model + "-low.glb";
+  in.signal_bytes = readData(model + "-high.glb");
+  in.signal_name = model + "-high.glb";
+  return in;
+}
+
+}  // namespace sigparam::testing
