@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job, end to end: install the Debian packages, build, start a local sigparam-server, bake a
 # bundled sample (mushroom: low-resolution target, normals of the high-resolution mesh) through it with
-# the CLI, and write result.glb, texture.png and report.json to ${OUT:-out/mushroom}.
+# the CLI, and write result.glb, texture.png, preview.png and report.json to ${OUT:-out/mushroom}.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$root/build}

@@ -143,7 +143,9 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
       ->capture_default_str();
   c->add_flag("--external-textures", a.options.external_textures,
               "result.glb names texture.png by a relative URI instead of embedding it");
-  c->add_option("-o,--out", a.out_dir, "Output directory (result.glb, texture.png, report.json)")
+  c->add_flag("!--no-preview", a.options.preview,
+              "Do not draw preview.png (the result beside its source, from three views)");
+  c->add_option("-o,--out", a.out_dir, "Output directory (result.glb, texture.png, preview.png, report.json)")
       ->required();
   c->add_option("--server", a.server, "Bake through a sigparam server at HOST:PORT");
   c->add_option("--token", a.token, "Bearer token for the server (or env SIGPARAM_TOKEN)");
@@ -183,8 +185,10 @@ int runLocalBake(BakeCliArgs const& a) {
   std::string const* report = out->find("report.json");
   if (!a.quiet && report) {
     nlohmann::json r = nlohmann::json::parse(*report);
-    std::fprintf(stderr, "wrote %s/{result.glb,texture.png,report.json}: %d charts, %dx%d, SAE %.6g (predicted %.6g), %.2f s\n",
-                 a.out_dir.c_str(), r["charts"].get<int>(), r["size"][0].get<int>(),
+    std::string names;
+    for (BakeArtifact const& art : out->artifacts) names += (names.empty() ? "" : ",") + art.name;
+    std::fprintf(stderr, "wrote %s/{%s}: %d charts, %dx%d, SAE %.6g (predicted %.6g), %.2f s\n",
+                 a.out_dir.c_str(), names.c_str(), r["charts"].get<int>(), r["size"][0].get<int>(),
                  r["size"][1].get<int>(), r["sae"]["measured"].get<double>(),
                  r["sae"]["predicted"].get<double>(), r["seconds"]["total"].get<double>());
   }

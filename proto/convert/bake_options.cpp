@@ -19,6 +19,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_normal_space(o.normal_space);
   out->set_external_textures(o.external_textures);
   out->set_texels(o.texels);
+  out->set_preview(o.preview);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -39,6 +40,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_normal_space()) b.normal_space = o.normal_space();
   if (o.has_external_textures()) b.external_textures = o.external_textures();
   if (o.has_texels()) b.texels = o.texels();
+  if (o.has_preview()) b.preview = o.preview();
   return b;
 }
 

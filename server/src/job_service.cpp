@@ -199,8 +199,9 @@ Result<JobService::ArtifactRef> JobService::artifact(std::string const& job_id, 
                               ": artifacts exist only for SUCCEEDED jobs");
   for (auto const& a : job->artifacts)
     if (a.name == name) return ArtifactRef{a.blob_id, a.size};
-  return notFound("name: job " + job_id + " has no artifact '" + name.substr(0, 80) +
-                  "' (result.glb, texture.png, report.json)");
+  std::string listed;
+  for (auto const& a : job->artifacts) listed += (listed.empty() ? "" : ", ") + a.name;
+  return notFound("name: job " + job_id + " has no artifact '" + name.substr(0, 80) + "' (it has " + listed + ")");
 }
 
 Result<std::string> JobService::readBlobRange(std::string const& blob_id, uint64_t offset, uint64_t n) {

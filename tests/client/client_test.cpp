@@ -69,6 +69,7 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
   ASSERT_TRUE(remote.isOk()) << remote.status().toString();
   EXPECT_EQ(artifact(*remote, "result.glb"), artifact(*local, "result.glb"));
   EXPECT_EQ(artifact(*remote, "texture.png"), artifact(*local, "texture.png"));
+  EXPECT_EQ(artifact(*remote, "preview.png"), artifact(*local, "preview.png"));
   // The reports agree but for the measured stage durations.
   EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")));
   EXPECT_GE(stages.size(), 3u);
@@ -76,7 +77,7 @@ TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
   auto j = c->getJob(id);
   ASSERT_TRUE(j.isOk());
   EXPECT_EQ(j->state, sc::JobState::kSucceeded);
-  EXPECT_EQ(j->artifacts.size(), 3u);
+  EXPECT_EQ(j->artifacts.size(), 4u);  // result.glb, texture.png, preview.png, report.json
   auto cancel = c->cancel(id);
   EXPECT_EQ(cancel.status().code(), sigparam::StatusCode::kFailedPrecondition);
   EXPECT_EQ(c->cancel("j-unknown").status().code(), sigparam::StatusCode::kNotFound);
@@ -471,7 +472,9 @@ TEST(Client, CliJobsCommands) {
   EXPECT_EQ(run("jobs watch --quiet " + s->job.id) == 0, ok) << readAll(out);
   if (ok) {
     EXPECT_EQ(run("jobs fetch -o " + dir.path + "/fetched " + s->job.id), 0) << readAll(out);
-    EXPECT_EQ(readAll(dir.path + "/fetched/report.json").empty(), false);
+    // Every artifact the job lists, without naming them.
+    for (char const* name : {"result.glb", "texture.png", "preview.png", "report.json"})
+      EXPECT_EQ(readAll(dir.path + "/fetched/" + name).empty(), false) << name;
   }
   EXPECT_NE(run("jobs cancel " + s->job.id), 0);
   EXPECT_NE(readAll(out).find("FAILED_PRECONDITION"), std::string::npos) << readAll(out);
@@ -545,7 +548,7 @@ TEST(Client, CliRemoteBake) {
   for (auto const& e : std::filesystem::directory_iterator(remote))
     files.push_back(e.path().filename().string());
   std::sort(files.begin(), files.end());
-  EXPECT_EQ(files, (std::vector<std::string>{"report.json", "result.glb", "texture.png"}));
+  EXPECT_EQ(files, (std::vector<std::string>{"preview.png", "report.json", "result.glb", "texture.png"}));
   EXPECT_EQ(readAll(remote + "/result.glb"), readAll(local + "/result.glb"));
   EXPECT_EQ(readAll(remote + "/texture.png"), readAll(local + "/texture.png"));
   // The server refuses the submission: exit 1, the gRPC code named.

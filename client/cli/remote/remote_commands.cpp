@@ -242,11 +242,17 @@ void addRemoteCommands(CLI::App& app) {
   addConnOptions(fetch, a.conn);
   fetch->add_option("JOB_ID", a.job_id, "job id")->required();
   fetch->add_option("-o,--out", a.out_dir, "output directory")->capture_default_str();
-  fetch->add_option("--name", a.names, "artifact(s) to fetch (default: result.glb texture.png report.json)");
+  fetch->add_option("--name", a.names, "artifact(s) to fetch (default: every artifact the job lists)");
   fetch->callback([] {
     auto c = connectOrExit(a.conn);
     std::vector<std::string> names = a.names;
-    if (names.empty()) names = {"result.glb", "texture.png", "report.json"};
+    if (names.empty()) {
+      auto j = c->getJob(a.job_id);
+      if (!j) fail(j.status());
+      for (auto const& art : j->artifacts) names.push_back(art.name);
+      if (names.empty()) fail(Status(StatusCode::kFailedPrecondition, "job " + a.job_id + " is " +
+                                     std::string(sc::jobStateName(j->state)) + ": it has no artifacts yet"));
+    }
     std::error_code ec;
     std::filesystem::create_directories(a.out_dir, ec);
     for (auto const& n : names) {

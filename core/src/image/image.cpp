@@ -36,18 +36,21 @@ double encodingHi(SignalEncoding const& enc, int k) {
   return enc.hi.size() == 1 ? enc.hi[0] : enc.hi[static_cast<size_t>(k)];
 }
 
+double srgbEncode(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055; }
+
+double srgbDecode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+
 double encodeChannel(double s, SignalEncoding const& enc, int k) {
   double const lo = encodingLo(enc, k), hi = encodingHi(enc, k);
   double c = (s - lo) / (hi - lo);
   if (!(c > 0)) return 0.0;  // also NaN
   c = c < 1 ? c : 1.0;
-  if (enc.srgb) c = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
-  return c;
+  return enc.srgb ? srgbEncode(c) : c;
 }
 
 double decodeChannel(double c, SignalEncoding const& enc, int k) {
   double const lo = encodingLo(enc, k), hi = encodingHi(enc, k);
-  if (enc.srgb) c = c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+  if (enc.srgb) c = srgbDecode(c);
   return lo + c * (hi - lo);
 }
 

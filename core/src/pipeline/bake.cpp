@@ -31,6 +31,7 @@
 #include "sigparam/metric/energy.h"
 #include "sigparam/metric/face_tensors.h"
 #include "sigparam/param/parameterize_chart.h"
+#include "sigparam/preview/preview.h"
 #include "sigparam/signal/normal_shooting.h"
 #include "sigparam/signal/signal_extras.h"
 #include "sigparam/signal/signal_spec.h"
@@ -147,6 +148,7 @@ class ProgressMeter {
              {"tune", options_.tune_stretch_fraction ? (passes - 1) * (4.0e-5 * faces + 1.2e-6 * texels + 0.3) : 0},
              {"bake", 6.0e-7 * texels},
              {"eval", 0.3 + 1.0e-7 * texels},
+             {"preview", options_.preview ? 0.1 + 2.0e-7 * (faces + source_faces) : 0},
              {"write", 1.0e-8 * texels + 1.0e-7 * faces}};
   }
   ProgressCallback callback() {
@@ -607,6 +609,56 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
   return glb;
 }
 
+// preview.png (docs/FORMAT.md §7.4): the source (the high-resolution mesh with the values the shot
+// interpolates, or the target with its own attribute) above the result (the stored PNG decoded and
+// reconstructed bilinearly at each point's UV, a tangent-space normal turned back into object space
+// through result.glb's frame), drawn by preview/preview.h.
+Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, std::string const& png,
+                                 SignalSpec const& spec, SignalEncoding const& encoding, BakeOptions const& o,
+                                 ProgressCallback const& progress) {
+  ProgressTicker tick(progress, "preview");
+  if (!tick(0, "decoding")) return cancelled("cancelled");
+  Result<Image> stored = decodePng(png);
+  if (!stored) return internalError("preview: the baked PNG does not decode: " + stored.status().message());
+  Mesh const& source_mesh = inputs.high ? inputs.high->mesh : inputs.target.mesh;
+  Result<std::unique_ptr<Signal>> truth = makeVertexAttributeSignal(source_mesh, spec);
+  if (!truth) return Status(truth.status().code(), "preview: " + truth.status().message());
+  Signal const& source = **truth;
+  int const channels = source.channels();
+  PreviewShading const shading = spec.kind == SignalKind::kNormal  ? PreviewShading::kNormal
+                                 : spec.kind == SignalKind::kColor ? PreviewShading::kColor
+                                                                   : PreviewShading::kValue;
+  bool const tangent = tangentSpace(o, encoding);
+  Image const& texture = *stored;
+  PreviewSurface top{&source_mesh, [&](int f, Eigen::Vector3d const& b, double* out) {
+                       source.evaluate({f, b}, out);
+                       if (shading == PreviewShading::kValue)
+                         for (int k = 0; k < channels; ++k) out[k] = encodeChannel(out[k], encoding, k);
+                     }, channels};
+  PreviewSurface bottom{&atlas_mesh, [&](int f, Eigen::Vector3d const& b, double* out) {
+                          Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+                          for (int k = 0; k < 3; ++k) uv += b[k] * atlas_mesh.UV.row(atlas_mesh.F(f, k)).transpose();
+                          double c[4] = {0, 0, 0, 0};
+                          bilinear(texture, uv.x(), uv.y(), c);
+                          if (shading == PreviewShading::kValue) {
+                            std::copy(c, c + channels, out);
+                            return;
+                          }
+                          for (int k = 0; k < channels; ++k) out[k] = decodeChannel(c[k], encoding, k);
+                          if (tangent) {
+                            Eigen::Vector3d const n =
+                                tangentToObject(renderedFrame(atlas_mesh, f, b), Eigen::Vector3d(out[0], out[1], out[2]));
+                            for (int k = 0; k < 3; ++k) out[k] = n[k];
+                          }
+                        }, channels};
+  PreviewOptions po;
+  po.threads = o.threads;
+  po.tick = [&](double f) { return tick(0.9 * f, "drawing"); };
+  Result<Image> image = renderPreview(top, bottom, shading, po);
+  if (!image) return image.status();
+  return encodePng(*image, 8, [&](double f) { return tick(0.9 + 0.1 * f, "encoding"); });
+}
+
 // The atlas's figures: validity (a failed check is INTERNAL: the pipeline must never produce it),
 // energies of every metric, per-chart details.
 Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, BakedAtlas const& baked,
@@ -778,6 +830,14 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   rep.source_faces = source_faces;
   rep.memory_estimate_bytes =
       estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction, o.texels == "lsq");
+  std::string preview;
+  if (o.preview) {
+    if (!begin("preview")) return cancelled("cancelled");
+    Result<std::string> drawn = previewStage(*inputs, baked->atlas.atlas.mesh, baked->png, spec, encoding, o, progress);
+    if (!drawn) return drawn.status();
+    preview = std::move(drawn).value();
+    timer.lap("preview");
+  }
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
 
   Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, baked->png, o, rep);
@@ -789,6 +849,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   BakeOutputs out;
   out.add("result.glb", std::move(glb).value());
   out.add("texture.png", std::move(baked->png));
+  if (o.preview) out.add("preview.png", std::move(preview));
   out.add("report.json", reportJson(rep));
   return out;
 }

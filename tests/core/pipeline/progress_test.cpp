@@ -63,7 +63,7 @@ TEST(PipelineProgress, OverallNeverDecreasesAndNoStageIsSilentFor2s) {
     if (stages.empty() || stages.back() != e.stage) stages.push_back(e.stage);
   // Every stage of a bake reports, each in one run of events, in pipeline order.
   std::vector<std::string> const want = {"load", "signal", "charts", "tensors", "param",
-                                         "pack", "bake",   "eval",   "write",   "(returned)"};
+                                         "pack", "bake",   "eval",   "preview", "write",   "(returned)"};
   EXPECT_EQ(stages, want);
   // The last event before the return says the whole bake is done.
   EXPECT_DOUBLE_EQ(ev[ev.size() - 2].overall, 1.0);
@@ -84,7 +84,7 @@ TEST(PipelineProgress, ACancelInTheMiddleOfEveryStageEndsTheBakeWithin1s) {
     if (!fractions.count(e.stage)) order.push_back(e.stage);
     fractions[e.stage].push_back(e.fraction);
   }
-  ASSERT_GE(order.size(), 9u);
+  ASSERT_GE(order.size(), 10u);
   for (std::string const& stage : order) {
     std::vector<double> const& f = fractions[stage];
     double const at = f[f.size() / 2];

@@ -33,6 +33,10 @@ Status validateEncoding(SignalEncoding const& enc, int channels);
 double encodingLo(SignalEncoding const& enc, int k);
 double encodingHi(SignalEncoding const& enc, int k);
 
+// The sRGB transfer function (IEC 61966-2-1) of a value in [0, 1]: linear -> encoded, and back.
+double srgbEncode(double linear);
+double srgbDecode(double encoded);
+
 // docs/FORMAT.md §4: c = clamp((s - lo) / (hi - lo), 0, 1) of channel k (NaN -> 0), sRGB-encoded
 // when enc.srgb. Not quantized.
 double encodeChannel(double s, SignalEncoding const& enc, int k);

@@ -55,6 +55,9 @@ struct BakeOptions {
   // true: result.glb names texture.png by a relative URI; false (default): the PNG is embedded in
   // result.glb (a buffer view). texture.png is an artifact either way (docs/FORMAT.md §7.1).
   bool external_textures = false;
+  // true (default): also write preview.png, the result beside its source from three views, drawn by
+  // sigparam's own rasterizer (preview/preview.h, docs/FORMAT.md §7.4).
+  bool preview = true;
 };
 
 // Bounds of an explicit BakeOptions::stretch_fraction. Below the minimum the optimizer is free to
@@ -83,11 +86,12 @@ struct BakeInputs {
 
 // One output file of a bake: its file name and its bytes.
 struct BakeArtifact {
-  std::string name;   // e.g. "result.glb", "texture.png", "report.json"
+  std::string name;   // e.g. "result.glb", "texture.png", "preview.png", "report.json"
   std::string bytes;
 };
 
-// Every artifact of a bake, in the order written (result.glb, texture.png, report.json); the names
+// Every artifact of a bake, in the order written (result.glb, texture.png, preview.png when
+// BakeOptions::preview, report.json); the names
 // are distinct file names without directories.
 struct BakeOutputs {
   std::vector<BakeArtifact> artifacts;
