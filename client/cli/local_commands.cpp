@@ -55,7 +55,15 @@ LoadedMesh loadOrFail(std::string const& path, std::string const& what, bool rep
 std::unique_ptr<Signal> makeSignalOrFail(Mesh const& target, std::string const& signal_path,
                                          SignalSpec const& spec, LoadedMesh* keep_high) {
   if (signal_path.empty()) {
-    Result<std::unique_ptr<Signal>> s = makeVertexAttributeSignal(target, spec);
+    // A colour bake's result keeps the target's own colours as _COLOR_0 (docs/FORMAT.md §7.1).
+    Mesh with_colours;
+    Mesh const* own = &target;
+    if (spec.kind == SignalKind::kColor && !target.hasAttribute("COLOR_0") && target.hasAttribute("_COLOR_0")) {
+      with_colours = target;
+      with_colours.attributes["COLOR_0"] = target.attributes.at("_COLOR_0");
+      own = &with_colours;
+    }
+    Result<std::unique_ptr<Signal>> s = makeVertexAttributeSignal(*own, spec);
     if (!s) fail("signal: " + s.status().message());
     return std::move(s).value();
   }
@@ -143,6 +151,12 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
       ->capture_default_str();
   c->add_flag("--external-textures", a.options.external_textures,
               "result.glb names texture.png by a relative URI instead of embedding it");
+  c->add_option("--material-slot", a.options.material_slot,
+                "The slot of result.glb's material the texture fills: auto (normalTexture for a "
+                "tangent-space normal map, baseColorTexture for a colour), none, normal, base-color, "
+                "emissive, occlusion, metallic-roughness or orm (R occlusion, G roughness, B metallic)")
+      ->check(CLI::IsMember({"auto", "none", "normal", "base-color", "emissive", "occlusion", "metallic-roughness", "orm"}))
+      ->capture_default_str();
   c->add_flag("!--no-preview", a.options.preview,
               "Do not draw preview.png (the result beside its source, from three views)");
   c->add_option("-o,--out", a.out_dir, "Output directory (result.glb, texture.png, preview.png, report.json)")

@@ -20,6 +20,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_external_textures(o.external_textures);
   out->set_texels(o.texels);
   out->set_preview(o.preview);
+  out->set_material_slot(o.material_slot);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -41,6 +42,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_external_textures()) b.external_textures = o.external_textures();
   if (o.has_texels()) b.texels = o.texels();
   if (o.has_preview()) b.preview = o.preview();
+  if (o.has_material_slot()) b.material_slot = o.material_slot();
   return b;
 }
 

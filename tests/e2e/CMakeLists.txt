@@ -8,7 +8,8 @@ target_include_directories(test_e2e PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_compile_definitions(test_e2e PRIVATE
   SIGPARAM_TEST_DATA_DIR="${SIGPARAM_TEST_DATA_DIR}"
   SIGPARAM_GLTF_ASSETS_DIR="${SIGPARAM_GLTF_ASSETS_DIR}"
-  SIGPARAM_CLI_PATH="$<TARGET_FILE:sigparam>")
+  SIGPARAM_CLI_PATH="$<TARGET_FILE:sigparam>"
+  SIGPARAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_e2e sigparam)
 gtest_discover_tests(test_e2e DISCOVERY_TIMEOUT 120 PROPERTIES LABELS e2e FIXTURES_REQUIRED gltf_assets)
 

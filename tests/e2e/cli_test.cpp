@@ -311,9 +311,80 @@ TEST(CliBake, ColourMapIsAnSrgbBaseColorTexture) {
     ASSERT_EQ(std::lround(png->data[i] * 255), 188) << "texel " << i / size_t(png->channels);
   double const measured = reportWithoutSeconds(dir / "out")["sae"]["measured"].get<double>();
   EXPECT_LT(measured, 2.0 / 255);
+  // glTF multiplies the base colour by COLOR_0: the result keeps the colours as _COLOR_0, which
+  // eval compares with.
+  nlohmann::json const& attributes = doc["meshes"][0]["primitives"][0]["attributes"];
+  EXPECT_FALSE(attributes.contains("COLOR_0")) << attributes.dump();
+  EXPECT_TRUE(attributes.contains("_COLOR_0")) << attributes.dump();
   CliRun e = run("eval " + (dir / "out" / "result.glb").string() + " --json");
   ASSERT_EQ(e.code, 0) << e.out;
   EXPECT_NEAR(nlohmann::json::parse(e.out)["sae_rms"].get<double>(), measured, 1e-6 * measured);
+  fs::remove_all(dir);
+}
+
+// The Khronos validator's verdict on a file (scripts/validate-gltf.js): exit 0 = no error or warning.
+CliRun validate(fs::path const& file) {
+  std::string cmd = "node '" + std::string(SIGPARAM_SOURCE_DIR) + "/scripts/validate-gltf.js' '" + file.string() + "' 2>&1";
+  CliRun r{0, ""};
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// --material-slot: an attribute of three channels as glTF's packed occlusion / roughness / metallic
+// texture, a colour as the emissive texture (sRGB, like the base colour); wrong pairs are refused.
+TEST(CliBake, MaterialSlotsPutTheMapWhereGltfReadsIt) {
+  fs::path dir = tempDir("slots");
+  Mesh m = grid(12);
+  Eigen::MatrixXd orm(m.numVertices(), 3), color(m.numVertices(), 3);
+  for (int v = 0; v < m.numVertices(); ++v) {
+    orm.row(v) << 0.5 + 0.4 * m.V(v, 0), 0.2 + 0.6 * m.V(v, 1), 0.6;
+    color.row(v) << m.V(v, 0), 0.5, 0.25;
+  }
+  m.attributes["_ORM"] = orm;
+  m.attributes["COLOR_0"] = color;
+  Result<std::string> glb = writeGlb(m);
+  ASSERT_TRUE(glb.isOk());
+  writeAll(dir / "in.glb", *glb);
+  std::string const in = (dir / "in.glb").string() + " --size 64 -q";
+  ASSERT_EQ(run("bake " + in + " --signal-kind attribute:_ORM --material-slot orm -o " + (dir / "orm").string()).code, 0);
+  nlohmann::json doc = glbJson(dir / "orm" / "result.glb");
+  nlohmann::json const& mat = doc["materials"][0];
+  EXPECT_EQ(mat["occlusionTexture"]["index"], 0) << mat.dump();
+  EXPECT_EQ(mat["pbrMetallicRoughness"]["metallicRoughnessTexture"]["index"], 0) << mat.dump();
+  EXPECT_EQ(mat["pbrMetallicRoughness"]["metallicFactor"], 1.0);
+  EXPECT_FALSE(doc["asset"]["extras"]["signal"].contains("transfer")) << "occlusion/roughness/metallic are linear";
+  Result<Image> png = decodePng(readAll(dir / "orm" / "texture.png"));
+  ASSERT_TRUE(png.isOk());
+  for (size_t i = 2; i < png->data.size(); i += size_t(png->channels))  // metallic 0.6, stored linear
+    ASSERT_EQ(std::lround(png->data[i] * 255), 153) << "texel " << i / size_t(png->channels);
+  CliRun v = validate(dir / "orm" / "result.glb");
+  EXPECT_EQ(v.code, 0) << v.out;
+
+  ASSERT_EQ(run("bake " + in + " --signal-kind color --material-slot emissive -o " + (dir / "emissive").string()).code, 0);
+  doc = glbJson(dir / "emissive" / "result.glb");
+  EXPECT_EQ(doc["materials"][0]["emissiveTexture"]["index"], 0) << doc["materials"][0].dump();
+  EXPECT_EQ(doc["materials"][0]["emissiveFactor"], nlohmann::json::parse("[1.0, 1.0, 1.0]"));
+  EXPECT_EQ(doc["asset"]["extras"]["signal"]["transfer"], "srgb");
+  EXPECT_TRUE(doc["meshes"][0]["primitives"][0]["attributes"].contains("COLOR_0")) << "not multiplied into emission";
+  v = validate(dir / "emissive" / "result.glb");
+  EXPECT_EQ(v.code, 0) << v.out;
+  CliRun e = run("eval " + (dir / "emissive" / "result.glb").string() + " --json");
+  ASSERT_EQ(e.code, 0) << e.out;
+  EXPECT_LT(nlohmann::json::parse(e.out)["sae_rms"].get<double>(), 2.0 / 255);
+
+  for (std::string const& bad : {std::string(" --signal-kind attribute:_ORM --material-slot normal"),
+                                 std::string(" --signal-kind color --material-slot orm"),
+                                 std::string(" --material-slot base-color"),
+                                 std::string(" --normal-space object --material-slot normal")}) {
+    CliRun r = run("bake " + in + bad + " -o " + (dir / "bad").string(), true);
+    EXPECT_NE(r.code, 0) << bad;
+    EXPECT_NE(r.out.find("material_slot"), std::string::npos) << bad << ": " << r.out;
+  }
   fs::remove_all(dir);
 }
 

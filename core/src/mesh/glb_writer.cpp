@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <map>
+#include <set>
 
 #include "glb_container.h"
 
@@ -100,10 +102,51 @@ Result<json> GlbBuilder::addPrimitive(Mesh const& mesh) {
   return json{{"attributes", attributes}, {"indices", accessors_.size() - 1}, {"mode", 4}};
 }
 
+namespace {
+
+// The baked texture (texture 0) in its slot of `material` (GltfWriteOptions::Material).
+void setBakedSlot(json& material, GltfWriteOptions::Material slot) {
+  using M = GltfWriteOptions::Material;
+  json texture = {{"index", 0}};
+  auto pbr = [&]() -> json& {
+    if (!material.contains("pbrMetallicRoughness") || !material["pbrMetallicRoughness"].is_object())
+      material["pbrMetallicRoughness"] = json::object();
+    return material["pbrMetallicRoughness"];
+  };
+  switch (slot) {
+    case M::kNone:
+      break;
+    case M::kBaseColor:
+      pbr()["baseColorTexture"] = texture;
+      pbr().erase("baseColorFactor");
+      break;
+    case M::kNormal:
+      material["normalTexture"] = {{"index", 0}, {"scale", 1.0}};
+      break;
+    case M::kOrm:
+    case M::kOcclusion:
+      material["occlusionTexture"] = {{"index", 0}, {"strength", 1.0}};
+      if (slot == M::kOcclusion) break;
+      [[fallthrough]];
+    case M::kMetallicRoughness:
+      pbr()["metallicRoughnessTexture"] = texture;
+      pbr()["metallicFactor"] = 1.0;
+      pbr()["roughnessFactor"] = 1.0;
+      break;
+    case M::kEmissive:
+      material["emissiveTexture"] = texture;
+      material["emissiveFactor"] = {1.0, 1.0, 1.0};
+      break;
+  }
+}
+
+}  // namespace
+
 Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOptions const& options) {
   doc["asset"] = {{"version", "2.0"}, {"generator", options.generator}};
   if (!extras.is_null()) doc["asset"]["extras"] = extras;
-  if (options.material != GltfWriteOptions::Material::kNone) {
+  bool const baked = options.material != GltfWriteOptions::Material::kNone;
+  if (baked) {
     json image;
     if (!options.embedded_png.empty()) {
       pad4();
@@ -118,15 +161,31 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
     doc["samplers"] = json::array(
         {{{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}}});
     doc["textures"] = json::array({{{"sampler", 0}, {"source", 0}}});
-    json material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}};
-    if (options.material == GltfWriteOptions::Material::kBaseColor)
-      material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
-    else
-      material["normalTexture"] = {{"index", 0}, {"scale", 1.0}};
-    doc["materials"] = json::array({material});
-    for (auto& m : doc["meshes"])
-      for (auto& p : m["primitives"]) p["material"] = 0;
   }
+  // Each primitive's "material" holds its input material's index until here (or nothing).
+  json materials = json::array();
+  std::map<int, int> output_of;  // input material (-1: none) -> output material
+  std::set<std::string> extensions;
+  for (auto& m : doc["meshes"])
+    for (auto& p : m["primitives"]) {
+      int input = p.contains("material") ? p["material"].get<int>() : -1;
+      if (input >= static_cast<int>(options.input_materials.size())) input = -1;
+      p.erase("material");
+      if (input < 0 && !baked) continue;
+      auto [it, added] = output_of.emplace(input, static_cast<int>(materials.size()));
+      if (added) {
+        json material = input >= 0 ? json::parse(options.input_materials[size_t(input)], nullptr, false) : json();
+        if (!material.is_object())
+          material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}};
+        setBakedSlot(material, options.material);
+        if (material.contains("extensions") && material["extensions"].is_object())
+          for (auto e = material["extensions"].begin(); e != material["extensions"].end(); ++e) extensions.insert(e.key());
+        materials.push_back(std::move(material));
+      }
+      p["material"] = it->second;
+    }
+  if (!materials.empty()) doc["materials"] = std::move(materials);
+  if (!extensions.empty()) doc["extensionsUsed"] = std::vector<std::string>(extensions.begin(), extensions.end());
   pad4();
   doc["buffers"] = json::array({{{"byteLength", bin_.size()}}});
   doc["bufferViews"] = views_;
@@ -134,11 +193,12 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
   return assembleGlb(doc.dump(-1, ' ', false, json::error_handler_t::replace), bin_, true, "writeGlb");
 }
 
-Result<std::string> writeSingleNode(Mesh const& mesh, json const& extras,
-                                    GltfWriteOptions const& options) {
+Result<std::string> writeSingleNode(Mesh const& mesh, json const& extras, GltfWriteOptions const& options,
+                                    int input_material) {
   GlbBuilder builder;
   Result<json> primitive = builder.addPrimitive(mesh);
   if (!primitive) return primitive.status();
+  if (input_material >= 0) (*primitive)["material"] = input_material;
   json doc;
   doc["meshes"] = json::array({{{"primitives", json::array({*primitive})}}});
   doc["nodes"] = json::array({{{"mesh", 0}}});

@@ -19,11 +19,12 @@ Status checkWrite(Mesh const& mesh, GltfWriteOptions const& options, json& extra
 class GlbBuilder {
  public:
   // Appends the vertex streams and indices of `mesh` (all its vertices, its faces in order) and
-  // returns the primitive's JSON (attributes, indices, mode).
+  // returns the primitive's JSON (attributes, indices, mode). A caller may set its "material" to
+  // the index of its input material (GltfWriteOptions::input_materials): finish() maps it.
   Result<json> addPrimitive(Mesh const& mesh);
 
   // The GLB of `doc` (its meshes, nodes, scenes and scene already set) with the asset, the
-  // material (options.material: put on every primitive) and the buffers added.
+  // materials (GltfWriteOptions::material and input_materials) and the buffers added.
   Result<std::string> finish(json doc, json const& extras, GltfWriteOptions const& options);
 
  private:
@@ -36,7 +37,9 @@ class GlbBuilder {
   json accessors_ = json::array();
 };
 
-// `mesh` as one primitive of one mesh in one node of one scene.
-Result<std::string> writeSingleNode(Mesh const& mesh, json const& extras, GltfWriteOptions const& options);
+// `mesh` as one primitive of one mesh in one node of one scene, with the kept form of input material
+// `input_material` (GltfWriteOptions::input_materials; -1: the default material).
+Result<std::string> writeSingleNode(Mesh const& mesh, json const& extras, GltfWriteOptions const& options,
+                                    int input_material = -1);
 
 }  // namespace sigparam::gltf

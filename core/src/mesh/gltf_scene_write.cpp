@@ -130,7 +130,13 @@ Result<std::string> writeGlbWithScene(Mesh const& mesh, LoadedMesh const& source
   if (Status s = gltf::checkWrite(mesh, options, extras); !s) return s;
   std::string const why = sceneProblem(mesh, source);
   if (fallback) *fallback = why;
-  if (!why.empty()) return gltf::writeSingleNode(mesh, extras, options);
+  if (!why.empty()) {
+    // One primitive: the input's material when all its primitives had the same one.
+    int material = source.primitives.empty() ? -1 : source.primitives[0].material;
+    for (GltfPrimitiveSource const& p : source.primitives)
+      if (p.material != material) material = -1;
+    return gltf::writeSingleNode(mesh, extras, options, material);
+  }
   GltfSceneInfo const& scene = source.scene;
 
   // Faces per primitive instance, in face order; instances grouped by node, in instance order.
@@ -158,6 +164,7 @@ Result<std::string> writeGlbWithScene(Mesh const& mesh, LoadedMesh const& source
       Mesh const local = primitiveInNodeFrame(mesh, faces[size_t(p)], source.primitives[size_t(p)].world);
       Result<json> primitive = builder.addPrimitive(local);
       if (!primitive) return primitive.status();
+      if (int const material = source.primitives[size_t(p)].material; material >= 0) (*primitive)["material"] = material;
       primitives.push_back(std::move(primitive).value());
     }
     json m = {{"primitives", std::move(primitives)}};

@@ -118,6 +118,12 @@ Status validateBakeOptions(BakeOptions const& o) {
   if (o.normal_space != "tangent" && o.normal_space != "object") {
     return invalidArgument("options.normal_space: '" + o.normal_space + "' is not tangent or object");
   }
+  static char const* const kSlots[] = {"auto", "none", "normal", "base-color", "emissive",
+                                       "occlusion", "metallic-roughness", "orm"};
+  if (std::find(std::begin(kSlots), std::end(kSlots), o.material_slot) == std::end(kSlots)) {
+    return invalidArgument("options.material_slot: '" + o.material_slot +
+                           "' is not auto, none, normal, base-color, emissive, occlusion, metallic-roughness or orm");
+  }
   return Status::ok();
 }
 
@@ -213,6 +219,42 @@ uint64_t tuneSeed(uint64_t seed) {
 // A normal signal stored in tangent space (BakeOptions::normal_space, docs/FORMAT.md §4).
 bool tangentSpace(BakeOptions const& o, SignalEncoding const& encoding) {
   return o.normal_space == "tangent" && encoding.kind == "normal";
+}
+
+// The material slot the texture fills (BakeOptions::material_slot), checked against the signal.
+Result<GltfWriteOptions::Material> materialSlot(BakeOptions const& o, SignalSpec const& spec, int channels) {
+  using M = GltfWriteOptions::Material;
+  std::string const& slot = o.material_slot;
+  bool const tangent = o.normal_space == "tangent";
+  if (slot == "none") return M::kNone;
+  auto refuse = [&](std::string const& why) {
+    return invalidArgument("options.material_slot: '" + slot + "' " + why);
+  };
+  switch (spec.kind) {
+    case SignalKind::kNormal:
+      if (slot == "auto") return tangent ? M::kNormal : M::kNone;
+      if (slot != "normal") return refuse("does not hold normals (normal or none)");
+      if (!tangent) return refuse("needs a tangent-space map: glTF has no slot for object-space normals");
+      return M::kNormal;
+    case SignalKind::kColor:
+      if (slot == "auto" || slot == "base-color") return M::kBaseColor;
+      if (slot == "emissive") return M::kEmissive;
+      return refuse("does not hold a colour (base-color, emissive or none)");
+    case SignalKind::kAttribute:
+      break;
+  }
+  std::string const has = "; " + spec.kindString() + " has " + std::to_string(channels);
+  if (slot == "auto") return M::kNone;
+  if (slot == "normal") return refuse("holds normal signals only (--signal-kind normal)");
+  if (slot == "occlusion") return M::kOcclusion;
+  if (slot == "base-color") {
+    if (channels < 3) return refuse("needs 3 or 4 channels (RGB or RGBA)" + has);
+    return M::kBaseColor;
+  }
+  if (channels != 3) return refuse("needs 3 channels" + has);
+  if (slot == "emissive") return M::kEmissive;
+  if (slot == "metallic-roughness") return M::kMetallicRoughness;
+  return M::kOrm;
 }
 
 TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
@@ -585,23 +627,35 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
 // result.glb: the atlas mesh with the signal's encoding in asset.extras; for glTF input written
 // back into its node hierarchy (atlas mesh faces are the input's, in order, with face_primitive).
 Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target, SignalSpec const& spec,
-                               SignalEncoding const& encoding, std::string const& png, BakeOptions const& o,
-                               BakeReport& rep) {
+                               SignalEncoding const& encoding, GltfWriteOptions::Material slot, std::string const& png,
+                               BakeOptions const& o, BakeReport& rep) {
   GltfWriteOptions wo;
-  bool const tangent = tangentSpace(o, encoding);
   SignalStorage storage;
   storage.texture = "texture.png";
-  if (spec.kind == SignalKind::kNormal) storage.normal_space = tangent ? "tangent" : "object";
-  if (spec.kind == SignalKind::kColor) wo.material = GltfWriteOptions::Material::kBaseColor;
-  if (tangent) wo.material = GltfWriteOptions::Material::kNormal;
+  if (spec.kind == SignalKind::kNormal) storage.normal_space = tangentSpace(o, encoding) ? "tangent" : "object";
+  wo.material = slot;
   wo.texture_uri = "texture.png";
   if (wo.material != GltfWriteOptions::Material::kNone && !o.external_textures) {
     wo.embedded_png = png;
     storage.image = 0;  // the material's one image
   }
   wo.asset_extras_json = writeSignalExtras(spec, encoding, storage);
+  // The input's materials, without the textures that map its old UVs.
+  KeptMaterials kept = keptMaterials(target.materials.materials_json);
+  for (std::string const& w : kept.warnings) rep.warnings.push_back("result.glb: " + w);
+  wo.input_materials = std::move(kept.materials);
+  // glTF multiplies the base colour by COLOR_0: a result whose texture is the base colour keeps the
+  // target's colours as _COLOR_0 (data, not drawn; what eval compares a colour bake with).
+  Mesh const* written = &atlas_mesh;
+  Mesh renamed;
+  if (slot == GltfWriteOptions::Material::kBaseColor && atlas_mesh.hasAttribute("COLOR_0")) {
+    renamed = atlas_mesh;
+    renamed.attributes["_COLOR_0"] = renamed.attributes.at("COLOR_0");
+    renamed.attributes.erase("COLOR_0");
+    written = &renamed;
+  }
   std::string flat_reason;
-  Result<std::string> glb = writeGlbWithScene(atlas_mesh, target, wo, &flat_reason);
+  Result<std::string> glb = writeGlbWithScene(*written, target, wo, &flat_reason);
   if (!glb) return glb.status();
   if (!target.scene.empty() && !flat_reason.empty()) {
     rep.warnings.push_back("result.glb: node hierarchy not kept (" + flat_reason + ")");
@@ -792,8 +846,12 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   Result<std::unique_ptr<Signal>> signal = signalStage(*inputs, spec, o);
   if (!signal) return signal.status();
   SignalEncoding encoding = defaultEncoding(spec, (*signal)->channels());
-  // A colour map is result.glb's baseColorTexture, which glTF reads as sRGB (docs/FORMAT.md §4).
-  encoding.srgb = spec.kind == SignalKind::kColor;
+  Result<GltfWriteOptions::Material> const slot = materialSlot(o, spec, (*signal)->channels());
+  if (!slot) return slot.status();
+  // A colour map, and what fills a colour slot of glTF (base colour, emissive), is stored
+  // sRGB-encoded, as glTF reads those textures (docs/FORMAT.md §4).
+  encoding.srgb = spec.kind == SignalKind::kColor || *slot == GltfWriteOptions::Material::kBaseColor ||
+                  *slot == GltfWriteOptions::Material::kEmissive;
   timer.lap("signal");
 
   if (!begin("charts")) return cancelled("cancelled");
@@ -840,7 +898,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   }
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
 
-  Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, baked->png, o, rep);
+  Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, *slot, baked->png, o, rep);
   if (!glb) return glb.status();
   timer.lap("write");
   timer.total();

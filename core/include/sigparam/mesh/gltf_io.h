@@ -142,18 +142,44 @@ struct GltfWriteOptions {
   // JSON object placed in asset.extras (e.g. {"signal": {...}}, docs/FORMAT.md §4).
   // Default "" = no extras. Invalid JSON or a non-object is INVALID_ARGUMENT.
   std::string asset_extras_json;
-  // The material put on every primitive (docs/FORMAT.md §7.1): none, or one whose texture is
-  // texture_uri (or the embedded PNG below), sampled linearly with clamp to edge, as
-  // pbrMetallicRoughness.baseColorTexture (metallic 0, roughness 1) or as a tangent-space
-  // normalTexture (scale 1; metallic 0, roughness 1). Default kNone.
-  enum class Material { kNone, kBaseColor, kNormal };
+  // The slot of the material that the baked texture fills (docs/FORMAT.md §7.1): none, or the
+  // texture texture_uri (or the embedded PNG below), sampled linearly with clamp to edge, as
+  //  - kBaseColor: pbrMetallicRoughness.baseColorTexture (baseColorFactor removed: the texture is
+  //    the whole base colour);
+  //  - kNormal: a tangent-space normalTexture (scale 1);
+  //  - kOcclusion: occlusionTexture (R; strength 1);
+  //  - kMetallicRoughness: pbrMetallicRoughness.metallicRoughnessTexture (G roughness, B
+  //    metallic; both factors 1);
+  //  - kOrm: both of the last two from the one texture (R occlusion, G roughness, B metallic);
+  //  - kEmissive: emissiveTexture (emissiveFactor [1, 1, 1]).
+  // Default kNone.
+  enum class Material { kNone, kBaseColor, kNormal, kOcclusion, kMetallicRoughness, kOrm, kEmissive };
   Material material = Material::kNone;
   std::string texture_uri = "texture.png";  // default "texture.png" (relative to the .glb)
   // When non-empty, these PNG bytes are embedded in the GLB (a buffer view, image/png) instead of
   // referencing texture_uri.
   std::string embedded_png;  // default empty
   std::string generator = "sigparam";  // asset.generator, default "sigparam"
+  // The input's materials as the result keeps them (keptMaterials below), indexed like
+  // GltfPrimitiveSource::material. writeGlbWithScene gives each primitive the kept form of its
+  // input primitive's material with the baked slot set; writeGlb (and the fallback to it) the
+  // material of the first primitive when every primitive had the same one. A primitive without
+  // input material (and every primitive when this is empty) gets the default one: metallic 0,
+  // roughness 1, or none at all with kNone. Output materials are numbered in order of first use;
+  // the names of the extensions they carry go into extensionsUsed. Default empty.
+  std::vector<std::string> input_materials;
 };
+
+// The input's materials (GltfMaterials::materials_json, a JSON array; "" = none) as a result keeps
+// them (docs/FORMAT.md §7.1): every property but the textures, which map the input's UVs the
+// atlas replaces: name, extras, the factors, alphaMode, alphaCutoff, doubleSided, and the material
+// extensions that name no texture. `warnings` says what each material lost. Entries that are not
+// JSON objects are kept as empty materials.
+struct KeptMaterials {
+  std::vector<std::string> materials;  // one JSON object per input material, in order
+  std::vector<std::string> warnings;
+};
+KeptMaterials keptMaterials(std::string const& materials_json);
 
 // Writes mesh as a GLB with one mesh, one primitive, one node: POSITION (float32 with min/max),
 // NORMAL if present, TANGENT (4 columns) if present, TEXCOORD_0 if mesh.hasUV(), COLOR_0 and '_' attributes as float32 (1-4

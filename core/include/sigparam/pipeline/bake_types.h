@@ -55,6 +55,14 @@ struct BakeOptions {
   // true: result.glb names texture.png by a relative URI; false (default): the PNG is embedded in
   // result.glb (a buffer view). texture.png is an artifact either way (docs/FORMAT.md §7.1).
   bool external_textures = false;
+  // The material slot of result.glb that the baked texture fills (docs/FORMAT.md §7.1): "auto"
+  // (default: a tangent-space normal map is the normalTexture, a colour the baseColorTexture, an
+  // object-space normal map or another attribute no slot), "none", "normal", "base-color",
+  // "emissive" (both stored sRGB-encoded), "occlusion" (R), "metallic-roughness" (G roughness, B
+  // metallic) or "orm" (R occlusion, G roughness, B metallic: both slots from the one texture).
+  // A colour fits base-color or emissive; an attribute base-color / emissive / metallic-roughness /
+  // orm with 3 channels (base-color also 4) and occlusion with any; a normal only normal, in tangent space.
+  std::string material_slot = "auto";
   // true (default): also write preview.png, the result beside its source from three views, drawn by
   // sigparam's own rasterizer (preview/preview.h, docs/FORMAT.md §7.4).
   bool preview = true;

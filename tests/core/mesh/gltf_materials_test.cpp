@@ -1,0 +1,165 @@
+// The materials of a result (docs/FORMAT.md §7.1): keptMaterials keeps the input's properties
+// without its textures; the writer fills the baked slot (GltfWriteOptions::Material) of each
+// primitive's kept material.
+#include <gtest/gtest.h>
+
+#include "gltf_test_util.h"
+#include "sigparam/mesh/gltf_io.h"
+
+namespace sigparam {
+namespace {
+
+using testing::json;
+using testing::splitGlb;
+using M = GltfWriteOptions::Material;
+
+json docOf(std::string const& glb) {
+  json doc;
+  std::string bin;
+  splitGlb(glb, doc, bin);
+  return doc;
+}
+
+Mesh triangleWithUv() {
+  Mesh m;
+  m.V.resize(3, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  m.F.resize(1, 3);
+  m.F << 0, 1, 2;
+  m.UV.resize(3, 2);
+  m.UV << 0, 0, 1, 0, 0, 1;
+  return m;
+}
+
+TEST(GltfMaterials, KeptMaterialsKeepEveryPropertyButTheTextures) {
+  json const input = json::array(
+      {{{"name", "Paint"},
+        {"doubleSided", true},
+        {"alphaMode", "MASK"},
+        {"alphaCutoff", 0.3},
+        {"emissiveFactor", {0.1, 0.2, 0.3}},
+        {"extras", {{"id", 7}}},
+        {"normalTexture", {{"index", 0}}},
+        {"occlusionTexture", {{"index", 1}}},
+        {"pbrMetallicRoughness",
+         {{"baseColorFactor", {0.5, 0.5, 0.5, 1}}, {"baseColorTexture", {{"index", 0}}}, {"roughnessFactor", 0.4},
+          {"metallicRoughnessTexture", {{"index", 2}}}}},
+        {"extensions",
+         {{"KHR_materials_emissive_strength", {{"emissiveStrength", 4.0}}},
+          {"KHR_materials_clearcoat", {{"clearcoatFactor", 1.0}, {"clearcoatTexture", {{"index", 3}}}}}}}},
+       {{"name", "Plain"}, {"pbrMetallicRoughness", {{"metallicFactor", 0.0}}}},
+       42});
+  KeptMaterials const kept = keptMaterials(input.dump());
+  ASSERT_EQ(kept.materials.size(), 3u);
+  json const paint = json::parse(kept.materials[0]);
+  json const want = {{"name", "Paint"},
+                     {"doubleSided", true},
+                     {"alphaMode", "MASK"},
+                     {"alphaCutoff", 0.3},
+                     {"emissiveFactor", {0.1, 0.2, 0.3}},
+                     {"extras", {{"id", 7}}},
+                     {"pbrMetallicRoughness", {{"baseColorFactor", {0.5, 0.5, 0.5, 1}}, {"roughnessFactor", 0.4}}},
+                     {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", 4.0}}}}}};
+  EXPECT_EQ(paint, want) << paint.dump();
+  EXPECT_EQ(json::parse(kept.materials[1]), input[1]);
+  EXPECT_EQ(json::parse(kept.materials[2]), json::object());
+  ASSERT_EQ(kept.warnings.size(), 1u);
+  for (char const* lost : {"'Paint'", "normalTexture", "occlusionTexture", "baseColorTexture",
+                           "metallicRoughnessTexture", "KHR_materials_clearcoat"})
+    EXPECT_NE(kept.warnings[0].find(lost), std::string::npos) << lost << ": " << kept.warnings[0];
+  EXPECT_TRUE(keptMaterials("").materials.empty());
+  EXPECT_TRUE(keptMaterials("not json").materials.empty());
+}
+
+TEST(GltfMaterials, EachSlotIsWhereGltfReadsIt) {
+  struct Case {
+    M slot;
+    json material;
+  };
+  json const tex = {{"index", 0}};
+  Case const cases[] = {
+      {M::kBaseColor, {{"pbrMetallicRoughness", {{"baseColorTexture", tex}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}}},
+      {M::kNormal, {{"normalTexture", {{"index", 0}, {"scale", 1.0}}}, {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}}},
+      {M::kOcclusion, {{"occlusionTexture", {{"index", 0}, {"strength", 1.0}}}, {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}}},
+      {M::kMetallicRoughness, {{"pbrMetallicRoughness", {{"metallicRoughnessTexture", tex}, {"metallicFactor", 1.0}, {"roughnessFactor", 1.0}}}}},
+      {M::kOrm, {{"occlusionTexture", {{"index", 0}, {"strength", 1.0}}},
+                 {"pbrMetallicRoughness", {{"metallicRoughnessTexture", tex}, {"metallicFactor", 1.0}, {"roughnessFactor", 1.0}}}}},
+      {M::kEmissive, {{"emissiveTexture", tex}, {"emissiveFactor", {1.0, 1.0, 1.0}},
+                      {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}}},
+  };
+  for (Case const& c : cases) {
+    GltfWriteOptions o;
+    o.material = c.slot;
+    auto glb = writeGlb(triangleWithUv(), o);
+    ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+    json const doc = docOf(*glb);
+    ASSERT_EQ(doc["materials"].size(), 1u);
+    EXPECT_EQ(doc["materials"][0], c.material) << doc["materials"][0].dump();
+    EXPECT_EQ(doc["meshes"][0]["primitives"][0]["material"], 0);
+    EXPECT_EQ(doc["textures"].size(), 1u);
+  }
+  // No slot and no input material: no material at all.
+  auto bare = writeGlb(triangleWithUv(), {});
+  ASSERT_TRUE(bare.isOk());
+  EXPECT_FALSE(docOf(*bare).contains("materials"));
+}
+
+TEST(GltfMaterials, TheBakedSlotGoesIntoTheKeptMaterialAndItsExtensionsAreDeclared) {
+  KeptMaterials const kept = keptMaterials(
+      R"([{"name": "Glow", "pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 1], "roughnessFactor": 0.2},
+           "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 2}}}])");
+  Mesh const m = triangleWithUv();
+  LoadedMesh source;  // no hierarchy: the one-node form, with the input's one material
+  source.mesh = m;
+  source.mesh.face_primitive = {0};
+  GltfPrimitiveSource p;
+  p.mesh = 0;
+  p.primitive = 0;
+  p.material = 0;
+  source.primitives = {p};
+  GltfWriteOptions o;
+  o.input_materials = kept.materials;
+  o.material = M::kBaseColor;
+  auto glb = writeGlbWithScene(source.mesh, source, o);
+  ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+  json const doc = docOf(*glb);
+  json const want = {{"name", "Glow"},
+                     {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"roughnessFactor", 0.2}}},
+                     {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", 2}}}}}};
+  EXPECT_EQ(doc["materials"][0], want) << doc["materials"][0].dump();
+  EXPECT_EQ(doc["extensionsUsed"], json::array({"KHR_materials_emissive_strength"}));
+  // Without a slot the kept material is still written, without textures.
+  o.material = M::kNone;
+  auto plain = writeGlbWithScene(source.mesh, source, o);
+  ASSERT_TRUE(plain.isOk());
+  json const pdoc = docOf(*plain);
+  EXPECT_EQ(pdoc["materials"][0]["name"], "Glow");
+  EXPECT_FALSE(pdoc.contains("textures"));
+}
+
+TEST(GltfMaterials, EveryPrimitiveOfASceneKeepsItsOwnMaterial) {
+  // The test assets' scene: two instances of "Mushroom" (material Cap), one "Nefertiti" (Stone).
+  std::string const bytes = testing::readFile(testing::assetPath("scene.glb"));
+  ASSERT_FALSE(bytes.empty());
+  auto loaded = loadGltf(bytes, "scene.glb");
+  ASSERT_TRUE(loaded.isOk()) << loaded.status().toString();
+  GltfWriteOptions o;
+  o.material = M::kNormal;
+  o.input_materials = keptMaterials(loaded->materials.materials_json).materials;
+  auto glb = writeGlbWithScene(loaded->mesh, *loaded, o);
+  ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+  json const doc = docOf(*glb);
+  ASSERT_EQ(doc["materials"].size(), 2u);
+  std::vector<std::string> names;
+  for (auto const& mesh : doc["meshes"])
+    for (auto const& prim : mesh["primitives"]) names.push_back(doc["materials"][prim["material"].get<int>()]["name"]);
+  EXPECT_EQ(names, (std::vector<std::string>{"Cap", "Cap", "Stone"}));
+  for (auto const& mat : doc["materials"]) {
+    EXPECT_EQ(mat["normalTexture"]["index"], 0);
+    EXPECT_FALSE(mat["pbrMetallicRoughness"].contains("baseColorTexture"));
+    EXPECT_TRUE(mat["pbrMetallicRoughness"].contains("baseColorFactor"));
+  }
+}
+
+}  // namespace
+}  // namespace sigparam
