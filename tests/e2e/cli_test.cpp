@@ -26,9 +26,8 @@ struct CliRun {
   std::string out;
 };
 
-// Runs the CLI; `out` is its stdout, and also its stderr with `with_stderr`.
-CliRun run(std::string const& args, bool with_stderr = false) {
-  std::string cmd = std::string(SIGPARAM_CLI_PATH) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+// Runs a shell command; `out` is what it wrote to stdout.
+CliRun runCommand(std::string const& cmd) {
   CliRun r{0, ""};
   FILE* p = popen(cmd.c_str(), "r");
   char buf[4096];
@@ -37,6 +36,11 @@ CliRun run(std::string const& args, bool with_stderr = false) {
   int status = pclose(p);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// Runs the CLI; `out` is its stdout, and also its stderr with `with_stderr`.
+CliRun run(std::string const& args, bool with_stderr = false) {
+  return runCommand(std::string(SIGPARAM_CLI_PATH) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 std::string readAll(fs::path const& p) {
@@ -324,15 +328,7 @@ TEST(CliBake, ColourMapIsAnSrgbBaseColorTexture) {
 
 // The Khronos validator's verdict on a file (scripts/validate-gltf.js): exit 0 = no error or warning.
 CliRun validate(fs::path const& file) {
-  std::string cmd = "node '" + std::string(SIGPARAM_SOURCE_DIR) + "/scripts/validate-gltf.js' '" + file.string() + "' 2>&1";
-  CliRun r{0, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return runCommand("node '" + std::string(SIGPARAM_SOURCE_DIR) + "/scripts/validate-gltf.js' '" + file.string() + "' 2>&1");
 }
 
 // --material-slot: an attribute of three channels as glTF's packed occlusion / roughness / metallic
