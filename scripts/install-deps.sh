@@ -40,8 +40,8 @@ if ! command -v npm >/dev/null 2>&1; then
 fi
 
 # npm packages, pinned, in .tools/node: the Khronos glTF validator (gltf-validator, used by
-# scripts/validate-gltf.sh), three.js (three, which scripts/render-normals.js renders results with in
-# the chromium above) and gltfpack (the WASM build of meshoptimizer's gltfpack, which writes the
+# scripts/validate-gltf.sh), three.js (three, which scripts/render-normals.js and render-colors.js
+# render results with in the chromium above) and gltfpack (the WASM build of meshoptimizer's gltfpack, which writes the
 # EXT_meshopt_compression and KHR_mesh_quantization test assets: tests/assets/make-assets.sh; 0.18,
 # the version of Debian's libmeshoptimizer-dev, whose decoders read what it writes).
 root=$(cd "$(dirname "$0")/.." && pwd)

@@ -1,4 +1,4 @@
-// The headless-Chromium harness of the render scripts (render-normals.js): serves a
+// The headless-Chromium harness of the render scripts (render-normals.js, render-colors.js): serves a
 // page, three.js (from .tools/node), scripts/render-views.mjs (as /views.js) and the given files on a
 // loopback HTTP server, opens the page in the system chromium (WebGL2 on SwiftShader) and resolves
 // with the object the page's `main()` returns (a rejection of main() or no answer within the

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Bakes the bundled samples with the CLI, and a scene with a node hierarchy made from one of them
 # (scripts/make-hierarchy-sample.py), makes the glTF assets of the tests (tests/assets), packs and
-# bakes them, and validates each file with the Khronos glTF validator: one verdict per file, failed
-# on any validator error or warning, on a bake that wrote no file, and for the hierarchy sample when its result
-# lost the node hierarchy. Uses ${BUILD_DIR:-build}/sigparam and ${BUILD_DIR:-build}/make_gltf_assets.
+# bakes them (the coloured source as the colour signal of mushroom-low), and validates each file
+# with the Khronos glTF validator: one verdict per file, failed on any validator error or warning,
+# on a bake that wrote no file, and for the hierarchy sample when its result lost the node
+# hierarchy. Uses ${BUILD_DIR:-build}/sigparam and ${BUILD_DIR:-build}/make_gltf_assets.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cli=${BUILD_DIR:-$root/build}/sigparam
@@ -53,6 +54,10 @@ bash "$root/tests/assets/make-assets.sh" "${BUILD_DIR:-$root/build}/make_gltf_as
 forms=(scene.gltf scene.glb scene-embedded.gltf scene-draco.glb scene-meshopt.glb scene-meshopt-cc.glb
   scene-meshopt.gltf scene-quantized.glb scene-quantized-vpn.glb)
 for f in "${forms[@]}"; do verdict "asset $f" "$assets/$f"; done
+verdict "asset mushroom-high-color.glb" "$assets/mushroom-high-color.glb"
+"$cli" bake "$data/mushroom-low.glb" --signal "$assets/mushroom-high-color.glb" --signal-kind color --size 256 -q \
+  -o "$out/mushroom-color" || true
+verdict "colour bake of mushroom" "$out/mushroom-color/result.glb"
 "$cli" pack "$assets/scene.gltf" -o "$out/packed.glb" || true
 verdict "sigparam pack scene.gltf" "$out/packed.glb"
 for f in "${forms[@]}"; do

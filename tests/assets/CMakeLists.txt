@@ -1,7 +1,8 @@
 # The glTF test assets: make_gltf_assets (the scene's plain and Draco forms, from two bundled
-# models) and tests/assets/make-assets.sh (then gltfpack's meshopt and quantized forms) write them
-# into SIGPARAM_GLTF_ASSETS_DIR as the CTest fixture `gltf_assets`, which the tests that read them
-# require. scripts/validate-gltf.sh makes them too (build/make_gltf_assets).
+# models, and mushroom-high with a procedural COLOR_0) and tests/assets/make-assets.sh (then
+# gltfpack's meshopt and quantized forms) write them into SIGPARAM_GLTF_ASSETS_DIR as the CTest
+# fixture `gltf_assets`, which the tests that read them require. scripts/validate-gltf.sh makes
+# them too (build/make_gltf_assets).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 add_executable(make_gltf_assets make_gltf_assets.cpp)
 # draco's encoder, linked as sigparam_core links its decoder (SIGPARAM_LINK_DRACO, core/CMakeLists.txt).

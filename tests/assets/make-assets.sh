@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Makes the glTF test assets into OUT_DIR from the bundled models in DATA_DIR: make_gltf_assets
-# writes the scene's plain forms and its Draco form (see its file comment), then gltfpack 0.18 (the
-# npm package scripts/install-deps.sh installs into .tools/node, pinned there) writes:
+# writes the scene's plain forms and its Draco form, and mushroom-high-color.glb (a coloured source
+# for colour bakes; see its file comment), then gltfpack 0.18 (the npm package
+# scripts/install-deps.sh installs into .tools/node, pinned there) writes:
 #   scene-quantized.glb       KHR_mesh_quantization with gltfpack's defaults: 14-bit integer
 #                             positions dequantized by the node transforms, 8-bit normals, 12-bit
 #                             texcoords dequantized by KHR_texture_transform

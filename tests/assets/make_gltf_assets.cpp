@@ -1,5 +1,6 @@
-// Makes the glTF test assets (tests/assets/make-assets.sh runs it, then gltfpack) from two bundled
-// models, mushroom-low.glb and nefertiti-low.glb: one scene, written in several forms.
+// Makes the glTF test assets (tests/assets/make-assets.sh runs it, then gltfpack) from bundled
+// models: one scene of mushroom-low.glb and nefertiti-low.glb, written in several forms, and a
+// coloured mushroom-high.glb.
 //
 // The scene: mesh 0 "Mushroom" (mushroom-low, material 0 "Cap") instanced by two nodes, mesh 1
 // "Nefertiti" (nefertiti-low, material 1 "Stone") by one, all under a root node with a
@@ -13,6 +14,9 @@
 //   scene-embedded.gltf                  the same with data: URIs
 //   scene-draco.glb                      every primitive KHR_draco_mesh_compression (draco's own
 //                                        encoder: positions 14 bits, normals 10, texcoords 12)
+// and, apart from the scene, a coloured source for colour bakes:
+//   mushroom-high-color.glb              mushroom-high with a smooth procedural COLOR_0 (float,
+//                                        linear; see coloured()), one mesh in one node
 //
 // Usage: make_gltf_assets DATA_DIR OUT_DIR
 #include <draco/compression/decode.h>
@@ -48,12 +52,16 @@ struct Primitive {
   std::exit(1);
 }
 
-Primitive fromBundled(std::string const& path, int material) {
+sigparam::Mesh loadBundled(std::string const& path) {
   std::ifstream in(path, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   auto loaded = sigparam::loadGltf(bytes, path);
   if (!loaded) die(loaded.status().toString());
-  sigparam::Mesh const& m = loaded->mesh;
+  return std::move(loaded->mesh);
+}
+
+Primitive fromBundled(std::string const& path, int material) {
+  sigparam::Mesh const m = loadBundled(path);
   Primitive p;
   p.material = material;
   Eigen::Vector3d const lo = m.V.colwise().minCoeff(), hi = m.V.colwise().maxCoeff();
@@ -68,6 +76,28 @@ Primitive fromBundled(std::string const& path, int material) {
   for (int f = 0; f < m.numFaces(); ++f)
     for (int k = 0; k < 3; ++k) p.indices.push_back(uint32_t(m.F(f, k)));
   return p;
+}
+
+// The mesh at path with a smooth procedural COLOR_0: per channel two sinusoids of the position
+// (normalized to its bounding box, t in [0, 1]³), 1-2.5 periods across the model, linear values in
+// [0.05, 0.95].
+std::string coloured(std::string const& path) {
+  sigparam::Mesh m = loadBundled(path);
+  Eigen::RowVector3d const lo = m.V.colwise().minCoeff(), hi = m.V.colwise().maxCoeff();
+  double const tau = 2 * std::acos(-1.0);
+  Eigen::MatrixXd colour(m.numVertices(), 3);
+  for (int v = 0; v < m.numVertices(); ++v) {
+    Eigen::RowVector3d const t = (m.V.row(v) - lo).cwiseQuotient(hi - lo);
+    colour(v, 0) = 0.5 + 0.3 * std::sin(tau * (1.3 * t.x() + 0.4 * t.z())) + 0.15 * std::sin(tau * 2.1 * t.y() + 1.0);
+    colour(v, 1) = 0.5 + 0.3 * std::sin(tau * (1.1 * t.y() - 0.6 * t.x()) + 2.0) + 0.15 * std::sin(tau * 1.7 * t.z() + 0.5);
+    colour(v, 2) = 0.5 + 0.3 * std::sin(tau * (0.9 * t.z() + 0.8 * t.y()) + 4.0) + 0.15 * std::sin(tau * 2.3 * t.x() + 3.0);
+  }
+  m.attributes["COLOR_0"] = colour;
+  sigparam::GltfWriteOptions options;
+  options.generator = "sigparam make_gltf_assets";
+  auto glb = sigparam::writeGlb(m, options);
+  if (!glb) die(glb.status().toString());
+  return *glb;
 }
 
 std::string texturePng() {
@@ -280,5 +310,6 @@ int main(int argc, char** argv) {
     }
     write(out / (draco ? "scene-draco.glb" : "scene.glb"), sigparam::testing::makeGlb(doc, b.bin));
   }
+  write(out / "mushroom-high-color.glb", coloured((data / "mushroom-high.glb").string()));
   return 0;
 }

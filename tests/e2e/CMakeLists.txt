@@ -26,3 +26,20 @@ add_test(NAME render_normal_map_flipped_green_fails COMMAND node ${CMAKE_SOURCE_
   ${SIGPARAM_RENDER_DIR}/result.glb ${SIGPARAM_TEST_DATA_DIR}/mushroom-high.glb)
 set_tests_properties(render_normal_map_flipped_green_fails PROPERTIES LABELS e2e
   FIXTURES_REQUIRED render_result TIMEOUT 300)
+
+# The base colour of a colour bake rendered unlit by three.js (scripts/render-colors.js): mushroom-low
+# baked at 512 with the COLOR_0 of the coloured mushroom-high of the glTF assets
+# (tests/assets/make_gltf_assets.cpp); its baseColorTexture, read as sRGB as glTF defines it, must
+# render within 0.02 RMS (sRGB units) of the source's vertex colours and at most 0.5 of the error of
+# the bare mesh in the source's mean colour; the same texture read as linear data must fail that
+# (--linear passes only then), so the check can fail.
+set(SIGPARAM_RENDER_COLOR_DIR ${CMAKE_BINARY_DIR}/render-color-test)
+set(SIGPARAM_COLOR_SOURCE ${SIGPARAM_GLTF_ASSETS_DIR}/mushroom-high-color.glb)
+add_test(NAME render_base_color COMMAND sh -c
+  "rm -rf '${SIGPARAM_RENDER_COLOR_DIR}' && '$<TARGET_FILE:sigparam>' bake '${SIGPARAM_TEST_DATA_DIR}/mushroom-low.glb' --signal '${SIGPARAM_COLOR_SOURCE}' --signal-kind color --size 512 -q -o '${SIGPARAM_RENDER_COLOR_DIR}' && node '${CMAKE_SOURCE_DIR}/scripts/render-colors.js' '${SIGPARAM_RENDER_COLOR_DIR}/result.glb' '${SIGPARAM_COLOR_SOURCE}'")
+set_tests_properties(render_base_color PROPERTIES LABELS e2e FIXTURES_REQUIRED gltf_assets
+  FIXTURES_SETUP render_color_result TIMEOUT 300)
+add_test(NAME render_base_color_linear_read_fails COMMAND node ${CMAKE_SOURCE_DIR}/scripts/render-colors.js --linear
+  ${SIGPARAM_RENDER_COLOR_DIR}/result.glb ${SIGPARAM_COLOR_SOURCE})
+set_tests_properties(render_base_color_linear_read_fails PROPERTIES LABELS e2e
+  FIXTURES_REQUIRED "gltf_assets;render_color_result" TIMEOUT 300)
