@@ -43,3 +43,21 @@ add_test(NAME render_base_color_linear_read_fails COMMAND node ${CMAKE_SOURCE_DI
   ${SIGPARAM_RENDER_COLOR_DIR}/result.glb ${SIGPARAM_COLOR_SOURCE})
 set_tests_properties(render_base_color_linear_read_fails PROPERTIES LABELS e2e
   FIXTURES_REQUIRED "gltf_assets;render_color_result" TIMEOUT 300)
+
+# A bake through a real sigparam-server renders as the local one (tests/e2e/render-remote.sh: a server
+# on a free loopback port, mushroom at 512 remote and local, scripts/render-normals.js --same: every
+# pixel of the six views the same, the server stopped with SIGTERM and exiting 0); against the
+# local bake at 256 the remote one must render differently (--expect-difference passes only then),
+# so the comparison can fail.
+if(SIGPARAM_BUILD_SERVICE)
+  set(SIGPARAM_RENDER_REMOTE_DIR ${CMAKE_BINARY_DIR}/render-remote-test)
+  add_test(NAME render_remote_same_as_local COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render-remote.sh
+    $<TARGET_FILE:sigparam> $<TARGET_FILE:sigparam-server> ${SIGPARAM_TEST_DATA_DIR}/mushroom-low.glb
+    ${SIGPARAM_TEST_DATA_DIR}/mushroom-high.glb ${SIGPARAM_RENDER_REMOTE_DIR})
+  set_tests_properties(render_remote_same_as_local PROPERTIES LABELS e2e
+    FIXTURES_SETUP render_remote_result TIMEOUT 600)
+  add_test(NAME render_remote_differs_from_other_size COMMAND sh -c
+    "rm -rf '${SIGPARAM_RENDER_REMOTE_DIR}/local-256' && '$<TARGET_FILE:sigparam>' bake '${SIGPARAM_TEST_DATA_DIR}/mushroom-low.glb' --signal '${SIGPARAM_TEST_DATA_DIR}/mushroom-high.glb' --size 256 -q -o '${SIGPARAM_RENDER_REMOTE_DIR}/local-256' && node '${CMAKE_SOURCE_DIR}/scripts/render-normals.js' --same --expect-difference '${SIGPARAM_RENDER_REMOTE_DIR}/remote/result.glb' '${SIGPARAM_RENDER_REMOTE_DIR}/local-256/result.glb'")
+  set_tests_properties(render_remote_differs_from_other_size PROPERTIES LABELS e2e
+    FIXTURES_REQUIRED render_remote_result TIMEOUT 300)
+endif()
