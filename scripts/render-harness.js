@@ -30,15 +30,23 @@ function renderPage({ name, body, config = {}, files = {}, timeoutMs = 180000 })
                    '/views.js': [fs.readFileSync(path.join(__dirname, 'render-views.mjs')), 'text/javascript'] };
   return new Promise((resolve) => {
     let browser = null;
-    let done = false;
+    let running = false;
+    let result = null;
     const profile = fs.mkdtempSync(path.join(os.tmpdir(), `${name}-`));
+    // The profile is removed once chromium has exited (and its children, which follow it, a moment later).
+    let removing = false;
+    const removeProfile = () => {
+      if (removing) return;
+      removing = true;
+      fs.rm(profile, { recursive: true, force: true, maxRetries: 5 }, () => resolve(result));
+    };
     const finish = (r) => {
-      if (done) return;
-      done = true;
+      if (result) return;
+      result = r;
       clearTimeout(timer);
-      if (browser) browser.kill('SIGKILL');
       server.close();
-      fs.rm(profile, { recursive: true, force: true }, () => resolve(r));
+      if (!running) { setTimeout(removeProfile, 200); return; }
+      browser.kill('SIGKILL');
     };
     const timer = setTimeout(() => finish({ error: `no answer from the page within ${timeoutMs / 1000} s` }), timeoutMs);
     const server = http.createServer((req, res) => {
@@ -61,8 +69,13 @@ function renderPage({ name, body, config = {}, files = {}, timeoutMs = 180000 })
       const url = `http://127.0.0.1:${server.address().port}/page.html`;
       browser = spawn('chromium', ['--headless=new', '--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
                                    '--disable-gpu-sandbox', `--user-data-dir=${profile}`, url], { stdio: 'ignore' });
-      browser.on('error', (e) => finish({ error: `chromium: ${e.message} (scripts/install-deps.sh installs it)` }));
-      browser.on('exit', (code) => { if (code !== null && code !== 0) finish({ error: `chromium exited with ${code}` }); });
+      running = true;
+      browser.on('error', (e) => { running = false; finish({ error: `chromium: ${e.message} (scripts/install-deps.sh installs it)` }); });
+      browser.on('exit', (code, signal) => {
+        running = false;
+        if (!result) finish({ error: `chromium exited (${code ?? signal}) before the page answered` });
+        else setTimeout(removeProfile, 200);
+      });
     });
   });
 }
