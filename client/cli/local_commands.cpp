@@ -53,7 +53,8 @@ LoadedMesh loadOrFail(std::string const& path, std::string const& what, bool rep
 
 // The signal on `target`: shot from the mesh at signal_path, or the target's own attribute.
 std::unique_ptr<Signal> makeSignalOrFail(Mesh const& target, std::string const& signal_path,
-                                         SignalSpec const& spec, LoadedMesh* keep_high) {
+                                         SignalSpec const& spec, LoadedMesh* keep_high,
+                                         ShootingOptions const& shooting = {}) {
   if (signal_path.empty()) {
     // A colour bake's result keeps the target's own colours as _COLOR_0 (docs/FORMAT.md §7.1).
     Mesh with_colours;
@@ -68,12 +69,19 @@ std::unique_ptr<Signal> makeSignalOrFail(Mesh const& target, std::string const& 
     return std::move(s).value();
   }
   *keep_high = loadOrFail(signal_path, "signal");
-  Result<std::unique_ptr<Signal>> s = makeShotSignal(target, keep_high->mesh, spec);
+  Result<std::unique_ptr<Signal>> s = makeShotSignal(target, keep_high->mesh, spec, shooting);
   if (!s) fail("signal: " + s.status().message());
   return std::move(s).value();
 }
 
 }  // namespace
+
+void printReportWarnings(std::string const& report_json) {
+  nlohmann::json const r = nlohmann::json::parse(report_json, nullptr, false);
+  if (!r.is_object() || !r.contains("warnings") || !r["warnings"].is_array()) return;
+  for (auto const& w : r["warnings"])
+    if (w.is_string()) std::cerr << "sigparam: warning: " << w.get<std::string>() << "\n";
+}
 
 std::string folderOf(std::string const& path) {
   std::filesystem::path const dir = std::filesystem::path(path).parent_path();
@@ -157,6 +165,10 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "emissive, occlusion, metallic-roughness or orm (R occlusion, G roughness, B metallic)")
       ->check(CLI::IsMember({"auto", "none", "normal", "base-color", "emissive", "occlusion", "metallic-roughness", "orm"}))
       ->capture_default_str();
+  c->add_option("--max-distance", a.options.max_distance,
+                "Shot bound of the transfer from --signal (a baker's cage distance): P% of the signal "
+                "mesh's bounding-box diagonal, or a distance in the meshes' units")
+      ->capture_default_str();
   c->add_flag("!--no-preview", a.options.preview,
               "Do not draw preview.png (the result beside its source, from three views)");
   c->add_option("-o,--out", a.out_dir, "Output directory (result.glb, texture.png, preview.png, report.json)")
@@ -197,6 +209,7 @@ int runLocalBake(BakeCliArgs const& a) {
     if (!writeFile((fs::path(a.out_dir) / art.name).string(), art.bytes, err)) fail(err);
   }
   std::string const* report = out->find("report.json");
+  if (report) printReportWarnings(*report);
   if (!a.quiet && report) {
     nlohmann::json r = nlohmann::json::parse(*report);
     std::string names;
@@ -355,6 +368,7 @@ void addEvalCommand(CLI::App& app) {
     bool breakdown = false;
     std::string per_face;
     std::string frame = "three";
+    double max_distance = -1;
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
@@ -371,6 +385,9 @@ void addEvalCommand(CLI::App& app) {
                 "(docs/FORMAT.md §4; bakes use three.js's)")
       ->check(CLI::IsMember({"three", "mikktspace"}))
       ->capture_default_str();
+  c->add_option("--max-distance", a->max_distance,
+                "Shot bound D with --signal, in the meshes' units; default: the bake's, from "
+                "asset.extras.signal.max_distance (else 5 % of the signal mesh's diagonal)");
   c->add_flag("--breakdown", a->breakdown,
               "Also split the error by distance (texels) to the nearest interior edge or chart border");
   c->add_option("--per-face", a->per_face,
@@ -406,7 +423,9 @@ void addEvalCommand(CLI::App& app) {
     Result<Image> image = decodePng(png);
     if (!image) fail("texture " + texture + ": " + image.status().message());
     LoadedMesh high;
-    std::unique_ptr<Signal> truth = makeSignalOrFail(mesh, a->signal, *spec, &high);
+    ShootingOptions shooting;  // the bake's bound, so that the truth is shot the same way
+    shooting.max_distance = a->max_distance >= 0 ? a->max_distance : sig.max_distance;
+    std::unique_ptr<Signal> truth = makeSignalOrFail(mesh, a->signal, *spec, &high, shooting);
     Result<SignalEncoding> enc = declaredEncoding(sig, *spec, truth->channels());
     if (!enc) fail("result " + a->result + ": " + enc.status().message(), 2);
     SaeOptions so;

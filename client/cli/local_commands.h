@@ -21,6 +21,9 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& args);
 // Runs a local bake (args.server empty): reads the files, calls sigparam::bake, writes OUTDIR.
 int runLocalBake(BakeCliArgs const& args);
 
+// Prints each warning of a bake's report.json to stderr ("sigparam: warning: ..."), local or remote.
+void printReportWarnings(std::string const& report_json);
+
 // The folder a mesh file's relative URIs resolve in (BakeInputs::mesh_dir): its parent, "." when
 // the path has none.
 std::string folderOf(std::string const& path);

@@ -165,6 +165,43 @@ TEST(CliBake, MushroomOutputsAreValidAndEvalAgrees) {
   fs::remove_all(dir);
 }
 
+// --max-distance: the shot bound is recorded in result.glb, and eval against the same source shoots
+// with it (an eval at the default 5 % would measure against another truth); a mismatched pair warns
+// on stderr, a matched one does not.
+TEST(CliBake, MaxDistanceIsRecordedForEvalAndAMismatchedPairWarns) {
+  fs::path dir = tempDir("pairing");
+  std::string const out = (dir / "tight").string();
+  CliRun r = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                     " --size 64 --no-preview --max-distance 0.0005 -q -o " + out, true);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("sigparam: warning: signal: "), std::string::npos) << "most shots miss 0.0005: " << r.out;
+  nlohmann::json const rep = nlohmann::json::parse(readAll(fs::path(out) / "report.json"));
+  double const measured = rep["sae"]["measured"].get<double>();
+  std::string const eval = "eval " + out + "/result.glb --signal " + data("mushroom-high.glb") + " --json";
+  CliRun e = run(eval);
+  ASSERT_EQ(e.code, 0) << e.out;
+  EXPECT_NEAR(nlohmann::json::parse(e.out)["sae_rms"].get<double>(), measured, 1e-5 * measured);
+  CliRun wide = run(eval + " --max-distance 1");
+  ASSERT_EQ(wide.code, 0) << wide.out;
+  EXPECT_GT(std::abs(nlohmann::json::parse(wide.out)["sae_rms"].get<double>() - measured), 1e-3 * measured)
+      << "another bound, another truth";
+
+  CliRun matched = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                           " --size 64 --no-preview -q -o " + (dir / "matched").string(), true);
+  ASSERT_EQ(matched.code, 0) << matched.out;
+  EXPECT_EQ(matched.out.find("warning"), std::string::npos) << matched.out;
+  CliRun mismatched = run("bake " + data("mushroom-low.glb") + " --signal " + data("fandisk-high.glb") +
+                              " --size 64 --no-preview -q -o " + (dir / "mismatched").string(), true);
+  ASSERT_EQ(mismatched.code, 0) << mismatched.out;
+  EXPECT_NE(mismatched.out.find("found no surface of the signal mesh within the shot bound"), std::string::npos)
+      << mismatched.out;
+  CliRun bad = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                       " --max-distance 5x -o " + (dir / "bad").string(), true);
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("max_distance"), std::string::npos) << bad.out;
+  fs::remove_all(dir);
+}
+
 // The report of a bake without its measured durations.
 nlohmann::json reportWithoutSeconds(fs::path const& out_dir) {
   nlohmann::json rep = nlohmann::json::parse(readAll(out_dir / "report.json"));

@@ -336,6 +336,10 @@ int runRemoteBake(BakeCliArgs const& args) {
     std::cerr << "\n";
     return 1;
   }
+  {
+    std::string report, err;
+    if (readFile((std::filesystem::path(args.out_dir) / "report.json").string(), report, err)) printReportWarnings(report);
+  }
   if (!args.quiet) std::cerr << "job " << fin->id << " SUCCEEDED: " << args.out_dir << "\n";
   return 0;
 }

@@ -63,6 +63,30 @@ class StageTimer {
 
 }  // namespace
 
+namespace {
+
+// BakeOptions::max_distance as normal shooting takes it.
+Result<ShootingOptions> shootingOptions(BakeOptions const& o) {
+  ShootingOptions so;
+  so.threads = o.threads;
+  std::string text = o.max_distance;
+  bool const percent = !text.empty() && text.back() == '%';
+  if (percent) text.pop_back();
+  char* end = nullptr;
+  double const v = text.empty() ? NAN : std::strtod(text.c_str(), &end);
+  if (!std::isfinite(v) || end != text.c_str() + text.size() || v < 0 || (percent && (v <= 0 || v > 100)))
+    return invalidArgument("options.max_distance: '" + o.max_distance +
+                           "' is not a distance >= 0 or a percentage in (0, 100] of the signal mesh's diagonal (\"5%\")");
+  if (percent) {
+    so.max_distance_fraction = v / 100;
+  } else {
+    so.max_distance = v;
+  }
+  return so;
+}
+
+}  // namespace
+
 Status validateBakeOptions(BakeOptions const& o) {
   if (!parseMetric(o.metric)) {
     return invalidArgument("options.metric: '" + o.metric + "' is not linear, constant or stretch");
@@ -118,6 +142,7 @@ Status validateBakeOptions(BakeOptions const& o) {
   if (o.normal_space != "tangent" && o.normal_space != "object") {
     return invalidArgument("options.normal_space: '" + o.normal_space + "' is not tangent or object");
   }
+  if (Result<ShootingOptions> so = shootingOptions(o); !so) return so.status();
   static char const* const kSlots[] = {"auto", "none", "normal", "base-color", "emissive",
                                        "occlusion", "metallic-roughness", "orm"};
   if (std::find(std::begin(kSlots), std::end(kSlots), o.material_slot) == std::end(kSlots)) {
@@ -330,14 +355,40 @@ Result<std::unique_ptr<Signal>> signalStage(Inputs const& inputs, SignalSpec con
   Mesh const& mesh = inputs.target.mesh;
   Result<std::unique_ptr<Signal>> s = internalError("no signal");
   if (inputs.high) {
-    ShootingOptions so;
-    so.threads = o.threads;
-    s = makeShotSignal(mesh, inputs.high->mesh, spec, so);
+    s = makeShotSignal(mesh, inputs.high->mesh, spec, *shootingOptions(o));
   } else {
     s = makeVertexAttributeSignal(mesh, spec);
   }
   if (!s) return Status(s.status().code(), "signal: " + s.status().message());
   return s;
+}
+
+// How the target and its signal mesh pair up (report.json `pairing`, docs/FORMAT.md §5): the shot
+// from kPairingPoints points of the target spread by area; a warning when more than 1 % of them find
+// no hit within D, which a mismatched pair (another model as --signal, another scale or placement)
+// shows long before its SAE does.
+constexpr int64_t kPairingPoints = 50000;
+constexpr double kPairingWarnShare = 0.01;
+
+Status pairingStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o, ProgressCallback const& progress,
+                    BakeReport& rep) {
+  if (!report(progress, {"signal", 0.5, 0, 0, "pairing"})) return cancelled("cancelled");
+  Result<ShotStatistics> st = shotStatistics(signal, samplePointsByArea(mesh, kPairingPoints, o.seed), o.threads);
+  if (!st) return st.status();
+  BakeReport::Pairing p{o.max_distance, st->bound, st->points, st->missedShare(), st->distance_quantiles};
+  if (p.missed_share > kPairingWarnShare) {
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "signal: %.1f %% of %lld sample points found no surface of the signal mesh within the shot "
+                  "bound D = %.4g (--max-distance %s) and took the closest point instead; shot distances: "
+                  "median %.4g, 90 %% %.4g, 99 %% %.4g, max %.4g. Is the signal mesh this target's "
+                  "high-resolution version, in the same place and scale?",
+                  100 * p.missed_share, static_cast<long long>(p.points), p.max_distance, o.max_distance.c_str(),
+                  p.distance_quantiles[0], p.distance_quantiles[1], p.distance_quantiles[2], p.distance_quantiles[3]);
+    rep.warnings.push_back(text);
+  }
+  rep.pairing = std::move(p);
+  return Status::ok();
 }
 
 Result<ChartSet> chartStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o,
@@ -639,6 +690,7 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
     wo.embedded_png = png;
     storage.image = 0;  // the material's one image
   }
+  if (rep.pairing) storage.max_distance = rep.pairing->max_distance;
   wo.asset_extras_json = writeSignalExtras(spec, encoding, storage);
   // The input's materials, without the textures that map its old UVs.
   KeptMaterials kept = keptMaterials(target.materials.materials_json);
@@ -811,6 +863,19 @@ std::string reportJson(BakeReport const& r) {
                          {"rotation", c.rotation_degrees}});
   }
   rj["chart_details"] = per_chart;
+  if (r.pairing) {
+    nlohmann::json q;
+    for (size_t i = 0; i < r.pairing->distance_quantiles.size() && i < std::size(kShotQuantiles); ++i) {
+      char key[16];
+      std::snprintf(key, sizeof key, kShotQuantiles[i] < 1 ? "p%g" : "max", 100 * kShotQuantiles[i]);
+      q[key] = r.pairing->distance_quantiles[i];
+    }
+    rj["pairing"] = {{"max_distance_option", r.pairing->option},
+                     {"max_distance", r.pairing->max_distance},
+                     {"points", r.pairing->points},
+                     {"missed_share", r.pairing->missed_share},
+                     {"distance", q}};
+  }
   rj["warnings"] = r.warnings;
   rj["seconds"] = r.seconds;
   return rj.dump(2) + "\n";
@@ -845,6 +910,9 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!begin("signal")) return cancelled("cancelled");
   Result<std::unique_ptr<Signal>> signal = signalStage(*inputs, spec, o);
   if (!signal) return signal.status();
+  if (inputs->high) {
+    if (Status st = pairingStage(mesh, **signal, o, progress, rep); !st) return st;
+  }
   SignalEncoding encoding = defaultEncoding(spec, (*signal)->channels());
   Result<GltfWriteOptions::Material> const slot = materialSlot(o, spec, (*signal)->channels());
   if (!slot) return slot.status();

@@ -33,6 +33,19 @@ class ShotSignal final : public Signal {
   SignalEncoding encoding() const override { return encoding_; }
 
   void evaluate(SurfacePoint const& sp, double* out) const override {
+    detail::TriangleHit hit;
+    if (!find(sp, &hit, nullptr)) {  // only for a non-finite p (caller bug): write zeros rather than garbage
+      std::fill(out, out + values_.channels, 0.0);
+      return;
+    }
+    values_.interpolate(high_F_(hit.face, 0), high_F_(hit.face, 1), high_F_(hit.face, 2), hit.b0, hit.b1,
+                        hit.b2, out);
+  }
+
+  // The point of the high mesh that docs/FORMAT.md §5 takes for sp; *shot (when given) says whether
+  // it is the line's hit within D (else the closest-point fallback). hit->t becomes the distance
+  // from p to that point. False only for a non-finite p.
+  bool find(SurfacePoint const& sp, detail::TriangleHit* hit, bool* shot) const {
     assert(sp.face >= 0 && sp.face < F_.rows());
     int const a = F_(sp.face, 0), b = F_(sp.face, 1), c = F_(sp.face, 2);
     double const w0 = sp.bary[0], w1 = sp.bary[1], w2 = sp.bary[2];
@@ -40,20 +53,19 @@ class ShotSignal final : public Signal {
                               w2 * V_.row(c).transpose();
     Eigen::Vector3d const n = w0 * N_.row(a).transpose() + w1 * N_.row(b).transpose() +
                               w2 * N_.row(c).transpose();
-    detail::TriangleHit hit;
     bool found = false;
     double const len = n.norm();
-    if (len > 0 && std::isfinite(len)) {
-      found = bvh_.nearestLineHit(p, n / len, max_distance_, &hit);
+    if (len > 0 && std::isfinite(len)) found = bvh_.nearestLineHit(p, n / len, max_distance_, hit);
+    if (shot) *shot = found;
+    if (found) {
+      hit->t = std::abs(hit->t);
+      return true;
     }
-    if (!found) found = bvh_.closestPoint(p, &hit);
-    if (!found) {  // only for a non-finite p (caller bug): write zeros rather than garbage
-      std::fill(out, out + values_.channels, 0.0);
-      return;
-    }
-    values_.interpolate(high_F_(hit.face, 0), high_F_(hit.face, 1), high_F_(hit.face, 2), hit.b0, hit.b1,
-                        hit.b2, out);
+    if (!bvh_.closestPoint(p, hit)) return false;
+    hit->t = std::sqrt(hit->t);
+    return true;
   }
+  double maxDistance() const { return max_distance_; }
 
   // Evaluates the points in order of face (a counting sort, stable), so consecutive queries touch
   // the same parts of the hierarchy: in random face order the queries are cache-miss bound (about
@@ -100,16 +112,43 @@ class ShotSignal final : public Signal {
 
 }  // namespace
 
+Result<ShotStatistics> shotStatistics(Signal const& shot, std::vector<SurfacePoint> const& points, int threads) {
+  auto const* s = dynamic_cast<ShotSignal const*>(&shot);
+  if (!s) return invalidArgument("shotStatistics: not a signal made by makeShotSignal");
+  ShotStatistics out;
+  out.bound = s->maxDistance();
+  out.points = static_cast<int64_t>(points.size());
+  std::vector<double> distance(points.size(), 0.0);
+  std::vector<char> missed(points.size(), 0);
+  constexpr int64_t kChunk = 4096;
+  int64_t const n = out.points, chunks = (n + kChunk - 1) / kChunk;
+  (void)parallelFor(chunks, threads, [&](int64_t c) {
+    for (int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+      detail::TriangleHit hit;
+      bool shot_hit = false;
+      if (s->find(points[size_t(i)], &hit, &shot_hit)) distance[size_t(i)] = hit.t;
+      missed[size_t(i)] = !shot_hit;
+    }
+  });
+  for (char m : missed) out.missed += m;
+  std::sort(distance.begin(), distance.end());
+  for (double q : kShotQuantiles)
+    out.distance_quantiles.push_back(distance.empty() ? 0.0 : distance[std::min(distance.size() - 1, size_t(q * distance.size()))]);
+  return out;
+}
+
 Result<std::unique_ptr<Signal>> makeShotSignal(Mesh const& target, Mesh const& high,
                                                SignalSpec const& spec, ShootingOptions const& options) {
   if (!(options.max_distance_fraction >= 0) || !std::isfinite(options.max_distance_fraction)) {
     return invalidArgument("ShootingOptions.max_distance_fraction must be finite and >= 0");
   }
+  if (!std::isfinite(options.max_distance)) return invalidArgument("ShootingOptions.max_distance must be finite");
   if (options.threads < 0) return invalidArgument("ShootingOptions.threads must be >= 0");
   if (target.numFaces() == 0) return invalidArgument("the target mesh has no triangles");
   Result<int> channels = checkSignalSource(spec, high, "high-resolution mesh");
   if (!channels) return channels.status();
-  double const D = options.max_distance_fraction * boundingBoxDiagonal(high);
+  double const D = options.max_distance >= 0 ? options.max_distance
+                                             : options.max_distance_fraction * boundingBoxDiagonal(high);
   auto values = detail::VertexValues::build(high, spec, *channels);
   auto signal = std::make_unique<ShotSignal>(target, high, std::move(values),
                                              defaultEncoding(spec, *channels), D, options.threads);

@@ -53,6 +53,7 @@ std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& enco
   if (!storage.texture.empty()) sig["texture"] = storage.texture;
   if (!storage.normal_space.empty()) sig["normal_space"] = storage.normal_space;
   if (storage.image >= 0) sig["image"] = storage.image;
+  if (storage.max_distance >= 0) sig["max_distance"] = storage.max_distance;
   json extras;
   extras["signal"] = sig;
   return extras.dump();
@@ -103,6 +104,12 @@ Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extr
     if (!im.is_number_integer() || im.get<int64_t>() < 0 || im.get<int64_t>() > 1'000'000)
       return invalidArgument("asset.extras.signal.image: not an image index");
     out.image = im.get<int>();
+  }
+  if (sig.contains("max_distance")) {
+    json const& d = sig["max_distance"];
+    if (!d.is_number() || !std::isfinite(d.get<double>()) || d.get<double>() < 0)
+      return invalidArgument("asset.extras.signal.max_distance: not a distance >= 0");
+    out.max_distance = d.get<double>();
   }
   return std::optional<SignalExtras>(std::move(out));
 }

@@ -6,6 +6,8 @@
 #include <Eigen/LU>
 
 #include <cmath>
+#include <iterator>
+#include <limits>
 
 #include "core/signal/test_glb.h"
 #include "core/signal/test_meshes.h"
@@ -305,6 +307,47 @@ TEST(NormalShooting, DegenerateHighTrianglesAreIgnored) {
       EXPECT_NEAR(out[1], expect[1], 1e-9);
     }
   }
+}
+
+}  // namespace
+}  // namespace sigparam
+
+namespace sigparam {
+namespace {
+
+// shotStatistics on a target 0.1 below a parallel plane: an absolute bound above 0.1 finds every
+// shot, one below it none (all fall back to the closest point, also at 0.1); a signal that is not
+// a shot is refused.
+TEST(ShotStatistics, AParallelPlaneAtAKnownDistance) {
+  Mesh const target = test::gridMesh(4, 4, 0, 1, 0, 1, false);
+  Mesh high = test::gridMesh(8, 8, -0.5, 1.5, -0.5, 1.5, true, 0, 0.1);
+  addLinearSignal(high);
+  auto const points = test::randomPoints(target, 2000, 3);
+  for (double bound : {0.2, 0.05}) {
+    ShootingOptions o;
+    o.max_distance = bound;
+    auto sig = shoot(target, high, "attribute:_SIGNAL", o);
+    ASSERT_TRUE(sig);
+    for (int threads : {1, 2}) {
+      auto st = shotStatistics(*sig, points, threads);
+      ASSERT_TRUE(st.isOk()) << st.status().toString();
+      EXPECT_EQ(st->points, 2000);
+      EXPECT_DOUBLE_EQ(st->bound, bound);
+      EXPECT_EQ(st->missed, bound > 0.1 ? 0 : 2000) << bound;
+      ASSERT_EQ(st->distance_quantiles.size(), std::size(kShotQuantiles));
+      for (double d : st->distance_quantiles) EXPECT_NEAR(d, 0.1, 1e-12);
+    }
+  }
+  ShootingOptions fraction;  // 5 % of the high plane's diagonal (2√2): 0.141 > 0.1
+  auto sig = shoot(target, high, "attribute:_SIGNAL", fraction);
+  EXPECT_EQ(shotStatistics(*sig, points)->missed, 0);
+  auto own = makeVertexAttributeSignal(high, *parseSignalSpec("attribute:_SIGNAL"));
+  ASSERT_TRUE(own.isOk());
+  EXPECT_EQ(shotStatistics(**own, points).status().code(), StatusCode::kInvalidArgument);
+  ShootingOptions bad;
+  bad.max_distance = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(makeShotSignal(target, high, *parseSignalSpec("attribute:_SIGNAL"), bad).status().code(),
+            StatusCode::kInvalidArgument);
 }
 
 }  // namespace

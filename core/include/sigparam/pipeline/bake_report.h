@@ -58,6 +58,15 @@ struct BakeReport {
     int rotation_degrees = 0;
   };
   std::vector<Chart> chart_details;
+  // With a signal mesh: how the target and it pair up (signal/normal_shooting.h shotStatistics).
+  struct Pairing {
+    std::string option;       // BakeOptions::max_distance as given
+    double max_distance = 0;  // D, in the meshes' units
+    int64_t points = 0;
+    double missed_share = 0;  // of the points, no hit within D (the closest point taken)
+    std::vector<double> distance_quantiles;  // at kShotQuantiles
+  };
+  std::optional<Pairing> pairing;
   std::vector<std::string> warnings;
   // Seconds per stage ("load", "signal", "charts", "tensors", "param", "pack", "tune", "bake",
   // "eval", "write") and "total".

@@ -63,6 +63,11 @@ struct BakeOptions {
   // A colour fits base-color or emissive; an attribute base-color / emissive / metallic-roughness /
   // orm with 3 channels (base-color also 4) and occlusion with any; a normal only normal, in tangent space.
   std::string material_slot = "auto";
+  // The shot bound D of normal shooting (docs/FORMAT.md §5), a baker's cage distance: "5%" (default)
+  // of the signal mesh's bounding-box diagonal, any "P%" (0 < P <= 100), or a distance in the
+  // meshes' units ("0.02"). Recorded in asset.extras.signal.max_distance; a bake warns when more
+  // than 1 % of its sample points find no hit within it (report.json `pairing`).
+  std::string max_distance = "5%";
   // true (default): also write preview.png, the result beside its source from three views, drawn by
   // sigparam's own rasterizer (preview/preview.h, docs/FORMAT.md §7.4).
   bool preview = true;

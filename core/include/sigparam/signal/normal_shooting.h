@@ -2,7 +2,9 @@
 // exact rule of docs/FORMAT.md §5 (the signal's truth against which results are measured).
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "sigparam/mesh/mesh.h"
 #include "sigparam/signal/signal.h"
@@ -14,6 +16,9 @@ namespace sigparam {
 struct ShootingOptions {
   // D = max_distance_fraction × diagonal of the high mesh's bounding box (docs/FORMAT.md §5). Default 0.05.
   double max_distance_fraction = 0.05;
+  // >= 0: D itself, in the meshes' units, instead of the fraction (a baker's cage distance). Default
+  // -1 (the fraction).
+  double max_distance = -1;
   // Worker threads of evaluateMany (1 = the calling thread only; 0 = hardware concurrency). Results do
   // not depend on it. Default 1.
   int threads = 1;
@@ -37,5 +42,20 @@ struct ShootingOptions {
 Result<std::unique_ptr<Signal>> makeShotSignal(Mesh const& target, Mesh const& high,
                                                SignalSpec const& spec,
                                                ShootingOptions const& options = {});
+
+// How well a target and its high-resolution mesh pair up (docs/FORMAT.md §5): at the given points of
+// the target, how often the shot found no hit within D (and fell back to the closest point), and
+// the distribution of the distance from each point to the point its value came from.
+inline constexpr double kShotQuantiles[] = {0.5, 0.9, 0.99, 1.0};
+struct ShotStatistics {
+  int64_t points = 0;
+  int64_t missed = 0;     // points without a hit within `bound`
+  double bound = 0;       // D
+  std::vector<double> distance_quantiles;  // at kShotQuantiles (the last is the largest)
+  double missedShare() const { return points > 0 ? double(missed) / double(points) : 0.0; }
+};
+
+// shot must come from makeShotSignal (else INVALID_ARGUMENT). Deterministic for any thread count.
+Result<ShotStatistics> shotStatistics(Signal const& shot, std::vector<SurfacePoint> const& points, int threads = 1);
 
 }  // namespace sigparam

@@ -28,6 +28,9 @@ struct SignalExtras {
   // "transfer": "srgb" (the values are sRGB-encoded: a colour map, glTF's baseColorTexture) or
   // "linear"; absent is linear.
   bool srgb = false;
+  // "max_distance": the shot bound D the bake used (docs/FORMAT.md §5), in the meshes' units, so
+  // that an eval against the same source shoots the same way; -1 when absent (the default 5 %).
+  double max_distance = -1;
 };
 
 // Where and how a result stores its texture, as written into asset.extras.signal.
@@ -35,10 +38,11 @@ struct SignalStorage {
   std::string texture;       // "texture", omitted when empty
   std::string normal_space;  // "normal_space", omitted when empty
   int image = -1;            // "image", omitted when < 0
+  double max_distance = -1;  // "max_distance", omitted when < 0
 };
 
 // The JSON of asset.extras for a result: {"signal": {"kind", "lo", "hi", "transfer", "texture",
-// "normal_space", "image"}} with one lo and one hi per channel of `encoding`, "transfer": "srgb"
+// "normal_space", "image", "max_distance"}} with one lo and one hi per channel of `encoding`, "transfer": "srgb"
 // when encoding.srgb (docs/FORMAT.md §4).
 std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& encoding,
                               SignalStorage const& storage);
