@@ -2,8 +2,8 @@
 # Builds every libFuzzer target tests/fuzz/fuzz_<name>.cpp with clang-14 (ASan + UBSan, the whole core
 # instrumented) and runs each on the seeds listed in tests/fuzz/fuzz_<name>.seeds (one path or glob
 # per line, relative to the repository root; # comments). ${FUZZ_SECONDS:-90} s is the stage's total,
-# split evenly across the targets (at least 10 s each): with the loader and its two decoders (Draco,
-# meshopt), 30 s each, so that adding a target does not lengthen CI; raise FUZZ_SECONDS to fuzz
+# split evenly across the targets (at least 10 s each): with the loader, its two decoders (Draco,
+# meshopt) and the image decoder of textured sources, 22 s each, so that adding a target does not lengthen CI; raise FUZZ_SECONDS to fuzz
 # longer. A target passes when it ran at least one input and found nothing; one that does not build,
 # has no seed or stops on a finding fails (the input is kept as
 # ${FUZZ_BUILD_DIR:-build-fuzz}/<target>-crash-*).

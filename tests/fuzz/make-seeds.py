@@ -8,8 +8,11 @@ tests/assets/make-assets.sh makes (ASSETS_DIR; the CTest fixture puts them in bu
                          encoded bytes of that compressed buffer view of scene-meshopt-cc.glb
   scene-*.glb            the compressed GLBs themselves, seeds of fuzz_gltf
 
+  image-*.png, image-*.jpg  fuzz_image's input (with --images, no assets needed): an 8×6
+                         gradient as an 8-bit and a 16-bit PNG and a JPEG (Pillow)
+
 The seeds are committed (fuzz.sh runs without the test build); rerun this after changing the assets.
-Usage: tests/fuzz/make-seeds.py ASSETS_DIR
+Usage: tests/fuzz/make-seeds.py ASSETS_DIR | --images
 """
 import json
 import os
@@ -29,7 +32,23 @@ def split_glb(path):
     return doc, data[28 + json_length:28 + json_length + bin_length]
 
 
+def images(out):
+    from PIL import Image  # Debian python3-pil (matplotlib's dependency)
+    rgb = Image.new("RGB", (8, 6))
+    rgb.putdata([(x * 32, y * 40, 255 - x * 20) for y in range(6) for x in range(8)])
+    rgb.save(os.path.join(out, "image-rgb8.png"))
+    rgb.save(os.path.join(out, "image-rgb.jpg"), quality=90)
+    gray16 = Image.new("I;16", (8, 6))
+    gray16.putdata([x * 8000 + y * 1000 for y in range(6) for x in range(8)])
+    gray16.save(os.path.join(out, "image-gray16.png"))
+
+
 def main():
+    if len(sys.argv) == 2 and sys.argv[1] == "--images":
+        out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "seeds")
+        os.makedirs(out, exist_ok=True)
+        images(out)
+        return
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     assets = sys.argv[1]

@@ -72,12 +72,7 @@ Status texcoordDequantization(json const& root, int material, std::string const&
     if (Status s = numbers(*ext, "offset", 2, where, e, offset); !s) return s;
     if (Status s = numbers(*ext, "scale", 2, where, e, scale); !s) return s;
     if (Status s = numbers(*ext, "rotation", 1, where, e, &rotation); !s) return s;
-    Eigen::Matrix3d t, r, sc;
-    t << 1, 0, offset[0], 0, 1, offset[1], 0, 0, 1;
-    // The extension's GLSL, mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1), is column-major.
-    r << std::cos(rotation), -std::sin(rotation), 0, std::sin(rotation), std::cos(rotation), 0, 0, 0, 1;
-    sc << scale[0], 0, 0, 0, scale[1], 0, 0, 0, 1;
-    Eigen::Matrix3d const matrix = t * r * sc;
+    Eigen::Matrix3d const matrix = textureTransformMatrix({offset[0], offset[1]}, rotation, {scale[0], scale[1]});
     if (!found) {
       out = matrix;
       first = key;

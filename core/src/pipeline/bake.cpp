@@ -36,6 +36,7 @@
 #include "sigparam/signal/signal_extras.h"
 #include "sigparam/signal/signal_spec.h"
 #include "sigparam/signal/tangent_space_signal.h"
+#include "sigparam/signal/texture_signal.h"
 #include "sigparam/signal/vertex_attribute_signal.h"
 
 namespace sigparam {
@@ -262,6 +263,7 @@ Result<GltfWriteOptions::Material> materialSlot(BakeOptions const& o, SignalSpec
       if (!tangent) return refuse("needs a tangent-space map: glTF has no slot for object-space normals");
       return M::kNormal;
     case SignalKind::kColor:
+    case SignalKind::kBaseColor:
       if (slot == "auto" || slot == "base-color") return M::kBaseColor;
       if (slot == "emissive") return M::kEmissive;
       return refuse("does not hold a colour (base-color, emissive or none)");
@@ -303,9 +305,10 @@ Result<SaeResult> measureStored(std::string const& png, Mesh const& mesh, Signal
 }
 
 Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, std::string const& dir,
-                             std::string const& what, BakeOptions const& o) {
+                             std::string const& what, BakeOptions const& o, bool images = false) {
   if (bytes.empty()) return invalidArgument(what + ": empty input");
   MeshLoadOptions lo;
+  lo.gltf.load_images = images;  // a signal read from the material's textures
   lo.allow_external_uris = false;
   lo.gltf.base_dir = dir;  // "" = self-contained bytes only
   lo.gltf.max_faces = static_cast<int>(std::min<int64_t>(o.max_faces, 2'000'000'000));
@@ -332,8 +335,9 @@ struct Inputs {
   std::unique_ptr<LoadedMesh> high;  // null: the target's own attribute is the signal
 };
 
-Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, BakeReport& rep) {
-  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o);
+Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, SignalSpec const& spec, BakeReport& rep) {
+  bool const own = in.signal_bytes.empty();
+  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o, own && spec.fromMaterial());
   if (!target) return target.status();
   if (target->mesh.numFaces() > o.max_faces) {
     return resourceExhausted("mesh: " + std::to_string(target->mesh.numFaces()) +
@@ -342,7 +346,7 @@ Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, BakeReport&
   for (auto const& w : target->warnings) rep.warnings.push_back("mesh: " + w);
   Inputs out{std::move(target).value(), nullptr};
   if (!in.signal_bytes.empty()) {
-    Result<LoadedMesh> h = loadInput(in.signal_bytes, in.signal_name, in.signal_dir, "signal", o);
+    Result<LoadedMesh> h = loadInput(in.signal_bytes, in.signal_name, in.signal_dir, "signal", o, spec.fromMaterial());
     if (!h) return h.status();
     for (auto const& w : h->warnings) rep.warnings.push_back("signal: " + w);
     out.high = std::make_unique<LoadedMesh>(std::move(h).value());
@@ -354,7 +358,16 @@ Result<std::unique_ptr<Signal>> signalStage(Inputs const& inputs, SignalSpec con
                                             BakeOptions const& o) {
   Mesh const& mesh = inputs.target.mesh;
   Result<std::unique_ptr<Signal>> s = internalError("no signal");
-  if (inputs.high) {
+  if (spec.fromMaterial()) {  // glTF's base colour of the signal mesh's (or the target's own) material
+    Result<std::shared_ptr<SurfaceValues const>> values = makeBaseColorValues(inputs.high ? *inputs.high : inputs.target);
+    if (!values) return Status(values.status().code(), "signal: " + values.status().message());
+    SignalEncoding const enc = defaultEncoding(spec, 3);
+    if (inputs.high) {
+      s = makeShotSignal(mesh, inputs.high->mesh, *values, enc, *shootingOptions(o));
+    } else {
+      s = makeSurfaceSignal(*values, enc);
+    }
+  } else if (inputs.high) {
     s = makeShotSignal(mesh, inputs.high->mesh, spec, *shootingOptions(o));
   } else {
     s = makeVertexAttributeSignal(mesh, spec);
@@ -726,14 +739,22 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
   if (!tick(0, "decoding")) return cancelled("cancelled");
   Result<Image> stored = decodePng(png);
   if (!stored) return internalError("preview: the baked PNG does not decode: " + stored.status().message());
-  Mesh const& source_mesh = inputs.high ? inputs.high->mesh : inputs.target.mesh;
-  Result<std::unique_ptr<Signal>> truth = makeVertexAttributeSignal(source_mesh, spec);
+  LoadedMesh const& carrier = inputs.high ? *inputs.high : inputs.target;
+  Mesh const& source_mesh = carrier.mesh;
+  Result<std::unique_ptr<Signal>> truth = internalError("no signal");
+  if (spec.fromMaterial()) {
+    Result<std::shared_ptr<SurfaceValues const>> values = makeBaseColorValues(carrier);
+    if (!values) return values.status();
+    truth = makeSurfaceSignal(*values, defaultEncoding(spec, 3));
+  } else {
+    truth = makeVertexAttributeSignal(source_mesh, spec);
+  }
   if (!truth) return Status(truth.status().code(), "preview: " + truth.status().message());
   Signal const& source = **truth;
   int const channels = source.channels();
-  PreviewShading const shading = spec.kind == SignalKind::kNormal  ? PreviewShading::kNormal
-                                 : spec.kind == SignalKind::kColor ? PreviewShading::kColor
-                                                                   : PreviewShading::kValue;
+  PreviewShading const shading = spec.kind == SignalKind::kNormal                        ? PreviewShading::kNormal
+                                 : spec.kind == SignalKind::kColor || spec.fromMaterial() ? PreviewShading::kColor
+                                                                                          : PreviewShading::kValue;
   bool const tangent = tangentSpace(o, encoding);
   Image const& texture = *stored;
   PreviewSurface top{&source_mesh, [&](int f, Eigen::Vector3d const& b, double* out) {
@@ -897,7 +918,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   auto begin = [&](char const* stage) { return report(progress, {stage, 0, 0, 0, ""}); };
 
   if (!begin("load")) return cancelled("cancelled");
-  Result<Inputs> inputs = loadStage(in, o, rep);
+  Result<Inputs> inputs = loadStage(in, o, spec, rep);
   if (!inputs) return inputs.status();
   Mesh const& mesh = inputs->target.mesh;
   int64_t const source_faces = inputs->high ? inputs->high->mesh.numFaces() : 0;
@@ -918,7 +939,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!slot) return slot.status();
   // A colour map, and what fills a colour slot of glTF (base colour, emissive), is stored
   // sRGB-encoded, as glTF reads those textures (docs/FORMAT.md §4).
-  encoding.srgb = spec.kind == SignalKind::kColor || *slot == GltfWriteOptions::Material::kBaseColor ||
+  encoding.srgb = spec.kind == SignalKind::kColor || spec.fromMaterial() || *slot == GltfWriteOptions::Material::kBaseColor ||
                   *slot == GltfWriteOptions::Material::kEmissive;
   timer.lap("signal");
 

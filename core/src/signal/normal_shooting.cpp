@@ -13,14 +13,27 @@
 namespace sigparam {
 namespace {
 
+// A vertex attribute of the high mesh as values at its points.
+class VertexSurfaceValues final : public SurfaceValues {
+ public:
+  VertexSurfaceValues(Mesh const& high, detail::VertexValues values) : F_(high.F), values_(std::move(values)) {}
+  int channels() const override { return values_.channels; }
+  void at(int face, Eigen::Vector3d const& b, double* out) const override {
+    values_.interpolate(F_(face, 0), F_(face, 1), F_(face, 2), b[0], b[1], b[2], out);
+  }
+
+ private:
+  MatrixX3i F_;
+  detail::VertexValues values_;
+};
+
 class ShotSignal final : public Signal {
  public:
-  ShotSignal(Mesh const& target, Mesh const& high, detail::VertexValues values, SignalEncoding enc,
+  ShotSignal(Mesh const& target, Mesh const& high, std::shared_ptr<SurfaceValues const> values, SignalEncoding enc,
              double max_distance, int threads)
       : V_(target.V),
         F_(target.F),
         N_(areaWeightedVertexNormals(target)),
-        high_F_(high.F),
         values_(std::move(values)),
         encoding_(std::move(enc)),
         max_distance_(max_distance),
@@ -29,17 +42,16 @@ class ShotSignal final : public Signal {
   }
 
   bool valid() const { return bvh_.numTriangles() > 0; }
-  int channels() const override { return values_.channels; }
+  int channels() const override { return values_->channels(); }
   SignalEncoding encoding() const override { return encoding_; }
 
   void evaluate(SurfacePoint const& sp, double* out) const override {
     detail::TriangleHit hit;
     if (!find(sp, &hit, nullptr)) {  // only for a non-finite p (caller bug): write zeros rather than garbage
-      std::fill(out, out + values_.channels, 0.0);
+      std::fill(out, out + values_->channels(), 0.0);
       return;
     }
-    values_.interpolate(high_F_(hit.face, 0), high_F_(hit.face, 1), high_F_(hit.face, 2), hit.b0, hit.b1,
-                        hit.b2, out);
+    values_->at(hit.face, {hit.b0, hit.b1, hit.b2}, out);
   }
 
   // The point of the high mesh that docs/FORMAT.md §5 takes for sp; *shot (when given) says whether
@@ -71,7 +83,7 @@ class ShotSignal final : public Signal {
   // the same parts of the hierarchy: in random face order the queries are cache-miss bound (about
   // 5x slower on fandisk). Each point's value does not depend on the order or the thread count.
   void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const override {
-    int const n = values_.channels;
+    int const n = values_->channels();
     Eigen::Index const count = static_cast<Eigen::Index>(points.size());
     std::vector<int> order(points.size());
     {
@@ -102,8 +114,7 @@ class ShotSignal final : public Signal {
   MatrixX3d V_;
   MatrixX3i F_;
   MatrixX3d N_;
-  MatrixX3i high_F_;
-  detail::VertexValues values_;
+  std::shared_ptr<SurfaceValues const> values_;
   SignalEncoding encoding_;
   double max_distance_;
   int threads_;
@@ -138,24 +149,30 @@ Result<ShotStatistics> shotStatistics(Signal const& shot, std::vector<SurfacePoi
 }
 
 Result<std::unique_ptr<Signal>> makeShotSignal(Mesh const& target, Mesh const& high,
-                                               SignalSpec const& spec, ShootingOptions const& options) {
+                                               std::shared_ptr<SurfaceValues const> values,
+                                               SignalEncoding const& encoding, ShootingOptions const& options) {
   if (!(options.max_distance_fraction >= 0) || !std::isfinite(options.max_distance_fraction)) {
     return invalidArgument("ShootingOptions.max_distance_fraction must be finite and >= 0");
   }
   if (!std::isfinite(options.max_distance)) return invalidArgument("ShootingOptions.max_distance must be finite");
   if (options.threads < 0) return invalidArgument("ShootingOptions.threads must be >= 0");
   if (target.numFaces() == 0) return invalidArgument("the target mesh has no triangles");
-  Result<int> channels = checkSignalSource(spec, high, "high-resolution mesh");
-  if (!channels) return channels.status();
+  if (!values) return invalidArgument("makeShotSignal: no values");
   double const D = options.max_distance >= 0 ? options.max_distance
                                              : options.max_distance_fraction * boundingBoxDiagonal(high);
-  auto values = detail::VertexValues::build(high, spec, *channels);
-  auto signal = std::make_unique<ShotSignal>(target, high, std::move(values),
-                                             defaultEncoding(spec, *channels), D, options.threads);
+  auto signal = std::make_unique<ShotSignal>(target, high, std::move(values), encoding, D, options.threads);
   if (!signal->valid()) {
     return invalidArgument("the high-resolution mesh has no non-degenerate triangle to shoot at");
   }
   return std::unique_ptr<Signal>(std::move(signal));
+}
+
+Result<std::unique_ptr<Signal>> makeShotSignal(Mesh const& target, Mesh const& high, SignalSpec const& spec,
+                                               ShootingOptions const& options) {
+  Result<int> channels = checkSignalSource(spec, high, "high-resolution mesh");
+  if (!channels) return channels.status();
+  auto values = std::make_shared<VertexSurfaceValues>(high, detail::VertexValues::build(high, spec, *channels));
+  return makeShotSignal(target, high, std::move(values), defaultEncoding(spec, *channels), options);
 }
 
 }  // namespace sigparam

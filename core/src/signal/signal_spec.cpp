@@ -23,18 +23,19 @@ std::string SignalSpec::kindString() const {
     case SignalKind::kNormal: return "normal";
     case SignalKind::kColor: return "color";
     case SignalKind::kAttribute: return "attribute:" + attribute;
+    case SignalKind::kBaseColor: return "basecolor";
   }
   return "normal";
 }
 
 Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name) {
   SignalSpec spec;
-  if (kind == "normal" || kind == "color") {
+  if (kind == "normal" || kind == "color" || kind == "basecolor") {
     if (!name.empty()) {
       return invalidArgument("signal kind " + quoted(kind) + " takes no attribute name (got " +
                              quoted(name) + ")");
     }
-    spec.kind = kind == "normal" ? SignalKind::kNormal : SignalKind::kColor;
+    spec.kind = kind == "normal" ? SignalKind::kNormal : kind == "color" ? SignalKind::kColor : SignalKind::kBaseColor;
     return spec;
   }
   constexpr std::string_view kPrefix = "attribute";
@@ -44,7 +45,7 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name)
     if (!rest.empty()) {
       if (rest[0] != ':') {
         return invalidArgument("unknown signal kind " + quoted(kind) +
-                               " (expected \"normal\", \"color\" or \"attribute:NAME\")");
+                               " (expected \"normal\", \"color\", \"basecolor\" or \"attribute:NAME\")");
       }
       inline_name = rest.substr(1);
       if (inline_name.empty()) {
@@ -65,7 +66,7 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name)
     return spec;
   }
   return invalidArgument("unknown signal kind " + quoted(kind) +
-                         " (expected \"normal\", \"color\" or \"attribute:NAME\")");
+                         " (expected \"normal\", \"color\", \"basecolor\" or \"attribute:NAME\")");
 }
 
 Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::string_view mesh_label) {
@@ -109,6 +110,9 @@ Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::str
     case SignalKind::kAttribute:
       if (spec.attribute.empty()) return invalidArgument("signal \"attribute\" has no attribute name");
       return checkAttr(spec.attribute, 1, kMaxSignalChannels);
+    case SignalKind::kBaseColor:
+      return invalidArgument("signal \"basecolor\" is read from " + where +
+                             "'s glTF material (its baseColorTexture), not from a vertex attribute");
   }
   return invalidArgument("unknown signal kind");
 }

@@ -43,6 +43,8 @@ struct VertexValues {
       case SignalKind::kAttribute:
         vv.values = mesh.attributes.at(spec.attribute);
         break;
+      case SignalKind::kBaseColor:  // never: checkSignalSource refuses it
+        break;
     }
     return vv;
   }

@@ -181,6 +181,11 @@ struct KeptMaterials {
 };
 KeptMaterials keptMaterials(std::string const& materials_json);
 
+// KHR_texture_transform's matrix T·R·S (offset, rotation in radians, scale): uv' = M·(u, v, 1).
+// The extension's GLSL, mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1), is column-major: R's first row
+// is (cos, −sin).
+Eigen::Matrix3d textureTransformMatrix(Eigen::Vector2d const& offset, double rotation, Eigen::Vector2d const& scale);
+
 // Writes mesh as a GLB with one mesh, one primitive, one node: POSITION (float32 with min/max),
 // NORMAL if present, TANGENT (4 columns) if present, TEXCOORD_0 if mesh.hasUV(), COLOR_0 and '_' attributes as float32 (1-4
 // columns), uint32 indices. Other attribute names are skipped. INVALID_ARGUMENT when the mesh

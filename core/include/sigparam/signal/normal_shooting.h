@@ -43,6 +43,13 @@ Result<std::unique_ptr<Signal>> makeShotSignal(Mesh const& target, Mesh const& h
                                                SignalSpec const& spec,
                                                ShootingOptions const& options = {});
 
+// The same shot reading `values` (given on `high`'s faces) at the point found instead of a vertex
+// attribute (steps 1–3 as above; step 4 is values->at(face, bary)), encoded as `encoding`. For a
+// textured source (signal/texture_signal.h). INVALID_ARGUMENT as above, or for null values.
+Result<std::unique_ptr<Signal>> makeShotSignal(Mesh const& target, Mesh const& high,
+                                               std::shared_ptr<SurfaceValues const> values,
+                                               SignalEncoding const& encoding, ShootingOptions const& options = {});
+
 // How well a target and its high-resolution mesh pair up (docs/FORMAT.md §5): at the given points of
 // the target, how often the shot found no hit within D (and fell back to the closest point), and
 // the distribution of the distance from each point to the point its value came from.

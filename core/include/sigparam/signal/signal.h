@@ -25,6 +25,16 @@ struct SignalEncoding {
   bool srgb = false;
 };
 
+// Values given at points (face, barycentric) of one particular mesh: a high-resolution mesh's
+// vertex attribute, or what its material's texture shows there (signal/texture_signal.h). What
+// normal shooting reads at the point it finds. Thread-safe, immutable.
+class SurfaceValues {
+ public:
+  virtual ~SurfaceValues() = default;
+  virtual int channels() const = 0;
+  virtual void at(int face, Eigen::Vector3d const& bary, double* out) const = 0;
+};
+
 class Signal {
  public:
   virtual ~Signal() = default;

@@ -1,4 +1,4 @@
-// Which signal to bake: "normal", "color" or "attribute:NAME" (docs/FORMAT.md §4), and how the
+// Which signal to bake: "normal", "color", "basecolor" or "attribute:NAME" (docs/FORMAT.md §4), and how the
 // choice is checked against the mesh that carries the signal.
 #pragma once
 
@@ -15,14 +15,19 @@ enum class SignalKind {
   kNormal,     // unit object-space normal, 3 channels, lo −1 hi 1
   kColor,      // linear r, g, b of COLOR_0 (alpha ignored), 3 channels, lo 0 hi 1
   kAttribute,  // every component of a named vertex attribute, lo 0 hi 1
+  kBaseColor,  // glTF's base colour, baseColorFactor × baseColorTexture × COLOR_0, linear r, g, b,
+               // 3 channels, lo 0 hi 1: read from the material (signal/texture_signal.h), not a
+               // vertex attribute
 };
 
 struct SignalSpec {
   SignalKind kind = SignalKind::kNormal;  // default: normal
   std::string attribute;                  // kAttribute only: the vertex attribute's name (non-empty)
 
-  // "normal", "color" or "attribute:NAME".
+  // "normal", "color", "basecolor" or "attribute:NAME".
   std::string kindString() const;
+  // Read from a glTF material's textures (texture_signal.h) rather than from vertex attributes.
+  bool fromMaterial() const { return kind == SignalKind::kBaseColor; }
 };
 
 // Maximum number of channels a signal may have: a texture stores at most R, G, B, A (docs/FORMAT.md §2).
@@ -36,7 +41,8 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name 
 
 // Checks that `mesh` can supply the signal and returns its channel count: NORMAL is optional for
 // kNormal (normals are computed from positions when absent) but must be #V by 3 when present;
-// kColor needs COLOR_0 with 3 or 4 columns; kAttribute needs the named attribute with 1..4 columns.
+// kColor needs COLOR_0 with 3 or 4 columns; kAttribute needs the named attribute with 1..4 columns;
+// kBaseColor is not a vertex attribute (INVALID_ARGUMENT: texture_signal.h reads it).
 // The attribute's values must be finite. mesh_label names the mesh in messages (for example
 // "high-resolution mesh" or "target mesh"). INVALID_ARGUMENT naming the attribute and the mesh.
 Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::string_view mesh_label);

@@ -1,4 +1,5 @@
-// keptMaterials (mesh/gltf_io.h): the input's materials without the textures that map its UVs.
+// keptMaterials and textureTransformMatrix (mesh/gltf_io.h): materials of a result, textures of a source.
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -68,6 +69,14 @@ KeptMaterials keptMaterials(std::string const& materials_json) {
     out.materials.push_back(m.dump());
   }
   return out;
+}
+
+Eigen::Matrix3d textureTransformMatrix(Eigen::Vector2d const& offset, double rotation, Eigen::Vector2d const& scale) {
+  Eigen::Matrix3d t, r, sc;
+  t << 1, 0, offset.x(), 0, 1, offset.y(), 0, 0, 1;
+  r << std::cos(rotation), -std::sin(rotation), 0, std::sin(rotation), std::cos(rotation), 0, 0, 0, 1;
+  sc << scale.x(), 0, 0, 0, scale.y(), 0, 0, 0, 1;
+  return t * r * sc;
 }
 
 }  // namespace sigparam

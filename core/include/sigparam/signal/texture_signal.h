@@ -1,0 +1,30 @@
+// Signals read from a glTF material's textures (docs/FORMAT.md §5, "Textured sources"): the base
+// colour glTF defines, baseColorFactor × baseColorTexture × COLOR_0, at points of a loaded mesh.
+#pragma once
+
+#include <memory>
+
+#include "sigparam/mesh/gltf_io.h"
+#include "sigparam/signal/signal.h"
+#include "sigparam/util/status.h"
+
+namespace sigparam {
+
+// The linear base colour (r, g, b) at points of `mesh` (face, barycentric): per face, its
+// primitive's material (LoadedMesh::primitives, face_primitive; none: the glTF default, factor 1,
+// no texture) gives baseColorFactor.rgb × texture.rgb × COLOR_0.rgb (each factor 1 when absent),
+// where the texture is baseColorTexture's image (PNG or JPEG: mesh.images, loaded with
+// GltfLoadOptions::load_images) sampled at the point's TEXCOORD_0 (interpolated) after its
+// KHR_texture_transform (not again where the loader already applied it: a quantized TEXCOORD_0),
+// bilinearly (texel centres at ((i + 0.5)/W, (j + 0.5)/H), docs/FORMAT.md §3) with the sampler's
+// wrapS / wrapT (REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT; REPEAT without a sampler), each texel
+// sRGB-decoded first. Alpha is ignored. The values copy what they need: mesh need not outlive them.
+// INVALID_ARGUMENT naming the material and texture: a texCoord other than 0, a texture without a
+// PNG or JPEG source, an image that does not decode, textures but no TEXCOORD_0.
+Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh const& mesh);
+
+// The signal of `values` at the points of the mesh they are given on (a target's own texture:
+// evaluate(face, bary) = values.at(face, bary)), encoded as `encoding`.
+std::unique_ptr<Signal> makeSurfaceSignal(std::shared_ptr<SurfaceValues const> values, SignalEncoding encoding);
+
+}  // namespace sigparam

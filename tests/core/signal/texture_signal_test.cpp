@@ -1,0 +1,172 @@
+// signal/texture_signal.h: glTF's base colour read from a source's material. An analytic 16-bit
+// image, sampled by an independent bilinear lookup here, against what the shot reads; the sampler's
+// wrap modes, KHR_texture_transform, baseColorFactor and COLOR_0; JPEG images; the errors.
+#include "sigparam/signal/texture_signal.h"
+
+#include <gtest/gtest.h>
+#include <stb/stb_image_write.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/signal/test_meshes.h"
+#include "sigparam/image/image_decode.h"
+#include "sigparam/image/png_io.h"
+#include "sigparam/signal/normal_shooting.h"
+
+namespace sigparam {
+namespace {
+
+using nlohmann::json;
+
+constexpr int kW = 16, kH = 8;
+
+// Channel k of texel (i, j) of the analytic image, as stored at 16 bits.
+double stored(int i, int j, int k) { return std::round(65535.0 * ((i * 7 + j * 3 + k * 5) % 17) / 16.0) / 65535.0; }
+
+std::string analyticPng() {
+  Image img(kW, kH, 3);
+  for (int j = 0; j < kH; ++j)
+    for (int i = 0; i < kW; ++i)
+      for (int k = 0; k < 3; ++k) img.at(i, j, k) = stored(i, j, k);
+  return *encodePng(img, 16);
+}
+
+double decode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+
+// Written out without sigparam's sampler: texel centres at (i + 0.5)/W, REPEAT or CLAMP_TO_EDGE
+// (or MIRRORED_REPEAT), each texel sRGB-decoded, then bilinear.
+double expectedTexture(double u, double v, int k, int wrap) {
+  auto index = [wrap](int i, int n) {
+    if (wrap == 33071) return std::min(std::max(i, 0), n - 1);
+    if (wrap == 33648) {
+      int m = ((i % (2 * n)) + 2 * n) % (2 * n);
+      return m < n ? m : 2 * n - 1 - m;
+    }
+    return ((i % n) + n) % n;
+  };
+  double const x = u * kW - 0.5, y = v * kH - 0.5;
+  int const i = static_cast<int>(std::floor(x)), j = static_cast<int>(std::floor(y));
+  double const a = x - i, b = y - j;
+  auto t = [&](int di, int dj) { return decode(stored(index(i + di, kW), index(j + dj, kH), k)); };
+  return (1 - b) * ((1 - a) * t(0, 0) + a * t(1, 0)) + b * ((1 - a) * t(0, 1) + a * t(1, 1));
+}
+
+// The plane z = 0.01 over [0, 1]², UV = (1.5x − 0.25, 1.5y − 0.25) (beyond [0, 1]: the wrap mode
+// matters), COLOR_0 = (1, 0.8, 0.5 + 0.5x), one primitive with material 0.
+LoadedMesh texturedPlane(json const& material, int wrap) {
+  LoadedMesh m;
+  m.mesh = test::gridMesh(6, 6, 0, 1, 0, 1, true, 0, 0.01);
+  int const nv = m.mesh.numVertices();
+  m.mesh.UV.resize(nv, 2);
+  Eigen::MatrixXd color(nv, 3);
+  for (int v = 0; v < nv; ++v) {
+    m.mesh.UV.row(v) << 1.5 * m.mesh.V(v, 0) - 0.25, 1.5 * m.mesh.V(v, 1) - 0.25;
+    color.row(v) << 1, 0.8, 0.5 + 0.5 * m.mesh.V(v, 0);
+  }
+  m.mesh.attributes["COLOR_0"] = color;
+  m.mesh.face_primitive.assign(size_t(m.mesh.numFaces()), 0);
+  GltfPrimitiveSource p;
+  p.mesh = 0;
+  p.primitive = 0;
+  p.material = 0;
+  m.primitives = {p};
+  m.materials.materials_json = json::array({material}).dump();
+  m.materials.textures_json = R"([{"source": 0, "sampler": 0}])";
+  m.materials.samplers_json = json::array({{{"wrapS", wrap}, {"wrapT", wrap}}}).dump();
+  m.images.push_back({"", "image/png", analyticPng()});
+  return m;
+}
+
+TEST(TextureSignal, TheShotReadsTheAnalyticImageAtTheShotUv) {
+  double const factor[3] = {0.5, 1.0, 0.75};
+  Eigen::Vector2d const offset(0.1, -0.2), scale(1.25, 0.8);
+  double const rotation = 0.3;
+  json const material = {
+      {"pbrMetallicRoughness",
+       {{"baseColorFactor", {factor[0], factor[1], factor[2], 1.0}},
+        {"baseColorTexture",
+         {{"index", 0},
+          {"extensions",
+           {{"KHR_texture_transform", {{"offset", {offset.x(), offset.y()}}, {"rotation", rotation}, {"scale", {scale.x(), scale.y()}}}}}}}}}}}};
+  for (int wrap : {10497, 33071, 33648}) {
+    LoadedMesh const high = texturedPlane(material, wrap);
+    auto values = makeBaseColorValues(high);
+    ASSERT_TRUE(values.isOk()) << values.status().toString();
+    Mesh const target = test::gridMesh(3, 3, 0, 1, 0, 1, false);
+    auto shot = makeShotSignal(target, high.mesh, *values, {"basecolor", {0, 0, 0}, {1, 1, 1}, true});
+    ASSERT_TRUE(shot.isOk()) << shot.status().toString();
+    double const c = std::cos(rotation), s = std::sin(rotation);
+    double worst = 0;
+    for (auto const& sp : test::randomPoints(target, 2000, 11)) {
+      Eigen::Vector3d const p = test::pointOf(target, sp);
+      // The hit is straight above p; its UV, then KHR_texture_transform's T·R·S.
+      double const u0 = 1.5 * p.x() - 0.25, v0 = 1.5 * p.y() - 0.25;
+      double const su = scale.x() * u0, sv = scale.y() * v0;
+      double const u = c * su - s * sv + offset.x(), v = s * su + c * sv + offset.y();
+      double const colour[3] = {1, 0.8, 0.5 + 0.5 * p.x()};
+      double out[3];
+      (*shot)->evaluate(sp, out);
+      for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(out[k] - factor[k] * expectedTexture(u, v, k, wrap) * colour[k]));
+    }
+    EXPECT_LT(worst, 1e-6) << "wrap " << wrap;
+  }
+}
+
+TEST(TextureSignal, OwnSurfaceSignalAndAMaterialWithoutTexture) {
+  LoadedMesh plain = texturedPlane({{"pbrMetallicRoughness", {{"baseColorFactor", {0.2, 0.4, 0.6, 1.0}}}}}, 10497);
+  plain.mesh.attributes.erase("COLOR_0");
+  auto values = makeBaseColorValues(plain);
+  ASSERT_TRUE(values.isOk()) << values.status().toString();
+  auto own = makeSurfaceSignal(*values, {"basecolor", {0}, {1}, true});
+  double out[3];
+  own->evaluate({3, {0.2, 0.3, 0.5}}, out);
+  EXPECT_DOUBLE_EQ(out[0], 0.2);
+  EXPECT_DOUBLE_EQ(out[1], 0.4);
+  EXPECT_DOUBLE_EQ(out[2], 0.6);
+  EXPECT_EQ(own->channels(), 3);
+}
+
+TEST(TextureSignal, JpegImagesDecode) {
+  std::vector<unsigned char> rgb(32 * 32 * 3);
+  for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<unsigned char>(i % 3 == 0 ? 200 : 60);
+  std::string jpeg;
+  stbi_write_jpg_to_func([](void* ctx, void* data, int size) { static_cast<std::string*>(ctx)->append(static_cast<char*>(data), size); },
+                         &jpeg, 32, 32, 3, rgb.data(), 95);
+  auto img = decodeTextureImage(jpeg);
+  ASSERT_TRUE(img.isOk()) << img.status().toString();
+  EXPECT_EQ(img->width, 32);
+  EXPECT_EQ(img->channels, 3);
+  EXPECT_NEAR(img->at(10, 10, 0), 200 / 255.0, 4 / 255.0);
+  EXPECT_NEAR(img->at(10, 10, 1), 60 / 255.0, 4 / 255.0);
+  EXPECT_EQ(decodeTextureImage(jpeg.substr(0, 40)).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(decodeTextureImage("GIF89a....").status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(decodeTextureImage(jpeg, 100).status().code(), StatusCode::kResourceExhausted);
+}
+
+TEST(TextureSignal, ErrorsNameTheMaterialAndTexture) {
+  auto error = [](LoadedMesh const& m) {
+    auto v = makeBaseColorValues(m);
+    EXPECT_FALSE(v.isOk());
+    return v.isOk() ? std::string() : v.status().message();
+  };
+  json const textured = {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}};
+  LoadedMesh m = texturedPlane({{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}, {"texCoord", 1}}}}}}, 10497);
+  EXPECT_NE(error(m).find("TEXCOORD_1"), std::string::npos);
+  m = texturedPlane(textured, 10497);
+  m.images[0].bytes = "not an image";
+  EXPECT_NE(error(m).find("material 0 baseColorTexture (texture 0): image 0"), std::string::npos) << error(m);
+  m = texturedPlane(textured, 10497);
+  m.materials.textures_json = R"([{"extensions": {"KHR_texture_basisu": {"source": 0}}}])";
+  EXPECT_NE(error(m).find("no PNG or JPEG source"), std::string::npos);
+  m = texturedPlane(textured, 10497);
+  m.mesh.UV.resize(0, 2);
+  EXPECT_NE(error(m).find("no TEXCOORD_0"), std::string::npos);
+  m = texturedPlane(textured, 12345);
+  EXPECT_NE(error(m).find("wrap mode"), std::string::npos);
+  m = texturedPlane({{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}, {"texCoord", "zero"}}}}}}, 10497);
+  EXPECT_NE(error(m).find("texCoord is not an integer"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sigparam
