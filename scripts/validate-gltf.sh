@@ -64,5 +64,8 @@ for f in "${forms[@]}"; do
   "$cli" bake "$assets/$f" --size 128 -q -o "$out/bake-$f" || true
   verdict "bake of $f" "$out/bake-$f/result.glb"
 done
+# A textured source: scene.gltf's own base-colour texture moved onto its new atlas (--signal-kind basecolor).
+"$cli" bake "$assets/scene.gltf" --signal-kind basecolor --size 128 -q -o "$out/basecolor" || true
+verdict "basecolor bake of scene.gltf" "$out/basecolor/result.glb"
 echo "validate-gltf: $passed passed, $failed failed"
 [ "$failed" = 0 ] && [ "$passed" -gt 0 ]

@@ -206,88 +206,6 @@ TEST(CliBake, MaxDistanceIsRecordedForEvalAndAMismatchedPairWarns) {
   fs::remove_all(dir);
 }
 
-// --signal-kind basecolor: the source's baseColorTexture (a known 16-bit image, clamped) shot onto
-// the target and baked; eval of the result agrees with an SAE computed here from the image itself.
-TEST(CliBake, BaseColorFromASourceTextureAndEvalAgreesWithAnIndependentSae) {
-  fs::path dir = tempDir("basecolor");
-  constexpr int kW = 16, kH = 8;
-  auto stored = [](int i, int j, int k) { return std::round(65535.0 * ((i * 7 + j * 3 + k * 5) % 17) / 16.0) / 65535.0; };
-  Image img(kW, kH, 3);
-  for (int j = 0; j < kH; ++j)
-    for (int i = 0; i < kW; ++i)
-      for (int k = 0; k < 3; ++k) img.at(i, j, k) = stored(i, j, k);
-  auto linear = [](double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); };
-  // The truth at source UV (u, v): the image's bilinear lookup, clamped, of sRGB-decoded texels.
-  auto truth = [&](double u, double v, int k) {
-    double const x = u * kW - 0.5, y = v * kH - 0.5;
-    int const i = int(std::floor(x)), j = int(std::floor(y));
-    double const a = x - i, b = y - j;
-    auto t = [&](int di, int dj) {
-      return linear(stored(std::clamp(i + di, 0, kW - 1), std::clamp(j + dj, 0, kH - 1), k));
-    };
-    return (1 - b) * ((1 - a) * t(0, 0) + a * t(1, 0)) + b * ((1 - a) * t(0, 1) + a * t(1, 1));
-  };
-  Mesh source = grid(24);
-  source.V.col(2).setConstant(0.005);
-  source.UV = source.V.leftCols(2);
-  GltfWriteOptions wo;
-  wo.material = GltfWriteOptions::Material::kBaseColor;  // sampler: linear, clamp to edge
-  wo.embedded_png = *encodePng(img, 16);
-  writeAll(dir / "source.glb", *writeGlb(source, wo));
-  writeAll(dir / "target.glb", *writeGlb(grid(6)));
-  std::string const out = (dir / "out").string();
-  CliRun r = run("bake " + (dir / "target.glb").string() + " --signal " + (dir / "source.glb").string() +
-                     " --signal-kind basecolor --size 64 --bits 16 -q -o " + out, true);
-  ASSERT_EQ(r.code, 0) << r.out;
-  nlohmann::json const doc = glbJson(fs::path(out) / "result.glb");
-  EXPECT_EQ(doc["asset"]["extras"]["signal"]["kind"], "basecolor");
-  EXPECT_EQ(doc["asset"]["extras"]["signal"]["transfer"], "srgb");
-  EXPECT_EQ(doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"], 0);
-  CliRun e = run("eval " + out + "/result.glb --signal " + (dir / "source.glb").string() + " --json");
-  ASSERT_EQ(e.code, 0) << e.out;
-  double const evaluated = nlohmann::json::parse(e.out)["sae_rms"].get<double>();
-  // The same SAE from first principles: eval's sample points on the result, the stored texture
-  // (16-bit, sRGB) reconstructed bilinearly (clamp to edge), against the image above.
-  Result<LoadedMesh> result = loadMeshFile(out + "/result.glb");
-  ASSERT_TRUE(result.isOk());
-  Result<Image> png = decodePng(readAll(fs::path(out) / "texture.png"));
-  ASSERT_TRUE(png.isOk());
-  Mesh const& m = result->mesh;
-  double sum = 0;
-  auto const points = samplePointsByArea(m, 200000, 1);
-  for (SurfacePoint const& sp : points) {
-    Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    Eigen::Vector2d uv = Eigen::Vector2d::Zero();
-    for (int k = 0; k < 3; ++k) {
-      p += sp.bary[k] * m.V.row(m.F(sp.face, k)).transpose();
-      uv += sp.bary[k] * m.UV.row(m.F(sp.face, k)).transpose();
-    }
-    double const x = uv.x() * png->width - 0.5, y = uv.y() * png->height - 0.5;
-    int const i = int(std::floor(x)), j = int(std::floor(y));
-    double const a = x - i, b = y - j;
-    double e2 = 0;
-    for (int k = 0; k < 3; ++k) {
-      auto t = [&](int di, int dj) {
-        return png->at(std::clamp(i + di, 0, png->width - 1), std::clamp(j + dj, 0, png->height - 1), k);
-      };
-      double const c = (1 - b) * ((1 - a) * t(0, 0) + a * t(1, 0)) + b * ((1 - a) * t(0, 1) + a * t(1, 1));
-      double const d = linear(c) - truth(p.x(), p.y(), k);
-      e2 += d * d;
-    }
-    sum += e2;
-  }
-  double const independent = std::sqrt(sum / double(points.size()));
-  std::printf("basecolor 64 16-bit: eval SAE %.7f, independent %.7f\n", evaluated, independent);
-  EXPECT_NEAR(evaluated, independent, 1e-4 * independent);
-  EXPECT_GT(independent, 0);
-  CliRun v = validate(fs::path(out) / "result.glb");
-  EXPECT_EQ(v.code, 0) << v.out;
-  CliRun own = run("eval " + out + "/result.glb --signal-kind basecolor", true);
-  EXPECT_NE(own.code, 0);
-  EXPECT_NE(own.out.find("needs --signal"), std::string::npos) << own.out;
-  fs::remove_all(dir);
-}
-
 // The report of a bake without its measured durations.
 nlohmann::json reportWithoutSeconds(fs::path const& out_dir) {
   nlohmann::json rep = nlohmann::json::parse(readAll(out_dir / "report.json"));
@@ -878,6 +796,88 @@ TEST(CliBake, BadOptionsAreRefused) {
   CliRun z = run("bake " + data("mushroom-low.glb") + " --stretch-fraction 0 -q -o " + dir.string(), true);
   EXPECT_NE(z.code, 0);
   EXPECT_NE(z.out.find("options.stretch_fraction"), std::string::npos) << z.out;
+  fs::remove_all(dir);
+}
+
+// --signal-kind basecolor: the source's baseColorTexture (a known 16-bit image, clamped) shot onto
+// the target and baked; eval of the result agrees with an SAE computed here from the image itself.
+TEST(CliBake, BaseColorFromASourceTextureAndEvalAgreesWithAnIndependentSae) {
+  fs::path dir = tempDir("basecolor");
+  constexpr int kW = 16, kH = 8;
+  auto stored = [](int i, int j, int k) { return std::round(65535.0 * ((i * 7 + j * 3 + k * 5) % 17) / 16.0) / 65535.0; };
+  Image img(kW, kH, 3);
+  for (int j = 0; j < kH; ++j)
+    for (int i = 0; i < kW; ++i)
+      for (int k = 0; k < 3; ++k) img.at(i, j, k) = stored(i, j, k);
+  auto linear = [](double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); };
+  // The truth at source UV (u, v): the image's bilinear lookup, clamped, of sRGB-decoded texels.
+  auto truth = [&](double u, double v, int k) {
+    double const x = u * kW - 0.5, y = v * kH - 0.5;
+    int const i = int(std::floor(x)), j = int(std::floor(y));
+    double const a = x - i, b = y - j;
+    auto t = [&](int di, int dj) {
+      return linear(stored(std::clamp(i + di, 0, kW - 1), std::clamp(j + dj, 0, kH - 1), k));
+    };
+    return (1 - b) * ((1 - a) * t(0, 0) + a * t(1, 0)) + b * ((1 - a) * t(0, 1) + a * t(1, 1));
+  };
+  Mesh source = grid(24);
+  source.V.col(2).setConstant(0.005);
+  source.UV = source.V.leftCols(2);
+  GltfWriteOptions wo;
+  wo.material = GltfWriteOptions::Material::kBaseColor;  // sampler: linear, clamp to edge
+  wo.embedded_png = *encodePng(img, 16);
+  writeAll(dir / "source.glb", *writeGlb(source, wo));
+  writeAll(dir / "target.glb", *writeGlb(grid(6)));
+  std::string const out = (dir / "out").string();
+  CliRun r = run("bake " + (dir / "target.glb").string() + " --signal " + (dir / "source.glb").string() +
+                     " --signal-kind basecolor --size 64 --bits 16 -q -o " + out, true);
+  ASSERT_EQ(r.code, 0) << r.out;
+  nlohmann::json const doc = glbJson(fs::path(out) / "result.glb");
+  EXPECT_EQ(doc["asset"]["extras"]["signal"]["kind"], "basecolor");
+  EXPECT_EQ(doc["asset"]["extras"]["signal"]["transfer"], "srgb");
+  EXPECT_EQ(doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"], 0);
+  CliRun e = run("eval " + out + "/result.glb --signal " + (dir / "source.glb").string() + " --json");
+  ASSERT_EQ(e.code, 0) << e.out;
+  double const evaluated = nlohmann::json::parse(e.out)["sae_rms"].get<double>();
+  // The same SAE from first principles: eval's sample points on the result, the stored texture
+  // (16-bit, sRGB) reconstructed bilinearly (clamp to edge), against the image above.
+  Result<LoadedMesh> result = loadMeshFile(out + "/result.glb");
+  ASSERT_TRUE(result.isOk());
+  Result<Image> png = decodePng(readAll(fs::path(out) / "texture.png"));
+  ASSERT_TRUE(png.isOk());
+  Mesh const& m = result->mesh;
+  double sum = 0;
+  auto const points = samplePointsByArea(m, 200000, 1);
+  for (SurfacePoint const& sp : points) {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+    for (int k = 0; k < 3; ++k) {
+      p += sp.bary[k] * m.V.row(m.F(sp.face, k)).transpose();
+      uv += sp.bary[k] * m.UV.row(m.F(sp.face, k)).transpose();
+    }
+    double const x = uv.x() * png->width - 0.5, y = uv.y() * png->height - 0.5;
+    int const i = int(std::floor(x)), j = int(std::floor(y));
+    double const a = x - i, b = y - j;
+    double e2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      auto t = [&](int di, int dj) {
+        return png->at(std::clamp(i + di, 0, png->width - 1), std::clamp(j + dj, 0, png->height - 1), k);
+      };
+      double const c = (1 - b) * ((1 - a) * t(0, 0) + a * t(1, 0)) + b * ((1 - a) * t(0, 1) + a * t(1, 1));
+      double const d = linear(c) - truth(p.x(), p.y(), k);
+      e2 += d * d;
+    }
+    sum += e2;
+  }
+  double const independent = std::sqrt(sum / double(points.size()));
+  std::printf("basecolor 64 16-bit: eval SAE %.7f, independent %.7f\n", evaluated, independent);
+  EXPECT_NEAR(evaluated, independent, 1e-4 * independent);
+  EXPECT_GT(independent, 0);
+  CliRun v = validate(fs::path(out) / "result.glb");
+  EXPECT_EQ(v.code, 0) << v.out;
+  CliRun own = run("eval " + out + "/result.glb --signal-kind basecolor", true);
+  EXPECT_NE(own.code, 0);
+  EXPECT_NE(own.out.find("needs --signal"), std::string::npos) << own.out;
   fs::remove_all(dir);
 }
 

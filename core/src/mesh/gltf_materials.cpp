@@ -30,7 +30,20 @@ bool namesTexture(json const& j) {
 
 }  // namespace
 
-KeptMaterials keptMaterials(std::string const& materials_json) {
+KeptMaterials keptMaterials(std::string const& materials_json, GltfWriteOptions::Material filled) {
+  using M = GltfWriteOptions::Material;
+  auto replaced = [filled](std::string const& key) {
+    switch (filled) {
+      case M::kNone: return false;
+      case M::kBaseColor: return key == "baseColorTexture";
+      case M::kNormal: return key == "normalTexture";
+      case M::kOcclusion: return key == "occlusionTexture";
+      case M::kMetallicRoughness: return key == "metallicRoughnessTexture";
+      case M::kOrm: return key == "occlusionTexture" || key == "metallicRoughnessTexture";
+      case M::kEmissive: return key == "emissiveTexture";
+    }
+    return false;
+  };
   KeptMaterials out;
   if (materials_json.empty()) return out;
   json const all = json::parse(materials_json, nullptr, false);
@@ -41,7 +54,7 @@ KeptMaterials keptMaterials(std::string const& materials_json) {
     auto drop = [&](json& parent, char const* key, std::string const& label) {
       if (parent.is_object() && parent.contains(key)) {
         parent.erase(key);
-        dropped += (dropped.empty() ? "" : ", ") + label;
+        if (!replaced(key)) dropped += (dropped.empty() ? "" : ", ") + label;
       }
     };
     for (char const* key : {"normalTexture", "occlusionTexture", "emissiveTexture"}) drop(m, key, key);

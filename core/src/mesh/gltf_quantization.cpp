@@ -1,5 +1,7 @@
 #include "gltf_quantization.h"
 
+#include "sigparam/mesh/gltf_io.h"
+
 #include <cmath>
 
 #include "gltf_json_checks.h"

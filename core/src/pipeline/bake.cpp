@@ -706,7 +706,7 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
   if (rep.pairing) storage.max_distance = rep.pairing->max_distance;
   wo.asset_extras_json = writeSignalExtras(spec, encoding, storage);
   // The input's materials, without the textures that map its old UVs.
-  KeptMaterials kept = keptMaterials(target.materials.materials_json);
+  KeptMaterials kept = keptMaterials(target.materials.materials_json, slot);
   for (std::string const& w : kept.warnings) rep.warnings.push_back("result.glb: " + w);
   wo.input_materials = std::move(kept.materials);
   // glTF multiplies the base colour by COLOR_0: a result whose texture is the base colour keeps the

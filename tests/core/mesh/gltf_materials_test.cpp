@@ -67,6 +67,14 @@ TEST(GltfMaterials, KeptMaterialsKeepEveryPropertyButTheTextures) {
   for (char const* lost : {"'Paint'", "normalTexture", "occlusionTexture", "baseColorTexture",
                            "metallicRoughnessTexture", "KHR_materials_clearcoat"})
     EXPECT_NE(kept.warnings[0].find(lost), std::string::npos) << lost << ": " << kept.warnings[0];
+  // The slot the bake fills is replaced, not lost: no word about it.
+  KeptMaterials const normal_bake = keptMaterials(input.dump(), M::kNormal);
+  EXPECT_EQ(json::parse(normal_bake.materials[0]), want);
+  ASSERT_EQ(normal_bake.warnings.size(), 1u);
+  EXPECT_EQ(normal_bake.warnings[0].find("normalTexture"), std::string::npos) << normal_bake.warnings[0];
+  EXPECT_NE(normal_bake.warnings[0].find("baseColorTexture"), std::string::npos) << normal_bake.warnings[0];
+  KeptMaterials const plain = keptMaterials(json::array({input[1]}).dump(), M::kBaseColor);
+  EXPECT_TRUE(plain.warnings.empty());
   EXPECT_TRUE(keptMaterials("").materials.empty());
   EXPECT_TRUE(keptMaterials("not json").materials.empty());
 }

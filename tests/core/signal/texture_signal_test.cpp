@@ -82,13 +82,11 @@ TEST(TextureSignal, TheShotReadsTheAnalyticImageAtTheShotUv) {
   double const factor[3] = {0.5, 1.0, 0.75};
   Eigen::Vector2d const offset(0.1, -0.2), scale(1.25, 0.8);
   double const rotation = 0.3;
-  json const material = {
-      {"pbrMetallicRoughness",
-       {{"baseColorFactor", {factor[0], factor[1], factor[2], 1.0}},
-        {"baseColorTexture",
-         {{"index", 0},
-          {"extensions",
-           {{"KHR_texture_transform", {{"offset", {offset.x(), offset.y()}}, {"rotation", rotation}, {"scale", {scale.x(), scale.y()}}}}}}}}}}}};
+  json transform = {{"offset", {offset.x(), offset.y()}}, {"rotation", rotation}, {"scale", {scale.x(), scale.y()}}};
+  json material;
+  material["pbrMetallicRoughness"]["baseColorFactor"] = {factor[0], factor[1], factor[2], 1.0};
+  material["pbrMetallicRoughness"]["baseColorTexture"]["index"] = 0;
+  material["pbrMetallicRoughness"]["baseColorTexture"]["extensions"]["KHR_texture_transform"] = transform;
   for (int wrap : {10497, 33071, 33648}) {
     LoadedMesh const high = texturedPlane(material, wrap);
     auto values = makeBaseColorValues(high);
@@ -111,6 +109,22 @@ TEST(TextureSignal, TheShotReadsTheAnalyticImageAtTheShotUv) {
     }
     EXPECT_LT(worst, 1e-6) << "wrap " << wrap;
   }
+}
+
+TEST(TextureSignal, TheKindIsReadFromTheMaterialNotAVertexAttribute) {
+  auto spec = parseSignalSpec("basecolor");
+  ASSERT_TRUE(spec.isOk());
+  EXPECT_EQ(spec->kind, SignalKind::kBaseColor);
+  EXPECT_EQ(spec->kindString(), "basecolor");
+  EXPECT_TRUE(spec->fromMaterial());
+  EXPECT_FALSE(parseSignalSpec("color")->fromMaterial());
+  EXPECT_EQ(parseSignalSpec("basecolor", "X").status().code(), StatusCode::kInvalidArgument);
+  auto check = checkSignalSource(*spec, test::gridMesh(2, 2, 0, 1, 0, 1, false), "high-resolution mesh");
+  ASSERT_FALSE(check.isOk());
+  EXPECT_NE(check.status().message().find("material"), std::string::npos) << check.status().message();
+  SignalEncoding const enc = defaultEncoding(*spec, 3);
+  EXPECT_EQ(enc.kind, "basecolor");
+  EXPECT_EQ(enc.lo, std::vector<double>(3, 0.0));
 }
 
 TEST(TextureSignal, OwnSurfaceSignalAndAMaterialWithoutTexture) {

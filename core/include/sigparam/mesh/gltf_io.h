@@ -179,7 +179,10 @@ struct KeptMaterials {
   std::vector<std::string> materials;  // one JSON object per input material, in order
   std::vector<std::string> warnings;
 };
-KeptMaterials keptMaterials(std::string const& materials_json);
+// `filled`: the slots the bake fills (GltfWriteOptions::material): their textures are replaced, not
+// lost, and not warned about.
+KeptMaterials keptMaterials(std::string const& materials_json,
+                            GltfWriteOptions::Material filled = GltfWriteOptions::Material::kNone);
 
 // KHR_texture_transform's matrix T·R·S (offset, rotation in radians, scale): uv' = M·(u, v, 1).
 // The extension's GLSL, mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1), is column-major: R's first row
