@@ -434,6 +434,8 @@ TEST(CliBake, DeterministicWhateverTheThreadCount) {
   }
   EXPECT_EQ(readAll(dir / "1" / "texture.png"), readAll(dir / "2" / "texture.png"));
   EXPECT_EQ(readAll(dir / "1" / "result.glb"), readAll(dir / "2" / "result.glb"));
+  EXPECT_EQ(readAll(dir / "1" / "preview.png"), readAll(dir / "2" / "preview.png"));
+  EXPECT_FALSE(readAll(dir / "1" / "preview.png").empty());
   fs::remove_all(dir);
 }
 
@@ -873,6 +875,9 @@ TEST(CliBake, BaseColorFromASourceTextureAndEvalAgreesWithAnIndependentSae) {
   std::printf("basecolor 64 16-bit: eval SAE %.7f, independent %.7f\n", evaluated, independent);
   EXPECT_NEAR(evaluated, independent, 1e-4 * independent);
   EXPECT_GT(independent, 0);
+  // And the bake stored the image: reconstructing the 16×8 source at 64² (two charts' borders
+  // cut through its texels) leaves 0.027; a texture of the right range but wrong content ~0.3.
+  EXPECT_LT(independent, 0.04);
   CliRun v = validate(fs::path(out) / "result.glb");
   EXPECT_EQ(v.code, 0) << v.out;
   CliRun own = run("eval " + out + "/result.glb --signal-kind basecolor", true);

@@ -299,6 +299,19 @@ TEST(Server, StatusCodesForUnknownAndBadRequests) {
   EXPECT_NE(st.error_message().find("tune_stretch_fraction"), std::string::npos) << st.error_message();
   req.mutable_options()->clear_metric();
   req.mutable_options()->clear_tune_stretch_fraction();
+  // A material slot the signal kind cannot fill, and a malformed shot bound, are refused at submit.
+  req.mutable_options()->set_signal_kind("color");
+  req.mutable_options()->set_material_slot("orm");
+  st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("options.material_slot"), std::string::npos) << st.error_message();
+  req.mutable_options()->clear_signal_kind();
+  req.mutable_options()->clear_material_slot();
+  req.mutable_options()->set_max_distance("5 %");
+  st = c.submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("options.max_distance"), std::string::npos) << st.error_message();
+  req.mutable_options()->clear_max_distance();
   // The bounds themselves are accepted (the server's own rule used to stop at 1).
   for (double lambda : {0.001, 1.5, 100.0}) {
     req.mutable_options()->set_stretch_fraction(lambda);

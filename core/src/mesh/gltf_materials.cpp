@@ -49,36 +49,68 @@ KeptMaterials keptMaterials(std::string const& materials_json, GltfWriteOptions:
   json const all = json::parse(materials_json, nullptr, false);
   if (!all.is_array()) return out;
   for (size_t i = 0; i < all.size(); ++i) {
-    json m = all[i].is_object() ? all[i] : json::object();
-    std::string dropped;
-    auto drop = [&](json& parent, char const* key, std::string const& label) {
-      if (parent.is_object() && parent.contains(key)) {
-        parent.erase(key);
-        if (!replaced(key)) dropped += (dropped.empty() ? "" : ", ") + label;
-      }
+    json const in = all[i].is_object() ? all[i] : json::object();
+    json m = json::object();
+    std::string dropped, malformed;
+    auto note = [](std::string& list, std::string const& what) { list += (list.empty() ? "" : ", ") + what; };
+    auto isUnit = [](json const& v) { return v.is_number() && v.get<double>() >= 0 && v.get<double>() <= 1; };
+    auto unitArray = [&](json const& v, size_t n) {
+      if (!v.is_array() || v.size() != n) return false;
+      for (json const& e : v)
+        if (!isUnit(e)) return false;
+      return true;
     };
-    for (char const* key : {"normalTexture", "occlusionTexture", "emissiveTexture"}) drop(m, key, key);
-    if (m.contains("pbrMetallicRoughness")) {
-      for (char const* key : {"baseColorTexture", "metallicRoughnessTexture"})
-        drop(m["pbrMetallicRoughness"], key, key);
-    }
-    if (m.contains("extensions") && m["extensions"].is_object()) {
-      json& ext = m["extensions"];
-      for (auto it = ext.begin(); it != ext.end();) {
-        if (namesTexture(it.value())) {
-          dropped += (dropped.empty() ? "" : ", ") + it.key();
-          it = ext.erase(it);
-        } else {
-          ++it;
+    // The properties glTF 2.0 defines, each kept only in its valid form (else noted as malformed):
+    // the result must validate whatever the input held.
+    for (auto it = in.begin(); it != in.end(); ++it) {
+      std::string const& key = it.key();
+      json const& v = it.value();
+      if (key == "normalTexture" || key == "occlusionTexture" || key == "emissiveTexture") {
+        if (!replaced(key)) note(dropped, key);
+      } else if (key == "name" ? v.is_string()
+                 : key == "extras" ? true
+                 : key == "doubleSided" ? v.is_boolean()
+                 : key == "alphaCutoff" ? v.is_number() && v.get<double>() >= 0
+                 : key == "alphaMode" ? v.is_string() && (v == "OPAQUE" || v == "MASK" || v == "BLEND")
+                 : key == "emissiveFactor" ? unitArray(v, 3)
+                                           : false) {
+        m[key] = v;
+      } else if (key == "pbrMetallicRoughness" && v.is_object()) {
+        json pbr = json::object();
+        for (auto p = v.begin(); p != v.end(); ++p) {
+          if (p.key() == "baseColorTexture" || p.key() == "metallicRoughnessTexture") {
+            if (!replaced(p.key())) note(dropped, p.key());
+          } else if (p.key() == "baseColorFactor" ? unitArray(p.value(), 4)
+                     : p.key() == "metallicFactor" || p.key() == "roughnessFactor" ? isUnit(p.value())
+                     : p.key() == "extras") {
+            pbr[p.key()] = p.value();
+          } else {
+            note(malformed, "pbrMetallicRoughness." + p.key());
+          }
         }
+        m["pbrMetallicRoughness"] = std::move(pbr);
+      } else if (key == "extensions" && v.is_object()) {
+        json ext = json::object();
+        for (auto e = v.begin(); e != v.end(); ++e) {
+          if (!e.value().is_object()) {
+            note(malformed, e.key());
+          } else if (namesTexture(e.value())) {
+            note(dropped, e.key());
+          } else {
+            ext[e.key()] = e.value();
+          }
+        }
+        if (!ext.empty()) m["extensions"] = std::move(ext);
+      } else {
+        note(malformed, key);
       }
-      if (ext.empty()) m.erase("extensions");
     }
-    if (!dropped.empty()) {
-      std::string const name = m.contains("name") && m["name"].is_string() ? m["name"].get<std::string>() : "";
-      out.warnings.push_back("material " + std::to_string(i) + (name.empty() ? "" : " '" + name + "'") +
-                             ": kept without " + dropped + " (its textures map the input's UVs, which the atlas replaces)");
-    }
+    std::string const name = m.contains("name") ? m["name"].get<std::string>() : "";
+    std::string const label = "material " + std::to_string(i) + (name.empty() ? "" : " '" + name + "'");
+    if (!dropped.empty())
+      out.warnings.push_back(label + ": kept without " + dropped + " (its textures map the input's UVs, which the atlas replaces)");
+    if (!malformed.empty())
+      out.warnings.push_back(label + ": " + malformed + " dropped (not valid glTF 2.0, or unknown)");
     out.materials.push_back(m.dump());
   }
   return out;

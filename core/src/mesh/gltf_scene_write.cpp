@@ -133,8 +133,13 @@ Result<std::string> writeGlbWithScene(Mesh const& mesh, LoadedMesh const& source
   if (!why.empty()) {
     // One primitive: the input's material when all its primitives had the same one.
     int material = source.primitives.empty() ? -1 : source.primitives[0].material;
-    for (GltfPrimitiveSource const& p : source.primitives)
-      if (p.material != material) material = -1;
+    bool differ = false;
+    for (GltfPrimitiveSource const& p : source.primitives) differ |= p.material != material;
+    if (differ) {
+      material = -1;
+      if (fallback && !options.input_materials.empty())
+        *fallback += "; its primitives' different materials became one default material";
+    }
     return gltf::writeSingleNode(mesh, extras, options, material);
   }
   GltfSceneInfo const& scene = source.scene;

@@ -86,6 +86,8 @@ Result<ShootingOptions> shootingOptions(BakeOptions const& o) {
   return so;
 }
 
+Result<GltfWriteOptions::Material> materialSlot(BakeOptions const& o, SignalSpec const& spec, int channels);
+
 }  // namespace
 
 Status validateBakeOptions(BakeOptions const& o) {
@@ -150,6 +152,9 @@ Status validateBakeOptions(BakeOptions const& o) {
     return invalidArgument("options.material_slot: '" + o.material_slot +
                            "' is not auto, none, normal, base-color, emissive, occlusion, metallic-roughness or orm");
   }
+  // What the signal kind alone decides (the channel count is checked once the signal is made).
+  if (Result<GltfWriteOptions::Material> slot = materialSlot(o, *parseSignalSpec(o.signal_kind), -1); !slot)
+    return slot.status();
   return Status::ok();
 }
 
@@ -271,14 +276,15 @@ Result<GltfWriteOptions::Material> materialSlot(BakeOptions const& o, SignalSpec
       break;
   }
   std::string const has = "; " + spec.kindString() + " has " + std::to_string(channels);
+  bool const known = channels >= 0;  // -1: not yet known, only the kind is checked
   if (slot == "auto") return M::kNone;
   if (slot == "normal") return refuse("holds normal signals only (--signal-kind normal)");
   if (slot == "occlusion") return M::kOcclusion;
   if (slot == "base-color") {
-    if (channels < 3) return refuse("needs 3 or 4 channels (RGB or RGBA)" + has);
+    if (known && channels < 3) return refuse("needs 3 or 4 channels (RGB or RGBA)" + has);
     return M::kBaseColor;
   }
-  if (channels != 3) return refuse("needs 3 channels" + has);
+  if (known && channels != 3) return refuse("needs 3 channels" + has);
   if (slot == "emissive") return M::kEmissive;
   if (slot == "metallic-roughness") return M::kMetallicRoughness;
   return M::kOrm;
@@ -333,6 +339,9 @@ namespace {
 struct Inputs {
   LoadedMesh target;
   std::unique_ptr<LoadedMesh> high;  // null: the target's own attribute is the signal
+  // A signal read from a material (SignalSpec::fromMaterial): its values, made once by signalStage
+  // and drawn again by previewStage.
+  std::shared_ptr<SurfaceValues const> material_values;
 };
 
 Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, SignalSpec const& spec, BakeReport& rep) {
@@ -354,13 +363,19 @@ Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, SignalSpec 
   return out;
 }
 
-Result<std::unique_ptr<Signal>> signalStage(Inputs const& inputs, SignalSpec const& spec,
+Result<std::unique_ptr<Signal>> signalStage(Inputs& inputs, SignalSpec const& spec,
                                             BakeOptions const& o) {
   Mesh const& mesh = inputs.target.mesh;
   Result<std::unique_ptr<Signal>> s = internalError("no signal");
   if (spec.fromMaterial()) {  // glTF's base colour of the signal mesh's (or the target's own) material
-    Result<std::shared_ptr<SurfaceValues const>> values = makeBaseColorValues(inputs.high ? *inputs.high : inputs.target);
+    // The decoded textures (12 B per texel, and the largest decoded once more in doubles on the way)
+    // within the job's memory limit.
+    int64_t const max_pixels = o.max_memory_bytes > 0 ? std::min(kMaxSourceTexturePixels, o.max_memory_bytes / 36)
+                                                      : kMaxSourceTexturePixels;
+    Result<std::shared_ptr<SurfaceValues const>> values =
+        makeBaseColorValues(inputs.high ? *inputs.high : inputs.target, max_pixels);
     if (!values) return Status(values.status().code(), "signal: " + values.status().message());
+    inputs.material_values = *values;
     SignalEncoding const enc = defaultEncoding(spec, 3);
     if (inputs.high) {
       s = makeShotSignal(mesh, inputs.high->mesh, *values, enc, *shootingOptions(o));
@@ -715,7 +730,12 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
   Mesh renamed;
   if (slot == GltfWriteOptions::Material::kBaseColor && atlas_mesh.hasAttribute("COLOR_0")) {
     renamed = atlas_mesh;
-    renamed.attributes["_COLOR_0"] = renamed.attributes.at("COLOR_0");
+    if (renamed.hasAttribute("_COLOR_0")) {  // the target's own _COLOR_0 stays; COLOR_0 goes
+      rep.warnings.push_back("result.glb: COLOR_0 left out (glTF would multiply the baked base colour by it); the "
+                             "target's _COLOR_0 is kept as it was");
+    } else {
+      renamed.attributes["_COLOR_0"] = renamed.attributes.at("COLOR_0");
+    }
     renamed.attributes.erase("COLOR_0");
     written = &renamed;
   }
@@ -737,15 +757,14 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
                                  ProgressCallback const& progress) {
   ProgressTicker tick(progress, "preview");
   if (!tick(0, "decoding")) return cancelled("cancelled");
-  Result<Image> stored = decodePng(png);
+  Result<Image> stored = decodePng(png, int64_t(8192) * 8192, [&](double f) { return tick(0.05 * f, "decoding"); });
+  if (!stored && stored.status().code() == StatusCode::kCancelled) return stored.status();
   if (!stored) return internalError("preview: the baked PNG does not decode: " + stored.status().message());
   LoadedMesh const& carrier = inputs.high ? *inputs.high : inputs.target;
   Mesh const& source_mesh = carrier.mesh;
   Result<std::unique_ptr<Signal>> truth = internalError("no signal");
   if (spec.fromMaterial()) {
-    Result<std::shared_ptr<SurfaceValues const>> values = makeBaseColorValues(carrier);
-    if (!values) return values.status();
-    truth = makeSurfaceSignal(*values, defaultEncoding(spec, 3));
+    truth = makeSurfaceSignal(inputs.material_values, defaultEncoding(spec, 3));
   } else {
     truth = makeVertexAttributeSignal(source_mesh, spec);
   }
@@ -780,7 +799,7 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
                         }, channels};
   PreviewOptions po;
   po.threads = o.threads;
-  po.tick = [&](double f) { return tick(0.9 * f, "drawing"); };
+  po.tick = [&](double f) { return tick(0.05 + 0.85 * f, "drawing"); };
   Result<Image> image = renderPreview(top, bottom, shading, po);
   if (!image) return image.status();
   return encodePng(*image, 8, [&](double f) { return tick(0.9 + 0.1 * f, "encoding"); });

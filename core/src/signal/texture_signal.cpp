@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -28,15 +29,34 @@ int wrapIndex(int i, int n, int mode) {
   return ((i % n) + n) % n;
 }
 
+// A texture's texels, sRGB-decoded, RGB, as float (12 B per texel).
+struct LinearImage {
+  int width = 0, height = 0;
+  std::vector<float> rgb;
+  float at(int i, int j, int k) const { return rgb[(size_t(j) * size_t(width) + size_t(i)) * 3 + size_t(k)]; }
+};
+
+// sRGB decoding of a stored channel c = q / 255 or q / 65535: by a table of the 65,536 16-bit values
+// (an 8-bit q is the 16-bit q · 257, exactly).
+float srgbToLinear(double c) {
+  static std::vector<float> const table = [] {
+    std::vector<float> t(65536);
+    for (size_t q = 0; q < t.size(); ++q) t[q] = static_cast<float>(srgbDecode(double(q) / 65535));
+    return t;
+  }();
+  return table[size_t(std::lround(std::clamp(c, 0.0, 1.0) * 65535))];
+}
+
 // One material's base colour: its factor and, when it has one, its texture in linear values.
 struct BaseColor {
   double factor[3] = {1, 1, 1};
   bool textured = false;
-  Image linear;  // RGB, sRGB-decoded
+  std::shared_ptr<LinearImage const> image;  // shared by the materials that use the same image
   int wrap_s = kRepeat, wrap_t = kRepeat;
   Eigen::Matrix3d transform = Eigen::Matrix3d::Identity();
 
   void sample(Eigen::Vector2d const& uv, double* rgb) const {
+    LinearImage const& linear = *image;
     double const x = uv.x() * linear.width - 0.5, y = uv.y() * linear.height - 0.5;
     if (!std::isfinite(x) || !std::isfinite(y)) {
       std::fill(rgb, rgb + 3, 0.0);
@@ -91,7 +111,10 @@ bool intOf(json const& obj, char const* key, int absent, int* out) {
   *out = absent;
   auto it = obj.find(key);
   if (it == obj.end()) return true;
-  if (!it->is_number_integer() || it->get<int64_t>() < -1'000'000 || it->get<int64_t>() > 1'000'000) return false;
+  if (!it->is_number_integer()) return false;
+  if (it->is_number_unsigned() ? it->get<uint64_t>() > 1'000'000u
+                               : (it->get<int64_t>() < -1'000'000 || it->get<int64_t>() > 1'000'000))
+    return false;
   *out = static_cast<int>(it->get<int64_t>());
   return true;
 }
@@ -105,7 +128,7 @@ bool numbersOf(json const& obj, char const* key, size_t n, double* out) {
     out[0] = it->get<double>();
     return std::isfinite(out[0]);
   }
-  if (!it->is_array() || it->size() < n) return false;
+  if (!it->is_array() || it->size() != n) return false;
   for (size_t i = 0; i < n; ++i) {
     if (!(*it)[i].is_number() || !std::isfinite((*it)[i].get<double>())) return false;
     out[i] = (*it)[i].get<double>();
@@ -113,8 +136,14 @@ bool numbersOf(json const& obj, char const* key, size_t n, double* out) {
   return true;
 }
 
+// The decoded images, each once (by image index), within a budget of pixels.
+struct ImageCache {
+  std::map<int, std::shared_ptr<LinearImage const>> decoded;
+  int64_t pixels = 0, max_pixels = 0;
+};
+
 Result<BaseColor> baseColorOf(LoadedMesh const& mesh, json const& materials, json const& textures, json const& samplers,
-                              int index) {
+                              int index, ImageCache& cache) {
   BaseColor bc;
   std::string const where = "material " + std::to_string(index);
   if (!materials.is_array() || index >= static_cast<int>(materials.size()) || !materials[size_t(index)].is_object())
@@ -128,9 +157,9 @@ Result<BaseColor> baseColorOf(LoadedMesh const& mesh, json const& materials, jso
   std::copy(factor, factor + 3, bc.factor);
   auto info = pbr->find("baseColorTexture");
   if (info == pbr->end()) return bc;
-  if (!info->is_object() || !info->contains("index") || !(*info)["index"].is_number_integer())
+  int t = -1;
+  if (!info->is_object() || !intOf(*info, "index", -1, &t) || t < 0)
     return invalidArgument(where + ": baseColorTexture has no texture index");
-  int const t = (*info)["index"].get<int>();
   std::string const tw = where + " baseColorTexture (texture " + std::to_string(t) + ")";
   int tex_coord = 0;
   if (!intOf(*info, "texCoord", 0, &tex_coord)) return invalidArgument(tw + ": texCoord is not an integer");
@@ -151,17 +180,16 @@ Result<BaseColor> baseColorOf(LoadedMesh const& mesh, json const& materials, jso
   if (!textures.is_array() || t < 0 || t >= static_cast<int>(textures.size()) || !textures[size_t(t)].is_object())
     return invalidArgument(tw + ": no such texture");
   json const& tex = textures[size_t(t)];
-  if (!tex.contains("source") || !tex["source"].is_number_integer())
+  int source = -1;
+  if (!intOf(tex, "source", -1, &source) || source < 0)
     return invalidArgument(tw + ": no PNG or JPEG source (a texture extension such as KTX2 or WebP is not read)");
-  int const source = tex["source"].get<int>();
   if (source < 0 || source >= static_cast<int>(mesh.images.size()))
     return invalidArgument(tw + ": image " + std::to_string(source) + " does not exist");
   if (mesh.images[size_t(source)].bytes.empty())
     return invalidArgument(tw + ": image " + std::to_string(source) + " was not loaded (GltfLoadOptions::load_images)");
-  Result<Image> img = decodeTextureImage(mesh.images[size_t(source)].bytes);
-  if (!img) return Status(img.status().code(), tw + ": image " + std::to_string(source) + ": " + img.status().message());
-  if (tex.contains("sampler") && tex["sampler"].is_number_integer()) {
-    int const s = tex["sampler"].get<int>();
+  int s = -1;
+  if (!intOf(tex, "sampler", -1, &s)) return invalidArgument(tw + ": sampler is not an index");
+  if (s >= 0) {
     if (!samplers.is_array() || s < 0 || s >= static_cast<int>(samplers.size()) || !samplers[size_t(s)].is_object())
       return invalidArgument(tw + ": sampler " + std::to_string(s) + " does not exist");
     if (!intOf(samplers[size_t(s)], "wrapS", kRepeat, &bc.wrap_s) || !intOf(samplers[size_t(s)], "wrapT", kRepeat, &bc.wrap_t))
@@ -169,11 +197,27 @@ Result<BaseColor> baseColorOf(LoadedMesh const& mesh, json const& materials, jso
     for (int w : {bc.wrap_s, bc.wrap_t})
       if (w != kRepeat && w != kClamp && w != kMirrored) return invalidArgument(tw + ": unknown wrap mode " + std::to_string(w));
   }
+  auto cached = cache.decoded.find(source);
+  if (cached == cache.decoded.end()) {
+    int64_t const left = std::max<int64_t>(cache.max_pixels - cache.pixels, 0);
+    Result<Image> img = decodeTextureImage(mesh.images[size_t(source)].bytes, left);
+    if (!img && img.status().code() == StatusCode::kResourceExhausted)
+      return resourceExhausted(tw + ": image " + std::to_string(source) + ": the source's textures exceed " +
+                               std::to_string(cache.max_pixels) + " pixels together (" + img.status().message() + ")");
+    if (!img) return Status(img.status().code(), tw + ": image " + std::to_string(source) + ": " + img.status().message());
+    cache.pixels += int64_t(img->width) * img->height;
+    auto linear = std::make_shared<LinearImage>();
+    linear->width = img->width;
+    linear->height = img->height;
+    linear->rgb.resize(size_t(img->width) * size_t(img->height) * 3);
+    for (int j = 0; j < img->height; ++j)
+      for (int i = 0; i < img->width; ++i)
+        for (int k = 0; k < 3; ++k)
+          linear->rgb[(size_t(j) * size_t(img->width) + size_t(i)) * 3 + size_t(k)] = srgbToLinear(img->at(i, j, k));
+    cached = cache.decoded.emplace(source, std::move(linear)).first;
+  }
   bc.textured = true;
-  bc.linear = Image(img->width, img->height, 3);
-  for (int j = 0; j < img->height; ++j)
-    for (int i = 0; i < img->width; ++i)
-      for (int k = 0; k < 3; ++k) bc.linear.at(i, j, k) = srgbDecode(img->at(i, j, k));
+  bc.image = cached->second;
   return bc;
 }
 
@@ -197,15 +241,25 @@ json parseArray(std::string const& text) {
 
 }  // namespace
 
-Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh const& loaded) {
+Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh const& loaded, int64_t max_pixels) {
   Mesh const& mesh = loaded.mesh;
   auto v = std::make_shared<BaseColorValues>();
   json const materials = parseArray(loaded.materials.materials_json);
   json const textures = parseArray(loaded.materials.textures_json);
   json const samplers = parseArray(loaded.materials.samplers_json);
+  // Only the materials some primitive uses are read (and their images decoded, each once).
+  std::vector<char> used(materials.size(), 0);
+  for (GltfPrimitiveSource const& p : loaded.primitives)
+    if (p.material >= 0 && p.material < static_cast<int>(materials.size())) used[size_t(p.material)] = 1;
+  ImageCache cache;
+  cache.max_pixels = max_pixels;
   bool any_texture = false;
   for (size_t i = 0; i < materials.size(); ++i) {
-    Result<BaseColor> bc = baseColorOf(loaded, materials, textures, samplers, static_cast<int>(i));
+    if (!used[i]) {
+      v->materials_.emplace_back();
+      continue;
+    }
+    Result<BaseColor> bc = baseColorOf(loaded, materials, textures, samplers, static_cast<int>(i), cache);
     if (!bc) return bc.status();
     any_texture |= bc->textured;
     v->materials_.push_back(std::move(bc).value());

@@ -79,6 +79,24 @@ TEST(GltfMaterials, KeptMaterialsKeepEveryPropertyButTheTextures) {
   EXPECT_TRUE(keptMaterials("not json").materials.empty());
 }
 
+TEST(GltfMaterials, MalformedPropertiesAreDroppedSoThatTheResultValidates) {
+  json const input = json::array({{{"name", "Odd"},
+                                   {"pbrMetallicRoughness", 5},
+                                   {"alphaMode", 3},
+                                   {"doubleSided", "x"},
+                                   {"emissiveFactor", {2.0, 0.0, 0.0}},
+                                   {"unknownKey", 1},
+                                   {"extensions", {{"KHR_x", 4}}}},
+                                  {{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1}}, {"metallicFactor", 0.5}}}}});
+  KeptMaterials const kept = keptMaterials(input.dump(), M::kNormal);
+  EXPECT_EQ(json::parse(kept.materials[0]), json({{"name", "Odd"}}));
+  EXPECT_EQ(json::parse(kept.materials[1]), json({{"pbrMetallicRoughness", {{"metallicFactor", 0.5}}}}));
+  ASSERT_EQ(kept.warnings.size(), 2u);
+  for (char const* bad : {"pbrMetallicRoughness", "alphaMode", "doubleSided", "emissiveFactor", "unknownKey", "KHR_x"})
+    EXPECT_NE(kept.warnings[0].find(bad), std::string::npos) << bad << ": " << kept.warnings[0];
+  EXPECT_NE(kept.warnings[1].find("pbrMetallicRoughness.baseColorFactor"), std::string::npos) << kept.warnings[1];
+}
+
 TEST(GltfMaterials, EachSlotIsWhereGltfReadsIt) {
   struct Case {
     M slot;

@@ -180,6 +180,19 @@ TEST(TextureSignal, ErrorsNameTheMaterialAndTexture) {
   EXPECT_NE(error(m).find("wrap mode"), std::string::npos);
   m = texturedPlane({{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}, {"texCoord", "zero"}}}}}}, 10497);
   EXPECT_NE(error(m).find("texCoord is not an integer"), std::string::npos);
+  m = texturedPlane({{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 4294967296ull}}}}}}, 10497);
+  EXPECT_NE(error(m).find("no texture index"), std::string::npos) << error(m);
+  m = texturedPlane({{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1, 1}}}}}, 10497);
+  EXPECT_NE(error(m).find("baseColorFactor"), std::string::npos);
+  // The decoded textures' budget: 16×8 = 128 pixels do not fit in 100.
+  auto small = makeBaseColorValues(texturedPlane(textured, 10497), 100);
+  EXPECT_EQ(small.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_TRUE(makeBaseColorValues(texturedPlane(textured, 10497), 128).isOk());
+  // A material no primitive uses is not read: its broken texture does not matter.
+  m = texturedPlane(textured, 10497);
+  json both = json::array({textured, {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 7}}}}}}});
+  m.materials.materials_json = both.dump();
+  EXPECT_TRUE(makeBaseColorValues(m).isOk());
 }
 
 }  // namespace

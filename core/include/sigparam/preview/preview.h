@@ -43,7 +43,8 @@ struct PreviewOptions {
 };
 
 // The views of the preview: unit directions from the centre of the scene towards the camera, with
-// the camera's up vector. Three: the front (+z), the right side (+x) and from above at 45°.
+// the camera's up vector. Three: the front (+z), the right side (+x) and the diagonal (1, 1, 1),
+// from the front right about 35° above the horizon.
 struct PreviewView {
   Eigen::Vector3d towards_camera;
   Eigen::Vector3d up;

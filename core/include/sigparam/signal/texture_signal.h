@@ -2,6 +2,7 @@
 // colour glTF defines, baseColorFactor × baseColorTexture × COLOR_0, at points of a loaded mesh.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 
 #include "sigparam/mesh/gltf_io.h"
@@ -18,10 +19,15 @@ namespace sigparam {
 // KHR_texture_transform (not again where the loader already applied it: a quantized TEXCOORD_0),
 // bilinearly (texel centres at ((i + 0.5)/W, (j + 0.5)/H), docs/FORMAT.md §3) with the sampler's
 // wrapS / wrapT (REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT; REPEAT without a sampler), each texel
-// sRGB-decoded first. Alpha is ignored. The values copy what they need: mesh need not outlive them.
-// INVALID_ARGUMENT naming the material and texture: a texCoord other than 0, a texture without a
-// PNG or JPEG source, an image that does not decode, textures but no TEXCOORD_0.
-Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh const& mesh);
+// sRGB-decoded first. Alpha is ignored. Only the materials some primitive uses are read; each image
+// is decoded once and kept as float RGB (12 B per texel). The values copy what they need: mesh need
+// not outlive them. INVALID_ARGUMENT naming the material and texture: a texCoord other than 0, a
+// texture without a PNG or JPEG source, an image that does not decode, malformed indices or
+// numbers, textures but no TEXCOORD_0; RESOURCE_EXHAUSTED when the decoded images together exceed
+// max_pixels (default 64 Mpx, 768 MiB).
+inline constexpr int64_t kMaxSourceTexturePixels = int64_t(8192) * 8192;
+Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh const& mesh,
+                                                                 int64_t max_pixels = kMaxSourceTexturePixels);
 
 // The signal of `values` at the points of the mesh they are given on (a target's own texture:
 // evaluate(face, bary) = values.at(face, bary)), encoded as `encoding`.
