@@ -12,8 +12,9 @@ foreach(dir ${SIGPARAM_CORE_TEST_DIRS})
     target_compile_definitions(test_core_${area} PRIVATE SIGPARAM_TEST_DATA_DIR="${SIGPARAM_TEST_DATA_DIR}"
       SIGPARAM_GLTF_ASSETS_DIR="${SIGPARAM_GLTF_ASSETS_DIR}")
     set(fixtures "")
-    if(area STREQUAL "mesh")  # reads the glTF assets (tests/assets)
+    if(area STREQUAL "mesh")  # reads the glTF assets (tests/assets); checks an internal decoder header
       set(fixtures gltf_assets)
+      target_include_directories(test_core_${area} PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
     endif()
     gtest_discover_tests(test_core_${area} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS core
       FIXTURES_REQUIRED "${fixtures}")

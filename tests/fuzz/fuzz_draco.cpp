@@ -1,6 +1,7 @@
 // libFuzzer target: the Draco decoder of KHR_draco_mesh_compression (core/src/mesh/gltf_draco.cpp) on
 // arbitrary bytes. The first byte chooses the component types asked of attributes 0 to 3; the rest
-// is the bitstream. Any crash, leak, sanitizer report or broken invariant is a bug: a decoded mesh
+// is the bitstream, held to 65,536 triangles and vertices (as a primitive's accessors would bound it,
+// dracoHeaderProblem). Any crash, leak, sanitizer report or broken invariant is a bug: a decoded mesh
 // has every index below its point count and every attribute exactly points × components values.
 #include <tiny_gltf.h>
 
@@ -26,7 +27,7 @@ extern "C" int LLVMFuzzerTestOneInput(uint8_t const* data, size_t size) {
   // Asked for fewer attributes (ids 0..k) so that a bitstream with only some of them decodes too.
   for (size_t k = 1; k <= requests.size(); ++k) {
     std::vector<DracoRequest> const wanted(requests.begin(), requests.begin() + std::ptrdiff_t(k));
-    if (!decodeDraco(bitstream, wanted, out, why)) {
+    if (!decodeDraco(bitstream, wanted, {1u << 16, 1u << 16}, out, why)) {
       if (why.empty()) std::abort();
       break;
     }

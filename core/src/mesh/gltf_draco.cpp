@@ -3,6 +3,7 @@
 #include <draco/compression/decode.h>
 #include <draco/mesh/mesh.h>
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 
@@ -56,10 +57,115 @@ int addAccessor(tinygltf::Model& model, std::vector<unsigned char> bytes, tinygl
   return static_cast<int>(model.accessors.size() - 1);
 }
 
+// Reads the fields of a Draco header in order; every read fails past the end.
+class HeaderReader {
+ public:
+  explicit HeaderReader(std::string_view b) : b_(b) {}
+  bool u8(uint32_t& v) {
+    if (at_ >= b_.size()) return false;
+    v = static_cast<unsigned char>(b_[at_++]);
+    return true;
+  }
+  bool u16(uint32_t& v) {
+    uint32_t lo = 0, hi = 0;
+    if (!u8(lo) || !u8(hi)) return false;
+    v = lo | (hi << 8);
+    return true;
+  }
+  bool u32(uint32_t& v) {
+    uint32_t lo = 0, hi = 0;
+    if (!u16(lo) || !u16(hi)) return false;
+    v = lo | (hi << 16);
+    return true;
+  }
+  // LEB128, at most 5 bytes for a 32-bit value.
+  bool varint(uint32_t& v) {
+    uint64_t value = 0;
+    for (int i = 0; i < 5; ++i) {
+      uint32_t byte = 0;
+      if (!u8(byte)) return false;
+      value |= uint64_t(byte & 0x7f) << (7 * i);
+      if (!(byte & 0x80)) {
+        if (value > 0xffffffffu) return false;
+        v = static_cast<uint32_t>(value);
+        return true;
+      }
+    }
+    return false;
+  }
+  bool skip(uint32_t n) {
+    if (n > b_.size() - at_) return false;
+    at_ += n;
+    return true;
+  }
+  // One metadata element (entries, then sub-metadata, recursively; at most 32 deep).
+  bool metadataElement(int depth) {
+    uint32_t entries = 0, size = 0, subs = 0;
+    if (depth > 32 || !varint(entries)) return false;
+    for (uint32_t i = 0; i < entries; ++i)
+      if (!u8(size) || !skip(size) || !u8(size) || !skip(size)) return false;
+    if (!varint(subs)) return false;
+    for (uint32_t i = 0; i < subs; ++i)
+      if (!u8(size) || !skip(size) || !metadataElement(depth + 1)) return false;
+    return true;
+  }
+
+ private:
+  std::string_view b_;
+  size_t at_ = 0;
+};
+
 }  // namespace
 
-bool decodeDraco(std::string_view bitstream, std::vector<DracoRequest> const& requests, DracoDecoded& out,
-                 std::string& why) {
+std::string dracoHeaderProblem(std::string_view bitstream, DracoLimits const& limits) {
+  if (bitstream.substr(0, 5) != "DRACO") return "not a Draco bitstream (no DRACO header)";
+  HeaderReader r(bitstream.substr(5));
+  uint32_t major = 0, minor = 0, type = 0, method = 0, flags = 0;
+  if (!r.u8(major) || !r.u8(minor) || !r.u8(type) || !r.u8(method) || !r.u16(flags)) return "Draco header truncated";
+  if (type != 1) return "the Draco bitstream is not a triangular mesh (encoder type " + std::to_string(type) + ")";
+  uint32_t const version = (major << 8) | minor;
+  bool const varints = version >= 0x0202;  // counts are varints from bitstream 2.2 on, uint32 before
+  auto count = [&](uint32_t& v) { return varints ? r.varint(v) : r.u32(v); };
+  if (flags & 0x8000) {  // metadata: per-attribute elements, then the file's
+    uint32_t attributes = 0, id = 0;
+    if (!r.varint(attributes)) return "Draco metadata truncated";
+    for (uint32_t i = 0; i < attributes; ++i)
+      if (!r.varint(id) || !r.metadataElement(0)) return "Draco metadata truncated";
+    if (!r.metadataElement(0)) return "Draco metadata truncated";
+  }
+  uint64_t faces = 0, vertices = 0;
+  if (method == 0) {  // sequential: faces, points
+    uint32_t f = 0, p = 0;
+    if (!count(f) || !count(p)) return "Draco connectivity header truncated";
+    faces = f;
+    vertices = p;
+  } else if (method == 1) {  // edgebreaker: traversal type, [new vertices], vertices, faces, attribute
+                             // data, symbols, split symbols
+    uint32_t traversal = 0, added = 0, encoded = 0, f = 0, data = 0, symbols = 0, splits = 0;
+    if (!r.u8(traversal)) return "Draco connectivity header truncated";
+    if (!varints && !r.u32(added)) return "Draco connectivity header truncated";
+    if (!count(encoded) || !count(f) || !r.u8(data) || !count(symbols) || !count(splits))
+      return "Draco connectivity header truncated";
+    faces = std::max<uint64_t>(f, symbols);
+    vertices = uint64_t(encoded) + splits + added;
+  } else {
+    return "unknown Draco encoder method " + std::to_string(method);
+  }
+  if (faces > limits.faces)
+    return "the Draco header declares " + std::to_string(faces) + " triangles, more than the " +
+           std::to_string(limits.faces) + " of the primitive's accessors";
+  // Edgebreaker's corner table counts split vertices too, so vertices may exceed the final points:
+  // by at most three per triangle.
+  if (vertices > limits.points + 3 * limits.faces)
+    return "the Draco header declares " + std::to_string(vertices) + " vertices, more than the " +
+           std::to_string(limits.points) + " of the primitive's accessors (and three per triangle)";
+  return "";
+}
+
+bool decodeDraco(std::string_view bitstream, std::vector<DracoRequest> const& requests, DracoLimits const& limits,
+                 DracoDecoded& out, std::string& why) {
+  why = dracoHeaderProblem(bitstream, limits);
+  if (!why.empty()) return false;
   draco::DecoderBuffer buffer;
   buffer.Init(bitstream.data(), bitstream.size());
   draco::Decoder decoder;
@@ -190,9 +296,17 @@ Status decodeDracoPrimitives(std::vector<DracoPrimitive> const& prims, GltfLoadO
     }
     auto const& bytes = model.buffers[size_t(view.buffer)].data;
     std::string_view const bitstream(reinterpret_cast<char const*>(bytes.data()) + view.byteOffset, view.byteLength);
+    // What the accessors declare bounds what the bitstream may (Draco decodes to exactly that).
+    DracoLimits limits{uint64_t(std::max(o.max_faces, 0)), uint64_t(std::max(o.max_vertices, 0))};
+    if (dp.indices >= 0 && size_t(dp.indices) < model.accessors.size())
+      limits.faces = model.accessors[size_t(dp.indices)].count / 3;
+    if (!wanted.empty()) {
+      limits.points = 0;
+      for (auto const& [name, acc] : wanted) limits.points = std::max<uint64_t>(limits.points, model.accessors[size_t(acc)].count);
+    }
     DracoDecoded decoded;
     std::string why;
-    if (!decodeDraco(bitstream, requests, decoded, why)) return e.invalid(where + ": " + why);
+    if (!decodeDraco(bitstream, requests, limits, decoded, why)) return e.invalid(where + ": " + why);
     for (size_t r = 0; r < wanted.size(); ++r) {
       auto const& [name, acc] = wanted[r];
       tinygltf::Accessor const like = model.accessors[size_t(acc)];

@@ -37,10 +37,24 @@ struct DracoDecoded {
   std::vector<std::vector<unsigned char>> attributes;
 };
 
-// Decodes a Draco mesh bitstream. False with the reason in `why` when it is not a mesh Draco
-// decodes, an id names no attribute of it, or a value cannot be given the requested type.
-bool decodeDraco(std::string_view bitstream, std::vector<DracoRequest> const& requests, DracoDecoded& out,
-                 std::string& why);
+// The most a bitstream may declare, checked in its header before Draco allocates anything (Draco
+// sizes its connectivity tables by the header's counts: 20 bytes could ask for gigabytes).
+struct DracoLimits {
+  uint64_t faces = 0;   // triangles
+  uint64_t points = 0;  // vertices
+};
+
+// What the header of a Draco mesh bitstream declares (the Draco bitstream specification, versions
+// 1.x to 2.2; metadata skipped): "" when it declares at most limits.faces triangles (and edgebreaker
+// symbols) and at most limits.points + 3 · limits.faces vertices (edgebreaker's split vertices
+// included), else why not (also for a header that cannot be read, or not a triangular mesh's).
+std::string dracoHeaderProblem(std::string_view bitstream, DracoLimits const& limits);
+
+// Decodes a Draco mesh bitstream. False with the reason in `why` when its header fails
+// dracoHeaderProblem, it is not a mesh Draco decodes, an id names no attribute of it, or a value
+// cannot be given the requested type.
+bool decodeDraco(std::string_view bitstream, std::vector<DracoRequest> const& requests, DracoLimits const& limits,
+                 DracoDecoded& out, std::string& why);
 
 // A compressed primitive of the document.
 struct DracoPrimitive {

@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "gltf_test_util.h"
+#include "mesh/gltf_draco.h"
 #include "sigparam/mesh/gltf_pack.h"
 #include "sigparam/mesh/mesh_io.h"
 
@@ -215,8 +216,38 @@ TEST(Draco, BrokenBitstreamsNameThePrimitive) {
     json d = doc;
     int const idx = d["meshes"][1]["primitives"][0]["indices"].get<int>();
     d["accessors"][idx]["count"] = 3;
-    expectError(loadGltf(makeGlb(d, bin), "d.glb"), kInvalid, {where + ": decoded", "triangles, but indices accessor"});
+    expectError(loadGltf(makeGlb(d, bin), "d.glb"), kInvalid,
+                {where + ": the Draco header declares", "triangles, more than the 1 of the primitive's accessors"});
   }
+}
+
+// Draco sizes its tables by its header's counts: a 20-byte header asking for 319 million triangles
+// (a libFuzzer finding: 3.8 GB for the corner table) is refused before Draco runs.
+TEST(Draco, HeaderCountsBeyondTheAccessorsAreRefusedBeforeDecoding) {
+  using sigparam::gltf::DracoLimits;
+  using sigparam::gltf::dracoHeaderProblem;
+  DracoLimits const limits{1000, 1000};
+  // Bitstream 1.1, mesh, edgebreaker: uint32 counts, 0x13131313 triangles.
+  std::string old("DRACO\x01\x01\x01\x01\x01\x01", 11);
+  old += std::string("\x00", 1) + std::string(4, '\x01') + std::string(4, '\x01') + std::string(4, '\x13') + "\x01" +
+         std::string(8, '\x01');
+  EXPECT_NE(dracoHeaderProblem(old, limits).find("declares 320017171 triangles"), std::string::npos)
+      << dracoHeaderProblem(old, limits);
+  // Bitstream 2.2, sequential: varint counts.
+  std::string seq("DRACO\x02\x02\x01\x00\x00\x00", 11);
+  EXPECT_NE(dracoHeaderProblem(seq + "\xff\xff\xff\x0f\x03", limits).find("declares 33554431 triangles"), std::string::npos);
+  EXPECT_EQ(dracoHeaderProblem(seq + "\x10\x20", limits), "");  // 16 triangles, 32 points
+  EXPECT_NE(dracoHeaderProblem(seq + "\x10\xff\x7f", limits).find("vertices"), std::string::npos);
+  EXPECT_NE(dracoHeaderProblem(seq + "\x10", limits).find("truncated"), std::string::npos);
+  EXPECT_NE(dracoHeaderProblem(std::string("DRACO\x02\x02\x00\x00\x00\x00", 11), limits).find("not a triangular mesh"),
+            std::string::npos);
+  EXPECT_NE(dracoHeaderProblem("GLTF", limits).find("not a Draco bitstream"), std::string::npos);
+  // Metadata is skipped: one attribute element and the file element, each with one entry.
+  std::string meta("DRACO\x02\x02\x01\x00\x00\x80", 11);
+  meta += std::string("\x01\x00", 2) + std::string("\x01\x01k\x01v\x00", 6) + std::string("\x01\x01k\x01v\x00", 6) + "\x10\x20";
+  EXPECT_EQ(dracoHeaderProblem(meta, limits), "");
+  // Every compressed primitive of the test scene passes its own accessors' counts.
+  EXPECT_TRUE(loadGltf(readFile(assetPath("scene-draco.glb")), "scene-draco.glb").isOk());
 }
 
 // EXT_meshopt_compression: compressed bytes that do not decode, and views whose shape is wrong.
