@@ -57,8 +57,8 @@ std::unique_ptr<Signal> makeSignalOrFail(Mesh const& target, std::string const& 
                                          SignalSpec const& spec, LoadedMesh* keep_high,
                                          ShootingOptions const& shooting = {}) {
   if (signal_path.empty() && spec.fromMaterial())
-    fail("signal 'basecolor' needs --signal: the textured mesh the bake read it from (the result's own "
-         "material holds the baked texture, not the source's)", 2);
+    fail("signal '" + spec.kindString() + "' needs --signal: the textured mesh the bake read it from (the "
+         "result's own material holds the baked texture, not the source's)", 2);
   if (signal_path.empty()) {
     // A colour bake's result keeps the target's own colours as _COLOR_0 (docs/FORMAT.md §7.1).
     Mesh with_colours;
@@ -72,9 +72,9 @@ std::unique_ptr<Signal> makeSignalOrFail(Mesh const& target, std::string const& 
     if (!s) fail("signal: " + s.status().message());
     return std::move(s).value();
   }
-  if (spec.fromMaterial()) {  // glTF's base colour of the source's material (its textures loaded)
+  if (spec.fromMaterial()) {  // read from the source's glTF material (its textures loaded)
     *keep_high = loadOrFail(signal_path, "signal", /*repair=*/true, /*images=*/true);
-    Result<std::shared_ptr<SurfaceValues const>> values = makeBaseColorValues(*keep_high);
+    Result<std::shared_ptr<SurfaceValues const>> values = makeMaterialValues(*keep_high, spec);
     if (!values) fail("signal: " + values.status().message());
     Result<std::unique_ptr<Signal>> s = makeShotSignal(target, keep_high->mesh, *values, defaultEncoding(spec, 3), shooting);
     if (!s) fail("signal: " + s.status().message());
@@ -141,7 +141,7 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
   c->add_option("LOW", a.mesh_path, "Target mesh (GLB, glTF, OFF, OBJ, PLY)")->required();
   c->add_option("--signal", a.signal_path,
                 "Mesh carrying the signal (normal shooting); default: the target's own attribute");
-  c->add_option("--signal-kind", a.options.signal_kind, "normal | color | basecolor | attribute:NAME")
+  c->add_option("--signal-kind", a.options.signal_kind, "normal | color | basecolor | emissive | orm | attribute:NAME")
       ->capture_default_str();
   c->add_option("--metric", a.options.metric, "linear | constant | stretch")->capture_default_str();
   c->add_option("--charts", a.options.charts, "auto | uv | components | attribute:NAME")
@@ -266,7 +266,7 @@ void addAnalyzeCommand(CLI::App& app) {
       "analyze", "Energies and predicted SAE of an existing atlas (a mesh with TEXCOORD_0), per UV island");
   c->add_option("MESH", a->mesh, "Mesh with TEXCOORD_0")->required();
   c->add_option("--signal", a->signal, "Mesh carrying the signal; default: the mesh's own attribute");
-  c->add_option("--signal-kind", a->kind, "normal | color | basecolor | attribute:NAME")->capture_default_str();
+  c->add_option("--signal-kind", a->kind, "normal | color | basecolor | emissive | orm | attribute:NAME")->capture_default_str();
   c->add_option("--metric", a->metric, "Metric shown first: linear | constant | stretch")
       ->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");
@@ -388,7 +388,7 @@ void addEvalCommand(CLI::App& app) {
   c->add_option("RESULT", a->result, "Result mesh with TEXCOORD_0 (GLB/glTF)")->required();
   c->add_option("--texture", a->texture, "PNG; default: asset.extras.signal.texture next to RESULT");
   c->add_option("--signal", a->signal, "Mesh carrying the signal; default: the result's own attribute");
-  c->add_option("--signal-kind", a->kind, "normal | color | basecolor | attribute:NAME; default: from asset.extras.signal");
+  c->add_option("--signal-kind", a->kind, "normal | color | basecolor | emissive | orm | attribute:NAME; default: from asset.extras.signal");
   c->add_option("--samples", a->samples, "Number of surface sample points")->capture_default_str();
   c->add_option("--seed", a->seed, "Seed of the sample points")->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");

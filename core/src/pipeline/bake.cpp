@@ -269,9 +269,16 @@ Result<GltfWriteOptions::Material> materialSlot(BakeOptions const& o, SignalSpec
       return M::kNormal;
     case SignalKind::kColor:
     case SignalKind::kBaseColor:
-      if (slot == "auto" || slot == "base-color") return M::kBaseColor;
+    case SignalKind::kEmissive:
+      if (slot == "auto") return spec.kind == SignalKind::kEmissive ? M::kEmissive : M::kBaseColor;
+      if (slot == "base-color") return M::kBaseColor;
       if (slot == "emissive") return M::kEmissive;
       return refuse("does not hold a colour (base-color, emissive or none)");
+    case SignalKind::kOrm:
+      if (slot == "auto" || slot == "orm") return M::kOrm;
+      if (slot == "occlusion") return M::kOcclusion;
+      if (slot == "metallic-roughness") return M::kMetallicRoughness;
+      return refuse("does not hold occlusion / roughness / metallic (orm, occlusion, metallic-roughness or none)");
     case SignalKind::kAttribute:
       break;
   }
@@ -367,13 +374,13 @@ Result<std::unique_ptr<Signal>> signalStage(Inputs& inputs, SignalSpec const& sp
                                             BakeOptions const& o) {
   Mesh const& mesh = inputs.target.mesh;
   Result<std::unique_ptr<Signal>> s = internalError("no signal");
-  if (spec.fromMaterial()) {  // glTF's base colour of the signal mesh's (or the target's own) material
+  if (spec.fromMaterial()) {  // read from the signal mesh's (or the target's own) glTF material
     // The decoded textures (12 B per texel, and the largest decoded once more in doubles on the way)
     // within the job's memory limit.
     int64_t const max_pixels = o.max_memory_bytes > 0 ? std::min(kMaxSourceTexturePixels, o.max_memory_bytes / 36)
                                                       : kMaxSourceTexturePixels;
     Result<std::shared_ptr<SurfaceValues const>> values =
-        makeBaseColorValues(inputs.high ? *inputs.high : inputs.target, max_pixels);
+        makeMaterialValues(inputs.high ? *inputs.high : inputs.target, spec, max_pixels);
     if (!values) return Status(values.status().code(), "signal: " + values.status().message());
     inputs.material_values = *values;
     SignalEncoding const enc = defaultEncoding(spec, 3);
@@ -772,8 +779,10 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
   Signal const& source = **truth;
   int const channels = source.channels();
   PreviewShading const shading = spec.kind == SignalKind::kNormal                        ? PreviewShading::kNormal
-                                 : spec.kind == SignalKind::kColor || spec.fromMaterial() ? PreviewShading::kColor
-                                                                                          : PreviewShading::kValue;
+                                 : spec.kind == SignalKind::kColor || spec.kind == SignalKind::kBaseColor ||
+                                           spec.kind == SignalKind::kEmissive
+                                     ? PreviewShading::kColor
+                                     : PreviewShading::kValue;
   bool const tangent = tangentSpace(o, encoding);
   Image const& texture = *stored;
   PreviewSurface top{&source_mesh, [&](int f, Eigen::Vector3d const& b, double* out) {
@@ -958,7 +967,8 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!slot) return slot.status();
   // A colour map, and what fills a colour slot of glTF (base colour, emissive), is stored
   // sRGB-encoded, as glTF reads those textures (docs/FORMAT.md §4).
-  encoding.srgb = spec.kind == SignalKind::kColor || spec.fromMaterial() || *slot == GltfWriteOptions::Material::kBaseColor ||
+  encoding.srgb = spec.kind == SignalKind::kColor || spec.kind == SignalKind::kBaseColor ||
+                  spec.kind == SignalKind::kEmissive || *slot == GltfWriteOptions::Material::kBaseColor ||
                   *slot == GltfWriteOptions::Material::kEmissive;
   timer.lap("signal");
 

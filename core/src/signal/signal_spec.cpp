@@ -24,18 +24,24 @@ std::string SignalSpec::kindString() const {
     case SignalKind::kColor: return "color";
     case SignalKind::kAttribute: return "attribute:" + attribute;
     case SignalKind::kBaseColor: return "basecolor";
+    case SignalKind::kEmissive: return "emissive";
+    case SignalKind::kOrm: return "orm";
   }
   return "normal";
 }
 
 Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name) {
   SignalSpec spec;
-  if (kind == "normal" || kind == "color" || kind == "basecolor") {
+  if (kind == "normal" || kind == "color" || kind == "basecolor" || kind == "emissive" || kind == "orm") {
     if (!name.empty()) {
       return invalidArgument("signal kind " + quoted(kind) + " takes no attribute name (got " +
                              quoted(name) + ")");
     }
-    spec.kind = kind == "normal" ? SignalKind::kNormal : kind == "color" ? SignalKind::kColor : SignalKind::kBaseColor;
+    spec.kind = kind == "normal"      ? SignalKind::kNormal
+                : kind == "color"     ? SignalKind::kColor
+                : kind == "basecolor" ? SignalKind::kBaseColor
+                : kind == "emissive"  ? SignalKind::kEmissive
+                                      : SignalKind::kOrm;
     return spec;
   }
   constexpr std::string_view kPrefix = "attribute";
@@ -45,7 +51,7 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name)
     if (!rest.empty()) {
       if (rest[0] != ':') {
         return invalidArgument("unknown signal kind " + quoted(kind) +
-                               " (expected \"normal\", \"color\", \"basecolor\" or \"attribute:NAME\")");
+                               " (expected \"normal\", \"color\", \"basecolor\", \"emissive\", \"orm\" or \"attribute:NAME\")");
       }
       inline_name = rest.substr(1);
       if (inline_name.empty()) {
@@ -66,7 +72,7 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name)
     return spec;
   }
   return invalidArgument("unknown signal kind " + quoted(kind) +
-                         " (expected \"normal\", \"color\", \"basecolor\" or \"attribute:NAME\")");
+                         " (expected \"normal\", \"color\", \"basecolor\", \"emissive\", \"orm\" or \"attribute:NAME\")");
 }
 
 Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::string_view mesh_label) {
@@ -111,8 +117,10 @@ Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::str
       if (spec.attribute.empty()) return invalidArgument("signal \"attribute\" has no attribute name");
       return checkAttr(spec.attribute, 1, kMaxSignalChannels);
     case SignalKind::kBaseColor:
-      return invalidArgument("signal \"basecolor\" is read from " + where +
-                             "'s glTF material (its baseColorTexture), not from a vertex attribute");
+    case SignalKind::kEmissive:
+    case SignalKind::kOrm:
+      return invalidArgument("signal " + quoted(spec.kindString()) + " is read from " + where +
+                             "'s glTF material (its textures), not from a vertex attribute");
   }
   return invalidArgument("unknown signal kind");
 }

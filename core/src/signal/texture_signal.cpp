@@ -1,4 +1,4 @@
-// makeBaseColorValues and makeSurfaceSignal (signal/texture_signal.h).
+// makeMaterialValues and makeSurfaceSignal (signal/texture_signal.h).
 #include "sigparam/signal/texture_signal.h"
 
 #include <algorithm>
@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sigparam/image/image.h"
@@ -29,7 +30,8 @@ int wrapIndex(int i, int n, int mode) {
   return ((i % n) + n) % n;
 }
 
-// A texture's texels, sRGB-decoded, RGB, as float (12 B per texel).
+// A texture's texels, RGB, as float (12 B per texel): sRGB-decoded for colour slots, as stored for
+// the others.
 struct LinearImage {
   int width = 0, height = 0;
   std::vector<float> rgb;
@@ -47,14 +49,13 @@ float srgbToLinear(double c) {
   return table[size_t(std::lround(std::clamp(c, 0.0, 1.0) * 65535))];
 }
 
-// One material's base colour: its factor and, when it has one, its texture in linear values.
-struct BaseColor {
-  double factor[3] = {1, 1, 1};
-  bool textured = false;
-  std::shared_ptr<LinearImage const> image;  // shared by the materials that use the same image
+// One textureInfo of a material, ready to sample.
+struct TextureRef {
+  std::shared_ptr<LinearImage const> image;  // shared by every textureInfo naming the same image
   int wrap_s = kRepeat, wrap_t = kRepeat;
-  Eigen::Matrix3d transform = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d transform = Eigen::Matrix3d::Identity();  // KHR_texture_transform
 
+  // Bilinear at uv (the texel centres of docs/FORMAT.md §3), the wrap modes applied per texel.
   void sample(Eigen::Vector2d const& uv, double* rgb) const {
     LinearImage const& linear = *image;
     double const x = uv.x() * linear.width - 0.5, y = uv.y() * linear.height - 0.5;
@@ -74,36 +75,51 @@ struct BaseColor {
   }
 };
 
-class BaseColorValues final : public SurfaceValues {
+// What one material gives at a point: channel k = offset[k] + scale[k] · (texture[which[k]] channel
+// source[k], 1 without that texture), times COLOR_0 for the base colour.
+struct MaterialRule {
+  TextureRef textures[2];
+  bool has[2] = {false, false};
+  int which[3] = {0, 0, 0};
+  int source[3] = {0, 1, 2};
+  double offset[3] = {0, 0, 0};
+  double scale[3] = {1, 1, 1};
+};
+
+class MaterialValues final : public SurfaceValues {
  public:
   int channels() const override { return 3; }
   void at(int face, Eigen::Vector3d const& b, double* out) const override {
     int const p = face < static_cast<int>(face_primitive_.size()) ? face_primitive_[size_t(face)] : -1;
     int const m = p >= 0 && p < static_cast<int>(primitive_material_.size()) ? primitive_material_[size_t(p)] : -1;
-    BaseColor const& bc = m >= 0 ? materials_[size_t(m)] : default_;
-    double rgb[3] = {1, 1, 1};
-    if (bc.textured) {
+    MaterialRule const& r = m >= 0 ? materials_[size_t(m)] : default_;
+    double tex[2][3] = {{1, 1, 1}, {1, 1, 1}};
+    if (r.has[0] || r.has[1]) {
       Eigen::Vector2d uv = Eigen::Vector2d::Zero();
       for (int k = 0; k < 3; ++k) uv += b[k] * UV_.row(F_(face, k)).transpose();
-      if (!uv_transformed_[size_t(p)]) uv = (bc.transform * Eigen::Vector3d(uv.x(), uv.y(), 1)).head<2>();
-      bc.sample(uv, rgb);
+      for (int t = 0; t < 2; ++t) {
+        if (!r.has[t]) continue;
+        Eigen::Vector2d const at_uv =
+            uv_transformed_[size_t(p)] ? uv : Eigen::Vector2d((r.textures[t].transform * Eigen::Vector3d(uv.x(), uv.y(), 1)).head<2>());
+        r.textures[t].sample(at_uv, tex[t]);
+      }
     }
     for (int k = 0; k < 3; ++k) {
       double c = 1;
       if (colors_.rows() > 0)
         c = b[0] * colors_(F_(face, 0), k) + b[1] * colors_(F_(face, 1), k) + b[2] * colors_(F_(face, 2), k);
-      out[k] = bc.factor[k] * rgb[k] * c;
+      out[k] = (r.offset[k] + r.scale[k] * tex[r.which[k]][r.source[k]]) * c;
     }
   }
 
   MatrixX3i F_;
   MatrixX2d UV_;
-  Eigen::MatrixXd colors_;  // COLOR_0 (3 or 4 columns) or empty
+  Eigen::MatrixXd colors_;  // COLOR_0 (3 columns) for the base colour, else empty
   std::vector<int> face_primitive_;
   std::vector<int> primitive_material_;
   std::vector<char> uv_transformed_;  // per primitive: the loader applied the texture transform
-  std::vector<BaseColor> materials_;
-  BaseColor default_;
+  std::vector<MaterialRule> materials_;
+  MaterialRule default_;
 };
 
 // obj[key] as an int: `absent` when there is none; false when it is not an integer.
@@ -136,90 +152,144 @@ bool numbersOf(json const& obj, char const* key, size_t n, double* out) {
   return true;
 }
 
-// The decoded images, each once (by image index), within a budget of pixels.
-struct ImageCache {
-  std::map<int, std::shared_ptr<LinearImage const>> decoded;
+// The file's materials, textures and samplers, and the images decoded so far (each once per
+// transfer function), within a budget of pixels.
+struct Reader {
+  LoadedMesh const& mesh;
+  json materials, textures, samplers;
+  std::map<std::pair<int, bool>, std::shared_ptr<LinearImage const>> decoded;
   int64_t pixels = 0, max_pixels = 0;
-};
 
-Result<BaseColor> baseColorOf(LoadedMesh const& mesh, json const& materials, json const& textures, json const& samplers,
-                              int index, ImageCache& cache) {
-  BaseColor bc;
-  std::string const where = "material " + std::to_string(index);
-  if (!materials.is_array() || index >= static_cast<int>(materials.size()) || !materials[size_t(index)].is_object())
-    return bc;
-  json const& m = materials[size_t(index)];
-  auto pbr = m.find("pbrMetallicRoughness");
-  if (pbr == m.end() || !pbr->is_object()) return bc;
-  double factor[4] = {1, 1, 1, 1};
-  if (!numbersOf(*pbr, "baseColorFactor", 4, factor))
-    return invalidArgument(where + ": baseColorFactor is not 4 finite numbers");
-  std::copy(factor, factor + 3, bc.factor);
-  auto info = pbr->find("baseColorTexture");
-  if (info == pbr->end()) return bc;
-  int t = -1;
-  if (!info->is_object() || !intOf(*info, "index", -1, &t) || t < 0)
-    return invalidArgument(where + ": baseColorTexture has no texture index");
-  std::string const tw = where + " baseColorTexture (texture " + std::to_string(t) + ")";
-  int tex_coord = 0;
-  if (!intOf(*info, "texCoord", 0, &tex_coord)) return invalidArgument(tw + ": texCoord is not an integer");
-  json const* ext = nullptr;
-  if (auto x = info->find("extensions"); x != info->end() && x->is_object())
-    if (auto k = x->find("KHR_texture_transform"); k != x->end() && k->is_object()) ext = &*k;
-  if (ext) {
-    double offset[2] = {0, 0}, scale[2] = {1, 1}, rotation = 0;
-    if (!numbersOf(*ext, "offset", 2, offset) || !numbersOf(*ext, "scale", 2, scale) ||
-        !numbersOf(*ext, "rotation", 1, &rotation))
-      return invalidArgument(tw + ": KHR_texture_transform is not finite numbers");
-    bc.transform = textureTransformMatrix({offset[0], offset[1]}, rotation, {scale[0], scale[1]});
-    if (!intOf(*ext, "texCoord", tex_coord, &tex_coord))
-      return invalidArgument(tw + ": KHR_texture_transform texCoord is not an integer");
+  // The textureInfo `info` (under `where`), its image sRGB-decoded or not.
+  Result<TextureRef> texture(json const& info, std::string const& slot, std::string const& where, bool srgb) {
+    TextureRef ref;
+    int t = -1;
+    if (!info.is_object() || !intOf(info, "index", -1, &t) || t < 0)
+      return invalidArgument(where + ": " + slot + " has no texture index");
+    std::string const tw = where + " " + slot + " (texture " + std::to_string(t) + ")";
+    int tex_coord = 0;
+    if (!intOf(info, "texCoord", 0, &tex_coord)) return invalidArgument(tw + ": texCoord is not an integer");
+    json const* ext = nullptr;
+    if (auto x = info.find("extensions"); x != info.end() && x->is_object())
+      if (auto k = x->find("KHR_texture_transform"); k != x->end() && k->is_object()) ext = &*k;
+    if (ext) {
+      double offset[2] = {0, 0}, scale[2] = {1, 1}, rotation = 0;
+      if (!numbersOf(*ext, "offset", 2, offset) || !numbersOf(*ext, "scale", 2, scale) ||
+          !numbersOf(*ext, "rotation", 1, &rotation))
+        return invalidArgument(tw + ": KHR_texture_transform is not finite numbers");
+      ref.transform = textureTransformMatrix({offset[0], offset[1]}, rotation, {scale[0], scale[1]});
+      if (!intOf(*ext, "texCoord", tex_coord, &tex_coord))
+        return invalidArgument(tw + ": KHR_texture_transform texCoord is not an integer");
+    }
+    if (tex_coord != 0)
+      return invalidArgument(tw + ": samples TEXCOORD_" + std::to_string(tex_coord) + "; only TEXCOORD_0 is read");
+    if (t >= static_cast<int>(textures.size()) || !textures[size_t(t)].is_object())
+      return invalidArgument(tw + ": no such texture");
+    json const& tex = textures[size_t(t)];
+    int source = -1;
+    if (!intOf(tex, "source", -1, &source) || source < 0)
+      return invalidArgument(tw + ": no PNG or JPEG source (a texture extension such as KTX2 or WebP is not read)");
+    if (source >= static_cast<int>(mesh.images.size()))
+      return invalidArgument(tw + ": image " + std::to_string(source) + " does not exist");
+    if (mesh.images[size_t(source)].bytes.empty())
+      return invalidArgument(tw + ": image " + std::to_string(source) + " was not loaded (GltfLoadOptions::load_images)");
+    int s = -1;
+    if (!intOf(tex, "sampler", -1, &s)) return invalidArgument(tw + ": sampler is not an index");
+    if (s >= 0) {
+      if (s >= static_cast<int>(samplers.size()) || !samplers[size_t(s)].is_object())
+        return invalidArgument(tw + ": sampler " + std::to_string(s) + " does not exist");
+      if (!intOf(samplers[size_t(s)], "wrapS", kRepeat, &ref.wrap_s) || !intOf(samplers[size_t(s)], "wrapT", kRepeat, &ref.wrap_t))
+        return invalidArgument(tw + ": sampler " + std::to_string(s) + ": wrap mode is not an integer");
+      for (int w : {ref.wrap_s, ref.wrap_t})
+        if (w != kRepeat && w != kClamp && w != kMirrored) return invalidArgument(tw + ": unknown wrap mode " + std::to_string(w));
+    }
+    auto cached = decoded.find({source, srgb});
+    if (cached == decoded.end()) {
+      int64_t const left = std::max<int64_t>(max_pixels - pixels, 0);
+      Result<Image> img = decodeTextureImage(mesh.images[size_t(source)].bytes, left);
+      if (!img && img.status().code() == StatusCode::kResourceExhausted)
+        return resourceExhausted(tw + ": image " + std::to_string(source) + ": the source's textures exceed " +
+                                 std::to_string(max_pixels) + " pixels together (" + img.status().message() + ")");
+      if (!img) return Status(img.status().code(), tw + ": image " + std::to_string(source) + ": " + img.status().message());
+      pixels += int64_t(img->width) * img->height;
+      auto linear = std::make_shared<LinearImage>();
+      linear->width = img->width;
+      linear->height = img->height;
+      linear->rgb.resize(size_t(img->width) * size_t(img->height) * 3);
+      for (int j = 0; j < img->height; ++j)
+        for (int i = 0; i < img->width; ++i)
+          for (int k = 0; k < 3; ++k) {
+            double const c = img->at(i, j, k);
+            linear->rgb[(size_t(j) * size_t(img->width) + size_t(i)) * 3 + size_t(k)] =
+                srgb ? srgbToLinear(c) : static_cast<float>(c);
+          }
+      cached = decoded.emplace(std::make_pair(source, srgb), std::move(linear)).first;
+    }
+    ref.image = cached->second;
+    return ref;
   }
-  if (tex_coord != 0)
-    return invalidArgument(tw + ": samples TEXCOORD_" + std::to_string(tex_coord) + "; only TEXCOORD_0 is read");
-  if (!textures.is_array() || t < 0 || t >= static_cast<int>(textures.size()) || !textures[size_t(t)].is_object())
-    return invalidArgument(tw + ": no such texture");
-  json const& tex = textures[size_t(t)];
-  int source = -1;
-  if (!intOf(tex, "source", -1, &source) || source < 0)
-    return invalidArgument(tw + ": no PNG or JPEG source (a texture extension such as KTX2 or WebP is not read)");
-  if (source < 0 || source >= static_cast<int>(mesh.images.size()))
-    return invalidArgument(tw + ": image " + std::to_string(source) + " does not exist");
-  if (mesh.images[size_t(source)].bytes.empty())
-    return invalidArgument(tw + ": image " + std::to_string(source) + " was not loaded (GltfLoadOptions::load_images)");
-  int s = -1;
-  if (!intOf(tex, "sampler", -1, &s)) return invalidArgument(tw + ": sampler is not an index");
-  if (s >= 0) {
-    if (!samplers.is_array() || s < 0 || s >= static_cast<int>(samplers.size()) || !samplers[size_t(s)].is_object())
-      return invalidArgument(tw + ": sampler " + std::to_string(s) + " does not exist");
-    if (!intOf(samplers[size_t(s)], "wrapS", kRepeat, &bc.wrap_s) || !intOf(samplers[size_t(s)], "wrapT", kRepeat, &bc.wrap_t))
-      return invalidArgument(tw + ": sampler " + std::to_string(s) + ": wrap mode is not an integer");
-    for (int w : {bc.wrap_s, bc.wrap_t})
-      if (w != kRepeat && w != kClamp && w != kMirrored) return invalidArgument(tw + ": unknown wrap mode " + std::to_string(w));
+
+  // The rule of material `index` for `kind`.
+  Result<MaterialRule> rule(int index, SignalKind kind) {
+    MaterialRule r;
+    std::string const where = "material " + std::to_string(index);
+    json const& m = materials[size_t(index)];
+    if (!m.is_object()) return r;
+    json const empty = json::object();
+    auto pbr_it = m.find("pbrMetallicRoughness");
+    json const& pbr = pbr_it != m.end() && pbr_it->is_object() ? *pbr_it : empty;
+    auto use = [&](int slot, json const& parent, char const* key, bool srgb) -> Status {
+      auto it = parent.find(key);
+      if (it == parent.end()) return Status::ok();
+      Result<TextureRef> t = texture(*it, key, where, srgb);
+      if (!t) return t.status();
+      r.textures[slot] = std::move(t).value();
+      r.has[slot] = true;
+      return Status::ok();
+    };
+    switch (kind) {
+      case SignalKind::kBaseColor: {
+        double factor[4] = {1, 1, 1, 1};
+        if (!numbersOf(pbr, "baseColorFactor", 4, factor))
+          return invalidArgument(where + ": baseColorFactor is not 4 finite numbers");
+        std::copy(factor, factor + 3, r.scale);
+        if (Status s = use(0, pbr, "baseColorTexture", true); !s) return s;
+        break;
+      }
+      case SignalKind::kEmissive: {
+        // glTF's default emissiveFactor is black; KHR_materials_emissive_strength scales it.
+        double factor[3] = {0, 0, 0}, strength = 1;
+        if (!numbersOf(m, "emissiveFactor", 3, factor))
+          return invalidArgument(where + ": emissiveFactor is not 3 finite numbers");
+        if (auto x = m.find("extensions"); x != m.end() && x->is_object())
+          if (auto e = x->find("KHR_materials_emissive_strength"); e != x->end() && e->is_object())
+            if (!numbersOf(*e, "emissiveStrength", 1, &strength) || strength < 0)
+              return invalidArgument(where + ": KHR_materials_emissive_strength is not a number >= 0");
+        for (int k = 0; k < 3; ++k) r.scale[k] = factor[k] * strength;
+        if (Status s = use(0, m, "emissiveTexture", true); !s) return s;
+        break;
+      }
+      case SignalKind::kOrm: {
+        // R: occlusion 1 + strength · (texture.r − 1); G: roughnessFactor · texture.g; B:
+        // metallicFactor · texture.b (the metallic-roughness texture); factors 1 when absent.
+        double strength = 1, roughness = 1, metallic = 1;
+        if (auto o = m.find("occlusionTexture"); o != m.end() && o->is_object() && !numbersOf(*o, "strength", 1, &strength))
+          return invalidArgument(where + ": occlusionTexture strength is not a number");
+        if (!numbersOf(pbr, "roughnessFactor", 1, &roughness) || !numbersOf(pbr, "metallicFactor", 1, &metallic))
+          return invalidArgument(where + ": roughnessFactor / metallicFactor is not a number");
+        if (Status s = use(0, m, "occlusionTexture", false); !s) return s;
+        if (Status s = use(1, pbr, "metallicRoughnessTexture", false); !s) return s;
+        r.which[0] = 0, r.source[0] = 0, r.offset[0] = r.has[0] ? 1 - strength : 0, r.scale[0] = r.has[0] ? strength : 1;
+        r.which[1] = 1, r.source[1] = 1, r.scale[1] = roughness;
+        r.which[2] = 1, r.source[2] = 2, r.scale[2] = metallic;
+        break;
+      }
+      default:
+        return internalError("not a material signal");
+    }
+    return r;
   }
-  auto cached = cache.decoded.find(source);
-  if (cached == cache.decoded.end()) {
-    int64_t const left = std::max<int64_t>(cache.max_pixels - cache.pixels, 0);
-    Result<Image> img = decodeTextureImage(mesh.images[size_t(source)].bytes, left);
-    if (!img && img.status().code() == StatusCode::kResourceExhausted)
-      return resourceExhausted(tw + ": image " + std::to_string(source) + ": the source's textures exceed " +
-                               std::to_string(cache.max_pixels) + " pixels together (" + img.status().message() + ")");
-    if (!img) return Status(img.status().code(), tw + ": image " + std::to_string(source) + ": " + img.status().message());
-    cache.pixels += int64_t(img->width) * img->height;
-    auto linear = std::make_shared<LinearImage>();
-    linear->width = img->width;
-    linear->height = img->height;
-    linear->rgb.resize(size_t(img->width) * size_t(img->height) * 3);
-    for (int j = 0; j < img->height; ++j)
-      for (int i = 0; i < img->width; ++i)
-        for (int k = 0; k < 3; ++k)
-          linear->rgb[(size_t(j) * size_t(img->width) + size_t(i)) * 3 + size_t(k)] = srgbToLinear(img->at(i, j, k));
-    cached = cache.decoded.emplace(source, std::move(linear)).first;
-  }
-  bc.textured = true;
-  bc.image = cached->second;
-  return bc;
-}
+};
 
 class SurfaceSignal final : public Signal {
  public:
@@ -241,41 +311,49 @@ json parseArray(std::string const& text) {
 
 }  // namespace
 
-Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh const& loaded, int64_t max_pixels) {
+Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const& loaded, SignalSpec const& spec,
+                                                                int64_t max_pixels) {
+  if (!spec.fromMaterial()) return invalidArgument("signal '" + spec.kindString() + "' is not read from a material");
   Mesh const& mesh = loaded.mesh;
-  auto v = std::make_shared<BaseColorValues>();
-  json const materials = parseArray(loaded.materials.materials_json);
-  json const textures = parseArray(loaded.materials.textures_json);
-  json const samplers = parseArray(loaded.materials.samplers_json);
+  auto v = std::make_shared<MaterialValues>();
+  Reader reader{loaded, parseArray(loaded.materials.materials_json), parseArray(loaded.materials.textures_json),
+                parseArray(loaded.materials.samplers_json), {}, 0, max_pixels};
   // Only the materials some primitive uses are read (and their images decoded, each once).
-  std::vector<char> used(materials.size(), 0);
+  std::vector<char> used(reader.materials.size(), 0);
   for (GltfPrimitiveSource const& p : loaded.primitives)
-    if (p.material >= 0 && p.material < static_cast<int>(materials.size())) used[size_t(p.material)] = 1;
-  ImageCache cache;
-  cache.max_pixels = max_pixels;
+    if (p.material >= 0 && p.material < static_cast<int>(used.size())) used[size_t(p.material)] = 1;
   bool any_texture = false;
-  for (size_t i = 0; i < materials.size(); ++i) {
+  for (size_t i = 0; i < used.size(); ++i) {
     if (!used[i]) {
       v->materials_.emplace_back();
       continue;
     }
-    Result<BaseColor> bc = baseColorOf(loaded, materials, textures, samplers, static_cast<int>(i), cache);
-    if (!bc) return bc.status();
-    any_texture |= bc->textured;
-    v->materials_.push_back(std::move(bc).value());
+    Result<MaterialRule> r = reader.rule(static_cast<int>(i), spec.kind);
+    if (!r) return r.status();
+    any_texture |= r->has[0] || r->has[1];
+    v->materials_.push_back(std::move(r).value());
   }
+  // A primitive without material has glTF's default one: white, no emission, ORM (1, 1, 1).
+  if (spec.kind == SignalKind::kEmissive) std::fill(v->default_.scale, v->default_.scale + 3, 0.0);
   if (any_texture && !mesh.hasUV())
-    return invalidArgument("the base colour has a texture, but the mesh has no TEXCOORD_0 to sample it at");
+    return invalidArgument("the material has a texture, but the mesh has no TEXCOORD_0 to sample it at");
   for (GltfPrimitiveSource const& p : loaded.primitives) {
-    v->primitive_material_.push_back(p.material >= 0 && p.material < static_cast<int>(materials.size()) ? p.material : -1);
+    v->primitive_material_.push_back(p.material >= 0 && p.material < static_cast<int>(used.size()) ? p.material : -1);
     v->uv_transformed_.push_back(!p.texcoord_transform.isIdentity());
   }
   v->F_ = mesh.F;
   if (mesh.hasUV()) v->UV_ = mesh.UV;
-  if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end() && it->second.cols() >= 3)
-    v->colors_ = it->second.leftCols(3);
+  if (spec.kind == SignalKind::kBaseColor)
+    if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end() && it->second.cols() >= 3)
+      v->colors_ = it->second.leftCols(3);
   v->face_primitive_ = mesh.face_primitive;
   return std::shared_ptr<SurfaceValues const>(std::move(v));
+}
+
+Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh const& loaded, int64_t max_pixels) {
+  SignalSpec spec;
+  spec.kind = SignalKind::kBaseColor;
+  return makeMaterialValues(loaded, spec, max_pixels);
 }
 
 std::unique_ptr<Signal> makeSurfaceSignal(std::shared_ptr<SurfaceValues const> values, SignalEncoding encoding) {

@@ -43,7 +43,9 @@ struct VertexValues {
       case SignalKind::kAttribute:
         vv.values = mesh.attributes.at(spec.attribute);
         break;
-      case SignalKind::kBaseColor:  // never: checkSignalSource refuses it
+      case SignalKind::kBaseColor:  // never: checkSignalSource refuses the kinds read from materials
+      case SignalKind::kEmissive:
+      case SignalKind::kOrm:
         break;
     }
     return vv;

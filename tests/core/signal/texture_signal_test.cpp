@@ -36,7 +36,7 @@ double decode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055)
 
 // Written out without sigparam's sampler: texel centres at (i + 0.5)/W, REPEAT or CLAMP_TO_EDGE
 // (or MIRRORED_REPEAT), each texel sRGB-decoded, then bilinear.
-double expectedTexture(double u, double v, int k, int wrap) {
+double expectedTexture(double u, double v, int k, int wrap, bool srgb = true) {
   auto index = [wrap](int i, int n) {
     if (wrap == 33071) return std::min(std::max(i, 0), n - 1);
     if (wrap == 33648) {
@@ -48,7 +48,10 @@ double expectedTexture(double u, double v, int k, int wrap) {
   double const x = u * kW - 0.5, y = v * kH - 0.5;
   int const i = static_cast<int>(std::floor(x)), j = static_cast<int>(std::floor(y));
   double const a = x - i, b = y - j;
-  auto t = [&](int di, int dj) { return decode(stored(index(i + di, kW), index(j + dj, kH), k)); };
+  auto t = [&](int di, int dj) {
+    double const c = stored(index(i + di, kW), index(j + dj, kH), k);
+    return srgb ? decode(c) : c;
+  };
   return (1 - b) * ((1 - a) * t(0, 0) + a * t(1, 0)) + b * ((1 - a) * t(0, 1) + a * t(1, 1));
 }
 
@@ -125,6 +128,55 @@ TEST(TextureSignal, TheKindIsReadFromTheMaterialNotAVertexAttribute) {
   SignalEncoding const enc = defaultEncoding(*spec, 3);
   EXPECT_EQ(enc.kind, "basecolor");
   EXPECT_EQ(enc.lo, std::vector<double>(3, 0.0));
+}
+
+// emissive and orm read the same image as emission (sRGB) and as occlusion / metallic-roughness
+// (linear), with glTF's factors.
+TEST(TextureSignal, EmissiveAndOrmFollowGltfsFormulas) {
+  json emissive;
+  emissive["emissiveFactor"] = {0.5, 1.0, 0.25};
+  emissive["emissiveTexture"]["index"] = 0;
+  emissive["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] = 2.0;
+  json orm;
+  orm["occlusionTexture"] = {{"index", 0}, {"strength", 0.5}};
+  orm["pbrMetallicRoughness"] = {{"metallicRoughnessTexture", {{"index", 0}}}, {"roughnessFactor", 0.8}, {"metallicFactor", 0.6}};
+  Mesh const target = test::gridMesh(3, 3, 0, 1, 0, 1, false);
+  auto const points = test::randomPoints(target, 500, 4);
+  for (char const* kind : {"emissive", "orm"}) {
+    LoadedMesh const high = texturedPlane(std::string(kind) == "emissive" ? emissive : orm, 10497);
+    SignalSpec const spec = *parseSignalSpec(kind);
+    auto values = makeMaterialValues(high, spec);
+    ASSERT_TRUE(values.isOk()) << kind << ": " << values.status().toString();
+    auto shot = makeShotSignal(target, high.mesh, *values, defaultEncoding(spec, 3));
+    ASSERT_TRUE(shot.isOk());
+    double worst = 0;
+    for (auto const& sp : points) {
+      Eigen::Vector3d const p = test::pointOf(target, sp);
+      double const u = 1.5 * p.x() - 0.25, v = 1.5 * p.y() - 0.25;
+      double want[3];
+      if (std::string(kind) == "emissive") {
+        double const f[3] = {0.5, 1.0, 0.25};
+        for (int k = 0; k < 3; ++k) want[k] = 2.0 * f[k] * expectedTexture(u, v, k, 10497);  // no COLOR_0
+      } else {
+        want[0] = 1 + 0.5 * (expectedTexture(u, v, 0, 10497, false) - 1);
+        want[1] = 0.8 * expectedTexture(u, v, 1, 10497, false);
+        want[2] = 0.6 * expectedTexture(u, v, 2, 10497, false);
+      }
+      double out[3];
+      (*shot)->evaluate(sp, out);
+      for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(out[k] - want[k]));
+    }
+    EXPECT_LT(worst, 1e-6) << kind;
+  }
+  // Without a material: no emission, ORM (1, 1, 1).
+  LoadedMesh bare = texturedPlane(json::object(), 10497);
+  bare.primitives[0].material = -1;
+  double out[3];
+  makeSurfaceSignal(*makeMaterialValues(bare, *parseSignalSpec("emissive")), {})->evaluate({0, {0.3, 0.3, 0.4}}, out);
+  EXPECT_EQ(out[0] + out[1] + out[2], 0.0);
+  makeSurfaceSignal(*makeMaterialValues(bare, *parseSignalSpec("orm")), {})->evaluate({0, {0.3, 0.3, 0.4}}, out);
+  EXPECT_EQ(out[0] * out[1] * out[2], 1.0);
+  EXPECT_EQ(makeMaterialValues(bare, *parseSignalSpec("color")).status().code(), StatusCode::kInvalidArgument);
 }
 
 TEST(TextureSignal, OwnSurfaceSignalAndAMaterialWithoutTexture) {

@@ -1,4 +1,5 @@
-// Which signal to bake: "normal", "color", "basecolor" or "attribute:NAME" (docs/FORMAT.md §4), and how the
+// Which signal to bake: "normal", "color", "basecolor", "emissive", "orm" or "attribute:NAME"
+// (docs/FORMAT.md §4), and how the
 // choice is checked against the mesh that carries the signal.
 #pragma once
 
@@ -18,16 +19,20 @@ enum class SignalKind {
   kBaseColor,  // glTF's base colour, baseColorFactor × baseColorTexture × COLOR_0, linear r, g, b,
                // 3 channels, lo 0 hi 1: read from the material (signal/texture_signal.h), not a
                // vertex attribute
+  kEmissive,   // glTF's emission, linear r, g, b, 3 channels, lo 0 hi 1, from the material
+  kOrm,        // occlusion, roughness, metallic, 3 channels, lo 0 hi 1, from the material
 };
 
 struct SignalSpec {
   SignalKind kind = SignalKind::kNormal;  // default: normal
   std::string attribute;                  // kAttribute only: the vertex attribute's name (non-empty)
 
-  // "normal", "color", "basecolor" or "attribute:NAME".
+  // "normal", "color", "basecolor", "emissive", "orm" or "attribute:NAME".
   std::string kindString() const;
   // Read from a glTF material's textures (texture_signal.h) rather than from vertex attributes.
-  bool fromMaterial() const { return kind == SignalKind::kBaseColor; }
+  bool fromMaterial() const {
+    return kind == SignalKind::kBaseColor || kind == SignalKind::kEmissive || kind == SignalKind::kOrm;
+  }
 };
 
 // Maximum number of channels a signal may have: a texture stores at most R, G, B, A (docs/FORMAT.md §2).
@@ -42,7 +47,8 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name 
 // Checks that `mesh` can supply the signal and returns its channel count: NORMAL is optional for
 // kNormal (normals are computed from positions when absent) but must be #V by 3 when present;
 // kColor needs COLOR_0 with 3 or 4 columns; kAttribute needs the named attribute with 1..4 columns;
-// kBaseColor is not a vertex attribute (INVALID_ARGUMENT: texture_signal.h reads it).
+// the kinds read from a material are not vertex attributes (INVALID_ARGUMENT: texture_signal.h
+// reads them).
 // The attribute's values must be finite. mesh_label names the mesh in messages (for example
 // "high-resolution mesh" or "target mesh"). INVALID_ARGUMENT naming the attribute and the mesh.
 Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::string_view mesh_label);

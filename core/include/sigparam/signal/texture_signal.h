@@ -1,5 +1,7 @@
-// Signals read from a glTF material's textures (docs/FORMAT.md §5, "Textured sources"): the base
-// colour glTF defines, baseColorFactor × baseColorTexture × COLOR_0, at points of a loaded mesh.
+// Signals read from a glTF material's textures (docs/FORMAT.md §5, "Textured sources") at points of
+// a loaded mesh: the base colour glTF defines (baseColorFactor × baseColorTexture × COLOR_0), the
+// emission (emissiveFactor × emissiveTexture × KHR_materials_emissive_strength) and the packed
+// occlusion / roughness / metallic of the metallic-roughness model.
 #pragma once
 
 #include <cstdint>
@@ -7,6 +9,7 @@
 
 #include "sigparam/mesh/gltf_io.h"
 #include "sigparam/signal/signal.h"
+#include "sigparam/signal/signal_spec.h"
 #include "sigparam/util/status.h"
 
 namespace sigparam {
@@ -28,6 +31,17 @@ namespace sigparam {
 inline constexpr int64_t kMaxSourceTexturePixels = int64_t(8192) * 8192;
 Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh const& mesh,
                                                                  int64_t max_pixels = kMaxSourceTexturePixels);
+
+// The values of any signal read from a material (SignalSpec::fromMaterial), sampled as above:
+//  - basecolor: as makeBaseColorValues;
+//  - emissive: emissiveFactor × KHR_materials_emissive_strength × emissiveTexture.rgb (sRGB-decoded),
+//    linear; black without a material or factor (glTF's default);
+//  - orm: R = 1 + strength · (occlusionTexture.r − 1) (1 without the texture), G = roughnessFactor ·
+//    metallicRoughnessTexture.g, B = metallicFactor · metallicRoughnessTexture.b (factors 1 when
+//    absent; both textures linear, each with its own transform and sampler).
+// Errors as makeBaseColorValues; INVALID_ARGUMENT for a spec not read from a material.
+Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const& mesh, SignalSpec const& spec,
+                                                                int64_t max_pixels = kMaxSourceTexturePixels);
 
 // The signal of `values` at the points of the mesh they are given on (a target's own texture:
 // evaluate(face, bary) = values.at(face, bary)), encoded as `encoding`.
