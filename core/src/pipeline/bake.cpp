@@ -309,12 +309,15 @@ TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
 // The SAE of what is stored: `png` decoded again, measured on `mesh`.
 Result<SaeResult> measureStored(std::string const& png, Mesh const& mesh, SignalEncoding const& encoding,
                                 Signal const& signal, SaeOptions const& so,
-                                ProgressCallback const& progress = {}, std::string const& stage = "eval") {
+                                ProgressCallback const& progress = {}, std::string const& stage = "eval",
+                                Image* decoded = nullptr) {
   ProgressTicker tick(progress, stage);
   Result<Image> stored = decodePng(png, int64_t(8192) * 8192, [&](double f) { return tick(0.2 * f, "decoding"); });
   if (!stored && stored.status().code() == StatusCode::kCancelled) return stored.status();
   if (!stored) return internalError("eval: the baked PNG does not decode: " + stored.status().message());
-  return measureSae(mesh, *stored, encoding, signal, so, [&](double f) { return tick(0.2 + 0.8 * f, "sampling"); });
+  Result<SaeResult> m = measureSae(mesh, *stored, encoding, signal, so, [&](double f) { return tick(0.2 + 0.8 * f, "sampling"); });
+  if (m && decoded) *decoded = std::move(stored).value();  // what the preview draws, not decoded again
+  return m;
 }
 
 Result<LoadedMesh> loadInput(std::string const& bytes, std::string const& name, std::string const& dir,
@@ -517,6 +520,7 @@ struct BakedAtlas {
   SizedAtlas atlas;
   std::string png;
   SaeResult sae;
+  Image stored;  // png decoded (by the measurement)
 };
 
 Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEncoding const& encoding,
@@ -680,7 +684,9 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
     eo.seed = o.seed;
     eo.threads = o.threads;
     eo.tangent_space = tangentSpace(o, encoding);  // the SAE of the map decoded to object space
-    Result<SaeResult> m = measureStored(png, sized.atlas.mesh, encoding, signal, eo, progress, "eval");
+    Image stored;
+    Result<SaeResult> m = measureStored(png, sized.atlas.mesh, encoding, signal, eo, progress, "eval",
+                                        o.preview ? &stored : nullptr);  // kept for the preview only
     if (!m) return m.status();
     timer.lap("eval");
     rep.sae.baked_sizes.push_back(size);
@@ -699,7 +705,7 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
         rep.warnings.push_back("measured SAE " + std::to_string(m->rms) + " misses the target " +
                                   std::to_string(o.target_sae));
       }
-      return BakedAtlas{std::move(sized), std::move(png), *m};
+      return BakedAtlas{std::move(sized), std::move(png), *m, std::move(stored)};
     }
     previous_rms = m->rms;
     png.clear();  // a new atlas: bake again
@@ -756,17 +762,14 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
 }
 
 // preview.png (docs/FORMAT.md §7.4): the source (the high-resolution mesh with the values the shot
-// interpolates, or the target with its own attribute) above the result (the stored PNG decoded and
-// reconstructed bilinearly at each point's UV, a tangent-space normal turned back into object space
+// interpolates, or the target with its own attribute) above the result (the stored PNG, as the
+// eval stage decoded it, reconstructed bilinearly at each point's UV, a tangent-space normal turned back into object space
 // through result.glb's frame), drawn by preview/preview.h.
-Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, std::string const& png,
+Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, Image const& texture,
                                  SignalSpec const& spec, SignalEncoding const& encoding, BakeOptions const& o,
                                  ProgressCallback const& progress) {
   ProgressTicker tick(progress, "preview");
-  if (!tick(0, "decoding")) return cancelled("cancelled");
-  Result<Image> stored = decodePng(png, int64_t(8192) * 8192, [&](double f) { return tick(0.05 * f, "decoding"); });
-  if (!stored && stored.status().code() == StatusCode::kCancelled) return stored.status();
-  if (!stored) return internalError("preview: the baked PNG does not decode: " + stored.status().message());
+  if (!tick(0, "drawing")) return cancelled("cancelled");
   LoadedMesh const& carrier = inputs.high ? *inputs.high : inputs.target;
   Mesh const& source_mesh = carrier.mesh;
   Result<std::unique_ptr<Signal>> truth = internalError("no signal");
@@ -784,7 +787,6 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
                                      ? PreviewShading::kColor
                                      : PreviewShading::kValue;
   bool const tangent = tangentSpace(o, encoding);
-  Image const& texture = *stored;
   PreviewSurface top{&source_mesh, [&](int f, Eigen::Vector3d const& b, double* out) {
                        source.evaluate({f, b}, out);
                        if (shading == PreviewShading::kValue)
@@ -808,7 +810,7 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
                         }, channels};
   PreviewOptions po;
   po.threads = o.threads;
-  po.tick = [&](double f) { return tick(0.05 + 0.85 * f, "drawing"); };
+  po.tick = [&](double f) { return tick(0.9 * f, "drawing"); };
   Result<Image> image = renderPreview(top, bottom, shading, po);
   if (!image) return image.status();
   return encodePng(*image, 8, [&](double f) { return tick(0.9 + 0.1 * f, "encoding"); });
@@ -1009,7 +1011,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   std::string preview;
   if (o.preview) {
     if (!begin("preview")) return cancelled("cancelled");
-    Result<std::string> drawn = previewStage(*inputs, baked->atlas.atlas.mesh, baked->png, spec, encoding, o, progress);
+    Result<std::string> drawn = previewStage(*inputs, baked->atlas.atlas.mesh, baked->stored, spec, encoding, o, progress);
     if (!drawn) return drawn.status();
     preview = std::move(drawn).value();
     timer.lap("preview");

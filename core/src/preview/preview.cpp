@@ -18,6 +18,7 @@ constexpr double kMargin = 1.04;         // the bounding sphere's radius, enlarg
 // The camera of one view: an orthonormal frame (right, up, towards the camera) around the centre.
 struct Camera {
   Eigen::Vector3d centre, right, up, towards;
+  Eigen::Vector3d light;  // the key light of kNormal: above the viewer's left shoulder
   double radius = 1;
   int size = 0;  // samples along each axis (view_size * kSuper)
   Eigen::Vector3d project(Eigen::Vector3d const& p) const {
@@ -34,6 +35,7 @@ Camera makeCamera(PreviewView const& view, Eigen::Vector3d const& centre, double
   c.towards = view.towards_camera.normalized();
   c.up = (view.up - view.up.dot(c.towards) * c.towards).normalized();
   c.right = c.up.cross(c.towards);
+  c.light = (-0.45 * c.right + 0.55 * c.up + 0.70 * c.towards).normalized();
   return c;
 }
 
@@ -99,8 +101,7 @@ Eigen::Vector3d shade(PreviewSurface const& s, PreviewShading shading, Camera co
       Eigen::Vector3d n(v[0], v[1], v[2]);
       double const len = n.norm();
       n = len > 0 && std::isfinite(len) ? Eigen::Vector3d(n / len) : faceNormal(*s.mesh, face);
-      Eigen::Vector3d const light = (-0.45 * cam.right + 0.55 * cam.up + 0.70 * cam.towards).normalized();
-      double const i = 0.05 + 0.75 * std::max(0.0, n.dot(light)) + 0.20 * std::max(0.0, n.dot(cam.towards));
+      double const i = 0.05 + 0.75 * std::max(0.0, n.dot(cam.light)) + 0.20 * std::max(0.0, n.dot(cam.towards));
       return Eigen::Vector3d::Constant(0.7 * i);
     }
     case PreviewShading::kColor: {
