@@ -117,6 +117,35 @@ class HeaderReader {
 
 }  // namespace
 
+namespace {
+
+// The connectivity counts that follow the header at `r` (faces; vertices with edgebreaker's split
+// and new vertices), or an error text.
+std::string connectivityCounts(HeaderReader r, uint32_t version, uint32_t method, uint64_t& faces, uint64_t& vertices) {
+  bool const varints = version >= 0x0202;  // counts are varints from bitstream 2.2 on, uint32 before
+  auto count = [&](uint32_t& v) { return varints ? r.varint(v) : r.u32(v); };
+  if (method == 0) {  // sequential: faces, points
+    uint32_t f = 0, p = 0;
+    if (!count(f) || !count(p)) return "Draco connectivity header truncated";
+    faces = f;
+    vertices = p;
+    return "";
+  }
+  if (method == 1) {  // edgebreaker: traversal type, [new vertices], vertices, faces, attribute data,
+                      // symbols, split symbols
+    uint32_t traversal = 0, added = 0, encoded = 0, f = 0, data = 0, symbols = 0, splits = 0;
+    if (!r.u8(traversal) || (!varints && !r.u32(added)) || !count(encoded) || !count(f) || !r.u8(data) ||
+        !count(symbols) || !count(splits))
+      return "Draco connectivity header truncated";
+    faces = std::max<uint64_t>(f, symbols);
+    vertices = uint64_t(encoded) + splits + added;
+    return "";
+  }
+  return "unknown Draco encoder method " + std::to_string(method);
+}
+
+}  // namespace
+
 std::string dracoHeaderProblem(std::string_view bitstream, DracoLimits const& limits) {
   if (bitstream.substr(0, 5) != "DRACO") return "not a Draco bitstream (no DRACO header)";
   HeaderReader r(bitstream.substr(5));
@@ -124,42 +153,36 @@ std::string dracoHeaderProblem(std::string_view bitstream, DracoLimits const& li
   if (!r.u8(major) || !r.u8(minor) || !r.u8(type) || !r.u8(method) || !r.u16(flags)) return "Draco header truncated";
   if (type != 1) return "the Draco bitstream is not a triangular mesh (encoder type " + std::to_string(type) + ")";
   uint32_t const version = (major << 8) | minor;
-  bool const varints = version >= 0x0202;  // counts are varints from bitstream 2.2 on, uint32 before
-  auto count = [&](uint32_t& v) { return varints ? r.varint(v) : r.u32(v); };
+  // The counts as read with and without the metadata section: whether a decoder reads metadata may
+  // depend on the bitstream version, so every reading that parses is held to the limits.
+  std::vector<HeaderReader> readings{r};
   if (flags & 0x8000) {  // metadata: per-attribute elements, then the file's
+    HeaderReader m = r;
     uint32_t attributes = 0, id = 0;
-    if (!r.varint(attributes)) return "Draco metadata truncated";
-    for (uint32_t i = 0; i < attributes; ++i)
-      if (!r.varint(id) || !r.metadataElement(0)) return "Draco metadata truncated";
-    if (!r.metadataElement(0)) return "Draco metadata truncated";
+    bool ok = m.varint(attributes);
+    for (uint32_t i = 0; ok && i < attributes; ++i) ok = m.varint(id) && m.metadataElement(0);
+    if (ok && m.metadataElement(0)) readings.push_back(m);
   }
-  uint64_t faces = 0, vertices = 0;
-  if (method == 0) {  // sequential: faces, points
-    uint32_t f = 0, p = 0;
-    if (!count(f) || !count(p)) return "Draco connectivity header truncated";
-    faces = f;
-    vertices = p;
-  } else if (method == 1) {  // edgebreaker: traversal type, [new vertices], vertices, faces, attribute
-                             // data, symbols, split symbols
-    uint32_t traversal = 0, added = 0, encoded = 0, f = 0, data = 0, symbols = 0, splits = 0;
-    if (!r.u8(traversal)) return "Draco connectivity header truncated";
-    if (!varints && !r.u32(added)) return "Draco connectivity header truncated";
-    if (!count(encoded) || !count(f) || !r.u8(data) || !count(symbols) || !count(splits))
-      return "Draco connectivity header truncated";
-    faces = std::max<uint64_t>(f, symbols);
-    vertices = uint64_t(encoded) + splits + added;
-  } else {
-    return "unknown Draco encoder method " + std::to_string(method);
+  std::string last;
+  bool any = false;
+  for (HeaderReader const& reading : readings) {
+    uint64_t faces = 0, vertices = 0;
+    std::string const why = connectivityCounts(reading, version, method, faces, vertices);
+    if (!why.empty()) {
+      last = why;
+      continue;
+    }
+    any = true;
+    if (faces > limits.faces)
+      return "the Draco header declares " + std::to_string(faces) + " triangles, more than the " +
+             std::to_string(limits.faces) + " of the primitive's accessors";
+    // Edgebreaker's corner table counts split vertices too, so vertices may exceed the final points:
+    // by at most three per triangle.
+    if (vertices > limits.points + 3 * limits.faces)
+      return "the Draco header declares " + std::to_string(vertices) + " vertices, more than the " +
+             std::to_string(limits.points) + " of the primitive's accessors (and three per triangle)";
   }
-  if (faces > limits.faces)
-    return "the Draco header declares " + std::to_string(faces) + " triangles, more than the " +
-           std::to_string(limits.faces) + " of the primitive's accessors";
-  // Edgebreaker's corner table counts split vertices too, so vertices may exceed the final points:
-  // by at most three per triangle.
-  if (vertices > limits.points + 3 * limits.faces)
-    return "the Draco header declares " + std::to_string(vertices) + " vertices, more than the " +
-           std::to_string(limits.points) + " of the primitive's accessors (and three per triangle)";
-  return "";
+  return any ? "" : last;
 }
 
 bool decodeDraco(std::string_view bitstream, std::vector<DracoRequest> const& requests, DracoLimits const& limits,

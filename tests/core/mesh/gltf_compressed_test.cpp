@@ -246,6 +246,14 @@ TEST(Draco, HeaderCountsBeyondTheAccessorsAreRefusedBeforeDecoding) {
   std::string meta("DRACO\x02\x02\x01\x00\x00\x80", 11);
   meta += std::string("\x01\x00", 2) + std::string("\x01\x01k\x01v\x00", 6) + std::string("\x01\x01k\x01v\x00", 6) + "\x10\x20";
   EXPECT_EQ(dracoHeaderProblem(meta, limits), "");
+  // A second libFuzzer finding: bitstream 1.1 with the metadata flag set, whose counts are huge when
+  // read without a metadata section (as a decoder may for that version). Every reading is held.
+  for (char const* seed : {"draco-oom-header.bin", "draco-oom-metadata.bin"}) {
+    std::string const bytes = readFile(std::string(SIGPARAM_TEST_DATA_DIR) + "/../fuzz/seeds/" + seed);
+    ASSERT_GT(bytes.size(), 1u) << seed;
+    EXPECT_NE(dracoHeaderProblem(bytes.substr(1), limits).find("declares"), std::string::npos)  // byte 0: the fuzz selector
+        << seed << ": " << dracoHeaderProblem(bytes.substr(1), limits);
+  }
   // Every compressed primitive of the test scene passes its own accessors' counts.
   EXPECT_TRUE(loadGltf(readFile(assetPath("scene-draco.glb")), "scene-draco.glb").isOk());
 }
