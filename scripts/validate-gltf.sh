@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Bakes the bundled samples with the CLI, and a scene with a node hierarchy made from one of them
 # (scripts/make-hierarchy-sample.py), makes the glTF assets of the tests (tests/assets), packs and
-# bakes them (the coloured source as the colour signal of mushroom-low), and validates each file
+# bakes them (the coloured source as the colour signal of mushroom-low; onto their own UVs with --uv
+# keep and repack), and validates each file
 # with the Khronos glTF validator: one verdict per file, failed on any validator error or warning,
 # on a bake that wrote no file, and for the hierarchy sample when its result lost the node
 # hierarchy. Uses ${BUILD_DIR:-build}/sigparam and ${BUILD_DIR:-build}/make_gltf_assets.
@@ -67,5 +68,14 @@ done
 # A textured source: scene.gltf's own base-colour texture moved onto its new atlas (--signal-kind basecolor).
 "$cli" bake "$assets/scene.gltf" --signal-kind basecolor --size 128 -q -o "$out/basecolor" || true
 verdict "basecolor bake of scene.gltf" "$out/basecolor/result.glb"
+# Its own UVs (stacked and mirrored islands: a planar projection): kept as they are, and its islands
+# repacked (--uv keep / repack), from the glTF and from the quantized GLB (UVs after their
+# KHR_texture_transform).
+for f in scene.gltf scene-quantized.glb; do
+  for uv in keep repack; do
+    "$cli" bake "$assets/$f" --uv "$uv" --size 128 -q -o "$out/uv-$uv-$f" 2>/dev/null || true
+    verdict "--uv $uv bake of $f" "$out/uv-$uv-$f/result.glb"
+  done
+done
 echo "validate-gltf: $passed passed, $failed failed"
 [ "$failed" = 0 ] && [ "$passed" -gt 0 ]

@@ -154,8 +154,14 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
   c->add_option("--stretch-fraction", a.options.stretch_fraction,
                 "Weight of normalized geometric stretch in the signal metrics, 0.001..100 (default: 0.005 linear, 0.05 constant)");
   c->add_option("--texels", a.options.texels,
-                "point: the signal at texel centres; lsq: least-squares texel values (lowest bilinear error over the surface)")
-      ->capture_default_str()->check(CLI::IsMember({"point", "lsq"}));
+                "point: the signal at texel centres; lsq: least-squares texel values (lowest bilinear error over "
+                "the surface); auto: lsq with --uv keep or repack, point with --uv optimize")
+      ->capture_default_str()->check(CLI::IsMember({"auto", "point", "lsq"}));
+  c->add_option("--uv", a.options.uv,
+                "optimize: charts and UVs of sigparam's own; keep: bake onto the target's TEXCOORD_0 as it is "
+                "(stacked and mirrored islands allowed, UVs in [0,1]); repack: keep every TEXCOORD_0 island's "
+                "shape, scale it by its signal error and pack again")
+      ->capture_default_str()->check(CLI::IsMember({"optimize", "keep", "repack"}));
   c->add_flag("--tune-stretch-fraction", a.options.tune_stretch_fraction,
               "Choose the stretch fraction by measured SAE: bake with each of 0.002..0.1, keep the lowest (2-6x slower)");
   a.options.threads = 0;  // the CLI uses every core by default (a server caps it to its share)

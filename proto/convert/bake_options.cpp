@@ -22,6 +22,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_preview(o.preview);
   out->set_material_slot(o.material_slot);
   out->set_max_distance(o.max_distance);
+  out->set_uv(o.uv);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -45,6 +46,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_preview()) b.preview = o.preview();
   if (o.has_material_slot()) b.material_slot = o.material_slot();
   if (o.has_max_distance()) b.max_distance = o.max_distance();
+  if (o.has_uv()) b.uv = o.uv();
   return b;
 }
 

@@ -127,6 +127,45 @@ TEST(Client, CliRemoteBakeOfAGltfEqualsTheLocalOne) {
             withoutSeconds(readAll(dir.path + "/local/report.json")));
 }
 
+// uv (keep / repack) travels through the SDK, the proto and the job record: a target with UVs of its
+// own (a geometric-stretch bake's result.glb) baked onto them remotely equals the local bake.
+TEST(Client, KeptAndRepackedUvsRemoteEqualLocal) {
+  auto in = mushroom();
+  sigparam::BakeOptions authored = small();
+  authored.metric = "stretch";
+  authored.preview = false;
+  auto laid_out = sigparam::bake(in, authored);
+  ASSERT_TRUE(laid_out.isOk()) << laid_out.status().toString();
+  in.mesh_bytes = artifact(*laid_out, "result.glb");
+  in.mesh_name = "mushroom-authored.glb";
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  for (std::string const uv : {"keep", "repack"}) {
+    sigparam::BakeOptions o = small();
+    o.uv = uv;
+    auto local = sigparam::bake(in, o);
+    ASSERT_TRUE(local.isOk()) << uv << ": " << local.status().toString();
+    std::string id;
+    auto remote = c->bake(in, o, {}, &id);
+    ASSERT_TRUE(remote.isOk()) << uv << ": " << remote.status().toString();
+    EXPECT_EQ(artifact(*remote, "result.glb"), artifact(*local, "result.glb")) << uv;
+    EXPECT_EQ(artifact(*remote, "texture.png"), artifact(*local, "texture.png")) << uv;
+    EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")))
+        << uv;
+    EXPECT_EQ(nlohmann::json::parse(artifact(*remote, "report.json"))["uv"], uv);
+    auto j = c->getJob(id);
+    ASSERT_TRUE(j.isOk());
+    EXPECT_EQ(j->options.uv, uv);
+  }
+  // A target without TEXCOORD_0 is refused when the job runs, with the reason.
+  sigparam::BakeOptions o = small();
+  o.uv = "keep";
+  auto refused = c->bake(mushroom(), o);
+  EXPECT_EQ(refused.status().code(), sigparam::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.status().message().find("TEXCOORD_0"), std::string::npos) << refused.status().message();
+}
+
 // tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite
 // job record, and the tuned bake is the same on the server as locally.
 TEST(Client, TunedStretchFractionRemoteEqualsLocal) {

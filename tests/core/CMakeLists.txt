@@ -15,6 +15,8 @@ foreach(dir ${SIGPARAM_CORE_TEST_DIRS})
     if(area STREQUAL "mesh")  # reads the glTF assets (tests/assets); checks an internal decoder header
       set(fixtures gltf_assets)
       target_include_directories(test_core_${area} PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
+    elseif(area STREQUAL "pipeline")  # bakes the glTF assets onto their own UVs
+      set(fixtures gltf_assets)
     endif()
     gtest_discover_tests(test_core_${area} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS core
       FIXTURES_REQUIRED "${fixtures}")

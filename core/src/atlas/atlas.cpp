@@ -24,6 +24,70 @@ ParamMetric toParamMetric(Metric m) {
 
 }  // namespace
 
+void allocateChartAreas(ParameterizedCharts& pcs, FaceTensors const& tensors, Metric metric, double area_floor) {
+  int const n = static_cast<int>(pcs.charts.size());
+  double const p = allocationExponent(metric);
+  std::vector<double> a3(n, 0.0), k(n, 0.0);
+  double sum_a = 0, sum_k = 0;
+  for (int c = 0; c < n; ++c) {
+    for (int f : pcs.charts[c].faces) a3[c] += tensors.area[f];
+    sum_a += a3[c];
+    double const e = pcs.charts[c].energy;
+    k[c] = (metric == Metric::kStretch || !(e > 0) || !std::isfinite(e)) ? 0.0 : std::pow(e, p);
+    sum_k += k[c];
+  }
+  double const floor = (metric == Metric::kStretch || sum_k <= 0) ? 1.0 : area_floor;
+  for (int c = 0; c < n; ++c) {
+    double w = floor * (sum_a > 0 ? a3[c] / sum_a : 1.0 / n);
+    if (sum_k > 0) w += (1 - floor) * k[c] / sum_k;
+    pcs.charts[c].weight = w;
+  }
+}
+
+Result<ParameterizedCharts> chartsAsLaidOut(Mesh const& mesh, ChartSet const& charts, FaceTensors const& tensors,
+                                            Metric metric, double area_floor) {
+  if (!mesh.hasUV()) return invalidArgument("atlas: the mesh has no TEXCOORD_0");
+  if (tensors.numFaces() != mesh.numFaces()) return internalError("atlas: tensors do not match the mesh");
+  std::vector<std::vector<int>> const lists = chartFaceLists(charts);
+  ParameterizedCharts out;
+  out.stretch_fraction = 0;
+  out.charts.resize(lists.size());
+  for (size_t c = 0; c < lists.size(); ++c) {
+    ParameterizedChart& pc = out.charts[c];
+    pc.faces = lists[c];
+    // One chart vertex per mesh vertex of the island: its own UV, whatever other vertices share
+    // its position (an island may meet itself at a vertex with two UVs).
+    std::unordered_map<int, int> id;
+    pc.chart.F.resize(static_cast<Eigen::Index>(pc.faces.size()), 3);
+    pc.chart.faces = pc.faces;
+    for (size_t i = 0; i < pc.faces.size(); ++i) {
+      for (int k = 0; k < 3; ++k) {
+        int const v = mesh.F(pc.faces[i], k);
+        auto [it, inserted] = id.emplace(v, static_cast<int>(pc.chart.vertex_source.size()));
+        if (inserted) pc.chart.vertex_source.push_back(v);
+        pc.chart.F(static_cast<Eigen::Index>(i), k) = it->second;
+      }
+    }
+    Eigen::Index const nv = static_cast<Eigen::Index>(pc.chart.vertex_source.size());
+    pc.chart.V.resize(nv, 3);
+    pc.uv.resize(nv, 2);
+    for (Eigen::Index v = 0; v < nv; ++v) {
+      pc.chart.V.row(v) = mesh.V.row(pc.chart.vertex_source[v]);
+      pc.uv.row(v) = mesh.UV.row(pc.chart.vertex_source[v]);
+    }
+    double area = 0;
+    for (int f : pc.faces) area += std::abs(faceUvEdges(mesh, f).determinant()) / 2;
+    if (!(area > 0) || !std::isfinite(area)) {
+      return invalidArgument("atlas: UV island " + std::to_string(c) + " (" + std::to_string(pc.faces.size()) +
+                             " faces, first face " + std::to_string(pc.faces.front()) +
+                             ") has no UV area to scale");
+    }
+    pc.energy = scaleInvariantEnergy(metric, tensors, mesh, pc.faces);
+  }
+  allocateChartAreas(out, tensors, metric, area_floor);
+  return out;
+}
+
 Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const& charts,
                                                FaceTensors const& tensors,
                                                AtlasBuildOptions const& o,
@@ -82,23 +146,7 @@ Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const&
     if (!failure[c].isOk() && failure[c].code() != StatusCode::kCancelled) return failure[c];
   }
   if (!finished) return cancelled("param: cancelled");
-  // Allocation weights.
-  double const p = allocationExponent(o.metric);
-  std::vector<double> a3(n, 0.0), k(n, 0.0);
-  double sum_a = 0, sum_k = 0;
-  for (int c = 0; c < n; ++c) {
-    for (int f : out.charts[c].faces) a3[c] += tensors.area[f];
-    sum_a += a3[c];
-    double const e = out.charts[c].energy;
-    k[c] = (o.metric == Metric::kStretch || !(e > 0) || !std::isfinite(e)) ? 0.0 : std::pow(e, p);
-    sum_k += k[c];
-  }
-  double const floor = (o.metric == Metric::kStretch || sum_k <= 0) ? 1.0 : o.area_floor;
-  for (int c = 0; c < n; ++c) {
-    double w = floor * (sum_a > 0 ? a3[c] / sum_a : 1.0 / n);
-    if (sum_k > 0) w += (1 - floor) * k[c] / sum_k;
-    out.charts[c].weight = w;
-  }
+  allocateChartAreas(out, tensors, o.metric, o.area_floor);
   return out;
 }
 

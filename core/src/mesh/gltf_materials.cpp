@@ -30,7 +30,7 @@ bool namesTexture(json const& j) {
 
 }  // namespace
 
-KeptMaterials keptMaterials(std::string const& materials_json, GltfWriteOptions::Material filled) {
+KeptMaterials keptMaterials(std::string const& materials_json, GltfWriteOptions::Material filled, bool uvs_kept) {
   using M = GltfWriteOptions::Material;
   auto replaced = [filled](std::string const& key) {
     switch (filled) {
@@ -108,7 +108,10 @@ KeptMaterials keptMaterials(std::string const& materials_json, GltfWriteOptions:
     std::string const name = m.contains("name") ? m["name"].get<std::string>() : "";
     std::string const label = "material " + std::to_string(i) + (name.empty() ? "" : " '" + name + "'");
     if (!dropped.empty())
-      out.warnings.push_back(label + ": kept without " + dropped + " (its textures map the input's UVs, which the atlas replaces)");
+      out.warnings.push_back(label + ": kept without " + dropped +
+                             (uvs_kept ? " (the result keeps the input's UVs, so they still fit, but it does not carry the "
+                                         "input's images: attach them again from the input)"
+                                       : " (its textures map the input's UVs, which the atlas replaces)"));
     if (!malformed.empty())
       out.warnings.push_back(label + ": " + malformed + " dropped (not valid glTF 2.0, or unknown)");
     out.materials.push_back(m.dump());

@@ -123,8 +123,16 @@ Status validateBakeOptions(BakeOptions const& o) {
     return invalidArgument("options.size and options.target_sae: give one or the other");
   }
   if (o.bits != 8 && o.bits != 16) return invalidArgument("options.bits: must be 8 or 16");
-  if (o.texels != "point" && o.texels != "lsq")
-    return invalidArgument("options.texels: '" + o.texels + "' is not point or lsq");
+  if (o.texels != "point" && o.texels != "lsq" && o.texels != "auto")
+    return invalidArgument("options.texels: '" + o.texels + "' is not auto, point or lsq");
+  if (o.uv != "optimize" && o.uv != "keep" && o.uv != "repack")
+    return invalidArgument("options.uv: '" + o.uv + "' is not optimize, keep or repack");
+  if (o.uv != "optimize" && o.charts != "auto")
+    return invalidArgument("options.charts and options.uv: --uv " + o.uv +
+                           " takes the target's TEXCOORD_0 islands as the charts; give no charts option");
+  if (o.uv != "optimize" && o.tune_stretch_fraction)
+    return invalidArgument("options.tune_stretch_fraction and options.uv: --uv " + o.uv +
+                           " optimizes no parameterization, so there is no stretch fraction to tune");
   if (o.gutter < 0 || o.gutter > 64) return invalidArgument("options.gutter: must be in 0..64");
   if (!std::isfinite(o.stretch_fraction) || o.stretch_fraction > kMaxStretchFraction ||
       (o.stretch_fraction >= 0 && o.stretch_fraction < kMinStretchFraction)) {
@@ -176,11 +184,12 @@ class ProgressMeter {
     double const n = options_.size > 0 ? options_.size : 512;
     double const texels = n * n;
     double const passes = options_.tune_stretch_fraction ? 1 + std::size(kTuneStretchFractions) : 1;
+    bool const laid_out = options_.uv != "optimize";
     cost_ = {{"load", 1.0e-6 * (faces + source_faces)},
              {"signal", 1.0e-6 * source_faces},
-             {"charts", 3.0e-5 * faces},
+             {"charts", (laid_out ? 1.0e-6 : 3.0e-5) * faces},  // --uv keep / repack: the islands only
              {"tensors", 1.5e-4 * faces},
-             {"param", 4.0e-5 * faces},
+             {"param", (laid_out ? 1.0e-6 : 4.0e-5) * faces},
              {"pack", 3.0e-7 * texels},
              {"tune", options_.tune_stretch_fraction ? (passes - 1) * (4.0e-5 * faces + 1.2e-6 * texels + 0.3) : 0},
              {"bake", 6.0e-7 * texels},
@@ -431,6 +440,7 @@ Status pairingStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o
 
 Result<ChartSet> chartStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o,
                             ProgressCallback const& progress) {
+  if (o.uv != "optimize") return chartsFromUvIslands(mesh);  // the islands as they are, disks or not
   if (o.charts == "auto") return segmentCharts(mesh, &signal, SegmentOptions{}, stageProgress(progress, "charts"));
   if (o.charts == "components") return makeDisks(mesh, chartsFromComponents(mesh));
   Result<ChartSet> c = o.charts == "uv"
@@ -472,6 +482,52 @@ Result<ParameterizedCharts> paramStage(Parameterized const& p, double stretch_fr
   return parameterizeCharts(p.mesh, p.charts, p.tensors, ao, progress);
 }
 
+// --uv keep / repack: the target's own islands with their UVs, weighted for packing by their signal
+// error (atlas/atlas.h chartsAsLaidOut), instead of parameterizing charts.
+Result<ParameterizedCharts> laidOutStage(Parameterized const& p, ProgressCallback const& progress) {
+  if (!report(progress, {"param", 0, 0, 0, std::to_string(p.charts.count) + " UV islands as laid out"}))
+    return cancelled("cancelled");
+  Result<ParameterizedCharts> r = chartsAsLaidOut(p.mesh, p.charts, p.tensors, p.metric);
+  if (!r) return Status(r.status().code(), "mesh: --uv: " + r.status().message());
+  if (!report(progress, {"param", 1, 0, 0, ""})) return cancelled("cancelled");
+  return r;
+}
+
+// --uv keep: every referenced TEXCOORD_0 finite and in [0, 1] (one texture covers [0, 1]² once).
+Status checkKeptUvs(Mesh const& mesh) {
+  int64_t outside = 0, non_finite = 0;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = Eigen::Vector2d::Constant(-INFINITY);
+  std::vector<char> seen(static_cast<size_t>(mesh.numVertices()), 0);
+  constexpr double kTolerance = 1e-6;  // as the atlas check (eval/atlas_check.h)
+  for (int f = 0; f < mesh.numFaces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      int const v = mesh.F(f, k);
+      if (seen[v]) continue;
+      seen[v] = 1;
+      Eigen::Vector2d const uv = mesh.UV.row(v).transpose();
+      if (!uv.allFinite()) {
+        ++non_finite;
+        continue;
+      }
+      lo = lo.cwiseMin(uv);
+      hi = hi.cwiseMax(uv);
+      if ((uv.array() < -kTolerance).any() || (uv.array() > 1 + kTolerance).any()) ++outside;
+    }
+  }
+  if (non_finite > 0)
+    return invalidArgument("mesh: --uv keep: " + std::to_string(non_finite) + " vertices have a non-finite TEXCOORD_0");
+  if (outside > 0) {
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "mesh: --uv keep: %lld vertices have TEXCOORD_0 outside [0, 1] (u %.4g..%.4g, v %.4g..%.4g); the "
+                  "baked texture covers [0, 1]² once, so tiled or offset UVs cannot be kept: --uv repack lays the "
+                  "islands out again in [0, 1]², --uv optimize makes new ones",
+                  static_cast<long long>(outside), lo.x(), hi.x(), lo.y(), hi.y());
+    return invalidArgument(text);
+  }
+  return Status::ok();
+}
+
 // An atlas packed at one size, with its predicted SAE.
 struct SizedAtlas {
   int size = 0;
@@ -481,7 +537,15 @@ struct SizedAtlas {
 
 Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& param, int size,
                           BakeOptions const& o, ProgressCallback const& progress) {
-  Result<AtlasResult> atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads);
+  Result<AtlasResult> atlas = internalError("no atlas");
+  if (o.uv == "keep") {  // the target's UVs as they are (checkKeptUvs)
+    AtlasResult kept;
+    kept.mesh = p.mesh;
+    kept.rotation.assign(param.charts.size(), 0);
+    atlas = std::move(kept);
+  } else {
+    atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads);
+  }
   if (!atlas) return atlas.status();
   // Every result carries NORMAL and TANGENT (docs/FORMAT.md §7.1); the frame follows the packed UVs.
   Result<Mesh> framed = withTangentFrames(atlas->mesh);
@@ -526,7 +590,7 @@ struct BakedAtlas {
 Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEncoding const& encoding,
                             BakeOptions const& o, ProgressCallback const& progress) {
   // The texture's share of the stage: 90 % (least-squares texels: half of it), its PNG encoding the rest.
-  bool const lsq = o.texels == "lsq";
+  bool const lsq = leastSquaresTexels(o);
   auto part = [&progress](double lo, double hi) -> ProgressCallback {
     if (!progress) return {};
     return [&progress, lo, hi](Progress const& p) {
@@ -734,7 +798,7 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
   if (rep.pairing) storage.max_distance = rep.pairing->max_distance;
   wo.asset_extras_json = writeSignalExtras(spec, encoding, storage);
   // The input's materials, without the textures that map its old UVs.
-  KeptMaterials kept = keptMaterials(target.materials.materials_json, slot);
+  KeptMaterials kept = keptMaterials(target.materials.materials_json, slot, o.uv == "keep");
   for (std::string const& w : kept.warnings) rep.warnings.push_back("result.glb: " + w);
   wo.input_materials = std::move(kept.materials);
   // glTF multiplies the base colour by COLOR_0: a result whose texture is the base colour keeps the
@@ -830,13 +894,31 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
   });
   if (!checked) return checked.status();
   AtlasCheck const& check = *checked;
-  if (!check.valid()) {
+  if (o.uv != "optimize") {
+    // The artist's layout: stacked islands (shared texels) and mirrored or folded ones are theirs
+    // to make; reported, not refused.
+    if (check.overlapping_texels > 0) {
+      std::string const value = leastSquaresTexels(o)
+                                    ? "each holds the least-squares value of every surface point that maps to it"
+                                    : "each holds the sample of the lowest-numbered face on it (--texels point; "
+                                      "--texels lsq gives one value for all of them)";
+      rep.warnings.push_back("result: " + std::to_string(check.overlapping_texels) + " texels are shared by " +
+                             (o.uv == "keep" ? "stacked or overlapping UV islands" : "folds of a UV island") +
+                             "; " + value);
+    }
+    if (check.flipped_triangles > 0) {
+      rep.warnings.push_back("result: " + std::to_string(check.flipped_triangles) +
+                             " faces have the minority UV orientation of their island or no UV area (" +
+                             std::to_string(check.degenerate_triangles) + " degenerate)");
+    }
+  } else if (!check.valid()) {
     return internalError("atlas check failed: " + std::to_string(check.flipped_triangles) +
                          " flipped triangles, " + std::to_string(check.overlapping_texels) +
                          " overlapping texels, " + std::to_string(check.out_of_range_uvs) +
                          " UVs out of range");
   }
   rep.charts = static_cast<int>(param.charts.size());
+  rep.uv = o.uv;
   rep.size = size;
   rep.faces = p.mesh.numFaces();
   rep.vertices = atlas_mesh.numVertices();
@@ -868,6 +950,7 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
 std::string reportJson(BakeReport const& r) {
   nlohmann::json rj;
   rj["charts"] = r.charts;
+  rj["uv"] = r.uv;
   rj["size"] = {r.size, r.size};
   rj["metric"] = r.metric;
   rj["signal"] = r.signal;
@@ -956,6 +1039,13 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   // The smallest texture this bake can have (a --target-sae search starts at 64).
   if (Status s = checkBakeMemory(mesh.numFaces(), source_faces, o.size > 0 ? o.size : o.target_sae > 0 ? 64 : 512, o); !s)
     return s;
+  if (o.uv != "optimize" && !mesh.hasUV())
+    return invalidArgument("mesh: --uv " + o.uv + " needs the target's TEXCOORD_0, and " +
+                           (in.mesh_name.empty() ? std::string("the mesh") : in.mesh_name) +
+                           " has none (--uv optimize makes UVs)");
+  if (o.uv == "keep") {
+    if (Status s = checkKeptUvs(mesh); !s) return s;
+  }
   timer.lap("load");
 
   if (!begin("signal")) return cancelled("cancelled");
@@ -986,7 +1076,9 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   std::vector<int> all_faces(mesh.numFaces());
   std::iota(all_faces.begin(), all_faces.end(), 0);
   Parameterized const p{mesh, *charts, *tensors, metric, std::move(all_faces), o.threads};
-  Result<ParameterizedCharts> param = paramStage(p, o.stretch_fraction, stageProgress(progress, "param"));
+  Result<ParameterizedCharts> param = o.uv == "optimize"
+                                          ? paramStage(p, o.stretch_fraction, stageProgress(progress, "param"))
+                                          : laidOutStage(p, progress);
   if (!param) return param.status();
   timer.lap("param");
 
@@ -1007,7 +1099,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   if (!baked) return baked.status();
   rep.source_faces = source_faces;
   rep.memory_estimate_bytes =
-      estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction, o.texels == "lsq");
+      estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction, leastSquaresTexels(o));
   std::string preview;
   if (o.preview) {
     if (!begin("preview")) return cancelled("cancelled");

@@ -9,12 +9,14 @@
 
 namespace sigparam::testing {
 
-inline std::string readData(std::string const& name) {
-  std::ifstream f(std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name, std::ios::binary);
+inline std::string readFile(std::string const& path) {
+  std::ifstream f(path, std::ios::binary);
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
 }
+
+inline std::string readData(std::string const& name) { return readFile(std::string(SIGPARAM_TEST_DATA_DIR) + "/" + name); }
 
 // MODEL-low.glb as the target with the normals of MODEL-high.glb.
 inline BakeInputs bundledPair(std::string const& model) {

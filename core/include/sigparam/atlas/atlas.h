@@ -50,6 +50,18 @@ Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const&
                                                AtlasBuildOptions const& options,
                                                ProgressCallback const& progress = {});
 
+// The allocation above: sets every chart's weight from its energy (pcs.charts[c].energy, K_c) and
+// its faces' 3-D area (tensors.area), Σ weight = 1.
+void allocateChartAreas(ParameterizedCharts& pcs, FaceTensors const& tensors, Metric metric, double area_floor);
+
+// The charts with the UVs the mesh already has (mesh.UV, e.g. an artist's islands: --uv keep and
+// --uv repack), not optimized: one chart vertex per mesh vertex of the chart (so an island that
+// meets itself at a vertex keeps both UVs), uv = mesh.UV, energy K_c at those UVs
+// (metric/energy.h scaleInvariantEnergy), and the weights of allocateChartAreas. The charts need
+// not be disks. INVALID_ARGUMENT for a mesh without UVs or a chart with no UV area.
+Result<ParameterizedCharts> chartsAsLaidOut(Mesh const& mesh, ChartSet const& charts, FaceTensors const& tensors,
+                                            Metric metric, double area_floor = 0.05);
+
 struct AtlasResult {
   // The result mesh: the input's faces in the same order (face f of the result is face f of mesh),
   // one vertex per (chart, input vertex) pair with the input vertex's position and attributes, and

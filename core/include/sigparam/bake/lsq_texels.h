@@ -14,7 +14,7 @@
 // the surface integral of the squared error the SAE (docs/FORMAT.md §6) samples at other points.
 // The second term is a small smoothness term (μ = smoothness, ā = the mean data weight per texel)
 // on second differences along rows and columns, taken only over three texels that one chart alone
-// touches: it vanishes on any function bilinear in texture space (so such a signal is reproduced
+// touches or that several charts all touch (stacked islands of an artist's layout, --uv keep): it vanishes on any function bilinear in texture space (so such a signal is reproduced
 // exactly) and keeps texels that the data barely constrain (a footprint corner clipped by the chart
 // border) close to their neighbours' trend. Texels no footprint touches keep their value (the
 // gutter fill of bakeTexture), which is also the warm start of the solve.

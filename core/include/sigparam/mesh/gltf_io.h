@@ -180,9 +180,12 @@ struct KeptMaterials {
   std::vector<std::string> warnings;
 };
 // `filled`: the slots the bake fills (GltfWriteOptions::material): their textures are replaced, not
-// lost, and not warned about.
+// lost, and not warned about. `uvs_kept`: the result keeps the input's TEXCOORD_0 (--uv keep), so
+// the dropped textures would still fit; the warning says so (the result does not carry the input's
+// images).
 KeptMaterials keptMaterials(std::string const& materials_json,
-                            GltfWriteOptions::Material filled = GltfWriteOptions::Material::kNone);
+                            GltfWriteOptions::Material filled = GltfWriteOptions::Material::kNone,
+                            bool uvs_kept = false);
 
 // KHR_texture_transform's matrix T·R·S (offset, rotation in radians, scale): uv' = M·(u, v, 1).
 // The extension's GLSL, mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1), is column-major: R's first row

@@ -12,6 +12,7 @@ namespace sigparam {
 
 struct BakeReport {
   int charts = 0;
+  std::string uv = "optimize";  // BakeOptions::uv: where the UVs came from
   int size = 0;              // texture width = height
   std::string metric;        // "linear", "constant" or "stretch"
   std::string signal;        // kind string, e.g. "normal"

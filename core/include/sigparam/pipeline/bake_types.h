@@ -35,9 +35,20 @@ struct BakeOptions {
   // metric.
   bool tune_stretch_fraction = false;
   // How texel values are chosen: "point" (the signal at texel centres, the gutter continued:
-  // bake/bake.h) or "lsq" (then the values that minimize the bilinear reconstruction's L2 error over
-  // the surface: bake/lsq_texels.h, warm-started from the point samples).
-  std::string texels = "point";
+  // bake/bake.h), "lsq" (then the values that minimize the bilinear reconstruction's L2 error over
+  // the surface: bake/lsq_texels.h, warm-started from the point samples) or "auto" (default: lsq
+  // with uv "keep" or "repack", point with "optimize"). Under keep, stacked islands share texels,
+  // and least squares gives each shared texel one value for every surface point on it; on the
+  // bundled models with their own layouts, lsq lowered the SAE of both keep and repack by 25-50 %
+  // (docs/RESULTS.md "UVs the target already has").
+  std::string texels = "auto";
+  // Where the UVs come from (docs/FORMAT.md §2): "optimize" (default: charts, parameterization and
+  // packing of their own), "keep" (the target's TEXCOORD_0 as it is: its islands are the charts, no
+  // parameterization or packing; stacked or mirrored islands are reported, not refused; every
+  // coordinate must lie in [0, 1]) or "repack" (every TEXCOORD_0 island keeps its shape and seams
+  // but is scaled by its signal error, the allocation of atlas/atlas.h, and packed again, possibly
+  // rotated by a multiple of 90°). keep and repack need TEXCOORD_0 and take no charts option.
+  std::string uv = "optimize";
   int threads = 1;            // worker threads inside this bake (results do not depend on it)
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)
@@ -72,6 +83,11 @@ struct BakeOptions {
   // sigparam's own rasterizer (preview/preview.h, docs/FORMAT.md §7.4).
   bool preview = true;
 };
+
+// Whether a bake solves for least-squares texels (BakeOptions::texels, "auto" resolved).
+inline bool leastSquaresTexels(BakeOptions const& o) {
+  return o.texels == "lsq" || (o.texels == "auto" && o.uv != "optimize");
+}
 
 // Bounds of an explicit BakeOptions::stretch_fraction. Below the minimum the optimizer is free to
 // shrink triangles whose signal is flat to (near) zero area, and the atlas check then refuses the
