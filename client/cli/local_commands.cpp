@@ -157,6 +157,10 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "point: the signal at texel centres; lsq: least-squares texel values (lowest bilinear error over "
                 "the surface); auto: lsq with --uv keep or repack, point with --uv optimize")
       ->capture_default_str()->check(CLI::IsMember({"auto", "point", "lsq"}));
+  c->add_option("--maps", a.options.maps,
+                "Several maps in one atlas, e.g. normal,basecolor (signal kinds, comma-separated): the atlas "
+                "serves their sum, each normalized by its own energy; one texture-KIND.png per map, each in "
+                "its material slot");
   c->add_option("--uv", a.options.uv,
                 "optimize: charts and UVs of sigparam's own; keep: bake onto the target's TEXCOORD_0 as it is "
                 "(stacked and mirrored islands allowed, UVs in [0,1]); repack: keep every TEXCOORD_0 island's "
@@ -387,6 +391,7 @@ void addEvalCommand(CLI::App& app) {
     std::string per_face;
     std::string frame = "three";
     double max_distance = -1;
+    std::string map;
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
@@ -395,6 +400,9 @@ void addEvalCommand(CLI::App& app) {
   c->add_option("--texture", a->texture, "PNG; default: asset.extras.signal.texture next to RESULT");
   c->add_option("--signal", a->signal, "Mesh carrying the signal; default: the result's own attribute");
   c->add_option("--signal-kind", a->kind, "normal | color | basecolor | emissive | orm | attribute:NAME; default: from asset.extras.signal");
+  c->add_option("--map", a->map,
+                "With a result of several maps (bake --maps): measure the map of this kind (asset.extras.maps) "
+                "instead of the first");
   c->add_option("--samples", a->samples, "Number of surface sample points")->capture_default_str();
   c->add_option("--seed", a->seed, "Seed of the sample points")->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");
@@ -414,10 +422,11 @@ void addEvalCommand(CLI::App& app) {
     LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false, /*images=*/true);
     Mesh const& mesh = result.mesh;
     if (!mesh.hasUV()) fail("result " + a->result + " has no TEXCOORD_0");
-    Result<std::optional<SignalExtras>> declared = readSignalExtras(result.asset_extras_json);
+    Result<std::optional<SignalExtras>> declared = readSignalExtras(result.asset_extras_json, a->map);
     if (!declared) fail("result " + a->result + ": " + declared.status().message(), 2);
     SignalExtras const sig = declared->value_or(SignalExtras{});
     std::string kind = a->kind.empty() ? sig.spec.kindString() : a->kind;
+    if (!a->map.empty() && !a->kind.empty() && a->kind != a->map) fail("--map " + a->map + " and --signal-kind " + a->kind + ": give one", 2);
     Result<SignalSpec> spec = parseSignalSpec(kind);
     if (!spec) fail("signal kind: " + spec.status().message(), 2);
     // The texture: --texture, else the image embedded in the result (asset.extras.signal.image),

@@ -23,6 +23,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_material_slot(o.material_slot);
   out->set_max_distance(o.max_distance);
   out->set_uv(o.uv);
+  out->set_maps(o.maps);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -47,6 +48,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_material_slot()) b.material_slot = o.material_slot();
   if (o.has_max_distance()) b.max_distance = o.max_distance();
   if (o.has_uv()) b.uv = o.uv();
+  if (o.has_maps()) b.maps = o.maps();
   return b;
 }
 

@@ -17,12 +17,16 @@
 // and, apart from the scene, a coloured source for colour bakes:
 //   mushroom-high-color.glb              mushroom-high with a smooth procedural COLOR_0 (float,
 //                                        linear; see coloured()), one mesh in one node
+// and textured sources for base-colour bakes (see textured()):
+//   MODEL-high-textured.glb              MODEL-high (mushroom, nefertiti, lion-head) with planar
+//                                        UVs and a procedural baseColorTexture
 //
 // Usage: make_gltf_assets DATA_DIR OUT_DIR
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
 #include <draco/mesh/mesh.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -112,6 +116,41 @@ std::string texturePng() {
   auto png = sigparam::encodePng(img, 8);
   if (!png) die(png.status().toString());
   return *png;
+}
+
+// A high-resolution mesh as a textured source (--signal-kind basecolor, --maps normal,basecolor):
+// TEXCOORD_0 its planar projection along z into [0.05, 0.95]² (front and back share texels, as a
+// projection bake does), and a 512² sRGB baseColorTexture with a procedural albedo: smooth colour
+// waves of a few periods across the model under soft-edged spots of about a 24th of its width,
+// details the geometry does not have.
+std::string textured(std::string const& path) {
+  sigparam::Mesh m = loadBundled(path);
+  Eigen::Vector3d const lo = m.V.colwise().minCoeff(), hi = m.V.colwise().maxCoeff();
+  m.UV.resize(m.numVertices(), 2);
+  for (int v = 0; v < m.numVertices(); ++v)
+    for (int k = 0; k < 2; ++k) m.UV(v, k) = 0.05 + 0.9 * (m.V(v, k) - lo[k]) / (hi[k] - lo[k]);
+  constexpr int kSize = 512;
+  sigparam::Image img(kSize, kSize, 3);
+  for (int j = 0; j < kSize; ++j)
+    for (int i = 0; i < kSize; ++i) {
+      double const u = (i + 0.5) / kSize, v = (j + 0.5) / kSize;
+      // spots on a 12 × 12 lattice, radius 0.3 cell, edge 0.1 cell wide
+      double const cu = u * 12 - std::floor(u * 12) - 0.5, cv = v * 12 - std::floor(v * 12) - 0.5;
+      double const d = std::sqrt(cu * cu + cv * cv);
+      double const spot = std::clamp((0.35 - d) / 0.1, 0.0, 1.0);
+      double const base[3] = {0.55 + 0.35 * std::sin(2 * M_PI * 2 * u), 0.5 + 0.3 * std::sin(2 * M_PI * 3 * v + 1),
+                              0.45 + 0.3 * std::cos(2 * M_PI * (u + v))};
+      double const ink[3] = {0.15, 0.1, 0.35};
+      for (int k = 0; k < 3; ++k) img.at(i, j, k) = (1 - spot) * base[k] + spot * ink[k];
+    }
+  auto png = sigparam::encodePng(img, 8);
+  if (!png) die(png.status().toString());
+  sigparam::GltfWriteOptions wo;
+  wo.material = sigparam::GltfWriteOptions::Material::kBaseColor;
+  wo.embedded_png = *png;
+  auto glb = sigparam::writeGlb(m, wo);
+  if (!glb) die(glb.status().toString());
+  return *glb;
 }
 
 // The accessors and buffer views of a document under construction, data appended to `bin`.
@@ -311,5 +350,7 @@ int main(int argc, char** argv) {
     write(out / (draco ? "scene-draco.glb" : "scene.glb"), sigparam::testing::makeGlb(doc, b.bin));
   }
   write(out / "mushroom-high-color.glb", coloured((data / "mushroom-high.glb").string()));
+  for (char const* model : {"mushroom", "nefertiti", "lion-head"})
+    write(out / (std::string(model) + "-high-textured.glb"), textured((data / (std::string(model) + "-high.glb")).string()));
   return 0;
 }

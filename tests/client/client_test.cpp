@@ -166,6 +166,32 @@ TEST(Client, KeptAndRepackedUvsRemoteEqualLocal) {
   EXPECT_NE(refused.status().message().find("TEXCOORD_0"), std::string::npos) << refused.status().message();
 }
 
+// maps travel through the SDK, the proto and the job record: a bake of two maps in one atlas
+// (tests/assets mushroom-high-textured.glb as the source) has the same artifacts remotely, and
+// the job lists each texture.
+TEST(Client, SeveralMapsRemoteEqualLocal) {
+  auto in = mushroom();
+  in.signal_bytes = readAll(std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/mushroom-high-textured.glb");
+  in.signal_name = "mushroom-high-textured.glb";
+  sigparam::BakeOptions o = small();
+  o.maps = "normal,basecolor";
+  auto local = sigparam::bake(in, o);
+  ASSERT_TRUE(local.isOk()) << local.status().toString();
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  std::string id;
+  auto remote = c->bake(in, o, {}, &id);
+  ASSERT_TRUE(remote.isOk()) << remote.status().toString();
+  for (char const* name : {"result.glb", "texture-normal.png", "texture-basecolor.png", "preview.png"})
+    EXPECT_EQ(artifact(*remote, name), artifact(*local, name)) << name;
+  EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")));
+  auto j = c->getJob(id);
+  ASSERT_TRUE(j.isOk());
+  EXPECT_EQ(j->options.maps, "normal,basecolor");
+  EXPECT_EQ(j->artifacts.size(), 5u);  // result.glb, two textures, preview.png, report.json
+}
+
 // tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite
 // job record, and the tuned bake is the same on the server as locally.
 TEST(Client, TunedStretchFractionRemoteEqualsLocal) {

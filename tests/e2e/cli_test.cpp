@@ -801,6 +801,37 @@ TEST(CliBake, BadOptionsAreRefused) {
   fs::remove_all(dir);
 }
 
+// --maps normal,basecolor from a textured source (tests/assets mushroom-high-textured.glb): one
+// texture per map, and `eval --map KIND` of result.glb measures each map as the bake did; the
+// Khronos validator finds nothing to object to.
+TEST(CliBake, SeveralMapsOneAtlasAndEvalMeasuresEachMap) {
+  fs::path dir = tempDir("maps");
+  std::string const source = testing::assetPath("mushroom-high-textured.glb");
+  std::string const out = (dir / "out").string();
+  CliRun r = run("bake " + data("mushroom-low.glb") + " --signal " + source +
+                     " --maps normal,basecolor --size 128 --no-preview -q -o " + out, true);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(fs::path(out) / "texture-normal.png"));
+  EXPECT_TRUE(fs::exists(fs::path(out) / "texture-basecolor.png"));
+  nlohmann::json const rep = nlohmann::json::parse(readAll(fs::path(out) / "report.json"));
+  ASSERT_EQ(rep["maps"].size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    std::string const kind = rep["maps"][i]["signal"];
+    CliRun e = run("eval " + out + "/result.glb --signal " + source + " --map " + kind + " --json");
+    ASSERT_EQ(e.code, 0) << e.out;
+    nlohmann::json const ev = nlohmann::json::parse(e.out);
+    EXPECT_EQ(ev["signal"], kind);
+    double const baked = rep["maps"][i]["sae"]["measured"];
+    EXPECT_NEAR(ev["sae_rms"].get<double>(), baked, 1e-4 * baked) << kind;
+  }
+  CliRun missing = run("eval " + out + "/result.glb --signal " + source + " --map orm", true);
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.out.find("the result has normal, basecolor"), std::string::npos) << missing.out;
+  CliRun v = validate(fs::path(out) / "result.glb");
+  EXPECT_EQ(v.code, 0) << v.out;
+  fs::remove_all(dir);
+}
+
 // --signal-kind basecolor: the source's baseColorTexture (a known 16-bit image, clamped) shot onto
 // the target and baked; eval of the result agrees with an SAE computed here from the image itself.
 TEST(CliBake, BaseColorFromASourceTextureAndEvalAgreesWithAnIndependentSae) {

@@ -104,10 +104,10 @@ Result<json> GlbBuilder::addPrimitive(Mesh const& mesh) {
 
 namespace {
 
-// The baked texture (texture 0) in its slot of `material` (GltfWriteOptions::Material).
-void setBakedSlot(json& material, GltfWriteOptions::Material slot) {
+// The baked texture `index` in its slot of `material` (GltfWriteOptions::Material).
+void setBakedSlot(json& material, GltfWriteOptions::Material slot, int index) {
   using M = GltfWriteOptions::Material;
-  json texture = {{"index", 0}};
+  json texture = {{"index", index}};
   auto pbr = [&]() -> json& {
     if (!material.contains("pbrMetallicRoughness") || !material["pbrMetallicRoughness"].is_object())
       material["pbrMetallicRoughness"] = json::object();
@@ -121,11 +121,11 @@ void setBakedSlot(json& material, GltfWriteOptions::Material slot) {
       pbr().erase("baseColorFactor");
       break;
     case M::kNormal:
-      material["normalTexture"] = {{"index", 0}, {"scale", 1.0}};
+      material["normalTexture"] = {{"index", index}, {"scale", 1.0}};
       break;
     case M::kOrm:
     case M::kOcclusion:
-      material["occlusionTexture"] = {{"index", 0}, {"strength", 1.0}};
+      material["occlusionTexture"] = {{"index", index}, {"strength", 1.0}};
       if (slot == M::kOcclusion) break;
       [[fallthrough]];
     case M::kMetallicRoughness:
@@ -145,22 +145,32 @@ void setBakedSlot(json& material, GltfWriteOptions::Material slot) {
 Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOptions const& options) {
   doc["asset"] = {{"version", "2.0"}, {"generator", options.generator}};
   if (!extras.is_null()) doc["asset"]["extras"] = extras;
-  bool const baked = options.material != GltfWriteOptions::Material::kNone;
+  // Texture 0 (material, embedded_png / texture_uri), then more_textures.
+  std::vector<GltfWriteOptions::Texture> textures;
+  if (options.material != GltfWriteOptions::Material::kNone)
+    textures.push_back({options.material, options.texture_uri, options.embedded_png});
+  for (GltfWriteOptions::Texture const& t : options.more_textures) textures.push_back(t);
+  bool const baked = !textures.empty();
   if (baked) {
-    json image;
-    if (!options.embedded_png.empty()) {
-      pad4();
-      size_t const offset = bin_.size();
-      bin_ += options.embedded_png;
-      views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset}});
-      image = {{"bufferView", views_.size() - 1}, {"mimeType", "image/png"}};
-    } else {
-      image = {{"uri", options.texture_uri}};
+    json images = json::array(), texture_list = json::array();
+    for (size_t i = 0; i < textures.size(); ++i) {
+      json image;
+      if (!textures[i].embedded_png.empty()) {
+        pad4();
+        size_t const offset = bin_.size();
+        bin_ += textures[i].embedded_png;
+        views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset}});
+        image = {{"bufferView", views_.size() - 1}, {"mimeType", "image/png"}};
+      } else {
+        image = {{"uri", textures[i].uri}};
+      }
+      images.push_back(image);
+      texture_list.push_back({{"sampler", 0}, {"source", i}});
     }
-    doc["images"] = json::array({image});
+    doc["images"] = std::move(images);
     doc["samplers"] = json::array(
         {{{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}}});
-    doc["textures"] = json::array({{{"sampler", 0}, {"source", 0}}});
+    doc["textures"] = std::move(texture_list);
   }
   // Each primitive's "material" holds its input material's index until here (or nothing).
   json materials = json::array();
@@ -177,7 +187,7 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
         json material = input >= 0 ? json::parse(options.input_materials[size_t(input)], nullptr, false) : json();
         if (!material.is_object())
           material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}};
-        setBakedSlot(material, options.material);
+        for (size_t i = 0; i < textures.size(); ++i) setBakedSlot(material, textures[i].slot, static_cast<int>(i));
         if (material.contains("extensions") && material["extensions"].is_object())
           for (auto e = material["extensions"].begin(); e != material["extensions"].end(); ++e) extensions.insert(e.key());
         materials.push_back(std::move(material));

@@ -1,4 +1,5 @@
 // keptMaterials and textureTransformMatrix (mesh/gltf_io.h): materials of a result, textures of a source.
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -31,9 +32,14 @@ bool namesTexture(json const& j) {
 }  // namespace
 
 KeptMaterials keptMaterials(std::string const& materials_json, GltfWriteOptions::Material filled, bool uvs_kept) {
+  return keptMaterials(materials_json, std::vector<GltfWriteOptions::Material>{filled}, uvs_kept);
+}
+
+KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfWriteOptions::Material> const& filled,
+                            bool uvs_kept) {
   using M = GltfWriteOptions::Material;
-  auto replaced = [filled](std::string const& key) {
-    switch (filled) {
+  auto fills = [](M slot, std::string const& key) {
+    switch (slot) {
       case M::kNone: return false;
       case M::kBaseColor: return key == "baseColorTexture";
       case M::kNormal: return key == "normalTexture";
@@ -43,6 +49,9 @@ KeptMaterials keptMaterials(std::string const& materials_json, GltfWriteOptions:
       case M::kEmissive: return key == "emissiveTexture";
     }
     return false;
+  };
+  auto replaced = [&](std::string const& key) {
+    return std::any_of(filled.begin(), filled.end(), [&](M slot) { return fills(slot, key); });
   };
   KeptMaterials out;
   if (materials_json.empty()) return out;

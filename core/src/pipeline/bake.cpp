@@ -28,6 +28,7 @@
 #include "sigparam/mesh/mesh_io.h"
 #include "sigparam/mesh/tangents.h"
 #include "sigparam/mesh/topology.h"
+#include "sigparam/metric/affine_rule.h"
 #include "sigparam/metric/energy.h"
 #include "sigparam/metric/face_tensors.h"
 #include "sigparam/param/parameterize_chart.h"
@@ -87,6 +88,43 @@ Result<ShootingOptions> shootingOptions(BakeOptions const& o) {
 }
 
 Result<GltfWriteOptions::Material> materialSlot(BakeOptions const& o, SignalSpec const& spec, int channels);
+
+// The maps of a bake: BakeOptions::maps split at commas (each trimmed, parsed as a signal kind),
+// or the one map of signal_kind.
+Result<std::vector<SignalSpec>> mapSpecs(BakeOptions const& o) {
+  if (o.maps.empty()) {
+    Result<SignalSpec> one = parseSignalSpec(o.signal_kind);
+    if (!one) return invalidArgument("options.signal_kind: " + one.status().message());
+    return std::vector<SignalSpec>{*one};
+  }
+  std::vector<SignalSpec> specs;
+  size_t start = 0;
+  for (;;) {
+    size_t const comma = o.maps.find(',', start);
+    std::string item = o.maps.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    item.erase(0, item.find_first_not_of(' '));
+    item.erase(item.find_last_not_of(' ') + 1);
+    Result<SignalSpec> spec = parseSignalSpec(item);
+    if (!spec) return invalidArgument("options.maps: '" + item + "': " + spec.status().message());
+    for (SignalSpec const& earlier : specs)
+      if (earlier.kindString() == spec->kindString())
+        return invalidArgument("options.maps: " + item + " is listed twice");
+    specs.push_back(*spec);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (specs.size() < 2)
+    return invalidArgument("options.maps: at least two maps, e.g. \"normal,basecolor\" (one map is options.signal_kind)");
+  return specs;
+}
+
+// A map's texture artifact: texture.png for a bake of one map, else texture-KIND.png.
+std::string textureName(SignalSpec const& spec, bool several) {
+  if (!several) return "texture.png";
+  std::string kind = spec.kindString();
+  std::replace(kind.begin(), kind.end(), ':', '-');
+  return "texture-" + kind + ".png";
+}
 
 }  // namespace
 
@@ -163,6 +201,29 @@ Status validateBakeOptions(BakeOptions const& o) {
   // What the signal kind alone decides (the channel count is checked once the signal is made).
   if (Result<GltfWriteOptions::Material> slot = materialSlot(o, *parseSignalSpec(o.signal_kind), -1); !slot)
     return slot.status();
+  if (!o.maps.empty()) {
+    Result<std::vector<SignalSpec>> specs = mapSpecs(o);
+    if (!specs) return specs.status();
+    if (o.signal_kind != "normal")
+      return invalidArgument("options.maps and options.signal_kind: give one or the other (the maps name their kinds)");
+    if (o.material_slot != "auto")
+      return invalidArgument("options.material_slot: with options.maps every map fills its own automatic slot");
+    if (o.target_sae > 0)
+      return invalidArgument("options.target_sae: not with options.maps (which map's error?); give options.size");
+    if (o.tune_stretch_fraction)
+      return invalidArgument("options.tune_stretch_fraction: not with options.maps");
+    std::vector<std::pair<GltfWriteOptions::Material, std::string>> slots;
+    for (SignalSpec const& spec : *specs) {
+      Result<GltfWriteOptions::Material> slot = materialSlot(o, spec, -1);
+      if (!slot) return slot.status();
+      if (*slot == GltfWriteOptions::Material::kNone) continue;
+      for (auto const& [other, kind] : slots)
+        if (other == *slot)
+          return invalidArgument("options.maps: " + kind + " and " + spec.kindString() +
+                                 " would fill the same material slot of result.glb");
+      slots.emplace_back(*slot, spec.kindString());
+    }
+  }
   return Status::ok();
 }
 
@@ -185,15 +246,16 @@ class ProgressMeter {
     double const texels = n * n;
     double const passes = options_.tune_stretch_fraction ? 1 + std::size(kTuneStretchFractions) : 1;
     bool const laid_out = options_.uv != "optimize";
+    double const maps = options_.maps.empty() ? 1 : 1 + static_cast<double>(std::count(options_.maps.begin(), options_.maps.end(), ','));
     cost_ = {{"load", 1.0e-6 * (faces + source_faces)},
              {"signal", 1.0e-6 * source_faces},
              {"charts", (laid_out ? 1.0e-6 : 3.0e-5) * faces},  // --uv keep / repack: the islands only
-             {"tensors", 1.5e-4 * faces},
+             {"tensors", maps * 1.5e-4 * faces},
              {"param", (laid_out ? 1.0e-6 : 4.0e-5) * faces},
              {"pack", 3.0e-7 * texels},
              {"tune", options_.tune_stretch_fraction ? (passes - 1) * (4.0e-5 * faces + 1.2e-6 * texels + 0.3) : 0},
-             {"bake", 6.0e-7 * texels},
-             {"eval", 0.3 + 1.0e-7 * texels},
+             {"bake", maps * 6.0e-7 * texels},
+             {"eval", maps * (0.3 + 1.0e-7 * texels)},
              {"preview", options_.preview ? 0.1 + 2.0e-7 * (faces + source_faces) : 0},
              {"write", 1.0e-8 * texels + 1.0e-7 * faces}};
   }
@@ -306,6 +368,21 @@ Result<GltfWriteOptions::Material> materialSlot(BakeOptions const& o, SignalSpec
   return M::kOrm;
 }
 
+// The option value of a slot (BakeOptions::material_slot), as report.json names it.
+char const* materialSlotName(GltfWriteOptions::Material slot) {
+  using M = GltfWriteOptions::Material;
+  switch (slot) {
+    case M::kNone: return "none";
+    case M::kBaseColor: return "base-color";
+    case M::kNormal: return "normal";
+    case M::kOcclusion: return "occlusion";
+    case M::kMetallicRoughness: return "metallic-roughness";
+    case M::kOrm: return "orm";
+    case M::kEmissive: return "emissive";
+  }
+  return "none";
+}
+
 TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
   TextureBakeOptions bo;
   bo.width = bo.height = size;
@@ -363,9 +440,9 @@ struct Inputs {
   std::shared_ptr<SurfaceValues const> material_values;
 };
 
-Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, SignalSpec const& spec, BakeReport& rep) {
+Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, bool from_material, BakeReport& rep) {
   bool const own = in.signal_bytes.empty();
-  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o, own && spec.fromMaterial());
+  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o, own && from_material);
   if (!target) return target.status();
   if (target->mesh.numFaces() > o.max_faces) {
     return resourceExhausted("mesh: " + std::to_string(target->mesh.numFaces()) +
@@ -374,7 +451,7 @@ Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, SignalSpec 
   for (auto const& w : target->warnings) rep.warnings.push_back("mesh: " + w);
   Inputs out{std::move(target).value(), nullptr};
   if (!in.signal_bytes.empty()) {
-    Result<LoadedMesh> h = loadInput(in.signal_bytes, in.signal_name, in.signal_dir, "signal", o, spec.fromMaterial());
+    Result<LoadedMesh> h = loadInput(in.signal_bytes, in.signal_name, in.signal_dir, "signal", o, from_material);
     if (!h) return h.status();
     for (auto const& w : h->warnings) rep.warnings.push_back("signal: " + w);
     out.high = std::make_unique<LoadedMesh>(std::move(h).value());
@@ -382,8 +459,8 @@ Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, SignalSpec 
   return out;
 }
 
-Result<std::unique_ptr<Signal>> signalStage(Inputs& inputs, SignalSpec const& spec,
-                                            BakeOptions const& o) {
+Result<std::unique_ptr<Signal>> signalStage(Inputs const& inputs, SignalSpec const& spec, BakeOptions const& o,
+                                            std::shared_ptr<SurfaceValues const>* material_values) {
   Mesh const& mesh = inputs.target.mesh;
   Result<std::unique_ptr<Signal>> s = internalError("no signal");
   if (spec.fromMaterial()) {  // read from the signal mesh's (or the target's own) glTF material
@@ -394,7 +471,7 @@ Result<std::unique_ptr<Signal>> signalStage(Inputs& inputs, SignalSpec const& sp
     Result<std::shared_ptr<SurfaceValues const>> values =
         makeMaterialValues(inputs.high ? *inputs.high : inputs.target, spec, max_pixels);
     if (!values) return Status(values.status().code(), "signal: " + values.status().message());
-    inputs.material_values = *values;
+    *material_values = *values;
     SignalEncoding const enc = defaultEncoding(spec, 3);
     if (inputs.high) {
       s = makeShotSignal(mesh, inputs.high->mesh, *values, enc, *shootingOptions(o));
@@ -461,6 +538,91 @@ Result<FaceTensors> tensorStage(Mesh const& mesh, Signal const& signal, BakeOpti
   // bundled models: docs/RESULTS.md, "Fit size".
   to.fit_points = kBakeFitPoints;
   return computeFaceTensors(mesh, signal, to, stageProgress(progress, "tensors"));
+}
+
+// Several maps seen as one signal (the segmentation's features): the maps' channels side by side.
+// The segmentation divides each channel by its range (charts/segment.h), so no map dominates by
+// its units.
+class ConcatenatedSignal final : public Signal {
+ public:
+  explicit ConcatenatedSignal(std::vector<Signal const*> parts) : parts_(std::move(parts)) {
+    for (Signal const* p : parts_) {
+      SignalEncoding const e = p->encoding();
+      encoding_.lo.insert(encoding_.lo.end(), e.lo.begin(), e.lo.end());
+      encoding_.hi.insert(encoding_.hi.end(), e.hi.begin(), e.hi.end());
+      channels_ += p->channels();
+    }
+    encoding_.kind = "attribute:maps";
+  }
+  int channels() const override { return channels_; }
+  void evaluate(SurfacePoint const& p, double* out) const override {
+    for (Signal const* part : parts_) {
+      part->evaluate(p, out);
+      out += part->channels();
+    }
+  }
+  void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const override {
+    out.resize(static_cast<Eigen::Index>(points.size()), channels_);
+    Eigen::Index column = 0;
+    for (Signal const* part : parts_) {
+      Eigen::MatrixXd values;
+      part->evaluateMany(points, values);
+      out.middleCols(column, part->channels()) = values;
+      column += part->channels();
+    }
+  }
+  SignalEncoding encoding() const override { return encoding_; }
+
+ private:
+  std::vector<Signal const*> parts_;
+  SignalEncoding encoding_;
+  int channels_ = 0;
+};
+
+// A map's energy at the isometric map (J = identity: Q = I), in the optimized metric: Σ welsum(H̃)/4
+// (linear) or Σ tr(IMT) (constant); 0 for the stretch metric, which has no signal.
+double isometricEnergy(FaceTensors const& t, Metric metric) {
+  double e = 0;
+  for (int f = 0; f < t.numFaces(); ++f) {
+    if (metric == Metric::kLinear) e += welsum(t.htilde[f]) / 4;
+    if (metric == Metric::kConstant) e += t.imt[f].trace();
+  }
+  return e;
+}
+
+// The tensors of the maps' weighted sum: H̃ and IMT summed with the weights, the edge gradients of
+// every map side by side, scaled by √weight (the kink term is quadratic in them). Geometry (X,
+// area) is the mesh's, the same in every map's tensors.
+FaceTensors combinedTensors(std::vector<FaceTensors> const& maps, std::vector<double> const& weights) {
+  FaceTensors out;
+  out.X = maps[0].X;
+  out.area = maps[0].area;
+  int const nf = maps[0].numFaces();
+  out.htilde.assign(nf, Eigen::Matrix3d::Zero());
+  out.imt.assign(nf, Eigen::Matrix2d::Zero());
+  bool edges = true;
+  for (size_t m = 0; m < maps.size(); ++m) {
+    for (int f = 0; f < nf; ++f) {
+      out.htilde[f] += weights[m] * maps[m].htilde[f];
+      out.imt[f] += weights[m] * maps[m].imt[f];
+    }
+    out.channels += maps[m].channels;
+    edges = edges && maps[m].hasEdgeGradients();
+  }
+  if (edges) {
+    out.edge_gradient.resize(3 * static_cast<Eigen::Index>(nf) * out.channels, 2);
+    for (int f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k) {
+        Eigen::Index row = (3 * static_cast<Eigen::Index>(f) + k) * out.channels;
+        for (size_t m = 0; m < maps.size(); ++m) {
+          out.edge_gradient.middleRows(row, maps[m].channels) = std::sqrt(weights[m]) * maps[m].edgeGradient(f, k);
+          row += maps[m].channels;
+        }
+      }
+  } else {
+    out.channels = 0;
+  }
+  return out;
 }
 
 // The charts, their tensors and the parameterization every later stage packs, bakes and measures.
@@ -780,32 +942,60 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
   }
 }
 
-// result.glb: the atlas mesh with the signal's encoding in asset.extras; for glTF input written
-// back into its node hierarchy (atlas mesh faces are the input's, in order, with face_primitive).
-Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target, SignalSpec const& spec,
-                               SignalEncoding const& encoding, GltfWriteOptions::Material slot, std::string const& png,
+// One map of a bake (BakeOptions::maps; a bake of one map has one).
+struct MapState {
+  SignalSpec spec;
+  std::unique_ptr<Signal> signal;
+  std::shared_ptr<SurfaceValues const> values;  // a signal read from a material: its values
+  SignalEncoding encoding;
+  GltfWriteOptions::Material slot = GltfWriteOptions::Material::kNone;
+  std::string texture;  // its artifact's name
+  std::string png;      // its stored texture
+};
+
+// result.glb: the atlas mesh with the signal's encoding in asset.extras (with several maps,
+// asset.extras.signal is the first map's and asset.extras.maps lists every map's); for glTF input
+// written back into its node hierarchy (atlas mesh faces are the input's, in order, with
+// face_primitive).
+Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target, std::vector<MapState> const& maps,
                                BakeOptions const& o, BakeReport& rep) {
+  using M = GltfWriteOptions::Material;
   GltfWriteOptions wo;
-  SignalStorage storage;
-  storage.texture = "texture.png";
-  if (spec.kind == SignalKind::kNormal) storage.normal_space = tangentSpace(o, encoding) ? "tangent" : "object";
-  wo.material = slot;
-  wo.texture_uri = "texture.png";
-  if (wo.material != GltfWriteOptions::Material::kNone && !o.external_textures) {
-    wo.embedded_png = png;
-    storage.image = 0;  // the material's one image
+  nlohmann::json extras;
+  std::vector<M> filled;
+  int image = 0;  // the next image of result.glb
+  for (MapState const& m : maps) {
+    SignalStorage storage;
+    storage.texture = m.texture;
+    if (m.spec.kind == SignalKind::kNormal) storage.normal_space = tangentSpace(o, m.encoding) ? "tangent" : "object";
+    if (m.slot != M::kNone) {
+      filled.push_back(m.slot);
+      std::string const embedded = o.external_textures ? std::string() : m.png;
+      if (!o.external_textures) storage.image = image;
+      if (image == 0) {
+        wo.material = m.slot;
+        wo.texture_uri = m.texture;
+        wo.embedded_png = embedded;
+      } else {
+        wo.more_textures.push_back({m.slot, m.texture, embedded});
+      }
+      ++image;
+    }
+    if (rep.pairing) storage.max_distance = rep.pairing->max_distance;
+    nlohmann::json const one = nlohmann::json::parse(writeSignalExtras(m.spec, m.encoding, storage));
+    if (extras.is_null()) extras = one;
+    if (maps.size() > 1) extras["maps"].push_back(one["signal"]);
   }
-  if (rep.pairing) storage.max_distance = rep.pairing->max_distance;
-  wo.asset_extras_json = writeSignalExtras(spec, encoding, storage);
+  wo.asset_extras_json = extras.dump();
   // The input's materials, without the textures that map its old UVs.
-  KeptMaterials kept = keptMaterials(target.materials.materials_json, slot, o.uv == "keep");
+  KeptMaterials kept = keptMaterials(target.materials.materials_json, filled, o.uv == "keep");
   for (std::string const& w : kept.warnings) rep.warnings.push_back("result.glb: " + w);
   wo.input_materials = std::move(kept.materials);
   // glTF multiplies the base colour by COLOR_0: a result whose texture is the base colour keeps the
   // target's colours as _COLOR_0 (data, not drawn; what eval compares a colour bake with).
   Mesh const* written = &atlas_mesh;
   Mesh renamed;
-  if (slot == GltfWriteOptions::Material::kBaseColor && atlas_mesh.hasAttribute("COLOR_0")) {
+  if (std::find(filled.begin(), filled.end(), M::kBaseColor) != filled.end() && atlas_mesh.hasAttribute("COLOR_0")) {
     renamed = atlas_mesh;
     if (renamed.hasAttribute("_COLOR_0")) {  // the target's own _COLOR_0 stays; COLOR_0 goes
       rep.warnings.push_back("result.glb: COLOR_0 left out (glTF would multiply the baked base colour by it); the "
@@ -1010,6 +1200,23 @@ std::string reportJson(BakeReport const& r) {
                      {"missed_share", r.pairing->missed_share},
                      {"distance", q}};
   }
+  if (!r.maps.empty()) {
+    nlohmann::json maps = nlohmann::json::array();
+    for (BakeReport::Map const& m : r.maps) {
+      maps.push_back({{"signal", m.signal},
+                      {"texture", m.texture},
+                      {"slot", m.slot},
+                      {"energy", m.energy},
+                      {"weight", m.weight},
+                      {"sae",
+                       {{"predicted", m.sae.predicted},
+                        {"predicted_with_kinks", m.sae.predicted_with_kinks},
+                        {"measured", m.sae.measured},
+                        {"max", m.sae.max},
+                        {"samples", m.sae.samples}}}});
+    }
+    rj["maps"] = maps;
+  }
   rj["warnings"] = r.warnings;
   rj["seconds"] = r.seconds;
   return rj.dump(2) + "\n";
@@ -1020,7 +1227,13 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   ProgressMeter meter(user_progress, in, o);
   ProgressCallback const progress = meter.callback();
   Metric const metric = *parseMetric(o.metric);
-  SignalSpec const spec = *parseSignalSpec(o.signal_kind);
+  std::vector<MapState> maps;
+  std::vector<SignalSpec> const specs = *mapSpecs(o);  // validated above
+  for (SignalSpec const& spec : specs) maps.push_back(MapState{spec});
+  bool const several = maps.size() > 1;
+  SignalSpec const spec = maps[0].spec;
+  bool const from_material =
+      std::any_of(maps.begin(), maps.end(), [](MapState const& m) { return m.spec.fromMaterial(); });
   BakeReport rep;
   rep.metric = metricName(metric);
   rep.signal = spec.kindString();
@@ -1031,7 +1244,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   auto begin = [&](char const* stage) { return report(progress, {stage, 0, 0, 0, ""}); };
 
   if (!begin("load")) return cancelled("cancelled");
-  Result<Inputs> inputs = loadStage(in, o, spec, rep);
+  Result<Inputs> inputs = loadStage(in, o, from_material, rep);
   if (!inputs) return inputs.status();
   Mesh const& mesh = inputs->target.mesh;
   int64_t const source_faces = inputs->high ? inputs->high->mesh.numFaces() : 0;
@@ -1049,33 +1262,66 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   timer.lap("load");
 
   if (!begin("signal")) return cancelled("cancelled");
-  Result<std::unique_ptr<Signal>> signal = signalStage(*inputs, spec, o);
-  if (!signal) return signal.status();
-  if (inputs->high) {
-    if (Status st = pairingStage(mesh, **signal, o, progress, rep); !st) return st;
+  for (MapState& m : maps) {
+    Result<std::unique_ptr<Signal>> signal = signalStage(*inputs, m.spec, o, &m.values);
+    if (!signal) return signal.status();
+    m.signal = std::move(signal).value();
+    m.encoding = defaultEncoding(m.spec, m.signal->channels());
+    Result<GltfWriteOptions::Material> const slot = materialSlot(o, m.spec, m.signal->channels());
+    if (!slot) return slot.status();
+    m.slot = *slot;
+    // A colour map, and what fills a colour slot of glTF (base colour, emissive), is stored
+    // sRGB-encoded, as glTF reads those textures (docs/FORMAT.md §4).
+    m.encoding.srgb = m.spec.kind == SignalKind::kColor || m.spec.kind == SignalKind::kBaseColor ||
+                      m.spec.kind == SignalKind::kEmissive || m.slot == GltfWriteOptions::Material::kBaseColor ||
+                      m.slot == GltfWriteOptions::Material::kEmissive;
+    m.texture = textureName(m.spec, several);
   }
-  SignalEncoding encoding = defaultEncoding(spec, (*signal)->channels());
-  Result<GltfWriteOptions::Material> const slot = materialSlot(o, spec, (*signal)->channels());
-  if (!slot) return slot.status();
-  // A colour map, and what fills a colour slot of glTF (base colour, emissive), is stored
-  // sRGB-encoded, as glTF reads those textures (docs/FORMAT.md §4).
-  encoding.srgb = spec.kind == SignalKind::kColor || spec.kind == SignalKind::kBaseColor ||
-                  spec.kind == SignalKind::kEmissive || *slot == GltfWriteOptions::Material::kBaseColor ||
-                  *slot == GltfWriteOptions::Material::kEmissive;
+  inputs->material_values = maps[0].values;  // what the preview draws
+  Signal const& signal = *maps[0].signal;
+  if (inputs->high) {
+    if (Status st = pairingStage(mesh, signal, o, progress, rep); !st) return st;
+  }
   timer.lap("signal");
 
+  std::vector<Signal const*> parts;
+  for (MapState const& m : maps) parts.push_back(m.signal.get());
+  ConcatenatedSignal const all_maps(parts);
   if (!begin("charts")) return cancelled("cancelled");
-  Result<ChartSet> charts = chartStage(mesh, **signal, o, progress);
+  Result<ChartSet> charts = chartStage(mesh, several ? static_cast<Signal const&>(all_maps) : signal, o, progress);
   if (!charts) return charts.status();
   timer.lap("charts");
 
-  Result<FaceTensors> tensors = tensorStage(mesh, **signal, o, progress);
-  if (!tensors) return tensors.status();
+  // Each map's tensors; with several, their sum weighted by the mean energy over each map's own.
+  std::vector<FaceTensors> map_tensors;
+  for (size_t i = 0; i < maps.size(); ++i) {
+    ProgressCallback part;
+    if (progress) {
+      part = [&progress, i, n = maps.size()](Progress const& q) {
+        Progress r = q;
+        r.stage = "tensors";
+        r.fraction = (double(i) + std::clamp(q.fraction, 0.0, 1.0)) / double(n);
+        return progress(r);
+      };
+    }
+    Result<FaceTensors> tensors = tensorStage(mesh, *maps[i].signal, o, part);
+    if (!tensors) return tensors.status();
+    map_tensors.push_back(std::move(tensors).value());
+  }
+  std::vector<double> energy(maps.size(), 0.0), weight(maps.size(), 1.0);
+  if (several) {
+    double mean = 0;
+    for (size_t i = 0; i < maps.size(); ++i) mean += (energy[i] = isometricEnergy(map_tensors[i], metric)) / maps.size();
+    for (size_t i = 0; i < maps.size(); ++i) weight[i] = energy[i] > 0 && metric != Metric::kStretch ? mean / energy[i] : 0.0;
+    if (metric == Metric::kStretch) std::fill(weight.begin(), weight.end(), 1.0);
+  }
+  FaceTensors const combined = several ? combinedTensors(map_tensors, weight) : FaceTensors{};
+  FaceTensors const& tensors = several ? combined : map_tensors[0];
   timer.lap("tensors");
 
   std::vector<int> all_faces(mesh.numFaces());
   std::iota(all_faces.begin(), all_faces.end(), 0);
-  Parameterized const p{mesh, *charts, *tensors, metric, std::move(all_faces), o.threads};
+  Parameterized const p{mesh, *charts, tensors, metric, std::move(all_faces), o.threads};
   Result<ParameterizedCharts> param = o.uv == "optimize"
                                           ? paramStage(p, o.stretch_fraction, stageProgress(progress, "param"))
                                           : laidOutStage(p, progress);
@@ -1088,29 +1334,68 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
   std::string png;  // with tuning: the winning try's texture, which bakeStage reuses
   if (o.tune_stretch_fraction) {
-    Result<std::string> tuned = tuneStage(p, *param, *sized, **signal, encoding, o, progress, rep);
+    Result<std::string> tuned = tuneStage(p, *param, *sized, signal, maps[0].encoding, o, progress, rep);
     if (!tuned) return tuned.status();
     png = std::move(tuned).value();
     timer.lap("tune");
   }
 
-  Result<BakedAtlas> baked = bakeStage(p, *param, std::move(sized).value(), std::move(png), **signal,
-                                       encoding, source_faces, o, progress, timer, rep);
+  Result<BakedAtlas> baked = bakeStage(p, *param, std::move(sized).value(), std::move(png), signal,
+                                       maps[0].encoding, source_faces, o, progress, timer, rep);
   if (!baked) return baked.status();
+  Mesh const& atlas_mesh = baked->atlas.atlas.mesh;
+  maps[0].png = baked->png;
+  // The other maps in the same atlas: each baked and measured as the first was.
+  std::vector<SaeResult> measured{baked->sae};
+  for (size_t i = 1; i < maps.size(); ++i) {
+    MapState& m = maps[i];
+    Result<std::string> encoded = bakePng(baked->atlas, *m.signal, m.encoding, o, stageProgress(progress, "bake"));
+    if (!encoded) return encoded.status();
+    m.png = std::move(encoded).value();
+    timer.lap("bake");
+    SaeOptions eo;
+    eo.seed = o.seed;
+    eo.threads = o.threads;
+    eo.tangent_space = tangentSpace(o, m.encoding);
+    Result<SaeResult> sae = measureStored(m.png, atlas_mesh, m.encoding, *m.signal, eo, progress, "eval");
+    if (!sae) return sae.status();
+    measured.push_back(*sae);
+    timer.lap("eval");
+  }
   rep.source_faces = source_faces;
   rep.memory_estimate_bytes =
       estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction, leastSquaresTexels(o));
   std::string preview;
   if (o.preview) {
     if (!begin("preview")) return cancelled("cancelled");
-    Result<std::string> drawn = previewStage(*inputs, baked->atlas.atlas.mesh, baked->stored, spec, encoding, o, progress);
+    Result<std::string> drawn = previewStage(*inputs, atlas_mesh, baked->stored, spec, maps[0].encoding, o, progress);
     if (!drawn) return drawn.status();
     preview = std::move(drawn).value();
     timer.lap("preview");
   }
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
+  if (several) {
+    for (size_t i = 0; i < maps.size(); ++i) {
+      SaePrediction const predicted = predictedSae(map_tensors[i], atlas_mesh, p.all_faces, baked->atlas.size, baked->atlas.size);
+      BakeReport::Map entry;
+      entry.signal = maps[i].spec.kindString();
+      entry.texture = maps[i].texture;
+      entry.slot = materialSlotName(maps[i].slot);
+      entry.energy = energy[i];
+      entry.weight = weight[i];
+      entry.sae.predicted = predicted.rms;
+      entry.sae.predicted_with_kinks = predicted.rms_with_kinks;
+      entry.sae.measured = measured[i].rms;
+      entry.sae.max = measured[i].max;
+      entry.sae.samples = measured[i].samples;
+      rep.maps.push_back(entry);
+    }
+    // The top-level figures are the first map's (describeAtlas predicted from the sum).
+    rep.sae.predicted = rep.maps[0].sae.predicted;
+    rep.sae.predicted_with_kinks = rep.maps[0].sae.predicted_with_kinks;
+  }
 
-  Result<std::string> glb = writeStage(baked->atlas.atlas.mesh, inputs->target, spec, encoding, *slot, baked->png, o, rep);
+  Result<std::string> glb = writeStage(atlas_mesh, inputs->target, maps, o, rep);
   if (!glb) return glb.status();
   timer.lap("write");
   timer.total();
@@ -1118,7 +1403,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
   BakeOutputs out;
   out.add("result.glb", std::move(glb).value());
-  out.add("texture.png", std::move(baked->png));
+  for (MapState& m : maps) out.add(m.texture, std::move(m.png));
   if (o.preview) out.add("preview.png", std::move(preview));
   out.add("report.json", reportJson(rep));
   return out;

@@ -59,12 +59,29 @@ std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& enco
   return extras.dump();
 }
 
-Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extras_json) {
-  if (asset_extras_json.empty()) return std::optional<SignalExtras>();
-  json const extras = json::parse(asset_extras_json, nullptr, /*allow_exceptions=*/false);
+Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extras_json, std::string_view map) {
+  if (asset_extras_json.empty() && map.empty()) return std::optional<SignalExtras>();
+  json const extras = asset_extras_json.empty() ? json::object()
+                                                : json::parse(asset_extras_json, nullptr, /*allow_exceptions=*/false);
   if (extras.is_discarded()) return invalidArgument("asset.extras: not valid JSON");
-  if (!extras.is_object() || !extras.contains("signal")) return std::optional<SignalExtras>();
-  json const& sig = extras["signal"];
+  json const* chosen = nullptr;
+  if (!map.empty()) {  // one of asset.extras.maps, by its kind
+    if (!extras.is_object() || !extras.contains("maps") || !extras["maps"].is_array())
+      return invalidArgument("asset.extras.maps: none (the result holds one map, asset.extras.signal)");
+    std::string kinds;
+    for (json const& m : extras["maps"]) {
+      if (!m.is_object()) return invalidArgument("asset.extras.maps: an entry is not an object");
+      std::string kind = m.value("kind", std::string("normal"));
+      if (m.contains("name") && m["name"].is_string()) kind += ":" + m["name"].get<std::string>();
+      if (kind == map) chosen = &m;
+      kinds += (kinds.empty() ? "" : ", ") + kind;
+    }
+    if (!chosen) return invalidArgument("asset.extras.maps: no map '" + std::string(map) + "' (the result has " + kinds + ")");
+  } else {
+    if (!extras.is_object() || !extras.contains("signal")) return std::optional<SignalExtras>();
+    chosen = &extras["signal"];
+  }
+  json const& sig = *chosen;
   if (!sig.is_object()) return invalidArgument("asset.extras.signal: not an object");
   SignalExtras out;
   std::string kind = "normal", name;

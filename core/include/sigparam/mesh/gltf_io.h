@@ -159,6 +159,15 @@ struct GltfWriteOptions {
   // When non-empty, these PNG bytes are embedded in the GLB (a buffer view, image/png) instead of
   // referencing texture_uri.
   std::string embedded_png;  // default empty
+  // Further baked textures (several maps in one atlas, BakeOptions::maps), textures 1, 2, ... in
+  // order, each in its own slot as above (no two the same slot but kNone, which only stores the
+  // image). Each embedded when its PNG is non-empty, else referenced by its uri. Default none.
+  struct Texture {
+    Material slot = Material::kNone;
+    std::string uri;
+    std::string embedded_png;
+  };
+  std::vector<Texture> more_textures;
   std::string generator = "sigparam";  // asset.generator, default "sigparam"
   // The input's materials as the result keeps them (keptMaterials below), indexed like
   // GltfPrimitiveSource::material. writeGlbWithScene gives each primitive the kept form of its
@@ -185,6 +194,9 @@ struct KeptMaterials {
 // images).
 KeptMaterials keptMaterials(std::string const& materials_json,
                             GltfWriteOptions::Material filled = GltfWriteOptions::Material::kNone,
+                            bool uvs_kept = false);
+// The same with several filled slots (several maps).
+KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfWriteOptions::Material> const& filled,
                             bool uvs_kept = false);
 
 // KHR_texture_transform's matrix T·R·S (offset, rotation in radians, scale): uv' = M·(u, v, 1).

@@ -68,6 +68,16 @@ struct BakeReport {
     std::vector<double> distance_quantiles;  // at kShotQuantiles
   };
   std::optional<Pairing> pairing;
+  // With BakeOptions::maps: one entry per map, in the order given (the top-level sae is the first's).
+  struct Map {
+    std::string signal;   // kind string
+    std::string texture;  // its artifact, texture-KIND.png
+    std::string slot;     // the material slot it fills ("none": the artifact only)
+    double energy = 0;    // E_m: its energy at the isometric map (the optimized metric's)
+    double weight = 0;    // its weight in the sum (mean E over E_m; 0 for a map without energy)
+    Sae sae;              // predicted from its own tensors, measured from its stored texture
+  };
+  std::vector<Map> maps;
   std::vector<std::string> warnings;
   // Seconds per stage ("load", "signal", "charts", "tensors", "param", "pack", "tune", "bake",
   // "eval", "write") and "total".

@@ -49,6 +49,16 @@ struct BakeOptions {
   // but is scaled by its signal error, the allocation of atlas/atlas.h, and packed again, possibly
   // rotated by a multiple of 90°). keep and repack need TEXCOORD_0 and take no charts option.
   std::string uv = "optimize";
+  // Several maps in one atlas (docs/FORMAT.md §7): a comma-separated list of signal kinds (as
+  // signal_kind; at least two, each kind once, no two filling the same material slot), e.g.
+  // "normal,basecolor". The charts, parameterization and packing optimize the sum of every map's
+  // H̃ and IMT, each map weighted by the mean energy of all maps over its own (its energy at the
+  // isometric map: Σ welsum(H̃)/4 for the linear metric, Σ tr(IMT) for the constant one), so that no
+  // map dominates by its units; each map is baked into its own texture, texture-KIND.png (KIND with
+  // ':' as '-'), filling its automatic material slot, and measured on its own (report.json `maps`).
+  // "" (default): one map, signal_kind. Not with signal_kind, material_slot, target_sae or
+  // tune_stretch_fraction.
+  std::string maps;
   int threads = 1;            // worker threads inside this bake (results do not depend on it)
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)

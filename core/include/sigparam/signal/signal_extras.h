@@ -51,7 +51,10 @@ std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& enco
 // there is no "signal" member. INVALID_ARGUMENT naming the member for a malformed one (not an
 // object, unknown kind, lo/hi not numbers, texture not a string, normal_space not "tangent" or
 // "object" or given for another kind than normal, image not an integer >= 0).
-Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extras_json);
+// map non-empty: the entry of asset.extras.maps (a result of several maps, BakeOptions::maps) whose
+// kind string is `map` ("basecolor", "attribute:_AO") instead; INVALID_ARGUMENT listing the maps
+// when there is none of that kind, or no asset.extras.maps.
+Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extras_json, std::string_view map = {});
 
 // The encoding to decode a `channels`-channel texture of `spec` with: the declared lo/hi of
 // `extras` where given (one value for all channels, or one per channel), else the kind's defaults

@@ -1,0 +1,154 @@
+// BakeOptions::maps: several maps in one atlas. The atlas serves the weighted sum of the maps'
+// tensors (each map weighted by the mean energy over its own), every map gets its own texture and
+// material slot, and is measured on its own; what cannot be combined is refused.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstring>
+#include <string>
+
+#include "pipeline_inputs.h"
+#include "sigparam/pipeline/bake.h"
+
+namespace sigparam {
+namespace {
+
+using nlohmann::json;
+
+// mushroom-low with mushroom-high-textured.glb (tests/assets: the high mesh with a procedural
+// baseColorTexture on planar UVs) as the source of both maps.
+BakeInputs texturedMushroom() {
+  BakeInputs in = testing::bundledPair("mushroom");
+  in.signal_bytes = testing::readFile(std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/mushroom-high-textured.glb");
+  in.signal_name = "mushroom-high-textured.glb";
+  return in;
+}
+
+BakeOptions options(std::string const& maps) {
+  BakeOptions o;
+  o.maps = maps;
+  o.size = 256;
+  o.threads = 0;
+  o.preview = false;
+  return o;
+}
+
+// The JSON chunk of a GLB, and the bytes of the buffer view an image lives in.
+json glbJson(std::string const& glb) {
+  uint32_t length = 0;
+  std::memcpy(&length, glb.data() + 12, 4);
+  return json::parse(glb.substr(20, length));
+}
+std::string imageBytes(std::string const& glb, json const& doc, int image) {
+  uint32_t json_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  size_t const bin = 20 + json_length + 8;
+  json const& view = doc["bufferViews"][doc["images"][image]["bufferView"].get<int>()];
+  return glb.substr(bin + view.value("byteOffset", 0), view["byteLength"].get<size_t>());
+}
+
+double measured(BakeOutputs const& out) {
+  return json::parse(*out.find("report.json"))["sae"]["measured"].get<double>();
+}
+
+TEST(Maps, EveryMapHasItsTextureSlotAndMeasurement) {
+  Result<BakeOutputs> out = bake(texturedMushroom(), options("normal, basecolor"), {});
+  ASSERT_TRUE(out.isOk()) << out.status().toString();
+  ASSERT_NE(out->find("texture-normal.png"), nullptr);
+  ASSERT_NE(out->find("texture-basecolor.png"), nullptr);
+  EXPECT_EQ(out->find("texture.png"), nullptr);
+  std::string const& glb = *out->find("result.glb");
+  json const doc = glbJson(glb);
+  json const& material = doc["materials"][0];
+  int const normal = material["normalTexture"]["index"], color = material["pbrMetallicRoughness"]["baseColorTexture"]["index"];
+  EXPECT_NE(normal, color);
+  EXPECT_EQ(imageBytes(glb, doc, doc["textures"][normal]["source"]), *out->find("texture-normal.png"));
+  EXPECT_EQ(imageBytes(glb, doc, doc["textures"][color]["source"]), *out->find("texture-basecolor.png"));
+  json const& extras = doc["asset"]["extras"];
+  ASSERT_EQ(extras["maps"].size(), 2u);
+  EXPECT_EQ(extras["signal"], extras["maps"][0]);
+  EXPECT_EQ(extras["maps"][1]["kind"], "basecolor");
+  EXPECT_EQ(extras["maps"][1]["transfer"], "srgb");
+  EXPECT_EQ(extras["maps"][1]["texture"], "texture-basecolor.png");
+  EXPECT_EQ(extras["maps"][1]["image"], doc["textures"][color]["source"]);
+
+  json const r = json::parse(*out->find("report.json"));
+  ASSERT_EQ(r["maps"].size(), 2u);
+  // Each map weighted so that weight × energy is the maps' mean energy.
+  double const e0 = r["maps"][0]["energy"], e1 = r["maps"][1]["energy"];
+  EXPECT_GT(e0, 0);
+  EXPECT_GT(e1, 0);
+  EXPECT_NEAR(r["maps"][0]["weight"].get<double>() * e0, (e0 + e1) / 2, 1e-9 * (e0 + e1));
+  EXPECT_NEAR(r["maps"][1]["weight"].get<double>() * e1, (e0 + e1) / 2, 1e-9 * (e0 + e1));
+  EXPECT_EQ(r["maps"][0]["slot"], "normal");
+  EXPECT_EQ(r["maps"][1]["slot"], "base-color");
+  EXPECT_EQ(r["sae"]["measured"], r["maps"][0]["sae"]["measured"]);
+  EXPECT_GT(r["maps"][1]["sae"]["measured"].get<double>(), 0);
+}
+
+// One atlas for both maps against the alternatives at the same size: each map in an atlas of its
+// own (two UV sets), and the base colour in the normal map's atlas (one UV set, made for one map).
+TEST(Maps, TheSharedAtlasServesBothMaps) {
+  BakeInputs const in = texturedMushroom();
+  Result<BakeOutputs> shared = bake(in, options("normal,basecolor"), {});
+  BakeOptions o = options("");
+  Result<BakeOutputs> normal = bake(in, o, {});
+  o.signal_kind = "basecolor";
+  Result<BakeOutputs> color = bake(in, o, {});
+  ASSERT_TRUE(shared.isOk() && normal.isOk() && color.isOk());
+  BakeInputs in_normal_atlas = in;
+  in_normal_atlas.mesh_bytes = *normal->find("result.glb");
+  in_normal_atlas.mesh_name = "normal-atlas.glb";
+  o.uv = "keep";
+  o.texels = "point";
+  Result<BakeOutputs> color_in_normal_atlas = bake(in_normal_atlas, o, {});
+  ASSERT_TRUE(color_in_normal_atlas.isOk()) << color_in_normal_atlas.status().toString();
+  json const r = json::parse(*shared->find("report.json"));
+  double const shared_normal = r["maps"][0]["sae"]["measured"], shared_color = r["maps"][1]["sae"]["measured"];
+  std::printf("mushroom 256: normal shared %.5f own %.5f; basecolor shared %.5f own %.5f in the normal atlas %.5f\n",
+              shared_normal, measured(*normal), shared_color, measured(*color), measured(*color_in_normal_atlas));
+  EXPECT_LT(shared_normal, 1.1 * measured(*normal));
+  EXPECT_LT(shared_color, 1.1 * measured(*color));
+  EXPECT_LT(shared_color, 0.8 * measured(*color_in_normal_atlas));
+}
+
+TEST(Maps, DoNotDependOnTheThreads) {
+  BakeOptions o = options("basecolor,normal");
+  o.threads = 1;
+  Result<BakeOutputs> one = bake(texturedMushroom(), o, {});
+  o.threads = 2;
+  Result<BakeOutputs> two = bake(texturedMushroom(), o, {});
+  ASSERT_TRUE(one.isOk() && two.isOk());
+  EXPECT_EQ(*one->find("result.glb"), *two->find("result.glb"));
+  EXPECT_EQ(*one->find("texture-basecolor.png"), *two->find("texture-basecolor.png"));
+}
+
+TEST(Maps, WhatCannotBeCombinedIsRefused) {
+  auto refused = [](BakeOptions const& o, std::string const& what) {
+    Status const s = validateBakeOptions(o);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << o.maps;
+    EXPECT_NE(s.message().find(what), std::string::npos) << s.message();
+  };
+  refused(options("normal"), "at least two");
+  refused(options("normal,normal"), "listed twice");
+  refused(options("color,basecolor"), "same material slot");
+  refused(options("normal,shininess"), "'shininess'");
+  BakeOptions o = options("normal,basecolor");
+  o.target_sae = 0.01;
+  o.size = 0;
+  refused(o, "options.target_sae");
+  o = options("normal,basecolor");
+  o.material_slot = "emissive";
+  refused(o, "options.material_slot");
+  o = options("normal,basecolor");
+  o.signal_kind = "color";
+  refused(o, "give one or the other");
+  o = options("normal,basecolor");
+  o.tune_stretch_fraction = true;
+  refused(o, "tune_stretch_fraction");
+  // Two maps of which one has no slot (an attribute) are fine.
+  EXPECT_TRUE(validateBakeOptions(options("normal,attribute:_AO")).isOk());
+}
+
+}  // namespace
+}  // namespace sigparam
