@@ -68,6 +68,12 @@ done
 # A textured source: scene.gltf's own base-colour texture moved onto its new atlas (--signal-kind basecolor).
 "$cli" bake "$assets/scene.gltf" --signal-kind basecolor --size 128 -q -o "$out/basecolor" || true
 verdict "basecolor bake of scene.gltf" "$out/basecolor/result.glb"
+# Two maps in one atlas from a textured source (--maps): result.glb with a normalTexture and a
+# baseColorTexture, both embedded; and the source itself.
+verdict "asset mushroom-high-textured.glb" "$assets/mushroom-high-textured.glb"
+"$cli" bake "$data/mushroom-low.glb" --signal "$assets/mushroom-high-textured.glb" --maps normal,basecolor --size 128 \
+  -q -o "$out/maps" || true
+verdict "--maps normal,basecolor bake of mushroom" "$out/maps/result.glb"
 # Its own UVs (stacked and mirrored islands: a planar projection): kept as they are, and its islands
 # repacked (--uv keep / repack), from the glTF and from the quantized GLB (UVs after their
 # KHR_texture_transform).

@@ -141,7 +141,7 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
   c->add_option("LOW", a.mesh_path, "Target mesh (GLB, glTF, OFF, OBJ, PLY)")->required();
   c->add_option("--signal", a.signal_path,
                 "Mesh carrying the signal (normal shooting); default: the target's own attribute");
-  c->add_option("--signal-kind", a.options.signal_kind, "normal | color | basecolor | emissive | orm | attribute:NAME")
+  c->add_option("--signal-kind", a.options.signal_kind, "normal | normalmap | color | basecolor | emissive | orm | texture:INDEX | attribute:NAME")
       ->capture_default_str();
   c->add_option("--metric", a.options.metric, "linear | constant | stretch")->capture_default_str();
   c->add_option("--charts", a.options.charts, "auto | uv | components | attribute:NAME")
@@ -276,7 +276,7 @@ void addAnalyzeCommand(CLI::App& app) {
       "analyze", "Energies and predicted SAE of an existing atlas (a mesh with TEXCOORD_0), per UV island");
   c->add_option("MESH", a->mesh, "Mesh with TEXCOORD_0")->required();
   c->add_option("--signal", a->signal, "Mesh carrying the signal; default: the mesh's own attribute");
-  c->add_option("--signal-kind", a->kind, "normal | color | basecolor | emissive | orm | attribute:NAME")->capture_default_str();
+  c->add_option("--signal-kind", a->kind, "normal | normalmap | color | basecolor | emissive | orm | texture:INDEX | attribute:NAME")->capture_default_str();
   c->add_option("--metric", a->metric, "Metric shown first: linear | constant | stretch")
       ->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");
@@ -399,7 +399,7 @@ void addEvalCommand(CLI::App& app) {
   c->add_option("RESULT", a->result, "Result mesh with TEXCOORD_0 (GLB/glTF)")->required();
   c->add_option("--texture", a->texture, "PNG; default: asset.extras.signal.texture next to RESULT");
   c->add_option("--signal", a->signal, "Mesh carrying the signal; default: the result's own attribute");
-  c->add_option("--signal-kind", a->kind, "normal | color | basecolor | emissive | orm | attribute:NAME; default: from asset.extras.signal");
+  c->add_option("--signal-kind", a->kind, "normal | normalmap | color | basecolor | emissive | orm | texture:INDEX | attribute:NAME; default: from asset.extras.signal");
   c->add_option("--map", a->map,
                 "With a result of several maps (bake --maps): measure the map of this kind (asset.extras.maps) "
                 "instead of the first");

@@ -320,7 +320,7 @@ uint64_t tuneSeed(uint64_t seed) {
 
 // A normal signal stored in tangent space (BakeOptions::normal_space, docs/FORMAT.md §4).
 bool tangentSpace(BakeOptions const& o, SignalEncoding const& encoding) {
-  return o.normal_space == "tangent" && encoding.kind == "normal";
+  return o.normal_space == "tangent" && (encoding.kind == "normal" || encoding.kind == "normalmap");
 }
 
 // The material slot the texture fills (BakeOptions::material_slot), checked against the signal.
@@ -350,6 +350,11 @@ Result<GltfWriteOptions::Material> materialSlot(BakeOptions const& o, SignalSpec
       if (slot == "occlusion") return M::kOcclusion;
       if (slot == "metallic-roughness") return M::kMetallicRoughness;
       return refuse("does not hold occlusion / roughness / metallic (orm, occlusion, metallic-roughness or none)");
+    case SignalKind::kTexture:
+      // Its values as stored: a colour slot would sRGB-encode what may be sRGB already.
+      if (slot == "base-color" || slot == "emissive")
+        return refuse("would encode texture:INDEX's stored values as sRGB once more; a colour is basecolor or emissive");
+      break;
     case SignalKind::kAttribute:
       break;
   }

@@ -20,7 +20,8 @@ bool allFinite(Eigen::MatrixXd const& m) { return m.allFinite(); }
 
 std::string SignalSpec::kindString() const {
   switch (kind) {
-    case SignalKind::kNormal: return "normal";
+    case SignalKind::kNormal: return normal_map ? "normalmap" : "normal";
+    case SignalKind::kTexture: return "texture:" + std::to_string(texture);
     case SignalKind::kColor: return "color";
     case SignalKind::kAttribute: return "attribute:" + attribute;
     case SignalKind::kBaseColor: return "basecolor";
@@ -32,16 +33,32 @@ std::string SignalSpec::kindString() const {
 
 Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name) {
   SignalSpec spec;
-  if (kind == "normal" || kind == "color" || kind == "basecolor" || kind == "emissive" || kind == "orm") {
+  if (kind == "normal" || kind == "normalmap" || kind == "color" || kind == "basecolor" || kind == "emissive" ||
+      kind == "orm") {
     if (!name.empty()) {
       return invalidArgument("signal kind " + quoted(kind) + " takes no attribute name (got " +
                              quoted(name) + ")");
     }
-    spec.kind = kind == "normal"      ? SignalKind::kNormal
+    spec.normal_map = kind == "normalmap";
+    spec.kind = kind == "normal" || kind == "normalmap" ? SignalKind::kNormal
                 : kind == "color"     ? SignalKind::kColor
                 : kind == "basecolor" ? SignalKind::kBaseColor
                 : kind == "emissive"  ? SignalKind::kEmissive
                                       : SignalKind::kOrm;
+    return spec;
+  }
+  constexpr std::string_view kTexturePrefix = "texture:";
+  if (kind.substr(0, kTexturePrefix.size()) == kTexturePrefix) {
+    std::string_view const digits = kind.substr(kTexturePrefix.size());
+    int index = 0;
+    bool ok = !digits.empty() && digits.size() <= 6 && name.empty();
+    for (char c : digits) {
+      ok = ok && c >= '0' && c <= '9';
+      index = index * 10 + (c - '0');
+    }
+    if (!ok) return invalidArgument("signal kind " + quoted(kind) + ": texture:INDEX needs the index of a texture of the file (0, 1, ...)");
+    spec.kind = SignalKind::kTexture;
+    spec.texture = index;
     return spec;
   }
   constexpr std::string_view kPrefix = "attribute";
@@ -51,7 +68,7 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name)
     if (!rest.empty()) {
       if (rest[0] != ':') {
         return invalidArgument("unknown signal kind " + quoted(kind) +
-                               " (expected \"normal\", \"color\", \"basecolor\", \"emissive\", \"orm\" or \"attribute:NAME\")");
+                               " (expected \"normal\", \"normalmap\", \"color\", \"basecolor\", \"emissive\", \"orm\", \"texture:INDEX\" or \"attribute:NAME\")");
       }
       inline_name = rest.substr(1);
       if (inline_name.empty()) {
@@ -72,7 +89,7 @@ Result<SignalSpec> parseSignalSpec(std::string_view kind, std::string_view name)
     return spec;
   }
   return invalidArgument("unknown signal kind " + quoted(kind) +
-                         " (expected \"normal\", \"color\", \"basecolor\", \"emissive\", \"orm\" or \"attribute:NAME\")");
+                         " (expected \"normal\", \"normalmap\", \"color\", \"basecolor\", \"emissive\", \"orm\", \"texture:INDEX\" or \"attribute:NAME\")");
 }
 
 Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::string_view mesh_label) {
@@ -119,6 +136,7 @@ Result<int> checkSignalSource(SignalSpec const& spec, Mesh const& mesh, std::str
     case SignalKind::kBaseColor:
     case SignalKind::kEmissive:
     case SignalKind::kOrm:
+    case SignalKind::kTexture:
       return invalidArgument("signal " + quoted(spec.kindString()) + " is read from " + where +
                              "'s glTF material (its textures), not from a vertex attribute");
   }

@@ -11,6 +11,7 @@
 
 #include "sigparam/image/image.h"
 #include "sigparam/image/image_decode.h"
+#include "sigparam/mesh/tangents.h"
 
 namespace sigparam {
 namespace {
@@ -229,8 +230,9 @@ struct Reader {
     return ref;
   }
 
-  // The rule of material `index` for `kind`.
-  Result<MaterialRule> rule(int index, SignalKind kind) {
+  // The rule of material `index` for `kind` (with normal_map: the normalTexture, as tangent-space
+  // components).
+  Result<MaterialRule> rule(int index, SignalKind kind, bool normal_map = false) {
     MaterialRule r;
     std::string const where = "material " + std::to_string(index);
     json const& m = materials[size_t(index)];
@@ -247,6 +249,24 @@ struct Reader {
       r.has[slot] = true;
       return Status::ok();
     };
+    if (normal_map) {
+      // glTF: m = normalize((2·texel − 1) · (scale, scale, 1)), linear; (0, 0, 1) without a texture.
+      double scale = 1;
+      if (auto t = m.find("normalTexture"); t != m.end() && t->is_object() && !numbersOf(*t, "scale", 1, &scale))
+        return invalidArgument(where + ": normalTexture scale is not a number");
+      if (Status s = use(0, m, "normalTexture", false); !s) return s;
+      if (r.has[0]) {
+        for (int k = 0; k < 3; ++k) {
+          double const sk = k < 2 ? scale : 1;
+          r.scale[k] = 2 * sk;
+          r.offset[k] = -sk;
+        }
+      } else {
+        r.scale[0] = r.scale[1] = r.scale[2] = 0;
+        r.offset[2] = 1;
+      }
+      return r;
+    }
     switch (kind) {
       case SignalKind::kBaseColor: {
         double factor[4] = {1, 1, 1, 1};
@@ -291,6 +311,26 @@ struct Reader {
   }
 };
 
+// A normal map's object-space normal: the tangent-space m of `tangent` (a MaterialValues of
+// normalTexture rules) through the frame a renderer rebuilds at the point from `framed`'s NORMAL and
+// TANGENT (mesh/tangents.h renderedFrame, three.js's rule), normalized.
+class NormalMapValues final : public SurfaceValues {
+ public:
+  NormalMapValues(std::shared_ptr<SurfaceValues const> tangent, Mesh framed)
+      : tangent_(std::move(tangent)), framed_(std::move(framed)) {}
+  int channels() const override { return 3; }
+  void at(int face, Eigen::Vector3d const& b, double* out) const override {
+    double m[3];
+    tangent_->at(face, b, m);
+    Eigen::Vector3d const n = tangentToObject(renderedFrame(framed_, face, b), Eigen::Vector3d(m[0], m[1], m[2]));
+    for (int k = 0; k < 3; ++k) out[k] = n[k];
+  }
+
+ private:
+  std::shared_ptr<SurfaceValues const> tangent_;
+  Mesh framed_;
+};
+
 class SurfaceSignal final : public Signal {
  public:
   SurfaceSignal(std::shared_ptr<SurfaceValues const> v, SignalEncoding e) : values_(std::move(v)), encoding_(std::move(e)) {}
@@ -323,22 +363,43 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
   for (GltfPrimitiveSource const& p : loaded.primitives)
     if (p.material >= 0 && p.material < static_cast<int>(used.size())) used[size_t(p.material)] = 1;
   bool any_texture = false;
-  for (size_t i = 0; i < used.size(); ++i) {
+  bool const normal_map = spec.kind == SignalKind::kNormal && spec.normal_map;
+  if (spec.kind == SignalKind::kTexture) {
+    // One texture for every face, whatever the materials: textures[spec.texture] at TEXCOORD_0 as
+    // stored (no sRGB decoding), its sampler's wrap modes.
+    std::string const where = "texture:" + std::to_string(spec.texture);
+    Result<TextureRef> t = reader.texture(json{{"index", spec.texture}}, "texture", where, false);
+    if (!t) return t.status();
+    v->default_.textures[0] = std::move(t).value();
+    v->default_.has[0] = true;
+    any_texture = true;
+    used.assign(used.size(), 0);
+    v->materials_.resize(used.size());
+  }
+  for (size_t i = 0; i < used.size() && spec.kind != SignalKind::kTexture; ++i) {
     if (!used[i]) {
       v->materials_.emplace_back();
       continue;
     }
-    Result<MaterialRule> r = reader.rule(static_cast<int>(i), spec.kind);
+    Result<MaterialRule> r = reader.rule(static_cast<int>(i), spec.kind, normal_map);
     if (!r) return r.status();
     any_texture |= r->has[0] || r->has[1];
     v->materials_.push_back(std::move(r).value());
+  }
+  if (normal_map) {
+    if (!any_texture)
+      return invalidArgument("no material of the mesh has a normalTexture (--signal-kind normal reads its vertex normals)");
+    // A primitive without material: no normal map, m = (0, 0, 1).
+    v->default_.scale[0] = v->default_.scale[1] = v->default_.scale[2] = 0;
+    v->default_.offset[2] = 1;
   }
   // A primitive without material has glTF's default one: white, no emission, ORM (1, 1, 1).
   if (spec.kind == SignalKind::kEmissive) std::fill(v->default_.scale, v->default_.scale + 3, 0.0);
   if (any_texture && !mesh.hasUV())
     return invalidArgument("the material has a texture, but the mesh has no TEXCOORD_0 to sample it at");
   for (GltfPrimitiveSource const& p : loaded.primitives) {
-    v->primitive_material_.push_back(p.material >= 0 && p.material < static_cast<int>(used.size()) ? p.material : -1);
+    bool const own = spec.kind != SignalKind::kTexture && p.material >= 0 && p.material < static_cast<int>(used.size());
+    v->primitive_material_.push_back(own ? p.material : -1);
     v->uv_transformed_.push_back(!p.texcoord_transform.isIdentity());
   }
   v->F_ = mesh.F;
@@ -347,6 +408,16 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
     if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end() && it->second.cols() >= 3)
       v->colors_ = it->second.leftCols(3);
   v->face_primitive_ = mesh.face_primitive;
+  if (normal_map) {
+    // The source's own frames when it has them (NORMAL and TANGENT, as a renderer would use),
+    // else computed as sigparam computes a result's (mesh/tangents.h).
+    bool const own = mesh.hasAttribute("NORMAL") && mesh.hasAttribute("TANGENT") &&
+                     mesh.attributes.at("TANGENT").cols() == 4 && mesh.attributes.at("NORMAL").cols() == 3;
+    Result<Mesh> framed = own ? Result<Mesh>(mesh) : withTangentFrames(mesh);
+    if (!framed) return Status(framed.status().code(), "normal map frames: " + framed.status().message());
+    return std::shared_ptr<SurfaceValues const>(
+        std::make_shared<NormalMapValues>(std::shared_ptr<SurfaceValues const>(std::move(v)), std::move(framed).value()));
+  }
   return std::shared_ptr<SurfaceValues const>(std::move(v));
 }
 

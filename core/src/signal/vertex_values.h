@@ -46,6 +46,7 @@ struct VertexValues {
       case SignalKind::kBaseColor:  // never: checkSignalSource refuses the kinds read from materials
       case SignalKind::kEmissive:
       case SignalKind::kOrm:
+      case SignalKind::kTexture:
         break;
     }
     return vv;

@@ -130,6 +130,71 @@ TEST(TextureSignal, TheKindIsReadFromTheMaterialNotAVertexAttribute) {
   EXPECT_EQ(enc.lo, std::vector<double>(3, 0.0));
 }
 
+// normalmap: the material's tangent-space normalTexture through the mesh's frames. On the plane
+// z = 0.01 with UV = (1.5x − 0.25, 1.5y − 0.25) the computed frame is T = +x, B = −y (glTF's v grows
+// downward), N = +z, so a texel m gives the object-space normalize(s·m.x, −s·m.y, m.z) with
+// m = 2c − 1 and s the normalTexture's scale; the texels are those of the analytic image (linear,
+// not sRGB-decoded), bilinear with CLAMP_TO_EDGE.
+TEST(TextureSignal, ANormalMapBecomesObjectSpaceNormalsThroughTheFrames) {
+  auto spec = parseSignalSpec("normalmap");
+  ASSERT_TRUE(spec.isOk()) << spec.status().toString();
+  EXPECT_EQ(spec->kind, SignalKind::kNormal);
+  EXPECT_TRUE(spec->normal_map);
+  EXPECT_TRUE(spec->fromMaterial());
+  EXPECT_EQ(spec->kindString(), "normalmap");
+  EXPECT_EQ(defaultEncoding(*spec, 3).lo, std::vector<double>(3, -1.0));
+  double const scale = 0.7;
+  json material = {{"normalTexture", {{"index", 0}, {"scale", scale}}}};
+  LoadedMesh const high = texturedPlane(material, 33071);
+  auto values = makeMaterialValues(high, *spec);
+  ASSERT_TRUE(values.isOk()) << values.status().toString();
+  double worst = 0;
+  for (auto const& sp : test::randomPoints(high.mesh, 2000, 5)) {
+    Eigen::Vector3d const p = test::pointOf(high.mesh, sp);
+    double const u = 1.5 * p.x() - 0.25, v = 1.5 * p.y() - 0.25;
+    Eigen::Vector3d m;
+    for (int k = 0; k < 3; ++k) m[k] = 2 * expectedTexture(u, v, k, 33071, false) - 1;
+    Eigen::Vector3d const expected = Eigen::Vector3d(scale * m.x(), -scale * m.y(), m.z()).normalized();
+    double out[3];
+    (*values)->at(sp.face, sp.bary, out);
+    worst = std::max(worst, (Eigen::Vector3d(out[0], out[1], out[2]) - expected).norm());
+  }
+  EXPECT_LT(worst, 1e-5);  // the frame's float32 rounding
+  // Without a normalTexture in any material there is no map to read.
+  auto none = makeMaterialValues(texturedPlane(json::object(), 33071), *spec);
+  EXPECT_EQ(none.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(none.status().message().find("normalTexture"), std::string::npos) << none.status().message();
+}
+
+// texture:INDEX: one texture of the file, whatever the materials, its stored values (no sRGB
+// decoding, no factor, no COLOR_0) at TEXCOORD_0 with its sampler's wrap mode.
+TEST(TextureSignal, ATextureByIndexIsReadAsStored) {
+  auto spec = parseSignalSpec("texture:0");
+  ASSERT_TRUE(spec.isOk()) << spec.status().toString();
+  EXPECT_EQ(spec->kind, SignalKind::kTexture);
+  EXPECT_EQ(spec->kindString(), "texture:0");
+  EXPECT_TRUE(spec->fromMaterial());
+  for (char const* bad : {"texture:", "texture:x", "texture:-1", "texture:1234567"})
+    EXPECT_EQ(parseSignalSpec(bad).status().code(), StatusCode::kInvalidArgument) << bad;
+  json material;
+  material["pbrMetallicRoughness"]["baseColorFactor"] = {0.5, 0.5, 0.5, 1.0};  // ignored
+  LoadedMesh const high = texturedPlane(material, 10497);
+  auto values = makeMaterialValues(high, *spec);
+  ASSERT_TRUE(values.isOk()) << values.status().toString();
+  double worst = 0;
+  for (auto const& sp : test::randomPoints(high.mesh, 2000, 6)) {
+    Eigen::Vector3d const p = test::pointOf(high.mesh, sp);
+    double out[3];
+    (*values)->at(sp.face, sp.bary, out);
+    for (int k = 0; k < 3; ++k)
+      worst = std::max(worst, std::abs(out[k] - expectedTexture(1.5 * p.x() - 0.25, 1.5 * p.y() - 0.25, k, 10497, false)));
+  }
+  EXPECT_LT(worst, 1e-6);
+  auto missing = makeMaterialValues(high, *parseSignalSpec("texture:3"));
+  EXPECT_EQ(missing.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(missing.status().message().find("texture:3"), std::string::npos) << missing.status().message();
+}
+
 // emissive and orm read the same image as emission (sRGB) and as occlusion / metallic-roughness
 // (linear), with glTF's factors.
 TEST(TextureSignal, EmissiveAndOrmFollowGltfsFormulas) {

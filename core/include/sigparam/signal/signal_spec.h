@@ -21,17 +21,26 @@ enum class SignalKind {
                // vertex attribute
   kEmissive,   // glTF's emission, linear r, g, b, 3 channels, lo 0 hi 1, from the material
   kOrm,        // occlusion, roughness, metallic, 3 channels, lo 0 hi 1, from the material
+  kTexture,    // the r, g, b of one texture of the glTF file (textures[index]) as stored, at TEXCOORD_0,
+               // 3 channels, lo 0 hi 1
 };
 
 struct SignalSpec {
   SignalKind kind = SignalKind::kNormal;  // default: normal
   std::string attribute;                  // kAttribute only: the vertex attribute's name (non-empty)
+  int texture = -1;                       // kTexture only: the index into the file's textures (>= 0)
+  // kNormal only: the normal a renderer shades with, the material's tangent-space normalTexture
+  // turned into object space through the mesh's tangent frames ("normalmap"; texture_signal.h),
+  // instead of the interpolated vertex normal.
+  bool normal_map = false;
 
-  // "normal", "color", "basecolor", "emissive", "orm" or "attribute:NAME".
+  // "normal", "normalmap", "color", "basecolor", "emissive", "orm", "texture:INDEX" or
+  // "attribute:NAME".
   std::string kindString() const;
   // Read from a glTF material's textures (texture_signal.h) rather than from vertex attributes.
   bool fromMaterial() const {
-    return kind == SignalKind::kBaseColor || kind == SignalKind::kEmissive || kind == SignalKind::kOrm;
+    return kind == SignalKind::kBaseColor || kind == SignalKind::kEmissive || kind == SignalKind::kOrm ||
+           kind == SignalKind::kTexture || (kind == SignalKind::kNormal && normal_map);
   }
 };
 

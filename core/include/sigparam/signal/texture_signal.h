@@ -38,7 +38,13 @@ Result<std::shared_ptr<SurfaceValues const>> makeBaseColorValues(LoadedMesh cons
 //    linear; black without a material or factor (glTF's default);
 //  - orm: R = 1 + strength · (occlusionTexture.r − 1) (1 without the texture), G = roughnessFactor ·
 //    metallicRoughnessTexture.g, B = metallicFactor · metallicRoughnessTexture.b (factors 1 when
-//    absent; both textures linear, each with its own transform and sampler).
+//    absent; both textures linear, each with its own transform and sampler);
+//  - normalmap (kNormal with normal_map): m = normalize((2·normalTexture.rgb − 1)·(scale, scale, 1))
+//    (linear; (0, 0, 1) without one), in object space through the mesh's frame at the point
+//    (mesh/tangents.h renderedFrame of its own NORMAL and TANGENT, or of withTangentFrames when it
+//    has no TANGENT); INVALID_ARGUMENT when no material has a normalTexture;
+//  - texture:INDEX: textures[INDEX].rgb at TEXCOORD_0 as stored (no sRGB decoding, no factor, no
+//    COLOR_0, every face whatever its material), with that texture's sampler.
 // Errors as makeBaseColorValues; INVALID_ARGUMENT for a spec not read from a material.
 Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const& mesh, SignalSpec const& spec,
                                                                 int64_t max_pixels = kMaxSourceTexturePixels);
