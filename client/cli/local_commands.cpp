@@ -161,6 +161,10 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "Several maps in one atlas, e.g. normal,basecolor (signal kinds, comma-separated): the atlas "
                 "serves their sum, each normalized by its own energy; one texture-KIND.png per map, each in "
                 "its material slot");
+  c->add_option("--supersample", a.options.supersample,
+                "Average each covered texel over S x S points, 1..4; 0 = automatic (a textured source finer "
+                "than the atlas: from the ratio of texel densities)")
+      ->capture_default_str()->check(CLI::Range(0, 4));
   c->add_option("--uv", a.options.uv,
                 "optimize: charts and UVs of sigparam's own; keep: bake onto the target's TEXCOORD_0 as it is "
                 "(stacked and mirrored islands allowed, UVs in [0,1]); repack: keep every TEXCOORD_0 island's "

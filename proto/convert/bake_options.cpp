@@ -24,6 +24,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_max_distance(o.max_distance);
   out->set_uv(o.uv);
   out->set_maps(o.maps);
+  out->set_supersample(o.supersample);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -49,6 +50,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_max_distance()) b.max_distance = o.max_distance();
   if (o.has_uv()) b.uv = o.uv();
   if (o.has_maps()) b.maps = o.maps();
+  if (o.has_supersample()) b.supersample = o.supersample();
   return b;
 }
 

@@ -165,6 +165,8 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
                              std::to_string(options.max_size));
   }
   if (options.gutter < 0) return invalidArgument("gutter: must be >= 0");
+  if (options.supersample < 1 || options.supersample > 8) return invalidArgument("supersample: must be in 1..8");
+  int const ss = options.supersample;
   if (!(options.max_extrapolation >= 0)) return invalidArgument("max_extrapolation: must be >= 0");
   if (mesh.numFaces() == 0) return invalidArgument("mesh: no faces");
   if (!mesh.hasUV()) return invalidArgument("mesh: no TEXCOORD_0");
@@ -323,10 +325,24 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     std::vector<size_t> first(e - b);
     std::vector<Vector3d> weights(e - b, Vector3d(1, 0, 0));
     std::vector<char> three(e - b, 0);
+    std::vector<char> box(e - b, 0);  // supersampled: the mean of ss² rows
     for (size_t k = b; k < e; ++k) {
       first[k - b] = chunk.size();
       Vector3d bq;
       SurfacePoint const p = pointOf(k, &bq);
+      if (ss > 1 && k < num_covered) {
+        int const t = texel[k], i = t % W, j = t / W;
+        for (int sb = 0; sb < ss; ++sb)
+          for (int sa = 0; sa < ss; ++sa) {
+            Vector2d const uv((i + (sa + 0.5) / ss) / W, (j + (sb + 0.5) / ss) / H);
+            // On the plane of the texel's face (a neighbour's where the square crosses an edge
+            // inside the chart: the same point where they are coplanar).
+            Vector3d const bary = uvBarycentric(mesh, p.face, uv);
+            chunk.push_back({p.face, bary.allFinite() ? bary : p.bary});
+          }
+        box[k - b] = 1;
+        continue;
+      }
       if (!linear || k < num_covered) {
         chunk.push_back(p);
         continue;
@@ -347,6 +363,11 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
       Eigen::Index const row = Eigen::Index(first[r]);
       for (int ch = 0; ch < nc; ++ch) {
         double v = vals(row, ch);
+        if (box[r]) {
+          double sum = 0;
+          for (int q = 0; q < ss * ss; ++q) sum += vals(row + q, ch);
+          v = sum / (ss * ss);
+        }
         if (three[r]) {
           Vector3d const& w = weights[r];
           // Σ w_c v_c with Σ w_c = 1, written so that equal corner values are reproduced exactly.

@@ -163,6 +163,8 @@ Status validateBakeOptions(BakeOptions const& o) {
   if (o.bits != 8 && o.bits != 16) return invalidArgument("options.bits: must be 8 or 16");
   if (o.texels != "point" && o.texels != "lsq" && o.texels != "auto")
     return invalidArgument("options.texels: '" + o.texels + "' is not auto, point or lsq");
+  if (o.supersample < 0 || o.supersample > 4)
+    return invalidArgument("options.supersample: must be 0 (automatic) or 1..4");
   if (o.uv != "optimize" && o.uv != "keep" && o.uv != "repack")
     return invalidArgument("options.uv: '" + o.uv + "' is not optimize, keep or repack");
   if (o.uv != "optimize" && o.charts != "auto")
@@ -638,7 +640,30 @@ struct Parameterized {
   Metric metric;
   std::vector<int> all_faces;
   int threads = 1;
+  SurfaceValues const* values = nullptr;  // the first map's, when read from a material (supersampling)
 };
+
+// The supersampling of a map's covered texels (BakeOptions::supersample): the option when given,
+// else, for values read from textures, from r = the square root of the ratio of the source's texels
+// per unit area to the atlas's at `size`: with least-squares texels ceil(r) (1..4: more quadrature
+// points never raised the SAE), with point texels 4 only where r >= 3.5 and 1 otherwise (a box
+// filter blurs what the texels could still hold: +6 to +18 % SAE at r ≈ 2–3, −1.6 to −15 % at r >= 4;
+// docs/RESULTS.md "Supersampling textured sources"); 1 for other signals.
+int supersampleFactor(BakeOptions const& o, SurfaceValues const* values, Mesh const& atlas, int size) {
+  if (o.supersample > 0) return o.supersample;
+  if (!values || !(values->texelsPerArea() > 0)) return 1;
+  double uv = 0, area = 0;
+  for (int f = 0; f < atlas.numFaces(); ++f) {
+    uv += std::abs(faceUvEdges(atlas, f).determinant()) / 2;
+    Eigen::Vector3d const p0 = atlas.V.row(atlas.F(f, 0)), p1 = atlas.V.row(atlas.F(f, 1)), p2 = atlas.V.row(atlas.F(f, 2));
+    area += 0.5 * (p1 - p0).cross(p2 - p0).norm();
+  }
+  double const target = double(size) * size * uv / area;
+  if (!(target > 0) || !std::isfinite(target)) return 1;
+  double const r = std::sqrt(values->texelsPerArea() / target);
+  if (!leastSquaresTexels(o)) return r >= 3.5 ? 4 : 1;
+  return static_cast<int>(std::clamp(std::ceil(r), 1.0, 4.0));
+}
 
 Result<ParameterizedCharts> paramStage(Parameterized const& p, double stretch_fraction,
                                        ProgressCallback const& progress) {
@@ -755,7 +780,7 @@ struct BakedAtlas {
 };
 
 Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEncoding const& encoding,
-                            BakeOptions const& o, ProgressCallback const& progress) {
+                            BakeOptions const& o, ProgressCallback const& progress, int supersample = 1) {
   // The texture's share of the stage: 90 % (least-squares texels: half of it), its PNG encoding the rest.
   bool const lsq = leastSquaresTexels(o);
   auto part = [&progress](double lo, double hi) -> ProgressCallback {
@@ -769,12 +794,15 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
   std::unique_ptr<Signal> tangent;
   if (tangentSpace(o, encoding)) tangent = makeTangentSpaceSignal(signal, a.atlas.mesh);
   Signal const& stored = tangent ? *tangent : signal;  // what the texels hold
-  Result<Image> image =
-      bakeTexture(a.atlas.mesh, stored, encoding, textureOptions(o, a.size), part(0, lsq ? 0.45 : 0.9));
+  TextureBakeOptions to = textureOptions(o, a.size);
+  to.supersample = supersample;
+  Result<Image> image = bakeTexture(a.atlas.mesh, stored, encoding, to, part(0, lsq ? 0.45 : 0.9));
   if (!image) return image.status();
   if (lsq) {
     LsqTexelOptions lo;
     lo.threads = o.threads;
+    // Supersampling: as many quadrature points per texel as the box filter has.
+    lo.points_per_texel = std::max(lo.points_per_texel, double(supersample * supersample));
     if (Status s = solveLeastSquaresTexels(a.atlas.mesh, stored, encoding, *image, lo, part(0.45, 0.9)); !s) return s;
   }
   ProgressTicker tick(progress, "bake");
@@ -851,7 +879,8 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
                          " overlapping texels"));
       continue;
     }
-    Result<std::string> encoded = bakePng(*a, signal, encoding, o, slice(0.7, 0.9));
+    Result<std::string> encoded =
+        bakePng(*a, signal, encoding, o, slice(0.7, 0.9), supersampleFactor(o, p.values, a->atlas.mesh, a->size));
     if (!encoded) {
       if (encoded.status().code() == StatusCode::kCancelled) return encoded.status();
       skip(encoded.status());
@@ -903,7 +932,8 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
       return cancelled("cancelled");
     }
     if (png.empty()) {
-      Result<std::string> encoded = bakePng(sized, signal, encoding, o, stageProgress(progress, "bake"));
+      Result<std::string> encoded = bakePng(sized, signal, encoding, o, stageProgress(progress, "bake"),
+                                            supersampleFactor(o, p.values, sized.atlas.mesh, size));
       if (!encoded) return encoded.status();
       png = std::move(encoded).value();
     }
@@ -1172,6 +1202,7 @@ std::string reportJson(BakeReport const& r) {
   rj["flipped_triangles"] = r.flipped_triangles;
   rj["overlapping_texels"] = r.overlapping_texels;
   rj["stretch_fraction"] = r.stretch_fraction;
+  rj["supersample"] = r.supersample;
   if (r.tuned) {
     nlohmann::json tries = nlohmann::json::array();
     for (BakeReport::TuneTry const& t : r.tune_tries) {
@@ -1213,6 +1244,7 @@ std::string reportJson(BakeReport const& r) {
                       {"slot", m.slot},
                       {"energy", m.energy},
                       {"weight", m.weight},
+                      {"supersample", m.supersample},
                       {"sae",
                        {{"predicted", m.sae.predicted},
                         {"predicted_with_kinks", m.sae.predicted_with_kinks},
@@ -1326,7 +1358,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
   std::vector<int> all_faces(mesh.numFaces());
   std::iota(all_faces.begin(), all_faces.end(), 0);
-  Parameterized const p{mesh, *charts, tensors, metric, std::move(all_faces), o.threads};
+  Parameterized const p{mesh, *charts, tensors, metric, std::move(all_faces), o.threads, maps[0].values.get()};
   Result<ParameterizedCharts> param = o.uv == "optimize"
                                           ? paramStage(p, o.stretch_fraction, stageProgress(progress, "param"))
                                           : laidOutStage(p, progress);
@@ -1354,7 +1386,9 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   std::vector<SaeResult> measured{baked->sae};
   for (size_t i = 1; i < maps.size(); ++i) {
     MapState& m = maps[i];
-    Result<std::string> encoded = bakePng(baked->atlas, *m.signal, m.encoding, o, stageProgress(progress, "bake"));
+    Result<std::string> encoded =
+        bakePng(baked->atlas, *m.signal, m.encoding, o, stageProgress(progress, "bake"),
+                supersampleFactor(o, m.values.get(), atlas_mesh, baked->atlas.size));
     if (!encoded) return encoded.status();
     m.png = std::move(encoded).value();
     timer.lap("bake");
@@ -1379,6 +1413,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     timer.lap("preview");
   }
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
+  rep.supersample = supersampleFactor(o, maps[0].values.get(), atlas_mesh, baked->atlas.size);
   if (several) {
     for (size_t i = 0; i < maps.size(); ++i) {
       SaePrediction const predicted = predictedSae(map_tensors[i], atlas_mesh, p.all_faces, baked->atlas.size, baked->atlas.size);
@@ -1388,6 +1423,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
       entry.slot = materialSlotName(maps[i].slot);
       entry.energy = energy[i];
       entry.weight = weight[i];
+      entry.supersample = supersampleFactor(o, maps[i].values.get(), atlas_mesh, baked->atlas.size);
       entry.sae.predicted = predicted.rms;
       entry.sae.predicted_with_kinks = predicted.rms_with_kinks;
       entry.sae.measured = measured[i].rms;

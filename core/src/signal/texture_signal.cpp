@@ -121,6 +121,8 @@ class MaterialValues final : public SurfaceValues {
   std::vector<char> uv_transformed_;  // per primitive: the loader applied the texture transform
   std::vector<MaterialRule> materials_;
   MaterialRule default_;
+  double texels_per_area_ = 0;
+  double texelsPerArea() const override { return texels_per_area_; }
 };
 
 // obj[key] as an int: `absent` when there is none; false when it is not an integer.
@@ -319,6 +321,7 @@ class NormalMapValues final : public SurfaceValues {
   NormalMapValues(std::shared_ptr<SurfaceValues const> tangent, Mesh framed)
       : tangent_(std::move(tangent)), framed_(std::move(framed)) {}
   int channels() const override { return 3; }
+  double texelsPerArea() const override { return tangent_->texelsPerArea(); }
   void at(int face, Eigen::Vector3d const& b, double* out) const override {
     double m[3];
     tangent_->at(face, b, m);
@@ -408,6 +411,32 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
     if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end() && it->second.cols() >= 3)
       v->colors_ = it->second.leftCols(3);
   v->face_primitive_ = mesh.face_primitive;
+  // Texel density: per face that reads a texture, its first texture's texels over the face's UV
+  // area (after the texture transform) per unit of 3-D area.
+  if (mesh.hasUV()) {
+    double texels = 0, area = 0;
+    for (int f = 0; f < mesh.numFaces(); ++f) {
+      int const p = f < static_cast<int>(v->face_primitive_.size()) ? v->face_primitive_[size_t(f)] : -1;
+      int const mi = p >= 0 && p < static_cast<int>(v->primitive_material_.size()) ? v->primitive_material_[size_t(p)] : -1;
+      MaterialRule const& r = mi >= 0 ? v->materials_[size_t(mi)] : v->default_;
+      int const t = r.has[0] ? 0 : r.has[1] ? 1 : -1;
+      if (t < 0) continue;
+      Eigen::Vector3d const p0 = mesh.V.row(mesh.F(f, 0)), p1 = mesh.V.row(mesh.F(f, 1)), p2 = mesh.V.row(mesh.F(f, 2));
+      double const a3 = 0.5 * (p1 - p0).cross(p2 - p0).norm();
+      Eigen::Vector2d const u0 = mesh.UV.row(mesh.F(f, 0)), u1 = mesh.UV.row(mesh.F(f, 1)), u2 = mesh.UV.row(mesh.F(f, 2));
+      Eigen::Vector2d const e1 = u1 - u0, e2 = u2 - u0;
+      double const transform = p >= 0 && p < static_cast<int>(v->uv_transformed_.size()) && v->uv_transformed_[size_t(p)]
+                                   ? 1.0
+                                   : std::abs(r.textures[t].transform.topLeftCorner<2, 2>().determinant());
+      double const uv_area = 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x()) * transform;
+      LinearImage const& img = *r.textures[t].image;
+      if (std::isfinite(uv_area) && std::isfinite(a3)) {
+        texels += uv_area * double(img.width) * double(img.height);
+        area += a3;
+      }
+    }
+    v->texels_per_area_ = area > 0 ? texels / area : 0;
+  }
   if (normal_map) {
     // The source's own frames when it has them (NORMAL and TANGENT, as a renderer would use),
     // else computed as sigparam computes a result's (mesh/tangents.h).

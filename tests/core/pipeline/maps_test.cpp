@@ -1,6 +1,7 @@
 // BakeOptions::maps: several maps in one atlas. The atlas serves the weighted sum of the maps'
 // tensors (each map weighted by the mean energy over its own), every map gets its own texture and
-// material slot, and is measured on its own; what cannot be combined is refused.
+// material slot, and is measured on its own; what cannot be combined is refused. And
+// BakeOptions::supersample, automatic for textured sources such as this one.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -121,6 +122,38 @@ TEST(Maps, DoNotDependOnTheThreads) {
   ASSERT_TRUE(one.isOk() && two.isOk());
   EXPECT_EQ(*one->find("result.glb"), *two->find("result.glb"));
   EXPECT_EQ(*one->find("texture-basecolor.png"), *two->find("texture-basecolor.png"));
+}
+
+// The textured source's 512² texture against the atlas's texels: at 64² point texels get the 4 × 4
+// box filter (and a lower SAE than point samples), at 512² none (it would blur what the texels can
+// hold); least-squares texels get more quadrature points at 256².
+TEST(Supersample, AutomaticWhereTheSourceTextureIsFiner) {
+  auto run = [](int size, std::string const& texels, int supersample) {
+    BakeOptions o = options("");
+    o.signal_kind = "basecolor";
+    o.size = size;
+    o.texels = texels;
+    o.supersample = supersample;
+    Result<BakeOutputs> out = bake(texturedMushroom(), o, {});
+    EXPECT_TRUE(out.isOk()) << out.status().toString();
+    return out.isOk() ? json::parse(*out->find("report.json")) : json();
+  };
+  json const small = run(64, "point", 0), plain = run(64, "point", 1);
+  EXPECT_EQ(small["supersample"], 4);
+  EXPECT_EQ(plain["supersample"], 1);
+  EXPECT_LT(small["sae"]["measured"].get<double>(), 0.9 * plain["sae"]["measured"].get<double>());
+  EXPECT_EQ(run(512, "point", 0)["supersample"], 1);
+  json const lsq = run(256, "lsq", 0);
+  EXPECT_GE(lsq["supersample"].get<int>(), 3);
+  EXPECT_LT(lsq["sae"]["measured"].get<double>(), run(256, "lsq", 1)["sae"]["measured"].get<double>());
+  // A vertex-attribute signal has no texels to be finer than.
+  BakeOptions o = options("");
+  o.size = 64;
+  Result<BakeOutputs> normals = bake(testing::bundledPair("mushroom"), o, {});
+  ASSERT_TRUE(normals.isOk());
+  EXPECT_EQ(json::parse(*normals->find("report.json"))["supersample"], 1);
+  o.supersample = 5;
+  EXPECT_NE(validateBakeOptions(o).message().find("options.supersample"), std::string::npos);
 }
 
 TEST(Maps, WhatCannotBeCombinedIsRefused) {

@@ -50,6 +50,13 @@ struct TextureBakeOptions {
   double max_extrapolation = 1.0;
   int threads = 1;       // worker threads; the image does not depend on it; default 1
   int max_size = 16384;  // larger width or height is RESOURCE_EXHAUSTED; default 16384
+  // s in 1..8: a texel whose centre lies in a triangle holds the mean of the signal at the s × s
+  // points ((i + (a + ½)/s)/W, (j + (b + ½)/s)/H) of its square instead of its centre's value, each
+  // point on the plane of that triangle (barycentrics extrapolated where the square crosses its
+  // edges, at most a texel away: exact across coplanar neighbours): a box filter, for signals
+  // finer than a texel (a source texture with more texels than the target's). Gutter texels are
+  // as without it. Default 1.
+  int supersample = 1;
 };
 
 // Bakes `signal` on `mesh` (#F by 3 faces, #V by 2 UVs in [0,1]^2, seams as duplicated vertices)

@@ -41,6 +41,7 @@ struct BakeReport {
   int64_t flipped_triangles = 0;
   int64_t overlapping_texels = 0;
   double stretch_fraction = 0;  // λ used
+  int supersample = 1;          // the box filter of the (first map's) covered texels, s × s
 
   struct TuneTry {
     double stretch_fraction = 0;
@@ -75,6 +76,7 @@ struct BakeReport {
     std::string slot;     // the material slot it fills ("none": the artifact only)
     double energy = 0;    // E_m: its energy at the isometric map (the optimized metric's)
     double weight = 0;    // its weight in the sum (mean E over E_m; 0 for a map without energy)
+    int supersample = 1;  // its texels' box filter (BakeOptions::supersample)
     Sae sae;              // predicted from its own tensors, measured from its stored texture
   };
   std::vector<Map> maps;

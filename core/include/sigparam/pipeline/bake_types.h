@@ -59,6 +59,14 @@ struct BakeOptions {
   // "" (default): one map, signal_kind. Not with signal_kind, material_slot, target_sae or
   // tune_stretch_fraction.
   std::string maps;
+  // Box filtering of each covered texel over s × s points of its square (bake/bake.h
+  // TextureBakeOptions::supersample; with least-squares texels, s² quadrature points per texel):
+  // 1..4, or 0 (default) for automatic: for a signal read from textures (basecolor, emissive, orm,
+  // normalmap, texture:INDEX), with r = √(the source's texels per unit of surface / the atlas's),
+  // least-squares texels take s = ceil(r) (at most 4), point texels s = 4 where r >= 3.5 and 1
+  // otherwise (a box filter blurs what the texels can still hold); other signals 1. report.json
+  // `supersample` says what was used.
+  int supersample = 0;
   int threads = 1;            // worker threads inside this bake (results do not depend on it)
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)

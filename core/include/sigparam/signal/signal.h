@@ -33,6 +33,10 @@ class SurfaceValues {
   virtual ~SurfaceValues() = default;
   virtual int channels() const = 0;
   virtual void at(int face, Eigen::Vector3d const& bary, double* out) const = 0;
+  // Texels of the textures the values are read from per unit of surface area (their area-weighted
+  // mean over the faces that read one); 0 when they come from no texture. What decides how finely
+  // a bake samples them (BakeOptions::supersample).
+  virtual double texelsPerArea() const { return 0; }
 };
 
 class Signal {
