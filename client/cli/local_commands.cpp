@@ -165,6 +165,10 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "Average each covered texel over S x S points, 1..4; 0 = automatic (a textured source finer "
                 "than the atlas: from the ratio of texel densities)")
       ->capture_default_str()->check(CLI::Range(0, 4));
+  c->add_option("--rounding", a.options.rounding,
+                "aware: 8-bit least-squares texels chosen among the levels for the least reconstruction error; "
+                "nearest: each rounded to its nearest level")
+      ->capture_default_str()->check(CLI::IsMember({"aware", "nearest"}));
   c->add_option("--uv", a.options.uv,
                 "optimize: charts and UVs of sigparam's own; keep: bake onto the target's TEXCOORD_0 as it is "
                 "(stacked and mirrored islands allowed, UVs in [0,1]); repack: keep every TEXCOORD_0 island's "

@@ -25,6 +25,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_uv(o.uv);
   out->set_maps(o.maps);
   out->set_supersample(o.supersample);
+  out->set_rounding(o.rounding);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -51,6 +52,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_uv()) b.uv = o.uv();
   if (o.has_maps()) b.maps = o.maps();
   if (o.has_supersample()) b.supersample = o.supersample();
+  if (o.has_rounding()) b.rounding = o.rounding();
   return b;
 }
 

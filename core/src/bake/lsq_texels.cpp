@@ -107,6 +107,8 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     return invalidArgument("least-squares texels: the image does not match the signal's channels");
   if (!(o.points_per_texel >= 1) || !(o.smoothness >= 0) || o.max_iterations < 0 || !(o.tolerance > 0))
     return invalidArgument("least-squares texels: points_per_texel >= 1, smoothness >= 0, tolerance > 0");
+  if (o.quantize_bits != 0 && o.quantize_bits != 8 && o.quantize_bits != 16)
+    return invalidArgument("least-squares texels: quantize_bits is 0, 8 or 16");
   if (Status s = validateEncoding(encoding, C); !s) return s;
   int const W = image.width, H = image.height, nf = mesh.numFaces();
   ProgressTicker tick(progress, "bake");
@@ -330,8 +332,42 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
           !tick(0.5 + 0.5 * (k + double(it) / std::max(1, o.max_iterations)) / C, "least-squares texels"))
         return cancelled("bake: cancelled");
     }
-    for (int64_t u = 0; u < n; ++u)
-      image.data[static_cast<size_t>(texel[u]) * C + k] = std::isfinite(x[u]) ? std::clamp(x[u], 0.0, 1.0) : 0.0;
+    for (int64_t u = 0; u < n; ++u) x[u] = std::isfinite(x[u]) ? std::clamp(x[u], 0.0, 1.0) : 0.0;
+    if (o.quantize_bits != 0) {
+      // 5. Quantization-aware rounding: from each value's nearest level, greedy single-level moves
+      //    that lower E(x) = xᵀAx − 2bᵀx (the objective up to a constant); g = Ax − b, and moving
+      //    x_u by d changes E by A_uu d² + 2 d g_u.
+      double const levels = o.quantize_bits == 8 ? 255.0 : 65535.0;
+      for (int64_t u = 0; u < n; ++u) x[u] = quantizeChannel(x[u], o.quantize_bits) / levels;
+      multiply(x, q);
+      for (int64_t u = 0; u < n; ++u) r[u] = q[u] - b[u];  // g
+      for (int sweep = 0; sweep < kQuantizationSweeps; ++sweep) {
+        int64_t moved = 0;
+        for (int64_t u = 0; u < n; ++u) {
+          double const auu = A[static_cast<size_t>(u) * kTaps + kCentre];
+          if (!(auu > 0)) continue;
+          double best = -1e-15 * auu / (levels * levels), step = 0;
+          for (double d : {-1.0 / levels, 1.0 / levels}) {
+            double const to = x[u] + d;
+            if (to < -1e-12 || to > 1 + 1e-12) continue;
+            double const change = auu * d * d + 2 * d * r[u];
+            if (change < best) best = change, step = d;
+          }
+          if (step == 0) continue;
+          x[u] = std::round((x[u] + step) * levels) / levels;
+          ++moved;
+          int const t = texel[u], i = t % W, j = t / W;
+          for (int s = 0; s < kTaps; ++s) {
+            double const a = A[static_cast<size_t>(u) * kTaps + s];
+            if (a == 0) continue;
+            r[index[(j + kDj[s]) * W + i + kDi[s]]] += a * step;  // A symmetric: A_vu = A_uv
+          }
+        }
+        if (moved == 0) break;
+        if (!tick(0.5 + 0.5 * (k + 1.0) / C, "least-squares texels: rounding")) return cancelled("bake: cancelled");
+      }
+    }
+    for (int64_t u = 0; u < n; ++u) image.data[static_cast<size_t>(texel[u]) * C + k] = x[u];
   }
   if (!tick(1.0, "least-squares texels")) return cancelled("bake: cancelled");
   return Status::ok();

@@ -163,6 +163,8 @@ Status validateBakeOptions(BakeOptions const& o) {
   if (o.bits != 8 && o.bits != 16) return invalidArgument("options.bits: must be 8 or 16");
   if (o.texels != "point" && o.texels != "lsq" && o.texels != "auto")
     return invalidArgument("options.texels: '" + o.texels + "' is not auto, point or lsq");
+  if (o.rounding != "aware" && o.rounding != "nearest")
+    return invalidArgument("options.rounding: '" + o.rounding + "' is not aware or nearest");
   if (o.supersample < 0 || o.supersample > 4)
     return invalidArgument("options.supersample: must be 0 (automatic) or 1..4");
   if (o.uv != "optimize" && o.uv != "keep" && o.uv != "repack")
@@ -321,6 +323,10 @@ uint64_t tuneSeed(uint64_t seed) {
 }
 
 // A normal signal stored in tangent space (BakeOptions::normal_space, docs/FORMAT.md §4).
+// Least-squares texels chosen among the 8-bit levels (BakeOptions::rounding; at 16 bits the
+// rounding error is 256 times smaller and nearest rounding is kept).
+bool quantizeAware(BakeOptions const& o) { return o.bits == 8 && o.rounding == "aware"; }
+
 bool tangentSpace(BakeOptions const& o, SignalEncoding const& encoding) {
   return o.normal_space == "tangent" && (encoding.kind == "normal" || encoding.kind == "normalmap");
 }
@@ -803,6 +809,7 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
     lo.threads = o.threads;
     // Supersampling: as many quadrature points per texel as the box filter has.
     lo.points_per_texel = std::max(lo.points_per_texel, double(supersample * supersample));
+    lo.quantize_bits = quantizeAware(o) ? o.bits : 0;
     if (Status s = solveLeastSquaresTexels(a.atlas.mesh, stored, encoding, *image, lo, part(0.45, 0.9)); !s) return s;
   }
   ProgressTicker tick(progress, "bake");

@@ -141,6 +141,47 @@ TEST(LsqTexels, LowerTheSaeOfPointSamplesAndDoNotDependOnThreads) {
   EXPECT_LT(sae_lsq->rms, 0.8 * sae_point->rms) << "point " << sae_point->rms << ", lsq " << sae_lsq->rms;
 }
 
+// Quantization-aware rounding (LsqTexelOptions::quantize_bits = 8): every solved texel is an exact
+// 8-bit level; starting from nearest rounding it only takes moves that lower the objective, so the
+// SAE of the quantized texture is at most nearest rounding's (here measurably lower: a smooth
+// signal of small amplitude, where one level is a large part of the error); no thread dependence.
+TEST(LsqTexels, QuantizationAwareRoundingBeatsNearestRounding) {
+  Mesh m;
+  Eigen::Matrix2d A;
+  A << 0.7, 0.1, -0.1, 0.75;
+  addGridChart(m, 0, Eigen::Vector2d(0.1, 0.12), A, 8);
+  AnalyticSignal s(m, 1, [](Eigen::Vector3d const& p, double* out) {
+    out[0] = 0.5 + 0.01 * std::sin(3 * p.x()) * std::cos(2 * p.y());  // a few 8-bit levels
+  });
+  TextureBakeOptions bo;
+  bo.width = bo.height = 64;
+  auto point = bakeTexture(m, s, s.encoding(), bo);
+  ASSERT_TRUE(point.isOk());
+  Image nearest = *point, aware = *point, aware2 = *point;
+  LsqTexelOptions o;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), nearest, o).isOk());
+  quantizeImage(nearest, 8);
+  o.quantize_bits = 8;
+  o.threads = 1;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), aware, o).isOk());
+  o.threads = 2;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), aware2, o).isOk());
+  EXPECT_EQ(aware.data, aware2.data);
+  Image requantized = aware;
+  quantizeImage(requantized, 8);  // the solved texels are on the levels already: nothing they hold changes
+  SaeOptions so;
+  so.samples = 200000;
+  auto sae_nearest = measureSae(m, nearest, s.encoding(), s, so);
+  auto sae_aware = measureSae(m, aware, s.encoding(), s, so);
+  auto sae_requantized = measureSae(m, requantized, s.encoding(), s, so);
+  ASSERT_TRUE(sae_nearest.isOk() && sae_aware.isOk() && sae_requantized.isOk());
+  EXPECT_EQ(sae_requantized->rms, sae_aware->rms);
+  std::printf("8-bit: nearest %.6f, aware %.6f\n", sae_nearest->rms, sae_aware->rms);
+  EXPECT_LT(sae_aware->rms, 0.9 * sae_nearest->rms);
+  o.quantize_bits = 12;
+  EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), aware, o).code(), StatusCode::kInvalidArgument);
+}
+
 TEST(LsqTexels, RefusesBadInputAndHonoursCancel) {
   Mesh m;
   addGridChart(m, 0, Eigen::Vector2d(0.1, 0.1), Eigen::Matrix2d::Identity() * 0.5);

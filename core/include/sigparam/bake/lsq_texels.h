@@ -45,7 +45,15 @@ struct LsqTexelOptions {
   // 256² by 0.002 % (0.0022743 both) and its bake stage takes 0.26 s instead of 0.30 s.
   double tolerance = 1e-7;
   int threads = 1;              // the result does not depend on it
+  // 0 (default): the solution is left unquantized (encodePng rounds each texel to the nearest
+  // level). 8 or 16: the values are chosen among the levels of that many bits instead — each
+  // texel's rounded value, then sweeps in texel order that move one texel one level up or down
+  // wherever that lowers the objective above (at most kQuantizationSweeps, until none does), so
+  // that the rounding errors of neighbouring texels partly cancel in the bilinear reconstruction
+  // rather than adding up. Deterministic (sequential per channel).
+  int quantize_bits = 0;
 };
+inline constexpr int kQuantizationSweeps = 8;
 
 // Replaces the values of every texel a face's bilinear footprint touches in `image` (width ×
 // height × signal.channels() encoded values, e.g. bakeTexture's output, which is the warm start

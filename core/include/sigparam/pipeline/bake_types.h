@@ -67,6 +67,12 @@ struct BakeOptions {
   // otherwise (a box filter blurs what the texels can still hold); other signals 1. report.json
   // `supersample` says what was used.
   int supersample = 0;
+  // How least-squares texels become 8-bit values: "aware" (default: among the 8-bit levels, the
+  // choice of lowest reconstruction error, bake/lsq_texels.h LsqTexelOptions::quantize_bits: on the
+  // bundled models 0–32 % lower SAE than "nearest" at 8 bits, docs/RESULTS.md "Quantization-aware
+  // rounding") or "nearest" (each texel's nearest level). Point texels and 16-bit textures are
+  // rounded to the nearest level either way.
+  std::string rounding = "aware";
   int threads = 1;            // worker threads inside this bake (results do not depend on it)
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)
