@@ -77,9 +77,16 @@ double decodeComponent(unsigned char const* p, int ct, bool normalized) {
   }
 }
 
+// TEXCOORD_1, TEXCOORD_2, ...: the further UV sets a material's textureInfo may name (texCoord).
+bool isFurtherTexcoord(std::string const& name) {
+  if (name.size() < 10 || name.compare(0, 9, "TEXCOORD_") != 0 || name == "TEXCOORD_0") return false;
+  return name.size() <= 11 && std::all_of(name.begin() + 9, name.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
+         name[9] != '0';
+}
+
 bool isKeptAttribute(std::string const& name) {
   return name == "POSITION" || name == "NORMAL" || name == "TANGENT" || name == "COLOR_0" || name == "TEXCOORD_0" ||
-         (!name.empty() && name[0] == '_');
+         isFurtherTexcoord(name) || (!name.empty() && name[0] == '_');
 }
 
 AccessorSpec specFor(std::string const& name, bool quantized) {
@@ -97,8 +104,8 @@ AccessorSpec specFor(std::string const& name, bool quantized) {
     spec = {"TANGENT", T{TINYGLTF_TYPE_VEC4}, true, false, false, false};
     spec.allow_snorm = quantized;
     spec.quantizable = true;
-  } else if (name == "TEXCOORD_0") {
-    spec = {"TEXCOORD_0", T{TINYGLTF_TYPE_VEC2}, true, true, false, false};
+  } else if (name == "TEXCOORD_0" || isFurtherTexcoord(name)) {
+    spec = {name == "TEXCOORD_0" ? "TEXCOORD_0" : "TEXCOORD_n", T{TINYGLTF_TYPE_VEC2}, true, true, false, false};
     spec.allow_small_ints = quantized;
     spec.quantizable = true;
   } else if (name == "COLOR_0") {

@@ -33,8 +33,12 @@ struct AccessorSpec {
   bool quantizable = false;        // KHR_mesh_quantization widens what this role accepts
 };
 
-// The vertex attributes the reader keeps: POSITION, NORMAL, TANGENT, COLOR_0, TEXCOORD_0 and '_' names.
+// The vertex attributes the reader keeps: POSITION, NORMAL, TANGENT, COLOR_0, TEXCOORD_0, the further
+// UV sets TEXCOORD_1, TEXCOORD_2, ... (as attributes of that name, 2 columns, as stored: a quantized
+// one is dequantized by its textureInfo's KHR_texture_transform when it is sampled) and '_' names.
 bool isKeptAttribute(std::string const& name);
+// TEXCOORD_1, TEXCOORD_2, ... (not TEXCOORD_0).
+bool isFurtherTexcoord(std::string const& name);
 // The spec of a kept attribute; `quantized`: the file uses KHR_mesh_quantization (POSITION and
 // TEXCOORD_0 may then be 8/16-bit integers, NORMAL and TANGENT normalized signed 8/16-bit integers).
 AccessorSpec specFor(std::string const& name, bool quantized = false);

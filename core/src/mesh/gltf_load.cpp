@@ -108,6 +108,7 @@ size_t triangleCount(int mode, size_t n) {
 Status planAttributes(tinygltf::Model const& model, bool quantized, gltf::AccessorReader const& reader,
                       Errors const& e, std::vector<std::string>& warnings, std::map<std::string, int>& kept) {
   std::set<std::string> ignored_attrs;
+  std::set<std::string> malformed_sets;  // further TEXCOORD_n sets glTF does not allow: left out
   std::map<std::string, int> attr_count;
   std::map<std::string, std::set<int>> attr_widths;
   int triangle_prims = 0;
@@ -125,7 +126,15 @@ Status planAttributes(tinygltf::Model const& model, bool quantized, gltf::Access
         }
         int nc = 0;
         size_t cnt = 0;
-        if (Status s = reader.check(ai, gltf::specFor(an, quantized), ctx, &nc, &cnt); !s) return s;
+        Status const checked = reader.check(ai, gltf::specFor(an, quantized), ctx, &nc, &cnt);
+        if (!checked && gltf::isFurtherTexcoord(an)) {
+          // A further UV set only matters to a texture that samples it: one that glTF does not allow
+          // is left out (with a warning), not the whole file.
+          if (malformed_sets.insert(an).second)
+            warnings.push_back("attribute " + an + " ignored: " + checked.message());
+          continue;
+        }
+        if (!checked) return checked;
         ++attr_count[an];
         attr_widths[an].insert(nc);
       }
@@ -133,7 +142,7 @@ Status planAttributes(tinygltf::Model const& model, bool quantized, gltf::Access
     }
   }
   for (auto const& [an, cnt] : attr_count) {
-    if (an == "POSITION") continue;
+    if (an == "POSITION" || malformed_sets.count(an)) continue;
     if (cnt != triangle_prims) {
       warnings.push_back("attribute " + an + " ignored: present on " + std::to_string(cnt) + " of " +
                          std::to_string(triangle_prims) + " triangle primitives");

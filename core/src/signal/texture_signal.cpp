@@ -55,6 +55,7 @@ struct TextureRef {
   std::shared_ptr<LinearImage const> image;  // shared by every textureInfo naming the same image
   int wrap_s = kRepeat, wrap_t = kRepeat;
   Eigen::Matrix3d transform = Eigen::Matrix3d::Identity();  // KHR_texture_transform
+  int set = 0;  // the TEXCOORD_n it samples (textureInfo texCoord)
 
   // Bilinear at uv (the texel centres of docs/FORMAT.md §3), the wrap modes applied per texel.
   void sample(Eigen::Vector2d const& uv, double* rgb) const {
@@ -96,12 +97,16 @@ class MaterialValues final : public SurfaceValues {
     MaterialRule const& r = m >= 0 ? materials_[size_t(m)] : default_;
     double tex[2][3] = {{1, 1, 1}, {1, 1, 1}};
     if (r.has[0] || r.has[1]) {
-      Eigen::Vector2d uv = Eigen::Vector2d::Zero();
-      for (int k = 0; k < 3; ++k) uv += b[k] * UV_.row(F_(face, k)).transpose();
       for (int t = 0; t < 2; ++t) {
         if (!r.has[t]) continue;
-        Eigen::Vector2d const at_uv =
-            uv_transformed_[size_t(p)] ? uv : Eigen::Vector2d((r.textures[t].transform * Eigen::Vector3d(uv.x(), uv.y(), 1)).head<2>());
+        int const set = r.textures[t].set;
+        MatrixX2d const& coords = set == 0 ? UV_ : sets_[size_t(set)];
+        Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+        for (int k = 0; k < 3; ++k) uv += b[k] * coords.row(F_(face, k)).transpose();
+        // The loader applied TEXCOORD_0's transform where it dequantized it; the other sets are as stored.
+        Eigen::Vector2d const at_uv = set == 0 && uv_transformed_[size_t(p)]
+                                          ? uv
+                                          : Eigen::Vector2d((r.textures[t].transform * Eigen::Vector3d(uv.x(), uv.y(), 1)).head<2>());
         r.textures[t].sample(at_uv, tex[t]);
       }
     }
@@ -115,6 +120,7 @@ class MaterialValues final : public SurfaceValues {
 
   MatrixX3i F_;
   MatrixX2d UV_;
+  std::vector<MatrixX2d> sets_;  // TEXCOORD_n for n >= 1 at index n (empty where no texture samples it)
   Eigen::MatrixXd colors_;  // COLOR_0 (3 columns) for the base colour, else empty
   std::vector<int> face_primitive_;
   std::vector<int> primitive_material_;
@@ -184,8 +190,13 @@ struct Reader {
       if (!intOf(*ext, "texCoord", tex_coord, &tex_coord))
         return invalidArgument(tw + ": KHR_texture_transform texCoord is not an integer");
     }
-    if (tex_coord != 0)
-      return invalidArgument(tw + ": samples TEXCOORD_" + std::to_string(tex_coord) + "; only TEXCOORD_0 is read");
+    if (tex_coord < 0 || tex_coord > 99) return invalidArgument(tw + ": texCoord " + std::to_string(tex_coord) + " is not a UV set");
+    if (tex_coord > 0) {
+      auto set = mesh.mesh.attributes.find("TEXCOORD_" + std::to_string(tex_coord));
+      if (set == mesh.mesh.attributes.end() || set->second.cols() != 2)
+        return invalidArgument(tw + ": samples TEXCOORD_" + std::to_string(tex_coord) + ", which the mesh does not have");
+    }
+    ref.set = tex_coord;
     if (t >= static_cast<int>(textures.size()) || !textures[size_t(t)].is_object())
       return invalidArgument(tw + ": no such texture");
     json const& tex = textures[size_t(t)];
@@ -398,7 +409,11 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
   }
   // A primitive without material has glTF's default one: white, no emission, ORM (1, 1, 1).
   if (spec.kind == SignalKind::kEmissive) std::fill(v->default_.scale, v->default_.scale + 3, 0.0);
-  if (any_texture && !mesh.hasUV())
+  auto samplesSet0 = [](MaterialRule const& r) {
+    return (r.has[0] && r.textures[0].set == 0) || (r.has[1] && r.textures[1].set == 0);
+  };
+  bool const needs_uv = samplesSet0(v->default_) || std::any_of(v->materials_.begin(), v->materials_.end(), samplesSet0);
+  if (needs_uv && !mesh.hasUV())
     return invalidArgument("the material has a texture, but the mesh has no TEXCOORD_0 to sample it at");
   for (GltfPrimitiveSource const& p : loaded.primitives) {
     bool const own = spec.kind != SignalKind::kTexture && p.material >= 0 && p.material < static_cast<int>(used.size());
@@ -407,13 +422,20 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
   }
   v->F_ = mesh.F;
   if (mesh.hasUV()) v->UV_ = mesh.UV;
+  auto setOf = [](MaterialRule const& r) { return std::max(r.has[0] ? r.textures[0].set : 0, r.has[1] ? r.textures[1].set : 0); };
+  int max_set = setOf(v->default_);
+  for (MaterialRule const& r : v->materials_) max_set = std::max(max_set, setOf(r));
+  v->sets_.resize(size_t(max_set) + 1);
+  for (int n = 1; n <= max_set; ++n)
+    if (auto it = mesh.attributes.find("TEXCOORD_" + std::to_string(n)); it != mesh.attributes.end() && it->second.cols() == 2)
+      v->sets_[size_t(n)] = it->second;
   if (spec.kind == SignalKind::kBaseColor)
     if (auto it = mesh.attributes.find("COLOR_0"); it != mesh.attributes.end() && it->second.cols() >= 3)
       v->colors_ = it->second.leftCols(3);
   v->face_primitive_ = mesh.face_primitive;
   // Texel density: per face that reads a texture, its first texture's texels over the face's UV
   // area (after the texture transform) per unit of 3-D area.
-  if (mesh.hasUV()) {
+  {
     double texels = 0, area = 0;
     for (int f = 0; f < mesh.numFaces(); ++f) {
       int const p = f < static_cast<int>(v->face_primitive_.size()) ? v->face_primitive_[size_t(f)] : -1;
@@ -423,9 +445,12 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
       if (t < 0) continue;
       Eigen::Vector3d const p0 = mesh.V.row(mesh.F(f, 0)), p1 = mesh.V.row(mesh.F(f, 1)), p2 = mesh.V.row(mesh.F(f, 2));
       double const a3 = 0.5 * (p1 - p0).cross(p2 - p0).norm();
-      Eigen::Vector2d const u0 = mesh.UV.row(mesh.F(f, 0)), u1 = mesh.UV.row(mesh.F(f, 1)), u2 = mesh.UV.row(mesh.F(f, 2));
+      MatrixX2d const& coords = r.textures[t].set == 0 ? v->UV_ : v->sets_[size_t(r.textures[t].set)];
+      if (coords.rows() != mesh.numVertices()) continue;
+      Eigen::Vector2d const u0 = coords.row(mesh.F(f, 0)), u1 = coords.row(mesh.F(f, 1)), u2 = coords.row(mesh.F(f, 2));
       Eigen::Vector2d const e1 = u1 - u0, e2 = u2 - u0;
-      double const transform = p >= 0 && p < static_cast<int>(v->uv_transformed_.size()) && v->uv_transformed_[size_t(p)]
+      double const transform = r.textures[t].set == 0 && p >= 0 && p < static_cast<int>(v->uv_transformed_.size()) &&
+                                       v->uv_transformed_[size_t(p)]
                                    ? 1.0
                                    : std::abs(r.textures[t].transform.topLeftCorner<2, 2>().determinant());
       double const uv_area = 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x()) * transform;

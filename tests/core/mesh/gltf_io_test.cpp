@@ -153,6 +153,33 @@ TEST(GltfIo, RoundTripWriteThenLoadIsExact) {
   }
 }
 
+// Further UV sets (TEXCOORD_1, the set a textureInfo's texCoord 1 samples) are kept as attributes
+// of their name; TEXCOORD_0 stays the mesh's UV. The GLB is sigparam's own with the attribute renamed.
+TEST(GltfIo, FurtherTexcoordSetsAreKeptByName) {
+  Mesh m = tetrahedron();
+  m.UV.resize(m.numVertices(), 2);
+  Eigen::MatrixXd second(m.numVertices(), 2);
+  for (int v = 0; v < m.numVertices(); ++v) {
+    m.UV.row(v) << v / 8.0, 0.5;
+    second.row(v) << 0.25, v / 16.0;
+  }
+  m.attributes["_UV1"] = second;
+  Result<std::string> glb = writeGlb(m);
+  ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+  json doc;
+  std::string bin;
+  splitGlb(*glb, doc, bin);
+  json& attributes = doc["meshes"][0]["primitives"][0]["attributes"];
+  attributes["TEXCOORD_1"] = attributes["_UV1"];
+  attributes.erase("_UV1");
+  Result<LoadedMesh> back = loadGltf(makeGlb(doc, bin), "two-sets.glb");
+  ASSERT_TRUE(back.isOk()) << back.status().toString();
+  ASSERT_TRUE(back->mesh.hasAttribute("TEXCOORD_1"));
+  EXPECT_TRUE(back->mesh.attributes.at("TEXCOORD_1") == second);
+  EXPECT_TRUE(back->mesh.UV == m.UV);
+  EXPECT_FALSE(back->mesh.hasAttribute("_UV1"));
+}
+
 TEST(GltfIo, WriteEmbedsPngAndLoadImagesReturnsItsBytes) {
   Mesh m = tetrahedron();
   m.UV = MatrixX2d::Zero(4, 2);
@@ -621,7 +648,10 @@ TEST(GltfIo, NormalizedColorsTexcoordsSparseAndStride) {
   EXPECT_DOUBLE_EQ(m.UV(2, 1), 2000.0 / 65535.0);
   EXPECT_DOUBLE_EQ(m.attributes.at("_SIG")(0, 0), -1.0);
   EXPECT_DOUBLE_EQ(m.attributes.at("_SIG")(2, 0), 1.0);
-  EXPECT_FALSE(m.hasAttribute("TEXCOORD_1"));
+  EXPECT_FALSE(m.hasAttribute("TEXCOORD_1"));  // a SCALAR one is not a UV set: left out, with a warning
+  EXPECT_NE(std::find_if(r->warnings.begin(), r->warnings.end(),
+                         [](std::string const& w) { return w.find("attribute TEXCOORD_1 ignored") != std::string::npos; }),
+            r->warnings.end());
   // TANGENT is read (docs/FORMAT.md §1) and checked as NORMAL is: a scalar one is refused.
   json t = d;
   t["meshes"][0]["primitives"][0]["attributes"]["TANGENT"] = sig;

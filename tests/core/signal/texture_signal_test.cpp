@@ -130,6 +130,34 @@ TEST(TextureSignal, TheKindIsReadFromTheMaterialNotAVertexAttribute) {
   EXPECT_EQ(enc.lo, std::vector<double>(3, 0.0));
 }
 
+// A textureInfo's texCoord names the UV set: texCoord 1 samples TEXCOORD_1 (here another mapping
+// of the plane, (0.5x + 0.2, 0.5y + 0.1), through the textureInfo's KHR_texture_transform); a set
+// the mesh does not have is refused by name.
+TEST(TextureSignal, ATextureInfosTexCoordPicksTheUvSet) {
+  json material;
+  material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}, {"texCoord", 1}};
+  material["pbrMetallicRoughness"]["baseColorTexture"]["extensions"]["KHR_texture_transform"] = {{"offset", {0.05, 0.0}}};
+  LoadedMesh high = texturedPlane(material, 33071);
+  auto missing = makeBaseColorValues(high);
+  EXPECT_EQ(missing.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(missing.status().message().find("TEXCOORD_1"), std::string::npos) << missing.status().message();
+  Eigen::MatrixXd second(high.mesh.numVertices(), 2);
+  for (int v = 0; v < high.mesh.numVertices(); ++v) second.row(v) << 0.5 * high.mesh.V(v, 0) + 0.2, 0.5 * high.mesh.V(v, 1) + 0.1;
+  high.mesh.attributes["TEXCOORD_1"] = second;
+  auto values = makeBaseColorValues(high);
+  ASSERT_TRUE(values.isOk()) << values.status().toString();
+  double worst = 0;
+  for (auto const& sp : test::randomPoints(high.mesh, 2000, 8)) {
+    Eigen::Vector3d const p = test::pointOf(high.mesh, sp);
+    double const colour[3] = {1, 0.8, 0.5 + 0.5 * p.x()};
+    double out[3];
+    (*values)->at(sp.face, sp.bary, out);
+    for (int k = 0; k < 3; ++k)
+      worst = std::max(worst, std::abs(out[k] - expectedTexture(0.5 * p.x() + 0.25, 0.5 * p.y() + 0.1, k, 33071) * colour[k]));
+  }
+  EXPECT_LT(worst, 1e-6);
+}
+
 // normalmap: the material's tangent-space normalTexture through the mesh's frames. On the plane
 // z = 0.01 with UV = (1.5x − 0.25, 1.5y − 0.25) the computed frame is T = +x, B = −y (glTF's v grows
 // downward), N = +z, so a texel m gives the object-space normalize(s·m.x, −s·m.y, m.z) with
