@@ -27,6 +27,14 @@ inline BakeOptions unusualOptions() {
   o.max_size = 4096;
   o.normal_space = "object";
   o.external_textures = true;
+  o.texels = "lsq";
+  o.preview = false;
+  o.material_slot = "occlusion";
+  o.max_distance = "0.02";
+  o.uv = "repack";
+  o.maps = "normal,basecolor";
+  o.supersample = 3;
+  o.rounding = "nearest";
   return o;
 }
 
@@ -46,6 +54,14 @@ inline void expectSameOptions(BakeOptions const& a, BakeOptions const& b) {
   EXPECT_EQ(a.max_size, b.max_size);
   EXPECT_EQ(a.normal_space, b.normal_space);
   EXPECT_EQ(a.external_textures, b.external_textures);
+  EXPECT_EQ(a.texels, b.texels);
+  EXPECT_EQ(a.preview, b.preview);
+  EXPECT_EQ(a.material_slot, b.material_slot);
+  EXPECT_EQ(a.max_distance, b.max_distance);
+  EXPECT_EQ(a.uv, b.uv);
+  EXPECT_EQ(a.maps, b.maps);
+  EXPECT_EQ(a.supersample, b.supersample);
+  EXPECT_EQ(a.rounding, b.rounding);
 }
 
 }  // namespace sigparam::test

@@ -100,10 +100,19 @@ TEST_F(SqliteStoreTest, LoadsARowInTheFormEarlierServersWrote) {
   EXPECT_EQ(r.mesh_name, "low.glb");
   EXPECT_EQ(r.signal_blob_id, "bb");
   EXPECT_EQ(r.signal_name, "high.glb");
-  // The row predates normal_space and external_textures: they keep their defaults.
+  // The row predates normal_space, external_textures and every later option: they keep their defaults.
   BakeOptions expected = unusualOptions();
-  expected.normal_space = BakeOptions().normal_space;
-  expected.external_textures = BakeOptions().external_textures;
+  BakeOptions const defaults;
+  expected.normal_space = defaults.normal_space;
+  expected.external_textures = defaults.external_textures;
+  expected.texels = defaults.texels;
+  expected.preview = defaults.preview;
+  expected.material_slot = defaults.material_slot;
+  expected.max_distance = defaults.max_distance;
+  expected.uv = defaults.uv;
+  expected.maps = defaults.maps;
+  expected.supersample = defaults.supersample;
+  expected.rounding = defaults.rounding;
   expectSameOptions(r.options, expected);
   EXPECT_EQ(r.progress.stage, "param");
   EXPECT_EQ(r.progress.fraction, 0.25);

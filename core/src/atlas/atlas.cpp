@@ -45,7 +45,7 @@ void allocateChartAreas(ParameterizedCharts& pcs, FaceTensors const& tensors, Me
 }
 
 Result<ParameterizedCharts> chartsAsLaidOut(Mesh const& mesh, ChartSet const& charts, FaceTensors const& tensors,
-                                            Metric metric, double area_floor) {
+                                            Metric metric, double area_floor, bool for_packing) {
   if (!mesh.hasUV()) return invalidArgument("atlas: the mesh has no TEXCOORD_0");
   if (tensors.numFaces() != mesh.numFaces()) return internalError("atlas: tensors do not match the mesh");
   std::vector<std::vector<int>> const lists = chartFaceLists(charts);
@@ -75,14 +75,22 @@ Result<ParameterizedCharts> chartsAsLaidOut(Mesh const& mesh, ChartSet const& ch
       pc.chart.V.row(v) = mesh.V.row(pc.chart.vertex_source[v]);
       pc.uv.row(v) = mesh.UV.row(pc.chart.vertex_source[v]);
     }
+    std::vector<double> face_area(pc.faces.size());
     double area = 0;
-    for (int f : pc.faces) area += std::abs(faceUvEdges(mesh, f).determinant()) / 2;
+    for (size_t i = 0; i < pc.faces.size(); ++i) area += face_area[i] = std::abs(faceUvEdges(mesh, pc.faces[i]).determinant()) / 2;
     if (!(area > 0) || !std::isfinite(area)) {
+      if (!for_packing) continue;  // kept as it is: no scale to find (weight 0 below)
       return invalidArgument("atlas: UV island " + std::to_string(c) + " (" + std::to_string(pc.faces.size()) +
                              " faces, first face " + std::to_string(pc.faces.front()) +
                              ") has no UV area to scale");
     }
-    pc.energy = scaleInvariantEnergy(metric, tensors, mesh, pc.faces);
+    // The energy of the faces with UV area: a degenerate UV triangle (an authored layout may have
+    // some) has an infinite term, which would void the island's energy (and its signal's claim on
+    // texels); one of under 1e-9 of the island's area, a huge one.
+    std::vector<int> counted;
+    for (size_t i = 0; i < pc.faces.size(); ++i)
+      if (face_area[i] > 1e-9 * area) counted.push_back(pc.faces[i]);
+    pc.energy = scaleInvariantEnergy(metric, tensors, mesh, counted);
   }
   allocateChartAreas(out, tensors, metric, area_floor);
   return out;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "sigparam/image/raster.h"
+#include "sigparam/mesh/topology.h"
 #include "sigparam/util/parallel.h"
 
 namespace sigparam {
@@ -167,6 +168,9 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
   if (options.gutter < 0) return invalidArgument("gutter: must be >= 0");
   if (options.supersample < 1 || options.supersample > 8) return invalidArgument("supersample: must be in 1..8");
   int const ss = options.supersample;
+  // Supersampling: the faces across each face's edges inside its chart (UV seams are borders), where
+  // a texel's sub-points that leave its face are looked up.
+  FaceAdjacency const uv_adjacency = ss > 1 ? faceAdjacency(mesh, {}, /*uv_seams=*/true) : FaceAdjacency{};
   if (!(options.max_extrapolation >= 0)) return invalidArgument("max_extrapolation: must be >= 0");
   if (mesh.numFaces() == 0) return invalidArgument("mesh: no faces");
   if (!mesh.hasUV()) return invalidArgument("mesh: no TEXCOORD_0");
@@ -328,17 +332,32 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     std::vector<char> box(e - b, 0);  // supersampled: the mean of ss² rows
     for (size_t k = b; k < e; ++k) {
       first[k - b] = chunk.size();
-      Vector3d bq;
+      Vector3d bq = Vector3d::Zero();
       SurfacePoint const p = pointOf(k, &bq);
       if (ss > 1 && k < num_covered) {
         int const t = texel[k], i = t % W, j = t / W;
         for (int sb = 0; sb < ss; ++sb)
           for (int sa = 0; sa < ss; ++sa) {
             Vector2d const uv((i + (sa + 0.5) / ss) / W, (j + (sb + 0.5) / ss) / H);
-            // On the plane of the texel's face (a neighbour's where the square crosses an edge
-            // inside the chart: the same point where they are coplanar).
-            Vector3d const bary = uvBarycentric(mesh, p.face, uv);
-            chunk.push_back({p.face, bary.allFinite() ? bary : p.bary});
+            // On the texel's face, or on the face across the edge it crossed inside the chart; past
+            // a chart border (or a vertex) clamped onto the texel's face, so that a sample never
+            // reads beyond the surface the chart covers.
+            SurfacePoint sp{p.face, uvBarycentric(mesh, p.face, uv)};
+            if (!sp.bary.allFinite()) sp.bary = p.bary;
+            if (sp.bary.minCoeff() < 0) {
+              bool found = false;
+              for (int e = 0; e < 3 && !found; ++e) {
+                int const g = uv_adjacency.neighbour[size_t(p.face)][size_t(e)];
+                if (g < 0 || sp.bary[e] >= 0) continue;
+                Vector3d const bg = uvBarycentric(mesh, g, uv);
+                if (bg.allFinite() && bg.minCoeff() >= 0) sp = {g, bg}, found = true;
+              }
+              if (!found) {
+                sp.bary = sp.bary.cwiseMax(0.0);
+                sp.bary /= sp.bary.sum();
+              }
+            }
+            chunk.push_back(sp);
           }
         box[k - b] = 1;
         continue;

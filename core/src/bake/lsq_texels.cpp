@@ -246,13 +246,14 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   }
 
   // 3. Smoothness: second differences of three texels in a row or a column that one chart alone
-  //    touches, or that several charts all touch (stacked islands, which --uv keep bakes: without
-  //    it their weakly held texels would be free), weighted by μ times the mean data weight per
-  //    unknown.
+  //    touches (with smooth_shared also three that several charts all touch: stacked islands,
+  //    whose weakly held texels would be free otherwise), weighted by μ times the mean data weight
+  //    per unknown.
   double const mu = o.smoothness * total_weight / static_cast<double>(n);
   if (mu > 0) {
     for (int64_t u = 0; u < n; ++u) {
       int const t = texel[u], i = t % W, j = t / W, c = owner[t];
+      if (c < 0 && !o.smooth_shared) continue;
       for (int dir = 0; dir < 2; ++dir) {
         int const di = dir == 0 ? 1 : 0, dj = dir == 0 ? 0 : 1;
         if (i - di < 0 || i + di >= W || j - dj < 0 || j + dj >= H) continue;

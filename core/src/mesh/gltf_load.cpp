@@ -126,10 +126,24 @@ Status planAttributes(tinygltf::Model const& model, bool quantized, gltf::Access
         }
         int nc = 0;
         size_t cnt = 0;
-        Status const checked = reader.check(ai, gltf::specFor(an, quantized), ctx, &nc, &cnt);
+        Status checked = reader.check(ai, gltf::specFor(an, quantized), ctx, &nc, &cnt);
+        if (checked && gltf::isFurtherTexcoord(an)) {
+          // Everything readContribution would refuse, checked here where the set can still be left out.
+          auto const pos = p.attributes.find("POSITION");
+          if (pos != p.attributes.end() && pos->second >= 0 && size_t(pos->second) < model.accessors.size() &&
+              model.accessors[size_t(pos->second)].count != cnt) {
+            checked = e.invalid(ctx + ": " + an + " accessor " + std::to_string(ai) + ": count " + std::to_string(cnt) +
+                                " differs from the POSITION count");
+          } else {
+            std::vector<double> values;
+            reader.read(ai, values);
+            if (!std::all_of(values.begin(), values.end(), [](double x) { return std::isfinite(x); }))
+              checked = e.invalid(ctx + ": " + an + " accessor " + std::to_string(ai) + ": non-finite value (NaN/Inf)");
+          }
+        }
         if (!checked && gltf::isFurtherTexcoord(an)) {
           // A further UV set only matters to a texture that samples it: one that glTF does not allow
-          // is left out (with a warning), not the whole file.
+          // (or that cannot be read) is left out, with a warning, not the whole file.
           if (malformed_sets.insert(an).second)
             warnings.push_back("attribute " + an + " ignored: " + checked.message());
           continue;

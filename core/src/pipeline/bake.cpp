@@ -115,6 +115,8 @@ Result<std::vector<SignalSpec>> mapSpecs(BakeOptions const& o) {
   }
   if (specs.size() < 2)
     return invalidArgument("options.maps: at least two maps, e.g. \"normal,basecolor\" (one map is options.signal_kind)");
+  if (specs.size() > kMaxMaps)
+    return invalidArgument("options.maps: at most " + std::to_string(kMaxMaps) + " maps in one atlas");
   return specs;
 }
 
@@ -172,6 +174,9 @@ Status validateBakeOptions(BakeOptions const& o) {
   if (o.uv != "optimize" && o.charts != "auto")
     return invalidArgument("options.charts and options.uv: --uv " + o.uv +
                            " takes the target's TEXCOORD_0 islands as the charts; give no charts option");
+  if (o.uv != "optimize" && o.stretch_fraction >= 0)
+    return invalidArgument("options.stretch_fraction and options.uv: --uv " + o.uv +
+                           " optimizes no parameterization, so a stretch fraction has nothing to weigh");
   if (o.uv != "optimize" && o.tune_stretch_fraction)
     return invalidArgument("options.tune_stretch_fraction and options.uv: --uv " + o.uv +
                            " optimizes no parameterization, so there is no stretch fraction to tune");
@@ -322,11 +327,11 @@ uint64_t tuneSeed(uint64_t seed) {
   return z ^ (z >> 31);
 }
 
-// A normal signal stored in tangent space (BakeOptions::normal_space, docs/FORMAT.md §4).
 // Least-squares texels chosen among the 8-bit levels (BakeOptions::rounding; at 16 bits the
 // rounding error is 256 times smaller and nearest rounding is kept).
 bool quantizeAware(BakeOptions const& o) { return o.bits == 8 && o.rounding == "aware"; }
 
+// A normal signal stored in tangent space (BakeOptions::normal_space, docs/FORMAT.md §4).
 bool tangentSpace(BakeOptions const& o, SignalEncoding const& encoding) {
   return o.normal_space == "tangent" && (encoding.kind == "normal" || encoding.kind == "normalmap");
 }
@@ -479,8 +484,10 @@ Result<std::unique_ptr<Signal>> signalStage(Inputs const& inputs, SignalSpec con
   if (spec.fromMaterial()) {  // read from the signal mesh's (or the target's own) glTF material
     // The decoded textures (12 B per texel, and the largest decoded once more in doubles on the way)
     // within the job's memory limit.
-    int64_t const max_pixels = o.max_memory_bytes > 0 ? std::min(kMaxSourceTexturePixels, o.max_memory_bytes / 36)
-                                                      : kMaxSourceTexturePixels;
+    // With several maps each decodes its own textures: the budget is shared.
+    int64_t const max_pixels = (o.max_memory_bytes > 0 ? std::min(kMaxSourceTexturePixels, o.max_memory_bytes / 36)
+                                                       : kMaxSourceTexturePixels) /
+                               mapCount(o);
     Result<std::shared_ptr<SurfaceValues const>> values =
         makeMaterialValues(inputs.high ? *inputs.high : inputs.target, spec, max_pixels);
     if (!values) return Status(values.status().code(), "signal: " + values.status().message());
@@ -653,7 +660,7 @@ struct Parameterized {
 // else, for values read from textures, from r = the square root of the ratio of the source's texels
 // per unit area to the atlas's at `size`: with least-squares texels ceil(r) (1..4: more quadrature
 // points never raised the SAE), with point texels 4 only where r >= 3.5 and 1 otherwise (a box
-// filter blurs what the texels could still hold: +6 to +18 % SAE at r ≈ 2–3, −1.6 to −15 % at r >= 4;
+// filter blurs what the texels could still hold: +6 to +18 % SAE at r ≈ 2–3, −1.6 to −16 % at r >= 4;
 // docs/RESULTS.md "Supersampling textured sources"); 1 for other signals.
 int supersampleFactor(BakeOptions const& o, SurfaceValues const* values, Mesh const& atlas, int size) {
   if (o.supersample > 0) return o.supersample;
@@ -682,10 +689,10 @@ Result<ParameterizedCharts> paramStage(Parameterized const& p, double stretch_fr
 
 // --uv keep / repack: the target's own islands with their UVs, weighted for packing by their signal
 // error (atlas/atlas.h chartsAsLaidOut), instead of parameterizing charts.
-Result<ParameterizedCharts> laidOutStage(Parameterized const& p, ProgressCallback const& progress) {
+Result<ParameterizedCharts> laidOutStage(Parameterized const& p, std::string const& uv, ProgressCallback const& progress) {
   if (!report(progress, {"param", 0, 0, 0, std::to_string(p.charts.count) + " UV islands as laid out"}))
     return cancelled("cancelled");
-  Result<ParameterizedCharts> r = chartsAsLaidOut(p.mesh, p.charts, p.tensors, p.metric);
+  Result<ParameterizedCharts> r = chartsAsLaidOut(p.mesh, p.charts, p.tensors, p.metric, 0.05, uv == "repack");
   if (!r) return Status(r.status().code(), "mesh: --uv: " + r.status().message());
   if (!report(progress, {"param", 1, 0, 0, ""})) return cancelled("cancelled");
   return r;
@@ -810,6 +817,7 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
     // Supersampling: as many quadrature points per texel as the box filter has.
     lo.points_per_texel = std::max(lo.points_per_texel, double(supersample * supersample));
     lo.quantize_bits = quantizeAware(o) ? o.bits : 0;
+    lo.smooth_shared = o.uv != "optimize";  // an artist's layout may stack islands
     if (Status s = solveLeastSquaresTexels(a.atlas.mesh, stored, encoding, *image, lo, part(0.45, 0.9)); !s) return s;
   }
   ProgressTicker tick(progress, "bake");
@@ -1273,7 +1281,10 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   Metric const metric = *parseMetric(o.metric);
   std::vector<MapState> maps;
   std::vector<SignalSpec> const specs = *mapSpecs(o);  // validated above
-  for (SignalSpec const& spec : specs) maps.push_back(MapState{spec});
+  for (SignalSpec const& spec : specs) {
+    maps.emplace_back();
+    maps.back().spec = spec;
+  }
   bool const several = maps.size() > 1;
   SignalSpec const spec = maps[0].spec;
   bool const from_material =
@@ -1368,7 +1379,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   Parameterized const p{mesh, *charts, tensors, metric, std::move(all_faces), o.threads, maps[0].values.get()};
   Result<ParameterizedCharts> param = o.uv == "optimize"
                                           ? paramStage(p, o.stretch_fraction, stageProgress(progress, "param"))
-                                          : laidOutStage(p, progress);
+                                          : laidOutStage(p, o.uv, progress);
   if (!param) return param.status();
   timer.lap("param");
 
@@ -1410,7 +1421,8 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   }
   rep.source_faces = source_faces;
   rep.memory_estimate_bytes =
-      estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction, leastSquaresTexels(o));
+      estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction, leastSquaresTexels(o),
+                        static_cast<int>(maps.size()));
   std::string preview;
   if (o.preview) {
     if (!begin("preview")) return cancelled("cancelled");

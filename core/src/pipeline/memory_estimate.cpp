@@ -5,10 +5,18 @@
 
 namespace sigparam {
 
-int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq) {
+int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq, int maps) {
   int64_t const texels = static_cast<int64_t>(size) * size;
+  int64_t const more = maps > 1 ? maps - 1 : 0;
   return kBakeBaseBytes + kBakeBytesPerFace * faces + kBakeBytesPerSourceFace * source_faces +
-         (kBakeBytesPerTexel + (tune ? kBakeTuneBytesPerTexel : 0) + (lsq ? kBakeLsqBytesPerTexel : 0)) * texels;
+         (kBakeBytesPerTexel + (tune ? kBakeTuneBytesPerTexel : 0) + (lsq ? kBakeLsqBytesPerTexel : 0)) * texels +
+         more * (kBakeBytesPerFacePerMap * faces + kBakeBytesPerTexelPerMap * texels);
+}
+
+int mapCount(BakeOptions const& o) {
+  int n = 1;
+  for (char c : o.maps) n += c == ',';
+  return o.maps.empty() ? 1 : n;
 }
 
 namespace {
@@ -21,7 +29,8 @@ std::string mib(int64_t bytes) {
 
 Status checkBakeMemory(int64_t faces, int64_t source_faces, int size, BakeOptions const& o) {
   if (o.max_memory_bytes <= 0) return Status::ok();
-  int64_t const need = estimateBakeBytes(faces, source_faces, size, o.tune_stretch_fraction, leastSquaresTexels(o));
+  int64_t const need =
+      estimateBakeBytes(faces, source_faces, size, o.tune_stretch_fraction, leastSquaresTexels(o), mapCount(o));
   if (need <= o.max_memory_bytes) return Status::ok();
   return resourceExhausted("this bake needs about " + mib(need) + " (" + std::to_string(faces) + " faces, " +
                            std::to_string(source_faces) + " source faces, " + std::to_string(size) + "x" +

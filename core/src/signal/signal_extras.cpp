@@ -71,6 +71,7 @@ Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extr
     std::string kinds;
     for (json const& m : extras["maps"]) {
       if (!m.is_object()) return invalidArgument("asset.extras.maps: an entry is not an object");
+      if (m.contains("kind") && !m["kind"].is_string()) return invalidArgument("asset.extras.maps: a kind is not a string");
       std::string kind = m.value("kind", std::string("normal"));
       if (m.contains("name") && m["name"].is_string()) kind += ":" + m["name"].get<std::string>();
       if (kind == map) chosen = &m;

@@ -104,7 +104,8 @@ class MaterialValues final : public SurfaceValues {
         Eigen::Vector2d uv = Eigen::Vector2d::Zero();
         for (int k = 0; k < 3; ++k) uv += b[k] * coords.row(F_(face, k)).transpose();
         // The loader applied TEXCOORD_0's transform where it dequantized it; the other sets are as stored.
-        Eigen::Vector2d const at_uv = set == 0 && uv_transformed_[size_t(p)]
+        Eigen::Vector2d const at_uv = set == 0 && p >= 0 && p < static_cast<int>(uv_transformed_.size()) &&
+                                              uv_transformed_[size_t(p)]
                                           ? uv
                                           : Eigen::Vector2d((r.textures[t].transform * Eigen::Vector3d(uv.x(), uv.y(), 1)).head<2>());
         r.textures[t].sample(at_uv, tex[t]);

@@ -83,12 +83,40 @@ TEST(ChartsAsLaidOut, AnIslandThatMeetsItselfKeepsBothUvsOfTheVertex) {
   EXPECT_NEAR(r->charts[0].weight, 1.0, 1e-15);
 }
 
+// An authored island with a degenerate UV triangle (here a fifth face whose UVs lie on a line)
+// keeps the energy of its other faces: the degenerate face's infinite term is left out instead of
+// voiding the island's claim on texels.
+TEST(ChartsAsLaidOut, ADegenerateUvTriangleDoesNotVoidItsIsland) {
+  TwoSquares t = twoSquares();
+  Mesh& m = t.mesh;
+  m.V.conservativeResize(9, 3);
+  m.UV.conservativeResize(9, 2);
+  m.V.row(8) << 0.5, -0.5, 0;
+  m.UV.row(8) << 0.4, 0;  // on the segment from vertex 0's UV to vertex 1's
+  m.F.conservativeResize(5, 3);
+  m.F.row(4) << 0, 8, 1;
+  CanonicalFrame const fr = canonicalTriangle(m.V.row(0).transpose(), m.V.row(8).transpose(), m.V.row(1).transpose());
+  t.tensors.X.push_back(fr.edge_matrix);
+  t.tensors.area.push_back(0.25);
+  t.tensors.imt.push_back(Eigen::Matrix2d::Identity());
+  t.tensors.htilde.push_back(Eigen::Matrix3d::Zero());
+  t.charts.face_chart = {0, 0, 1, 1, 0};
+  Result<ParameterizedCharts> r = chartsAsLaidOut(m, t.charts, t.tensors, Metric::kConstant, 0.05);
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  EXPECT_NEAR(r->charts[0].energy, 4.0, 1e-12);
+  EXPECT_NEAR(r->charts[1].energy, 32.0, 1e-12);
+}
+
 TEST(ChartsAsLaidOut, AnIslandWithoutUvAreaIsRefused) {
   TwoSquares t = twoSquares();
   for (int v = 4; v < 8; ++v) t.mesh.UV.row(v) << 0.7, 0.7;  // island 1 collapsed to a point
   Result<ParameterizedCharts> r = chartsAsLaidOut(t.mesh, t.charts, t.tensors, Metric::kConstant, 0.05);
   EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
   EXPECT_NE(r.status().message().find("UV island 1"), std::string::npos) << r.status().toString();
+  // Kept as it is (--uv keep), it needs no scale: energy 0, no error.
+  Result<ParameterizedCharts> kept = chartsAsLaidOut(t.mesh, t.charts, t.tensors, Metric::kConstant, 0.05, false);
+  ASSERT_TRUE(kept.isOk()) << kept.status().toString();
+  EXPECT_EQ(kept->charts[1].energy, 0.0);
   t.mesh.UV.resize(0, 2);
   EXPECT_EQ(chartsAsLaidOut(t.mesh, t.charts, t.tensors, Metric::kConstant, 0.05).status().code(),
             StatusCode::kInvalidArgument);

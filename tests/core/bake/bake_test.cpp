@@ -91,16 +91,21 @@ TEST(Bake, LinearSignalIsExactAtCoveredTexels) {
   }
 }
 
-// Supersampling (TextureBakeOptions::supersample): a texel well inside the chart holds the mean of
-// the signal at the s × s points of its square. For g = x² (x = (u − 0.5)/0.3 on the disk) that mean
-// is the centre's value plus the points' variance, (s² − 1) / (12 s²) · (1 / (0.3 W))² — exactly;
-// s = 1 is point sampling; a linear signal is unchanged by any s.
+// Supersampling (TextureBakeOptions::supersample): a texel inside the chart holds the mean of the
+// signal at the s × s points of its square. On a quad chart of two triangles (UV = 0.1 + 0.8·(x, y))
+// with g = x², that mean is the centre's value plus the points' variance, (s² − 1) / (12 s²) ·
+// (1 / (0.8 W))², exactly, also where the square straddles the diagonal (the point is looked up in
+// the other triangle); s = 1 is point sampling; a linear signal is unchanged by any s.
 TEST(Bake, SupersamplingAveragesTheTexelsSquare) {
-  Mesh m = diskChart();
+  Mesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  m.UV = (0.1 + 0.8 * m.V.leftCols(2).array()).matrix();
+  m.F.resize(2, 3);
+  m.F << 0, 1, 2, 0, 2, 3;
   FnSignal square(m, 1, [](Vector3d const& x, double* o) { o[0] = 0.2 + 0.5 * x.x() * x.x(); });
   FnSignal line(m, 1, [](Vector3d const& x, double* o) { o[0] = linearFn(x); });
   constexpr int W = 64;
-  Raster r = *rasterize(m, W, W);
   for (int s : {1, 2, 3, 4}) {
     TextureBakeOptions opt;
     opt.width = opt.height = W;
@@ -108,21 +113,20 @@ TEST(Bake, SupersamplingAveragesTheTexelsSquare) {
     Result<Image> img = bakeTexture(m, square, unitEncoding(), opt);
     Result<Image> flat = bakeTexture(m, line, unitEncoding(), opt);
     ASSERT_TRUE(img.isOk() && flat.isOk());
-    double const h = 1.0 / (0.3 * W);  // a texel in x
+    double const h = 1.0 / (0.8 * W);  // a texel in x
     double const variance = (double(s) * s - 1) / (12.0 * s * s) * h * h;
     int checked = 0;
     for (int j = 0; j < W; ++j)
       for (int i = 0; i < W; ++i) {
+        // Texels whose square lies inside the quad (a border's are clamped onto it).
+        if (i < 7 || i > W - 8 || j < 7 || j > W - 8) continue;
         Eigen::Vector2d const c = texelCentre(i, j, W, W);
-        Vector3d const x((c.x() - 0.5) / 0.3, (c.y() - 0.5) / 0.3, 0);
-        if (r.face[size_t(j) * W + i] < 0 || x.norm() > 0.9) continue;  // inside, away from the border
-        // The square may straddle two fan triangles; its points are on the texel's face's plane,
-        // which is the disk's.
-        EXPECT_NEAR(img->at(i, j, 0), 0.2 + 0.5 * (x.x() * x.x() + variance), 1e-12) << s;
+        Vector3d const x((c.x() - 0.1) / 0.8, (c.y() - 0.1) / 0.8, 0);
+        EXPECT_NEAR(img->at(i, j, 0), 0.2 + 0.5 * (x.x() * x.x() + variance), 1e-12) << s << " " << i << " " << j;
         EXPECT_NEAR(flat->at(i, j, 0), linearFn(x), 1e-12) << s;
         ++checked;
       }
-    EXPECT_GT(checked, 800);
+    EXPECT_EQ(checked, (W - 14) * (W - 14));
   }
   TextureBakeOptions bad;
   bad.supersample = 9;

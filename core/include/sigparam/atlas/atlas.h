@@ -57,10 +57,12 @@ void allocateChartAreas(ParameterizedCharts& pcs, FaceTensors const& tensors, Me
 // The charts with the UVs the mesh already has (mesh.UV, e.g. an artist's islands: --uv keep and
 // --uv repack), not optimized: one chart vertex per mesh vertex of the chart (so an island that
 // meets itself at a vertex keeps both UVs), uv = mesh.UV, energy K_c at those UVs
-// (metric/energy.h scaleInvariantEnergy), and the weights of allocateChartAreas. The charts need
-// not be disks. INVALID_ARGUMENT for a mesh without UVs or a chart with no UV area.
+// (metric/energy.h scaleInvariantEnergy, over the faces whose UV area is above 1e-9 of the chart's:
+// a degenerate UV triangle's infinite term would void it), and the weights of allocateChartAreas.
+// The charts need not be disks. INVALID_ARGUMENT for a mesh without UVs, or, when `for_packing`
+// (repack), a chart with no UV area (one to be kept as it is, --uv keep, just gets energy 0).
 Result<ParameterizedCharts> chartsAsLaidOut(Mesh const& mesh, ChartSet const& charts, FaceTensors const& tensors,
-                                            Metric metric, double area_floor = 0.05);
+                                            Metric metric, double area_floor = 0.05, bool for_packing = true);
 
 struct AtlasResult {
   // The result mesh: the input's faces in the same order (face f of the result is face f of mesh),

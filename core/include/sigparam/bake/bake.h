@@ -52,10 +52,10 @@ struct TextureBakeOptions {
   int max_size = 16384;  // larger width or height is RESOURCE_EXHAUSTED; default 16384
   // s in 1..8: a texel whose centre lies in a triangle holds the mean of the signal at the s × s
   // points ((i + (a + ½)/s)/W, (j + (b + ½)/s)/H) of its square instead of its centre's value, each
-  // point on the plane of that triangle (barycentrics extrapolated where the square crosses its
-  // edges, at most a texel away: exact across coplanar neighbours): a box filter, for signals
-  // finer than a texel (a source texture with more texels than the target's). Gutter texels are
-  // as without it. Default 1.
+  // point on the triangle under it when that is the texel's or the one across one of its edges
+  // inside the chart, else (past a chart border or across a vertex) clamped onto the texel's
+  // triangle: a box filter, for signals finer than a texel (a source texture with more texels
+  // than the target's). Gutter texels are as without it. Default 1.
   int supersample = 1;
 };
 

@@ -14,7 +14,8 @@
 // the surface integral of the squared error the SAE (docs/FORMAT.md §6) samples at other points.
 // The second term is a small smoothness term (μ = smoothness, ā = the mean data weight per texel)
 // on second differences along rows and columns, taken only over three texels that one chart alone
-// touches or that several charts all touch (stacked islands of an artist's layout, --uv keep): it vanishes on any function bilinear in texture space (so such a signal is reproduced
+// touches (with smooth_shared, also over three that several charts all touch: stacked islands of
+// an artist's layout, --uv keep): it vanishes on any function bilinear in texture space (so such a signal is reproduced
 // exactly) and keeps texels that the data barely constrain (a footprint corner clipped by the chart
 // border) close to their neighbours' trend. Texels no footprint touches keep their value (the
 // gutter fill of bakeTexture), which is also the warm start of the solve.
@@ -52,6 +53,10 @@ struct LsqTexelOptions {
   // that the rounding errors of neighbouring texels partly cancel in the bilinear reconstruction
   // rather than adding up. Deterministic (sequential per channel).
   int quantize_bits = 0;
+  // true: the smoothness term also covers three texels in a row that several charts all touch
+  // (stacked islands share texels, --uv keep / repack); false (default): only texels of one chart,
+  // so that neighbouring charts with different signals are never smoothed together.
+  bool smooth_shared = false;
 };
 inline constexpr int kQuantizationSweeps = 8;
 

@@ -113,6 +113,9 @@ inline bool leastSquaresTexels(BakeOptions const& o) {
   return o.texels == "lsq" || (o.texels == "auto" && o.uv != "optimize");
 }
 
+// The most maps BakeOptions::maps may list.
+inline constexpr size_t kMaxMaps = 8;
+
 // Bounds of an explicit BakeOptions::stretch_fraction. Below the minimum the optimizer is free to
 // shrink triangles whose signal is flat to (near) zero area, and the atlas check then refuses the
 // result: the constant metric at λ = 0 left 12 flipped triangles on fandisk at 256.

@@ -23,8 +23,17 @@ inline constexpr int64_t kBakeTuneBytesPerTexel = 24;
 // per texel a footprint touches (bake/lsq_texels.h), counted for every texel.
 inline constexpr int64_t kBakeLsqBytesPerTexel = 160;
 
-// faces: the target's triangles; source_faces: the signal mesh's (0 without one); size: texels per side.
-int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq = false);
+// Each map of BakeOptions::maps beyond the first keeps its tensors (H̃, IMT, edge gradients) per
+// face and its PNG per texel while the maps are baked one after another.
+inline constexpr int64_t kBakeBytesPerFacePerMap = 300;
+inline constexpr int64_t kBakeBytesPerTexelPerMap = 3;
+
+// faces: the target's triangles; source_faces: the signal mesh's (0 without one); size: texels per
+// side; maps: the number of maps in the atlas.
+int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq = false, int maps = 1);
+
+// The number of maps of a bake: 1, or the entries of BakeOptions::maps.
+int mapCount(BakeOptions const& o);
 
 // OK when o.max_memory_bytes is 0 or the estimate fits in it; RESOURCE_EXHAUSTED naming the
 // estimate, its parts and the limit otherwise.
