@@ -47,10 +47,12 @@ struct BakeOptions {
   // parameterization or packing; stacked or mirrored islands are reported, not refused; every
   // coordinate must lie in [0, 1]) or "repack" (every TEXCOORD_0 island keeps its shape and seams
   // but is scaled by its signal error, the allocation of atlas/atlas.h, and packed again, possibly
-  // rotated by a multiple of 90°). keep and repack need TEXCOORD_0 and take no charts option.
+  // rotated by a multiple of 90°). keep and repack need TEXCOORD_0 and take no charts option and no
+  // stretch fraction (nor its tuning).
   std::string uv = "optimize";
   // Several maps in one atlas (docs/FORMAT.md §7): a comma-separated list of signal kinds (as
-  // signal_kind; at least two, each kind once, no two filling the same material slot), e.g.
+  // signal_kind; at least two and at most kMaxMaps, each kind once, no two filling the same
+  // material slot), e.g.
   // "normal,basecolor". The charts, parameterization and packing optimize the sum of every map's
   // H̃ and IMT, each map weighted by the mean energy of all maps over its own (its energy at the
   // isometric map: Σ welsum(H̃)/4 for the linear metric, Σ tr(IMT) for the constant one), so that no
