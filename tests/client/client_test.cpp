@@ -51,6 +51,26 @@ bool waitState(sc::Client& c, std::string const& id, sc::JobState s, double seco
   return false;
 }
 
+// Bakes `in` with `o` locally and through `c`: every artifact of the local bake equals the remote
+// one (report.json but for its timings). Returns the remote job's id ("" when a bake failed).
+std::string expectRemoteEqualsLocal(sc::Client& c, sigparam::BakeInputs const& in, sigparam::BakeOptions const& o) {
+  auto local = sigparam::bake(in, o);
+  EXPECT_TRUE(local.isOk()) << local.status().toString();
+  std::string id;
+  auto remote = c.bake(in, o, {}, &id);
+  EXPECT_TRUE(remote.isOk()) << remote.status().toString();
+  if (!local.isOk() || !remote.isOk()) return "";
+  EXPECT_EQ(remote->artifacts.size(), local->artifacts.size());
+  for (sigparam::BakeArtifact const& a : local->artifacts) {
+    if (a.name == "report.json") {
+      EXPECT_EQ(withoutSeconds(artifact(*remote, a.name)), withoutSeconds(a.bytes));
+    } else {
+      EXPECT_EQ(artifact(*remote, a.name), a.bytes) << a.name;
+    }
+  }
+  return id;
+}
+
 }  // namespace
 
 TEST(Client, RemoteBakeEqualsLocalBakeByteForByte) {
@@ -144,19 +164,14 @@ TEST(Client, KeptAndRepackedUvsRemoteEqualLocal) {
   for (std::string const uv : {"keep", "repack"}) {
     sigparam::BakeOptions o = small();
     o.uv = uv;
-    auto local = sigparam::bake(in, o);
-    ASSERT_TRUE(local.isOk()) << uv << ": " << local.status().toString();
-    std::string id;
-    auto remote = c->bake(in, o, {}, &id);
-    ASSERT_TRUE(remote.isOk()) << uv << ": " << remote.status().toString();
-    EXPECT_EQ(artifact(*remote, "result.glb"), artifact(*local, "result.glb")) << uv;
-    EXPECT_EQ(artifact(*remote, "texture.png"), artifact(*local, "texture.png")) << uv;
-    EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")))
-        << uv;
-    EXPECT_EQ(nlohmann::json::parse(artifact(*remote, "report.json"))["uv"], uv);
+    std::string const id = expectRemoteEqualsLocal(*c, in, o);
+    ASSERT_FALSE(id.empty()) << uv;
     auto j = c->getJob(id);
     ASSERT_TRUE(j.isOk());
     EXPECT_EQ(j->options.uv, uv);
+    auto fetched = c->fetch(id, "report.json");
+    ASSERT_TRUE(fetched.isOk()) << fetched.status().toString();
+    EXPECT_EQ(nlohmann::json::parse(*fetched)["uv"], uv);
   }
   // A target without TEXCOORD_0 is refused when the job runs, with the reason.
   sigparam::BakeOptions o = small();
@@ -175,21 +190,16 @@ TEST(Client, SeveralMapsRemoteEqualLocal) {
   in.signal_name = "mushroom-high-textured.glb";
   sigparam::BakeOptions o = small();
   o.maps = "normal,basecolor";
-  auto local = sigparam::bake(in, o);
-  ASSERT_TRUE(local.isOk()) << local.status().toString();
   TempDir dir;
   ServerProcess server(dir.path + "/data");
   auto c = connect(server.address());
-  std::string id;
-  auto remote = c->bake(in, o, {}, &id);
-  ASSERT_TRUE(remote.isOk()) << remote.status().toString();
-  for (char const* name : {"result.glb", "texture-normal.png", "texture-basecolor.png", "preview.png"})
-    EXPECT_EQ(artifact(*remote, name), artifact(*local, name)) << name;
-  EXPECT_EQ(withoutSeconds(artifact(*remote, "report.json")), withoutSeconds(artifact(*local, "report.json")));
+  std::string const id = expectRemoteEqualsLocal(*c, in, o);
+  ASSERT_FALSE(id.empty());
   auto j = c->getJob(id);
   ASSERT_TRUE(j.isOk());
   EXPECT_EQ(j->options.maps, "normal,basecolor");
   EXPECT_EQ(j->artifacts.size(), 5u);  // result.glb, two textures, preview.png, report.json
+  for (char const* name : {"texture-normal.png", "texture-basecolor.png"}) EXPECT_TRUE(c->fetch(id, name).isOk()) << name;
 }
 
 // tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite

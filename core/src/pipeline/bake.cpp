@@ -401,6 +401,15 @@ char const* materialSlotName(GltfWriteOptions::Material slot) {
   return "none";
 }
 
+// The reported measurement's points (seed `o.seed`); a tangent-space map decoded to object space.
+SaeOptions evalOptions(BakeOptions const& o, SignalEncoding const& encoding) {
+  SaeOptions eo;
+  eo.seed = o.seed;
+  eo.threads = o.threads;
+  eo.tangent_space = tangentSpace(o, encoding);
+  return eo;
+}
+
 TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
   TextureBakeOptions bo;
   bo.width = bo.height = size;
@@ -662,16 +671,10 @@ struct Parameterized {
 // points never raised the SAE), with point texels 4 only where r >= 3.5 and 1 otherwise (a box
 // filter blurs what the texels could still hold: +6 to +18 % SAE at r ≈ 2–3, −1.6 to −16 % at r >= 4;
 // docs/RESULTS.md "Supersampling textured sources"); 1 for other signals.
-int supersampleFactor(BakeOptions const& o, SurfaceValues const* values, Mesh const& atlas, int size) {
+// `target`: the atlas's texels per unit of surface (SizedAtlas::texels_per_area).
+int supersampleFactor(BakeOptions const& o, SurfaceValues const* values, double target) {
   if (o.supersample > 0) return o.supersample;
   if (!values || !(values->texelsPerArea() > 0)) return 1;
-  double uv = 0, area = 0;
-  for (int f = 0; f < atlas.numFaces(); ++f) {
-    uv += std::abs(faceUvEdges(atlas, f).determinant()) / 2;
-    Eigen::Vector3d const p0 = atlas.V.row(atlas.F(f, 0)), p1 = atlas.V.row(atlas.F(f, 1)), p2 = atlas.V.row(atlas.F(f, 2));
-    area += 0.5 * (p1 - p0).cross(p2 - p0).norm();
-  }
-  double const target = double(size) * size * uv / area;
   if (!(target > 0) || !std::isfinite(target)) return 1;
   double const r = std::sqrt(values->texelsPerArea() / target);
   if (!leastSquaresTexels(o)) return r >= 3.5 ? 4 : 1;
@@ -738,6 +741,7 @@ struct SizedAtlas {
   int size = 0;
   AtlasResult atlas;
   SaePrediction predicted;
+  double texels_per_area = 0;  // size² × Σ |UV area| / Σ 3-D area: what supersampleFactor compares
 };
 
 Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& param, int size,
@@ -757,7 +761,13 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
   if (!framed) return framed.status();
   atlas->mesh = std::move(framed).value();
   SaePrediction const predicted = predictedSae(p.tensors, atlas->mesh, p.all_faces, size, size);
-  return SizedAtlas{size, std::move(atlas).value(), predicted};
+  double uv = 0, area = 0;
+  for (int f = 0; f < atlas->mesh.numFaces(); ++f) {
+    uv += std::abs(faceUvEdges(atlas->mesh, f).determinant()) / 2;
+    area += p.tensors.area[f];  // the atlas's faces are the mesh's, in order
+  }
+  double const density = area > 0 ? double(size) * size * uv / area : 0;
+  return SizedAtlas{size, std::move(atlas).value(), predicted, density};
 }
 
 // The size: BakeOptions::size (512 when 0), or with a target SAE the smallest power of two from 64
@@ -895,7 +905,7 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
       continue;
     }
     Result<std::string> encoded =
-        bakePng(*a, signal, encoding, o, slice(0.7, 0.9), supersampleFactor(o, p.values, a->atlas.mesh, a->size));
+        bakePng(*a, signal, encoding, o, slice(0.7, 0.9), supersampleFactor(o, p.values, a->texels_per_area));
     if (!encoded) {
       if (encoded.status().code() == StatusCode::kCancelled) return encoded.status();
       skip(encoded.status());
@@ -948,7 +958,7 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
     }
     if (png.empty()) {
       Result<std::string> encoded = bakePng(sized, signal, encoding, o, stageProgress(progress, "bake"),
-                                            supersampleFactor(o, p.values, sized.atlas.mesh, size));
+                                            supersampleFactor(o, p.values, sized.texels_per_area));
       if (!encoded) return encoded.status();
       png = std::move(encoded).value();
     }
@@ -956,12 +966,8 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
 
     // Measure what is stored: the PNG decoded again.
     if (!report(progress, {"eval", 0, 0, 0, ""})) return cancelled("cancelled");
-    SaeOptions eo;
-    eo.seed = o.seed;
-    eo.threads = o.threads;
-    eo.tangent_space = tangentSpace(o, encoding);  // the SAE of the map decoded to object space
     Image stored;
-    Result<SaeResult> m = measureStored(png, sized.atlas.mesh, encoding, signal, eo, progress, "eval",
+    Result<SaeResult> m = measureStored(png, sized.atlas.mesh, encoding, signal, evalOptions(o, encoding), progress, "eval",
                                         o.preview ? &stored : nullptr);  // kept for the preview only
     if (!m) return m.status();
     timer.lap("eval");
@@ -1187,6 +1193,16 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
 
 }  // namespace
 
+namespace {
+nlohmann::json saeJson(BakeReport::Sae const& sae) {
+  return {{"predicted", sae.predicted},
+          {"predicted_with_kinks", sae.predicted_with_kinks},
+          {"measured", sae.measured},
+          {"max", sae.max},
+          {"samples", sae.samples}};
+}
+}  // namespace
+
 std::string reportJson(BakeReport const& r) {
   nlohmann::json rj;
   rj["charts"] = r.charts;
@@ -1202,11 +1218,7 @@ std::string reportJson(BakeReport const& r) {
   rj["vertices"] = r.vertices;
   rj["energy"] = r.energy;
   rj["energies"] = r.energies;
-  rj["sae"] = {{"predicted", r.sae.predicted},
-               {"predicted_with_kinks", r.sae.predicted_with_kinks},
-               {"measured", r.sae.measured},
-               {"max", r.sae.max},
-               {"samples", r.sae.samples}};
+  rj["sae"] = saeJson(r.sae);
   if (r.sae.target) {
     rj["sae"]["target"] = *r.sae.target;
     rj["sae"]["baked_sizes"] = r.sae.baked_sizes;
@@ -1260,12 +1272,7 @@ std::string reportJson(BakeReport const& r) {
                       {"energy", m.energy},
                       {"weight", m.weight},
                       {"supersample", m.supersample},
-                      {"sae",
-                       {{"predicted", m.sae.predicted},
-                        {"predicted_with_kinks", m.sae.predicted_with_kinks},
-                        {"measured", m.sae.measured},
-                        {"max", m.sae.max},
-                        {"samples", m.sae.samples}}}});
+                      {"sae", saeJson(m.sae)}});
     }
     rj["maps"] = maps;
   }
@@ -1406,15 +1413,12 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     MapState& m = maps[i];
     Result<std::string> encoded =
         bakePng(baked->atlas, *m.signal, m.encoding, o, stageProgress(progress, "bake"),
-                supersampleFactor(o, m.values.get(), atlas_mesh, baked->atlas.size));
+                supersampleFactor(o, m.values.get(), baked->atlas.texels_per_area));
     if (!encoded) return encoded.status();
     m.png = std::move(encoded).value();
     timer.lap("bake");
-    SaeOptions eo;
-    eo.seed = o.seed;
-    eo.threads = o.threads;
-    eo.tangent_space = tangentSpace(o, m.encoding);
-    Result<SaeResult> sae = measureStored(m.png, atlas_mesh, m.encoding, *m.signal, eo, progress, "eval");
+    Result<SaeResult> sae =
+        measureStored(m.png, atlas_mesh, m.encoding, *m.signal, evalOptions(o, m.encoding), progress, "eval");
     if (!sae) return sae.status();
     measured.push_back(*sae);
     timer.lap("eval");
@@ -1432,7 +1436,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     timer.lap("preview");
   }
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
-  rep.supersample = supersampleFactor(o, maps[0].values.get(), atlas_mesh, baked->atlas.size);
+  rep.supersample = supersampleFactor(o, maps[0].values.get(), baked->atlas.texels_per_area);
   if (several) {
     for (size_t i = 0; i < maps.size(); ++i) {
       SaePrediction const predicted = predictedSae(map_tensors[i], atlas_mesh, p.all_faces, baked->atlas.size, baked->atlas.size);
@@ -1442,7 +1446,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
       entry.slot = materialSlotName(maps[i].slot);
       entry.energy = energy[i];
       entry.weight = weight[i];
-      entry.supersample = supersampleFactor(o, maps[i].values.get(), atlas_mesh, baked->atlas.size);
+      entry.supersample = supersampleFactor(o, maps[i].values.get(), baked->atlas.texels_per_area);
       entry.sae.predicted = predicted.rms;
       entry.sae.predicted_with_kinks = predicted.rms_with_kinks;
       entry.sae.measured = measured[i].rms;
