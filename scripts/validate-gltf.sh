@@ -83,5 +83,32 @@ for f in scene.gltf scene-quantized.glb; do
     verdict "--uv $uv bake of $f" "$out/uv-$uv-$f/result.glb"
   done
 done
+# One atlas per material (--atlas-per material): the scene's two materials each with a texture of
+# its own (embedded, and beside the file with --external-textures; and two maps each), each
+# material's slot naming a different image.
+own_textures() {
+  python3 - "$1" "$2" <<'PY'
+import json, struct, sys
+data = open(sys.argv[1], 'rb').read()
+length = struct.unpack_from('<I', data, 12)[0]
+doc = json.loads(data[20:20 + length])
+slot = sys.argv[2]
+def image(m):
+    info = m.get('pbrMetallicRoughness', {}).get('baseColorTexture') if slot == 'base-color' else m.get('normalTexture')
+    return doc['textures'][info['index']]['source']
+images = [image(m) for m in doc['materials']]
+if len(images) != 2 or len(set(images)) != 2:
+    sys.exit('validate-gltf: materials do not each name their own texture: %s' % images)
+PY
+}
+for extra in "" "--external-textures" "--maps normal,basecolor"; do
+  name="per-material${extra// /}"
+  "$cli" bake "$assets/scene.gltf" --atlas-per material $extra --size 128 -q -o "$out/$name" 2>/dev/null || true
+  verdict "--atlas-per material $extra bake of scene.gltf" "$out/$name/result.glb" own_textures "$out/$name/result.glb" normal
+done
+"$cli" bake "$assets/scene.gltf" --atlas-per material --signal-kind basecolor --uv keep --size 128 -q \
+  -o "$out/per-material-keep" 2>/dev/null || true
+verdict "--atlas-per material --uv keep basecolor bake of scene.gltf" "$out/per-material-keep/result.glb" \
+  own_textures "$out/per-material-keep/result.glb" base-color
 echo "validate-gltf: $passed passed, $failed failed"
 [ "$failed" = 0 ] && [ "$passed" -gt 0 ]

@@ -174,6 +174,10 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "(stacked and mirrored islands allowed, UVs in [0,1]); repack: keep every TEXCOORD_0 island's "
                 "shape, scale it by its signal error and pack again")
       ->capture_default_str()->check(CLI::IsMember({"optimize", "keep", "repack"}));
+  c->add_option("--atlas-per", a.options.atlas_per,
+                "scene: one atlas for every part of the target; material: one atlas (and one texture per map, "
+                "texture-material<M>.png) per material of the glTF target, each in its material's slot")
+      ->capture_default_str()->check(CLI::IsMember({"scene", "material"}));
   c->add_flag("--tune-stretch-fraction", a.options.tune_stretch_fraction,
               "Choose the stretch fraction by measured SAE: bake with each of 0.002..0.1, keep the lowest (2-6x slower)");
   a.options.threads = 0;  // the CLI uses every core by default (a server caps it to its share)
@@ -354,6 +358,18 @@ namespace {
 // eval --per-face: per face its area, texel area, samples, measured ∫ error² dA, and the two
 // predicted terms in texel coordinates (metric/energy.h): the Taylor term R_f/16 and its half of
 // the kink term of its interior edges.
+// A material slot by its option name (BakeOptions::material_slot, asset.extras.signal.slot).
+GltfWriteOptions::Material slotByName(std::string const& name) {
+  using M = GltfWriteOptions::Material;
+  if (name == "normal") return M::kNormal;
+  if (name == "base-color") return M::kBaseColor;
+  if (name == "emissive") return M::kEmissive;
+  if (name == "occlusion") return M::kOcclusion;
+  if (name == "metallic-roughness") return M::kMetallicRoughness;
+  if (name == "orm") return M::kOrm;
+  return M::kNone;
+}
+
 void writePerFaceCsv(std::string const& path, Mesh const& mesh, Signal const& truth, Image const& image,
                      SaeResult const& sae) {
   TensorOptions to;
@@ -438,25 +454,59 @@ void addEvalCommand(CLI::App& app) {
     Result<SignalSpec> spec = parseSignalSpec(kind);
     if (!spec) fail("signal kind: " + spec.status().message(), 2);
     // The texture: --texture, else the image embedded in the result (asset.extras.signal.image),
-    // else the file asset.extras.signal.texture names (docs/FORMAT.md §4).
+    // else the file asset.extras.signal.texture names (docs/FORMAT.md §4); a result with one atlas per
+    // material (asset.extras.signal.atlas_per) reads each part's texture from its material's slot.
+    std::vector<Image> images;
+    std::vector<int> face_texture(size_t(mesh.numFaces()), 0);
     std::string texture = a->texture;
-    std::string png, err;
-    if (texture.empty() && sig.image >= 0) {
-      if (size_t(sig.image) >= result.images.size() || result.images[size_t(sig.image)].bytes.empty())
-        fail("result " + a->result + ": asset.extras.signal.image " + std::to_string(sig.image) +
-                 " is not an image of the file",
-             2);
-      texture = a->result + " image " + std::to_string(sig.image);
-      png = result.images[size_t(sig.image)].bytes;
-    } else {
-      if (texture.empty()) {
-        if (sig.texture.empty()) fail("no --texture and no asset.extras.signal.texture in " + a->result, 2);
-        texture = (std::filesystem::path(a->result).parent_path() / sig.texture).string();
+    auto decodeOrFail = [&](std::string const& png, std::string const& what) {
+      Result<Image> image = decodePng(png);
+      if (!image) fail("texture " + what + ": " + image.status().message());
+      images.push_back(std::move(image).value());
+    };
+    if (texture.empty() && sig.atlas_per == "material") {
+      if (!a->per_face.empty()) fail("--per-face: not for a result of one atlas per material", 2);
+      Result<std::vector<int>> slot_images = slotImages(result, slotByName(sig.slot));
+      if (!slot_images) fail("result " + a->result + ": " + slot_images.status().message(), 2);
+      std::map<int, int> position;  // image of the file -> entry of `images`
+      for (int f = 0; f < mesh.numFaces(); ++f) {
+        int const p = size_t(f) < mesh.face_primitive.size() ? mesh.face_primitive[size_t(f)] : -1;
+        int const image = p >= 0 && size_t(p) < slot_images->size() ? (*slot_images)[size_t(p)] : -1;
+        if (image < 0)
+          fail("result " + a->result + ": face " + std::to_string(f) + "'s material has no " + sig.slot +
+                   " texture (asset.extras.signal.atlas_per is material)",
+               2);
+        auto [it, added] = position.emplace(image, static_cast<int>(images.size()));
+        if (added) {
+          GltfImageInfo const& info = result.images[size_t(image)];
+          std::string png = info.bytes, err;
+          std::string const what = info.uri.empty() ? a->result + " image " + std::to_string(image)
+                                                    : (std::filesystem::path(a->result).parent_path() / info.uri).string();
+          if (png.empty() && !readFile(what, png, err)) fail(err);
+          decodeOrFail(png, what);
+        }
+        face_texture[size_t(f)] = it->second;
       }
-      if (!readFile(texture, png, err)) fail(err);
+      texture = std::to_string(images.size()) + " atlases of " + a->result;
+    } else {
+      std::string png, err;
+      if (texture.empty() && sig.image >= 0) {
+        if (size_t(sig.image) >= result.images.size() || result.images[size_t(sig.image)].bytes.empty())
+          fail("result " + a->result + ": asset.extras.signal.image " + std::to_string(sig.image) +
+                   " is not an image of the file",
+               2);
+        texture = a->result + " image " + std::to_string(sig.image);
+        png = result.images[size_t(sig.image)].bytes;
+      } else {
+        if (texture.empty()) {
+          if (sig.texture.empty()) fail("no --texture and no asset.extras.signal.texture in " + a->result, 2);
+          texture = (std::filesystem::path(a->result).parent_path() / sig.texture).string();
+        }
+        if (!readFile(texture, png, err)) fail(err);
+      }
+      decodeOrFail(png, texture);
     }
-    Result<Image> image = decodePng(png);
-    if (!image) fail("texture " + texture + ": " + image.status().message());
+    Image const* const image = &images[0];
     LoadedMesh high;
     ShootingOptions shooting;  // the bake's bound, so that the truth is shot the same way
     shooting.max_distance = a->max_distance >= 0 ? a->max_distance : sig.max_distance;
@@ -471,15 +521,47 @@ void addEvalCommand(CLI::App& app) {
     // A tangent-space map is decoded to object space with the result's NORMAL and TANGENT.
     so.tangent_space = spec->kind == SignalKind::kNormal && sig.normal_space == "tangent";
     so.frame = a->frame == "mikktspace" ? FrameRule::kMikkTSpace : FrameRule::kThreeJs;
-    Result<SaeResult> sae = measureSae(mesh, *image, *enc, *truth, so);
+    std::vector<Image const*> textures;
+    for (Image const& i : images) textures.push_back(&i);
+    Result<SaeResult> sae = measureSae(mesh, textures, face_texture, *enc, *truth, so);
     if (!sae) fail(sae.status().toString());
     if (!a->per_face.empty()) writePerFaceCsv(a->per_face, mesh, *truth, *image, *sae);
-    AtlasCheck check = checkAtlas(mesh, image->width, image->height);
+    // Each atlas checked on its own faces (atlases of different materials share UV space); the
+    // counts summed, coverage, utilization and stretch the atlases' means (by texels, by area).
+    AtlasCheck check;
+    if (images.size() == 1) {
+      check = checkAtlas(mesh, image->width, image->height);
+    } else {
+      std::vector<std::vector<int>> faces(images.size());
+      for (int f = 0; f < mesh.numFaces(); ++f) faces[size_t(face_texture[size_t(f)])].push_back(f);
+      double texels = 0, area = 0;
+      std::vector<double> part_area(images.size(), 0);
+      for (size_t t = 0; t < images.size(); ++t) {
+        texels += double(images[t].width) * images[t].height;
+        for (int f : faces[t]) part_area[t] += faceArea(mesh, f);
+        area += part_area[t];
+      }
+      for (size_t t = 0; t < images.size(); ++t) {
+        AtlasCheck const c = checkAtlas(subMesh(mesh, faces[t]), images[t].width, images[t].height);
+        double const share = double(images[t].width) * images[t].height / texels;
+        check.has_uv = t == 0 ? c.has_uv : check.has_uv && c.has_uv;
+        check.non_finite += c.non_finite;
+        check.charts += c.charts;
+        check.flipped_triangles += c.flipped_triangles;
+        check.degenerate_triangles += c.degenerate_triangles;
+        check.overlapping_texels += c.overlapping_texels;
+        check.out_of_range_uvs += c.out_of_range_uvs;
+        check.coverage += share * c.coverage;
+        check.utilization += share * c.utilization;
+        check.stretch += area > 0 ? part_area[t] / area * c.stretch : 0;
+      }
+    }
     nlohmann::json out;
     out["sae_rms"] = sae->rms;
     out["sae_max"] = sae->max;
     out["samples"] = sae->samples;
     out["size"] = {image->width, image->height};
+    if (images.size() > 1) out["atlases"] = images.size();
     out["signal"] = spec->kindString();
     out["charts"] = check.charts;
     out["flipped_triangles"] = check.flipped_triangles;

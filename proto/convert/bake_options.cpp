@@ -26,6 +26,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_maps(o.maps);
   out->set_supersample(o.supersample);
   out->set_rounding(o.rounding);
+  out->set_atlas_per(o.atlas_per);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -53,6 +54,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_maps()) b.maps = o.maps();
   if (o.has_supersample()) b.supersample = o.supersample();
   if (o.has_rounding()) b.rounding = o.rounding();
+  if (o.has_atlas_per()) b.atlas_per = o.atlas_per();
   return b;
 }
 

@@ -202,6 +202,28 @@ TEST(Client, SeveralMapsRemoteEqualLocal) {
   for (char const* name : {"texture-normal.png", "texture-basecolor.png"}) EXPECT_TRUE(c->fetch(id, name).isOk()) << name;
 }
 
+// atlas_per travels through the SDK, the proto and the job record: the two-material scene
+// (tests/assets scene.glb) with one atlas per material has the same artifacts remotely, and the
+// job lists each material's texture.
+TEST(Client, AtlasPerMaterialRemoteEqualsLocal) {
+  sigparam::BakeInputs in;
+  in.mesh_bytes = readAll(std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/scene.glb");
+  in.mesh_name = "scene.glb";
+  sigparam::BakeOptions o = small();
+  o.atlas_per = "material";
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  std::string const id = expectRemoteEqualsLocal(*c, in, o);
+  ASSERT_FALSE(id.empty());
+  auto j = c->getJob(id);
+  ASSERT_TRUE(j.isOk());
+  EXPECT_EQ(j->options.atlas_per, "material");
+  EXPECT_EQ(j->artifacts.size(), 5u);  // result.glb, two textures, preview.png, report.json
+  for (char const* name : {"texture-material0.png", "texture-material1.png"})
+    EXPECT_TRUE(c->fetch(id, name).isOk()) << name;
+}
+
 // tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite
 // job record, and the tuned bake is the same on the server as locally.
 TEST(Client, TunedStretchFractionRemoteEqualsLocal) {

@@ -45,6 +45,16 @@ add_test(NAME render_base_color_linear_read_fails COMMAND node ${CMAKE_SOURCE_DI
 set_tests_properties(render_base_color_linear_read_fails PROPERTIES LABELS e2e
   FIXTURES_REQUIRED "gltf_assets;render_color_result" TIMEOUT 300)
 
+# One atlas per material rendered by three.js: the two-material scene of the glTF assets baked at 512
+# with its own base-colour texture as the signal (--atlas-per material), each part drawn with its
+# own material's baseColorTexture against the scene drawn with its original texture and UVs, within
+# the same bounds; without mipmaps (--no-mipmaps), since the scene's parts cover few pixels and the
+# mip chains of differently laid-out textures differ more than their texels (scripts/render-colors.js).
+set(SIGPARAM_RENDER_MATERIAL_DIR ${CMAKE_BINARY_DIR}/render-per-material-test)
+add_test(NAME render_atlas_per_material COMMAND sh -c
+  "rm -rf '${SIGPARAM_RENDER_MATERIAL_DIR}' && '$<TARGET_FILE:sigparam>' bake '${SIGPARAM_GLTF_ASSETS_DIR}/scene.gltf' --signal-kind basecolor --atlas-per material --size 512 -q -o '${SIGPARAM_RENDER_MATERIAL_DIR}' && node '${CMAKE_SOURCE_DIR}/scripts/render-colors.js' --no-mipmaps '${SIGPARAM_RENDER_MATERIAL_DIR}/result.glb' '${SIGPARAM_GLTF_ASSETS_DIR}/scene.glb'")
+set_tests_properties(render_atlas_per_material PROPERTIES LABELS e2e FIXTURES_REQUIRED gltf_assets TIMEOUT 300)
+
 # A bake through a real sigparam-server renders as the local one (tests/e2e/render-remote.sh: a server
 # on a free loopback port, mushroom at 512 remote and local, scripts/render-normals.js --same: every
 # pixel of the six views the same, the server stopped with SIGTERM and exiting 0); against the

@@ -832,6 +832,43 @@ TEST(CliBake, SeveralMapsOneAtlasAndEvalMeasuresEachMap) {
   fs::remove_all(dir);
 }
 
+// --atlas-per material on the two-material scene (tests/assets scene.gltf, its own base-colour
+// texture as the signal): one texture per material, embedded or beside result.glb, and `eval` of
+// the result, which finds each part's texture through its material's slot, measures what the bake
+// measured; the Khronos validator finds nothing to object to.
+TEST(CliBake, AtlasPerMaterialAndEvalFindsEachPartsTexture) {
+  fs::path dir = tempDir("per-material");
+  for (std::string const extra : {"", " --external-textures"}) {
+    std::string const out = (dir / ("out" + std::to_string(extra.size()))).string();
+    CliRun r = run("bake " + testing::assetPath("scene.gltf") + " --signal-kind basecolor --atlas-per material --size 128" +
+                       extra + " --no-preview -q -o " + out,
+                   true);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(fs::exists(fs::path(out) / "texture-material0.png"));
+    EXPECT_TRUE(fs::exists(fs::path(out) / "texture-material1.png"));
+    nlohmann::json const rep = nlohmann::json::parse(readAll(fs::path(out) / "report.json"));
+    ASSERT_EQ(rep["atlases"].size(), 2u);
+    double const measured = rep["sae"]["measured"];
+    std::string const source = " --signal " + testing::assetPath("scene.gltf");
+    CliRun e = run("eval " + out + "/result.glb" + source + " --json");
+    ASSERT_EQ(e.code, 0) << e.out;
+    nlohmann::json const ev = nlohmann::json::parse(e.out);
+    EXPECT_EQ(ev["atlases"], 2);
+    EXPECT_TRUE(ev["valid"].get<bool>());
+    EXPECT_EQ(ev["charts"], rep["charts"]);
+    EXPECT_NEAR(ev["sae_rms"].get<double>(), measured, 1e-5 * measured) << extra;
+    CliRun v = validate(fs::path(out) / "result.glb");
+    EXPECT_EQ(v.code, 0) << v.out;
+    if (!extra.empty()) {  // a texture that is not there is named
+      fs::remove(fs::path(out) / "texture-material1.png");
+      CliRun missing = run("eval " + out + "/result.glb" + source, true);
+      EXPECT_NE(missing.code, 0);
+      EXPECT_NE(missing.out.find("texture-material1.png"), std::string::npos) << missing.out;
+    }
+  }
+  fs::remove_all(dir);
+}
+
 // --signal-kind basecolor: the source's baseColorTexture (a known 16-bit image, clamped) shot onto
 // the target and baked; eval of the result agrees with an SAE computed here from the image itself.
 TEST(CliBake, BaseColorFromASourceTextureAndEvalAgreesWithAnIndependentSae) {

@@ -35,6 +35,7 @@ inline BakeOptions unusualOptions() {
   o.maps = "normal,basecolor";
   o.supersample = 3;
   o.rounding = "nearest";
+  o.atlas_per = "material";
   return o;
 }
 
@@ -62,6 +63,7 @@ inline void expectSameOptions(BakeOptions const& a, BakeOptions const& b) {
   EXPECT_EQ(a.maps, b.maps);
   EXPECT_EQ(a.supersample, b.supersample);
   EXPECT_EQ(a.rounding, b.rounding);
+  EXPECT_EQ(a.atlas_per, b.atlas_per);
 }
 
 }  // namespace sigparam::test

@@ -113,6 +113,7 @@ TEST_F(SqliteStoreTest, LoadsARowInTheFormEarlierServersWrote) {
   expected.maps = defaults.maps;
   expected.supersample = defaults.supersample;
   expected.rounding = defaults.rounding;
+  expected.atlas_per = defaults.atlas_per;
   expectSameOptions(r.options, expected);
   EXPECT_EQ(r.progress.stage, "param");
   EXPECT_EQ(r.progress.fraction, 0.25);

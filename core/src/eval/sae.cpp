@@ -60,6 +60,14 @@ std::vector<SurfacePoint> samplePointsByArea(Mesh const& mesh, int64_t count, ui
 Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
                              SignalEncoding const& encoding, Signal const& truth,
                              SaeOptions const& options, std::function<bool(double)> const& tick) {
+  return measureSae(result, std::vector<Image const*>{&texture}, std::vector<int>(size_t(std::max(0, result.numFaces())), 0),
+                    encoding, truth, options, tick);
+}
+
+Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const& textures,
+                             std::vector<int> const& face_texture, SignalEncoding const& encoding,
+                             Signal const& truth, SaeOptions const& options,
+                             std::function<bool(double)> const& tick) {
   if (options.samples < 1) return invalidArgument("samples: must be >= 1");
   if (result.numFaces() == 0) return invalidArgument("mesh: no faces");
   if (!result.hasUV()) return invalidArgument("mesh: no TEXCOORD_0");
@@ -72,13 +80,25 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
   double const area = surfaceArea(result);
   if (!(area > 0) || !std::isfinite(area)) return invalidArgument("mesh: zero or non-finite area");
   int const nc = truth.channels();
-  if (texture.width < 1 || texture.height < 1 || texture.channels < 1 ||
-      texture.data.size() != size_t(texture.width) * texture.height * texture.channels) {
-    return invalidArgument("texture: empty or inconsistent");
-  }
-  if (texture.channels < nc) {
-    return invalidArgument("texture: " + std::to_string(texture.channels) +
-                           " channels for a signal of " + std::to_string(nc));
+  if (textures.empty()) return invalidArgument("texture: none given");
+  if (face_texture.size() != size_t(result.numFaces()))
+    return invalidArgument("texture: " + std::to_string(face_texture.size()) + " face texture indices for " +
+                           std::to_string(result.numFaces()) + " faces");
+  for (int t : face_texture)
+    if (t < 0 || size_t(t) >= textures.size()) return invalidArgument("texture: face texture index out of range");
+  int max_channels = 0;
+  for (size_t i = 0; i < textures.size(); ++i) {
+    Image const* texture = textures[i];
+    std::string const name = textures.size() > 1 ? "texture " + std::to_string(i) : std::string("texture");
+    if (!texture || texture->width < 1 || texture->height < 1 || texture->channels < 1 ||
+        texture->data.size() != size_t(texture->width) * texture->height * texture->channels) {
+      return invalidArgument(name + ": empty or inconsistent");
+    }
+    if (texture->channels < nc) {
+      return invalidArgument(name + ": " + std::to_string(texture->channels) + " channels for a signal of " +
+                             std::to_string(nc));
+    }
+    max_channels = std::max(max_channels, texture->channels);
   }
   if (Status s = validateEncoding(encoding, nc); !s) return s;
   if (options.tangent_space) {
@@ -108,8 +128,9 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
   std::vector<double> sample_error(keep_samples ? pts.size() : 0);  // squared, per sample
   std::vector<std::array<double, kBands>> band_sum(options.breakdown ? num_chunks : 0);
   std::vector<std::array<int64_t, kBands>> band_count(options.breakdown ? num_chunks : 0);
-  double const W = texture.width, H = texture.height;
   auto bandOf = [&](SurfacePoint const& p, double u, double v) {
+    Image const& texture = *textures[size_t(face_texture[size_t(p.face)])];
+    double const W = texture.width, H = texture.height;
     Eigen::Vector2d const q(u * W, v * H);
     double best = std::numeric_limits<double>::infinity();
     bool border = false;
@@ -136,7 +157,7 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
     std::vector<SurfacePoint> chunk(pts.begin() + b, pts.begin() + e);
     Eigen::MatrixXd vals;
     truth.evaluateMany(chunk, vals);
-    std::vector<double> rec(texture.channels);
+    std::vector<double> rec(static_cast<size_t>(max_channels), 0.0);
     std::array<double, kBands> bsum{};
     std::array<int64_t, kBands> bcount{};
     double sum = 0, mx = 0;
@@ -147,7 +168,7 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
         u += p.bary[k] * result.UV(result.F(p.face, k), 0);
         v += p.bary[k] * result.UV(result.F(p.face, k), 1);
       }
-      bilinear(texture, u, v, rec.data());
+      bilinear(*textures[size_t(face_texture[size_t(p.face)])], u, v, rec.data());
       for (int k = 0; k < nc; ++k) rec[size_t(k)] = decodeChannel(rec[size_t(k)], encoding, k);
       if (options.tangent_space) {
         Eigen::Vector3d const n = tangentToObject(renderedFrame(result, p.face, p.bary, options.frame),

@@ -21,7 +21,7 @@ Status checkWrite(Mesh const& mesh, GltfWriteOptions const& options, json& extra
     }
     if (!extras.is_object()) return invalidArgument("writeGlb: asset_extras_json is not an object");
   }
-  if (options.material != GltfWriteOptions::Material::kNone && !mesh.hasUV())
+  if ((options.material != GltfWriteOptions::Material::kNone || !options.material_textures.empty()) && !mesh.hasUV())
     return invalidArgument("writeGlb: a material texture needs TEXCOORD_0 (mesh.UV)");
   return Status::ok();
 }
@@ -150,6 +150,13 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
   if (options.material != GltfWriteOptions::Material::kNone)
     textures.push_back({options.material, options.texture_uri, options.embedded_png});
   for (GltfWriteOptions::Texture const& t : options.more_textures) textures.push_back(t);
+  size_t const shared = textures.size();
+  std::map<int, std::pair<size_t, size_t>> own;  // input material -> its textures [first, end)
+  for (GltfWriteOptions::MaterialTextures const& m : options.material_textures) {
+    size_t const first = textures.size();
+    for (GltfWriteOptions::Texture const& t : m.textures) textures.push_back(t);
+    own[m.material] = {first, textures.size()};
+  }
   bool const baked = !textures.empty();
   if (baked) {
     json images = json::array(), texture_list = json::array();
@@ -187,7 +194,9 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
         json material = input >= 0 ? json::parse(options.input_materials[size_t(input)], nullptr, false) : json();
         if (!material.is_object())
           material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}};
-        for (size_t i = 0; i < textures.size(); ++i) setBakedSlot(material, textures[i].slot, static_cast<int>(i));
+        auto const mine = own.find(input);
+        auto const [first, end] = mine != own.end() ? mine->second : std::pair<size_t, size_t>{0, shared};
+        for (size_t i = first; i < end; ++i) setBakedSlot(material, textures[i].slot, static_cast<int>(i));
         if (material.contains("extensions") && material["extensions"].is_object())
           for (auto e = material["extensions"].begin(); e != material["extensions"].end(); ++e) extensions.insert(e.key());
         materials.push_back(std::move(material));

@@ -1,4 +1,5 @@
-// keptMaterials and textureTransformMatrix (mesh/gltf_io.h): materials of a result, textures of a source.
+// keptMaterials, slotImages and textureTransformMatrix (mesh/gltf_io.h): materials of a result, textures of a
+// source.
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -124,6 +125,47 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
     if (!malformed.empty())
       out.warnings.push_back(label + ": " + malformed + " dropped (not valid glTF 2.0, or unknown)");
     out.materials.push_back(m.dump());
+  }
+  return out;
+}
+
+Result<std::vector<int>> slotImages(LoadedMesh const& file, GltfWriteOptions::Material slot) {
+  using M = GltfWriteOptions::Material;
+  json const materials = file.materials.materials_json.empty() ? json::array()
+                                                              : json::parse(file.materials.materials_json, nullptr, false);
+  json const textures = file.materials.textures_json.empty() ? json::array()
+                                                            : json::parse(file.materials.textures_json, nullptr, false);
+  if (!materials.is_array() || !textures.is_array()) return invalidArgument("materials: not JSON arrays");
+  std::vector<int> out;
+  for (size_t p = 0; p < file.primitives.size(); ++p) {
+    int const m = file.primitives[p].material;
+    int image = -1;
+    if (m >= 0 && size_t(m) < materials.size() && materials[size_t(m)].is_object()) {
+      json const& mat = materials[size_t(m)];
+      json const* info = nullptr;
+      auto under = [&](json const& obj, char const* key) -> json const* {
+        return obj.is_object() && obj.contains(key) ? &obj[key] : nullptr;
+      };
+      json const* pbr = under(mat, "pbrMetallicRoughness");
+      switch (slot) {
+        case M::kNone: break;
+        case M::kBaseColor: info = pbr ? under(*pbr, "baseColorTexture") : nullptr; break;
+        case M::kMetallicRoughness:
+        case M::kOrm: info = pbr ? under(*pbr, "metallicRoughnessTexture") : nullptr; break;
+        case M::kNormal: info = under(mat, "normalTexture"); break;
+        case M::kOcclusion: info = under(mat, "occlusionTexture"); break;
+        case M::kEmissive: info = under(mat, "emissiveTexture"); break;
+      }
+      if (info && info->is_object() && info->contains("index") && (*info)["index"].is_number_integer()) {
+        int64_t const t = (*info)["index"].get<int64_t>();
+        if (t >= 0 && size_t(t) < textures.size() && textures[size_t(t)].is_object() &&
+            textures[size_t(t)].contains("source") && textures[size_t(t)]["source"].is_number_integer()) {
+          int64_t const i = textures[size_t(t)]["source"].get<int64_t>();
+          if (i >= 0 && size_t(i) < file.images.size()) image = static_cast<int>(i);
+        }
+      }
+    }
+    out.push_back(image);
   }
   return out;
 }

@@ -135,6 +135,9 @@ Result<std::string> writeGlbWithScene(Mesh const& mesh, LoadedMesh const& source
     int material = source.primitives.empty() ? -1 : source.primitives[0].material;
     bool differ = false;
     for (GltfPrimitiveSource const& p : source.primitives) differ |= p.material != material;
+    if (differ && !options.material_textures.empty())
+      return invalidArgument("writeGlb: one atlas per material needs the input's node hierarchy, and it cannot be "
+                             "written (" + why + ")");
     if (differ) {
       material = -1;
       if (fallback && !options.input_materials.empty())

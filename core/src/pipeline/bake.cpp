@@ -180,6 +180,8 @@ Status validateBakeOptions(BakeOptions const& o) {
   if (o.uv != "optimize" && o.tune_stretch_fraction)
     return invalidArgument("options.tune_stretch_fraction and options.uv: --uv " + o.uv +
                            " optimizes no parameterization, so there is no stretch fraction to tune");
+  if (o.atlas_per != "scene" && o.atlas_per != "material")
+    return invalidArgument("options.atlas_per: '" + o.atlas_per + "' is not scene or material");
   if (o.gutter < 0 || o.gutter > 64) return invalidArgument("options.gutter: must be in 0..64");
   if (!std::isfinite(o.stretch_fraction) || o.stretch_fraction > kMaxStretchFraction ||
       (o.stretch_fraction >= 0 && o.stretch_fraction < kMinStretchFraction)) {
@@ -210,6 +212,20 @@ Status validateBakeOptions(BakeOptions const& o) {
   // What the signal kind alone decides (the channel count is checked once the signal is made).
   if (Result<GltfWriteOptions::Material> slot = materialSlot(o, *parseSignalSpec(o.signal_kind), -1); !slot)
     return slot.status();
+  if (o.atlas_per == "material") {
+    // Each material's slot names its own texture: a map without a slot could not be told apart.
+    Result<std::vector<SignalSpec>> specs = mapSpecs(o);
+    if (!specs) return specs.status();
+    for (SignalSpec const& spec : *specs) {
+      Result<GltfWriteOptions::Material> slot = materialSlot(o, spec, -1);
+      if (!slot) return slot.status();
+      if (*slot == GltfWriteOptions::Material::kNone)
+        return invalidArgument("options.atlas_per: material needs every map in a material slot (each material's "
+                               "slot names its own texture), and " + spec.kindString() +
+                               " fills none here (an object-space normal map or an attribute): give "
+                               "--material-slot, or --normal-space tangent");
+    }
+  }
   if (!o.maps.empty()) {
     Result<std::vector<SignalSpec>> specs = mapSpecs(o);
     if (!specs) return specs.status();
@@ -250,9 +266,9 @@ class ProgressMeter {
     estimate(static_cast<double>(in.mesh_bytes.size()) / 24, static_cast<double>(in.signal_bytes.size()) / 24);
   }
   // Re-estimates the costs from the loaded face counts.
-  void estimate(double faces, double source_faces) {
+  void estimate(double faces, double source_faces, int atlases = 1) {
     double const n = options_.size > 0 ? options_.size : 512;
-    double const texels = n * n;
+    double const texels = n * n * atlases;
     double const passes = options_.tune_stretch_fraction ? 1 + std::size(kTuneStretchFractions) : 1;
     bool const laid_out = options_.uv != "optimize";
     double const maps = options_.maps.empty() ? 1 : 1 + static_cast<double>(std::count(options_.maps.begin(), options_.maps.end(), ','));
@@ -272,6 +288,12 @@ class ProgressMeter {
     if (!user_) return {};
     return [this](Progress const& p) { return forward(p); };
   }
+  // One atlas of several (BakeOptions::atlas_per): the per-atlas stages' fractions from here on
+  // fill [lo, hi) of each stage (its share of the faces).
+  void part(double lo, double hi) {
+    part_lo_ = lo;
+    part_hi_ = hi;
+  }
   // The final event: every stage done.
   bool finish() {
     if (!user_) return true;
@@ -285,10 +307,11 @@ class ProgressMeter {
 
  private:
   bool forward(Progress const& p) {
-    if (!current_.empty() && p.stage != current_) done_[current_] = 1;
+    if (!current_.empty() && p.stage != current_) done_[current_] = std::max(done_[current_], endOf(current_));
     current_ = p.stage;
     double& f = done_[p.stage];
-    f = std::max(f, std::clamp(p.fraction, 0.0, 1.0));
+    double const lo = perAtlas(p.stage) ? part_lo_ : 0.0, hi = endOf(p.stage);
+    f = std::max(f, lo + (hi - lo) * std::clamp(p.fraction, 0.0, 1.0));
     double sum = 0, total = 0;
     for (auto const& [stage, c] : cost_) {
       total += c;
@@ -300,8 +323,15 @@ class ProgressMeter {
     q.overall = last_;
     return user_(q);
   }
+  // The stages that run once per atlas (BakeOptions::atlas_per "material").
+  static bool perAtlas(std::string const& stage) {
+    return stage == "charts" || stage == "tensors" || stage == "param" || stage == "pack" || stage == "tune" ||
+           stage == "bake" || stage == "eval";
+  }
+  double endOf(std::string const& stage) const { return perAtlas(stage) ? part_hi_ : 1.0; }
   ProgressCallback user_;
   BakeOptions options_;
+  double part_lo_ = 0, part_hi_ = 1;  // the current atlas's share of the per-atlas stages
   std::map<std::string, double> cost_;
   std::map<std::string, double> done_;  // per stage: the largest fraction reported (1 once left)
   std::string current_;
@@ -1009,22 +1039,41 @@ struct MapState {
   std::string png;      // its stored texture
 };
 
+// One material's atlas of several (BakeOptions::atlas_per "material").
+struct MaterialAtlas {
+  int material = -1;                  // the input's material index, -1: the primitives without one
+  std::vector<int> faces;             // its faces of the target, in order
+  std::vector<std::string> textures;  // per map: its artifact's name
+  std::vector<std::string> pngs;      // per map: its stored texture
+};
+
 // result.glb: the atlas mesh with the signal's encoding in asset.extras (with several maps,
 // asset.extras.signal is the first map's and asset.extras.maps lists every map's); for glTF input
 // written back into its node hierarchy (atlas mesh faces are the input's, in order, with
-// face_primitive).
+// face_primitive). With one atlas per material (`atlases` not empty) each output material's slots
+// name its own atlas's textures, and asset.extras says so (atlas_per, slot) instead of naming one.
 Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target, std::vector<MapState> const& maps,
-                               BakeOptions const& o, BakeReport& rep) {
+                               std::vector<MaterialAtlas> const& atlases, BakeOptions const& o, BakeReport& rep) {
   using M = GltfWriteOptions::Material;
   GltfWriteOptions wo;
   nlohmann::json extras;
   std::vector<M> filled;
   int image = 0;  // the next image of result.glb
+  for (MaterialAtlas const& a : atlases) {
+    GltfWriteOptions::MaterialTextures own{a.material, {}};
+    for (size_t i = 0; i < maps.size(); ++i)
+      own.textures.push_back({maps[i].slot, a.textures[i], o.external_textures ? std::string() : a.pngs[i]});
+    wo.material_textures.push_back(std::move(own));
+  }
   for (MapState const& m : maps) {
     SignalStorage storage;
-    storage.texture = m.texture;
+    if (atlases.empty()) storage.texture = m.texture;
     if (m.spec.kind == SignalKind::kNormal) storage.normal_space = tangentSpace(o, m.encoding) ? "tangent" : "object";
-    if (m.slot != M::kNone) {
+    if (!atlases.empty()) {  // every map has a slot (validateBakeOptions)
+      filled.push_back(m.slot);
+      storage.slot = materialSlotName(m.slot);
+      storage.atlas_per = "material";
+    } else if (m.slot != M::kNone) {
       filled.push_back(m.slot);
       std::string const embedded = o.external_textures ? std::string() : m.png;
       if (!o.external_textures) storage.image = image;
@@ -1075,9 +1124,9 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
 // interpolates, or the target with its own attribute) above the result (the stored PNG, as the
 // eval stage decoded it, reconstructed bilinearly at each point's UV, a tangent-space normal turned back into object space
 // through result.glb's frame), drawn by preview/preview.h.
-Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, Image const& texture,
-                                 SignalSpec const& spec, SignalEncoding const& encoding, BakeOptions const& o,
-                                 ProgressCallback const& progress) {
+Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, std::vector<Image const*> const& textures,
+                                 std::vector<int> const& face_texture, SignalSpec const& spec,
+                                 SignalEncoding const& encoding, BakeOptions const& o, ProgressCallback const& progress) {
   ProgressTicker tick(progress, "preview");
   if (!tick(0, "drawing")) return cancelled("cancelled");
   LoadedMesh const& carrier = inputs.high ? *inputs.high : inputs.target;
@@ -1106,7 +1155,7 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, I
                           Eigen::Vector2d uv = Eigen::Vector2d::Zero();
                           for (int k = 0; k < 3; ++k) uv += b[k] * atlas_mesh.UV.row(atlas_mesh.F(f, k)).transpose();
                           double c[4] = {0, 0, 0, 0};
-                          bilinear(texture, uv.x(), uv.y(), c);
+                          bilinear(*textures[size_t(face_texture[size_t(f)])], uv.x(), uv.y(), c);
                           if (shading == PreviewShading::kValue) {
                             std::copy(c, c + channels, out);
                             return;
@@ -1134,7 +1183,7 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
   co.threads = o.threads;
   Mesh const& atlas_mesh = baked.atlas.atlas.mesh;
   int const size = baked.atlas.size;
-  ProgressTicker tick(progress, "write");
+  ProgressTicker tick(progress, "eval");
   Result<AtlasCheck> checked = checkAtlasWithProgress(atlas_mesh, size, size, co, [&](double f) {
     return tick(0.8 * f, "checking the atlas");
   });
@@ -1189,6 +1238,290 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
                                     pc.iterations, baked.atlas.atlas.rotation[c] * 90});
   }
   return Status::ok();
+}
+
+
+// ------------------------------------------------------------------------------------ atlases
+// What the stages from charts to eval made of one atlas: the whole target, or one material's faces
+// (BakeOptions::atlas_per "material").
+struct AtlasOutcome {
+  Mesh mesh;                        // the atlas mesh: the faces given, in order, with their UVs
+  std::vector<std::string> pngs;    // per map, its stored texture
+  Image stored;                     // the first map's texture decoded (with a preview)
+  int size = 0;
+};
+
+// A signal of the target read on some of its faces: face i of the part is faces[i] of the target,
+// with the same corners (mesh.h subMesh), so barycentric points carry over.
+class FaceSubsetSignal final : public Signal {
+ public:
+  FaceSubsetSignal(Signal const& whole, std::vector<int> const& faces) : whole_(whole), faces_(faces) {}
+  int channels() const override { return whole_.channels(); }
+  void evaluate(SurfacePoint const& p, double* out) const override {
+    whole_.evaluate({faces_[size_t(p.face)], p.bary}, out);
+  }
+  void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const override {
+    std::vector<SurfacePoint> mapped(points);
+    for (SurfacePoint& p : mapped) p.face = faces_[size_t(p.face)];
+    whole_.evaluateMany(mapped, out);
+  }
+  SignalEncoding encoding() const override { return whole_.encoding(); }
+
+ private:
+  Signal const& whole_;
+  std::vector<int> const& faces_;
+};
+
+// The charts, tensors, parameterization, packing, [tuning,] bake and measurement of one atlas of
+// `mesh`, whose maps are `signals` (one per entry of `maps`, read on this mesh). Fills `rep` with
+// the atlas's figures.
+Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> const& signals,
+                                 std::vector<MapState> const& maps, int64_t source_faces, BakeOptions const& o,
+                                 ProgressCallback const& progress, StageTimer& timer, BakeReport& rep) {
+  Metric const metric = *parseMetric(o.metric);
+  bool const several = maps.size() > 1;
+  Signal const& signal = *signals[0];
+  ConcatenatedSignal const all_maps(signals);
+  if (!report(progress, {"charts", 0, 0, 0, ""})) return cancelled("cancelled");
+  Result<ChartSet> charts = chartStage(mesh, several ? static_cast<Signal const&>(all_maps) : signal, o, progress);
+  if (!charts) return charts.status();
+  timer.lap("charts");
+
+  // Each map's tensors; with several, their sum weighted by the mean energy over each map's own.
+  std::vector<FaceTensors> map_tensors;
+  for (size_t i = 0; i < maps.size(); ++i) {
+    ProgressCallback part;
+    if (progress) {
+      part = [&progress, i, n = maps.size()](Progress const& q) {
+        Progress r = q;
+        r.stage = "tensors";
+        r.fraction = (double(i) + std::clamp(q.fraction, 0.0, 1.0)) / double(n);
+        return progress(r);
+      };
+    }
+    Result<FaceTensors> tensors = tensorStage(mesh, *signals[i], o, part);
+    if (!tensors) return tensors.status();
+    map_tensors.push_back(std::move(tensors).value());
+  }
+  std::vector<double> energy(maps.size(), 0.0), weight(maps.size(), 1.0);
+  if (several) {
+    double mean = 0;
+    for (size_t i = 0; i < maps.size(); ++i) mean += (energy[i] = isometricEnergy(map_tensors[i], metric)) / maps.size();
+    for (size_t i = 0; i < maps.size(); ++i) weight[i] = energy[i] > 0 && metric != Metric::kStretch ? mean / energy[i] : 0.0;
+    if (metric == Metric::kStretch) std::fill(weight.begin(), weight.end(), 1.0);
+  }
+  FaceTensors const combined = several ? combinedTensors(map_tensors, weight) : FaceTensors{};
+  FaceTensors const& tensors = several ? combined : map_tensors[0];
+  timer.lap("tensors");
+
+  std::vector<int> all_faces(mesh.numFaces());
+  std::iota(all_faces.begin(), all_faces.end(), 0);
+  Parameterized const p{mesh, *charts, tensors, metric, std::move(all_faces), o.threads, maps[0].values.get()};
+  Result<ParameterizedCharts> param = o.uv == "optimize"
+                                          ? paramStage(p, o.stretch_fraction, stageProgress(progress, "param"))
+                                          : laidOutStage(p, o.uv, progress);
+  if (!param) return param.status();
+  timer.lap("param");
+
+  Result<SizedAtlas> sized = packStage(p, *param, source_faces, o, progress, rep);
+  if (!sized) return sized.status();
+  timer.lap("pack");
+
+  std::string png;  // with tuning: the winning try's texture, which bakeStage reuses
+  if (o.tune_stretch_fraction) {
+    Result<std::string> tuned = tuneStage(p, *param, *sized, signal, maps[0].encoding, o, progress, rep);
+    if (!tuned) return tuned.status();
+    png = std::move(tuned).value();
+    timer.lap("tune");
+  }
+
+  Result<BakedAtlas> baked = bakeStage(p, *param, std::move(sized).value(), std::move(png), signal,
+                                       maps[0].encoding, source_faces, o, progress, timer, rep);
+  if (!baked) return baked.status();
+  Mesh const& atlas_mesh = baked->atlas.atlas.mesh;
+  AtlasOutcome out;
+  out.pngs.push_back(baked->png);
+  // The other maps in the same atlas: each baked and measured as the first was.
+  std::vector<SaeResult> measured{baked->sae};
+  for (size_t i = 1; i < maps.size(); ++i) {
+    MapState const& m = maps[i];
+    Result<std::string> encoded =
+        bakePng(baked->atlas, *signals[i], m.encoding, o, stageProgress(progress, "bake"),
+                supersampleFactor(o, m.values.get(), baked->atlas.texels_per_area));
+    if (!encoded) return encoded.status();
+    out.pngs.push_back(std::move(encoded).value());
+    timer.lap("bake");
+    Result<SaeResult> sae =
+        measureStored(out.pngs.back(), atlas_mesh, m.encoding, *signals[i], evalOptions(o, m.encoding), progress, "eval");
+    if (!sae) return sae.status();
+    measured.push_back(*sae);
+    timer.lap("eval");
+  }
+  if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
+  timer.lap("eval");
+  rep.supersample = supersampleFactor(o, maps[0].values.get(), baked->atlas.texels_per_area);
+  if (several) {
+    for (size_t i = 0; i < maps.size(); ++i) {
+      SaePrediction const predicted = predictedSae(map_tensors[i], atlas_mesh, p.all_faces, baked->atlas.size, baked->atlas.size);
+      BakeReport::Map entry;
+      entry.signal = maps[i].spec.kindString();
+      entry.texture = maps[i].texture;
+      entry.slot = materialSlotName(maps[i].slot);
+      entry.energy = energy[i];
+      entry.weight = weight[i];
+      entry.supersample = supersampleFactor(o, maps[i].values.get(), baked->atlas.texels_per_area);
+      entry.sae.predicted = predicted.rms;
+      entry.sae.predicted_with_kinks = predicted.rms_with_kinks;
+      entry.sae.measured = measured[i].rms;
+      entry.sae.max = measured[i].max;
+      entry.sae.samples = measured[i].samples;
+      rep.maps.push_back(entry);
+    }
+    // The top-level figures are the first map's (describeAtlas predicted from the sum).
+    rep.sae.predicted = rep.maps[0].sae.predicted;
+    rep.sae.predicted_with_kinks = rep.maps[0].sae.predicted_with_kinks;
+  }
+  rep.area = 0;
+  for (double a : tensors.area) rep.area += a;
+  out.size = baked->atlas.size;
+  out.stored = std::move(baked->stored);
+  out.mesh = std::move(baked->atlas.atlas.mesh);
+  return out;
+}
+
+// BakeOptions::atlas_per "material": the target's faces grouped by their primitive's material, in
+// increasing material index, the faces without a material last. Empty for "scene", and for a target
+// whose faces carry no primitive (OFF, OBJ, PLY).
+std::vector<MaterialAtlas> materialAtlases(LoadedMesh const& target, BakeOptions const& o) {
+  if (o.atlas_per != "material") return {};
+  Mesh const& mesh = target.mesh;
+  if (mesh.face_primitive.size() != size_t(mesh.numFaces()) || target.primitives.empty()) return {};
+  std::map<int, std::vector<int>> by_material;
+  for (int f = 0; f < mesh.numFaces(); ++f) {
+    int const p = mesh.face_primitive[size_t(f)];
+    int const material = p >= 0 && size_t(p) < target.primitives.size() ? target.primitives[size_t(p)].material : -1;
+    by_material[material < 0 ? std::numeric_limits<int>::max() : material].push_back(f);
+  }
+  std::vector<MaterialAtlas> out;
+  for (auto& [key, faces] : by_material) {
+    MaterialAtlas a;
+    a.material = key == std::numeric_limits<int>::max() ? -1 : key;
+    a.faces = std::move(faces);
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
+// The SAE of several atlases' stored textures on the merged result (face f reads
+// pngs[face_texture[f]]), as `sigparam eval` measures it. *decoded, when given, keeps the images.
+Result<SaeResult> measureStoredAtlases(std::vector<std::string> const& pngs, std::vector<int> const& face_texture,
+                                       Mesh const& mesh, SignalEncoding const& encoding, Signal const& signal,
+                                       SaeOptions const& so, ProgressCallback const& progress,
+                                       std::vector<Image>* decoded) {
+  ProgressTicker tick(progress, "eval");
+  std::vector<Image> images;
+  for (size_t i = 0; i < pngs.size(); ++i) {
+    double const lo = 0.2 * double(i) / double(pngs.size()), hi = 0.2 * double(i + 1) / double(pngs.size());
+    Result<Image> image = decodePng(pngs[i], int64_t(8192) * 8192,
+                                    [&](double f) { return tick(lo + (hi - lo) * f, "decoding every atlas"); });
+    if (!image && image.status().code() == StatusCode::kCancelled) return image.status();
+    if (!image) return internalError("eval: a baked PNG does not decode: " + image.status().message());
+    images.push_back(std::move(image).value());
+  }
+  std::vector<Image const*> textures;
+  for (Image const& image : images) textures.push_back(&image);
+  Result<SaeResult> m = measureSae(mesh, textures, face_texture, encoding, signal, so,
+                                   [&](double f) { return tick(0.2 + 0.8 * f, "sampling every atlas"); });
+  if (m && decoded) *decoded = std::move(images);
+  return m;
+}
+
+// report.json of a bake with one atlas per material: `atlases` (each atlas's own figures) and the
+// top-level figures of the whole result: counts and energies summed, the SAE measured on the whole
+// result (every atlas at once) and predicted as the area-weighted RMS of the atlases' predictions,
+// utilization, coverage and stretch as the atlases' means weighted by their texels (coverage,
+// utilization) or areas (stretch).
+void describeAtlases(std::vector<MaterialAtlas> const& atlases, std::vector<BakeReport> const& parts,
+                     std::vector<SaeResult> const& measured, std::vector<MapState> const& maps,
+                     Mesh const& atlas_mesh, BakeReport& rep) {
+  double area = 0, texels = 0;
+  for (BakeReport const& r : parts) {
+    area += r.area;
+    texels += double(r.size) * r.size;
+  }
+  auto by_area = [&](auto value) {
+    double sum = 0;
+    for (BakeReport const& r : parts) sum += area > 0 ? r.area / area * value(r) : 0;
+    return sum;
+  };
+  auto by_texels = [&](auto value) {
+    double sum = 0;
+    for (BakeReport const& r : parts) sum += texels > 0 ? double(r.size) * r.size / texels * value(r) : 0;
+    return sum;
+  };
+  BakeReport const& first = parts[0];
+  rep.uv = first.uv;
+  rep.stretch_fraction = first.stretch_fraction;
+  rep.supersample = first.supersample;
+  rep.charts = 0;
+  rep.size = 0;
+  rep.flipped_triangles = rep.overlapping_texels = 0;
+  for (size_t g = 0; g < parts.size(); ++g) {
+    BakeReport const& r = parts[g];
+    rep.charts += r.charts;
+    rep.size = std::max(rep.size, r.size);
+    rep.flipped_triangles += r.flipped_triangles;
+    rep.overlapping_texels += r.overlapping_texels;
+    for (auto const& [metric, e] : r.energies) rep.energies[metric] += e;
+    rep.chart_details.insert(rep.chart_details.end(), r.chart_details.begin(), r.chart_details.end());
+    if (r.sae.target) rep.sae.baked_sizes.insert(rep.sae.baked_sizes.end(), r.sae.baked_sizes.begin(), r.sae.baked_sizes.end());
+    BakeReport::Atlas a;
+    a.material = atlases[g].material;
+    a.faces = static_cast<int>(atlases[g].faces.size());
+    a.textures = atlases[g].textures;
+    a.charts = r.charts;
+    a.size = r.size;
+    a.sae = r.sae;
+    a.utilization = r.utilization;
+    a.coverage = r.coverage;
+    a.stretch = r.stretch;
+    a.maps = r.maps;
+    for (size_t i = 0; i < a.maps.size(); ++i) a.maps[i].texture = atlases[g].textures[i];
+    rep.atlases.push_back(std::move(a));
+  }
+  rep.energy = rep.energies[rep.metric];
+  rep.faces = atlas_mesh.numFaces();
+  rep.vertices = atlas_mesh.numVertices();
+  rep.utilization = by_texels([](BakeReport const& r) { return r.utilization; });
+  rep.coverage = by_texels([](BakeReport const& r) { return r.coverage; });
+  rep.stretch = by_area([](BakeReport const& r) { return r.stretch; });
+  auto predicted = [&](size_t map, bool kinks) {
+    return std::sqrt(by_area([&](BakeReport const& r) {
+      BakeReport::Sae const& s = r.maps.empty() ? r.sae : r.maps[map].sae;
+      double const v = kinks ? s.predicted_with_kinks : s.predicted;
+      return v * v;
+    }));
+  };
+  rep.sae.predicted = predicted(0, false);
+  rep.sae.predicted_with_kinks = predicted(0, true);
+  rep.sae.measured = measured[0].rms;
+  rep.sae.max = measured[0].max;
+  rep.sae.samples = measured[0].samples;
+  if (maps.size() > 1) {
+    for (size_t i = 0; i < maps.size(); ++i) {
+      BakeReport::Map entry = first.maps[i];
+      entry.texture = "";  // one per atlas: `atlases`
+      entry.energy = 0;
+      for (BakeReport const& r : parts) entry.energy += r.maps[i].energy;
+      entry.weight = by_area([&](BakeReport const& r) { return r.maps[i].weight; });
+      entry.sae.predicted = predicted(i, false);
+      entry.sae.predicted_with_kinks = predicted(i, true);
+      entry.sae.measured = measured[i].rms;
+      entry.sae.max = measured[i].max;
+      entry.sae.samples = measured[i].samples;
+      rep.maps.push_back(entry);
+    }
+  }
 }
 
 }  // namespace
@@ -1263,18 +1596,38 @@ std::string reportJson(BakeReport const& r) {
                      {"missed_share", r.pairing->missed_share},
                      {"distance", q}};
   }
-  if (!r.maps.empty()) {
+  auto mapsJson = [](std::vector<BakeReport::Map> const& list) {
     nlohmann::json maps = nlohmann::json::array();
-    for (BakeReport::Map const& m : r.maps) {
-      maps.push_back({{"signal", m.signal},
-                      {"texture", m.texture},
-                      {"slot", m.slot},
-                      {"energy", m.energy},
-                      {"weight", m.weight},
-                      {"supersample", m.supersample},
-                      {"sae", saeJson(m.sae)}});
+    for (BakeReport::Map const& m : list) {
+      nlohmann::json j = {{"signal", m.signal},
+                          {"slot", m.slot},
+                          {"energy", m.energy},
+                          {"weight", m.weight},
+                          {"supersample", m.supersample},
+                          {"sae", saeJson(m.sae)}};
+      if (!m.texture.empty()) j["texture"] = m.texture;
+      maps.push_back(std::move(j));
     }
-    rj["maps"] = maps;
+    return maps;
+  };
+  if (!r.maps.empty()) rj["maps"] = mapsJson(r.maps);
+  if (!r.atlases.empty()) {
+    nlohmann::json atlases = nlohmann::json::array();
+    for (BakeReport::Atlas const& a : r.atlases) {
+      nlohmann::json j = {{"material", a.material >= 0 ? nlohmann::json(a.material) : nlohmann::json()},
+                          {"faces", a.faces},
+                          {"textures", a.textures},
+                          {"charts", a.charts},
+                          {"size", {a.size, a.size}},
+                          {"sae", saeJson(a.sae)},
+                          {"utilization", a.utilization},
+                          {"coverage", a.coverage},
+                          {"stretch", a.stretch}};
+      if (!a.maps.empty()) j["maps"] = mapsJson(a.maps);
+      atlases.push_back(std::move(j));
+    }
+    rj["atlas_per"] = "material";
+    rj["atlases"] = atlases;
   }
   rj["warnings"] = r.warnings;
   rj["seconds"] = r.seconds;
@@ -1346,120 +1699,114 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   }
   timer.lap("signal");
 
-  std::vector<Signal const*> parts;
-  for (MapState const& m : maps) parts.push_back(m.signal.get());
-  ConcatenatedSignal const all_maps(parts);
-  if (!begin("charts")) return cancelled("cancelled");
-  Result<ChartSet> charts = chartStage(mesh, several ? static_cast<Signal const&>(all_maps) : signal, o, progress);
-  if (!charts) return charts.status();
-  timer.lap("charts");
+  // The atlases: one for the whole target, or one per material (BakeOptions::atlas_per).
+  std::vector<MaterialAtlas> atlases = materialAtlases(inputs->target, o);
+  if (o.atlas_per == "material" && atlases.size() < 2) {
+    rep.warnings.push_back("atlas per material: the target has " +
+                           std::string(atlases.empty() ? "one material (or none)" : "one material") +
+                           ", so it has one atlas");
+    atlases.clear();
+  }
+  if (!atlases.empty()) {
+    if (Status s = checkBakeMemory(mesh.numFaces(), source_faces, o.size > 0 ? o.size : o.target_sae > 0 ? 64 : 512, o,
+                                   static_cast<int>(atlases.size()));
+        !s)
+      return s;
+    meter.estimate(mesh.numFaces(), static_cast<double>(source_faces), static_cast<int>(atlases.size()));
+  }
 
-  // Each map's tensors; with several, their sum weighted by the mean energy over each map's own.
-  std::vector<FaceTensors> map_tensors;
-  for (size_t i = 0; i < maps.size(); ++i) {
-    ProgressCallback part;
-    if (progress) {
-      part = [&progress, i, n = maps.size()](Progress const& q) {
-        Progress r = q;
-        r.stage = "tensors";
-        r.fraction = (double(i) + std::clamp(q.fraction, 0.0, 1.0)) / double(n);
-        return progress(r);
-      };
+  Mesh atlas_mesh;
+  std::vector<Image> decoded;        // with several atlases: the first map's textures, decoded
+  std::vector<int> face_texture(size_t(mesh.numFaces()), 0);
+  Image stored;                      // with one atlas: its first map's texture, decoded
+  int final_size = 0;
+  if (atlases.empty()) {
+    std::vector<Signal const*> signals;
+    for (MapState const& m : maps) signals.push_back(m.signal.get());
+    Result<AtlasOutcome> a = atlasStages(mesh, signals, maps, source_faces, o, progress, timer, rep);
+    if (!a) return a.status();
+    atlas_mesh = std::move(a->mesh);
+    for (size_t i = 0; i < maps.size(); ++i) maps[i].png = std::move(a->pngs[i]);
+    stored = std::move(a->stored);
+    final_size = a->size;
+  } else {
+    // Each material's faces as a mesh of their own, its signals read through the face map.
+    std::vector<Mesh> parts;
+    std::vector<std::vector<int>> part_faces;
+    std::vector<BakeReport> part_reports;
+    double const total_faces = mesh.numFaces();
+    double done_faces = 0;
+    for (size_t g = 0; g < atlases.size(); ++g) {
+      MaterialAtlas& a = atlases[g];
+      meter.part(done_faces / total_faces, (done_faces + double(a.faces.size())) / total_faces * 0.95);
+      done_faces += double(a.faces.size());
+      Mesh const part = subMesh(mesh, a.faces);
+      std::vector<std::unique_ptr<Signal>> own;
+      std::vector<Signal const*> signals;
+      for (MapState const& m : maps) {
+        own.push_back(std::make_unique<FaceSubsetSignal>(*m.signal, a.faces));
+        signals.push_back(own.back().get());
+      }
+      std::string const label = a.material >= 0 ? "material " + std::to_string(a.material) : "no material";
+      if (!report(progress, {"charts", 0, 0, 0, label + " (" + std::to_string(a.faces.size()) + " faces)"}))
+        return cancelled("cancelled");
+      BakeReport part_rep;
+      part_rep.metric = rep.metric;
+      Result<AtlasOutcome> outcome = atlasStages(part, signals, maps, source_faces, o, progress, timer, part_rep);
+      if (!outcome) return Status(outcome.status().code(), label + ": " + outcome.status().message());
+      for (size_t i = 0; i < maps.size(); ++i) {
+        std::string const name = maps[i].texture;  // texture.png or texture-KIND.png
+        a.textures.push_back(name.substr(0, name.size() - 4) + "-material" +
+                             (a.material >= 0 ? std::to_string(a.material) : std::string("none")) + ".png");
+        a.pngs.push_back(std::move(outcome->pngs[i]));
+      }
+      for (std::string const& w : part_rep.warnings) rep.warnings.push_back(label + ": " + w);
+      for (int f : a.faces) face_texture[size_t(f)] = static_cast<int>(g);
+      final_size = std::max(final_size, outcome->size);
+      parts.push_back(std::move(outcome->mesh));
+      part_faces.push_back(a.faces);
+      part_reports.push_back(std::move(part_rep));
     }
-    Result<FaceTensors> tensors = tensorStage(mesh, *maps[i].signal, o, part);
-    if (!tensors) return tensors.status();
-    map_tensors.push_back(std::move(tensors).value());
-  }
-  std::vector<double> energy(maps.size(), 0.0), weight(maps.size(), 1.0);
-  if (several) {
-    double mean = 0;
-    for (size_t i = 0; i < maps.size(); ++i) mean += (energy[i] = isometricEnergy(map_tensors[i], metric)) / maps.size();
-    for (size_t i = 0; i < maps.size(); ++i) weight[i] = energy[i] > 0 && metric != Metric::kStretch ? mean / energy[i] : 0.0;
-    if (metric == Metric::kStretch) std::fill(weight.begin(), weight.end(), 1.0);
-  }
-  FaceTensors const combined = several ? combinedTensors(map_tensors, weight) : FaceTensors{};
-  FaceTensors const& tensors = several ? combined : map_tensors[0];
-  timer.lap("tensors");
-
-  std::vector<int> all_faces(mesh.numFaces());
-  std::iota(all_faces.begin(), all_faces.end(), 0);
-  Parameterized const p{mesh, *charts, tensors, metric, std::move(all_faces), o.threads, maps[0].values.get()};
-  Result<ParameterizedCharts> param = o.uv == "optimize"
-                                          ? paramStage(p, o.stretch_fraction, stageProgress(progress, "param"))
-                                          : laidOutStage(p, o.uv, progress);
-  if (!param) return param.status();
-  timer.lap("param");
-
-  Result<SizedAtlas> sized = packStage(p, *param, source_faces, o, progress, rep);
-  if (!sized) return sized.status();
-  timer.lap("pack");
-
-  std::string png;  // with tuning: the winning try's texture, which bakeStage reuses
-  if (o.tune_stretch_fraction) {
-    Result<std::string> tuned = tuneStage(p, *param, *sized, signal, maps[0].encoding, o, progress, rep);
-    if (!tuned) return tuned.status();
-    png = std::move(tuned).value();
-    timer.lap("tune");
-  }
-
-  Result<BakedAtlas> baked = bakeStage(p, *param, std::move(sized).value(), std::move(png), signal,
-                                       maps[0].encoding, source_faces, o, progress, timer, rep);
-  if (!baked) return baked.status();
-  Mesh const& atlas_mesh = baked->atlas.atlas.mesh;
-  maps[0].png = baked->png;
-  // The other maps in the same atlas: each baked and measured as the first was.
-  std::vector<SaeResult> measured{baked->sae};
-  for (size_t i = 1; i < maps.size(); ++i) {
-    MapState& m = maps[i];
-    Result<std::string> encoded =
-        bakePng(baked->atlas, *m.signal, m.encoding, o, stageProgress(progress, "bake"),
-                supersampleFactor(o, m.values.get(), baked->atlas.texels_per_area));
-    if (!encoded) return encoded.status();
-    m.png = std::move(encoded).value();
-    timer.lap("bake");
-    Result<SaeResult> sae =
-        measureStored(m.png, atlas_mesh, m.encoding, *m.signal, evalOptions(o, m.encoding), progress, "eval");
-    if (!sae) return sae.status();
-    measured.push_back(*sae);
-    timer.lap("eval");
+    meter.part(0.95, 1);
+    Result<Mesh> merged = mergeMeshes(parts, part_faces, mesh.numFaces());
+    if (!merged) return internalError("atlas per material: " + merged.status().message());
+    atlas_mesh = std::move(merged).value();
+    // The result as a renderer shows it: every atlas measured at once, on one stream of points.
+    std::vector<SaeResult> measured;
+    for (size_t i = 0; i < maps.size(); ++i) {
+      std::vector<std::string> pngs;
+      for (MaterialAtlas const& a : atlases) pngs.push_back(a.pngs[i]);
+      std::vector<Image> images;
+      Result<SaeResult> sae = measureStoredAtlases(pngs, face_texture, atlas_mesh, maps[i].encoding, *maps[i].signal,
+                                                   evalOptions(o, maps[i].encoding), progress,
+                                                   i == 0 && o.preview ? &decoded : nullptr);
+      if (!sae) return sae.status();
+      measured.push_back(*sae);
+      timer.lap("eval");
+    }
+    describeAtlases(atlases, part_reports, measured, maps, atlas_mesh, rep);
   }
   rep.source_faces = source_faces;
   rep.memory_estimate_bytes =
-      estimateBakeBytes(mesh.numFaces(), source_faces, baked->atlas.size, o.tune_stretch_fraction, leastSquaresTexels(o),
-                        static_cast<int>(maps.size()));
+      estimateBakeBytes(mesh.numFaces(), source_faces, final_size, o.tune_stretch_fraction, leastSquaresTexels(o),
+                        static_cast<int>(maps.size()), std::max<int>(1, static_cast<int>(atlases.size())));
   std::string preview;
   if (o.preview) {
     if (!begin("preview")) return cancelled("cancelled");
-    Result<std::string> drawn = previewStage(*inputs, atlas_mesh, baked->stored, spec, maps[0].encoding, o, progress);
+    std::vector<Image const*> textures;
+    if (atlases.empty()) {
+      textures.push_back(&stored);
+    } else {
+      for (Image const& image : decoded) textures.push_back(&image);
+    }
+    Result<std::string> drawn =
+        previewStage(*inputs, atlas_mesh, textures, face_texture, spec, maps[0].encoding, o, progress);
     if (!drawn) return drawn.status();
     preview = std::move(drawn).value();
     timer.lap("preview");
   }
-  if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
-  rep.supersample = supersampleFactor(o, maps[0].values.get(), baked->atlas.texels_per_area);
-  if (several) {
-    for (size_t i = 0; i < maps.size(); ++i) {
-      SaePrediction const predicted = predictedSae(map_tensors[i], atlas_mesh, p.all_faces, baked->atlas.size, baked->atlas.size);
-      BakeReport::Map entry;
-      entry.signal = maps[i].spec.kindString();
-      entry.texture = maps[i].texture;
-      entry.slot = materialSlotName(maps[i].slot);
-      entry.energy = energy[i];
-      entry.weight = weight[i];
-      entry.supersample = supersampleFactor(o, maps[i].values.get(), baked->atlas.texels_per_area);
-      entry.sae.predicted = predicted.rms;
-      entry.sae.predicted_with_kinks = predicted.rms_with_kinks;
-      entry.sae.measured = measured[i].rms;
-      entry.sae.max = measured[i].max;
-      entry.sae.samples = measured[i].samples;
-      rep.maps.push_back(entry);
-    }
-    // The top-level figures are the first map's (describeAtlas predicted from the sum).
-    rep.sae.predicted = rep.maps[0].sae.predicted;
-    rep.sae.predicted_with_kinks = rep.maps[0].sae.predicted_with_kinks;
-  }
 
-  Result<std::string> glb = writeStage(atlas_mesh, inputs->target, maps, o, rep);
+  Result<std::string> glb = writeStage(atlas_mesh, inputs->target, maps, atlases, o, rep);
   if (!glb) return glb.status();
   timer.lap("write");
   timer.total();
@@ -1467,7 +1814,12 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
 
   BakeOutputs out;
   out.add("result.glb", std::move(glb).value());
-  for (MapState& m : maps) out.add(m.texture, std::move(m.png));
+  if (atlases.empty()) {
+    for (MapState& m : maps) out.add(m.texture, std::move(m.png));
+  } else {
+    for (MaterialAtlas& a : atlases)
+      for (size_t i = 0; i < maps.size(); ++i) out.add(a.textures[i], std::move(a.pngs[i]));
+  }
   if (o.preview) out.add("preview.png", std::move(preview));
   out.add("report.json", reportJson(rep));
   return out;

@@ -5,12 +5,13 @@
 
 namespace sigparam {
 
-int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq, int maps) {
+int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq, int maps, int atlases) {
   int64_t const texels = static_cast<int64_t>(size) * size;
   int64_t const more = maps > 1 ? maps - 1 : 0;
   return kBakeBaseBytes + kBakeBytesPerFace * faces + kBakeBytesPerSourceFace * source_faces +
          (kBakeBytesPerTexel + (tune ? kBakeTuneBytesPerTexel : 0) + (lsq ? kBakeLsqBytesPerTexel : 0)) * texels +
-         more * (kBakeBytesPerFacePerMap * faces + kBakeBytesPerTexelPerMap * texels);
+         more * (kBakeBytesPerFacePerMap * faces + kBakeBytesPerTexelPerMap * texels) +
+         (atlases > 1 ? atlases - 1 : 0) * kBakeBytesPerTexelPerAtlas * texels;
 }
 
 int mapCount(BakeOptions const& o) {
@@ -27,14 +28,14 @@ std::string mib(int64_t bytes) {
 }
 }  // namespace
 
-Status checkBakeMemory(int64_t faces, int64_t source_faces, int size, BakeOptions const& o) {
+Status checkBakeMemory(int64_t faces, int64_t source_faces, int size, BakeOptions const& o, int atlases) {
   if (o.max_memory_bytes <= 0) return Status::ok();
   int64_t const need =
-      estimateBakeBytes(faces, source_faces, size, o.tune_stretch_fraction, leastSquaresTexels(o), mapCount(o));
+      estimateBakeBytes(faces, source_faces, size, o.tune_stretch_fraction, leastSquaresTexels(o), mapCount(o), atlases);
   if (need <= o.max_memory_bytes) return Status::ok();
   return resourceExhausted("this bake needs about " + mib(need) + " (" + std::to_string(faces) + " faces, " +
                            std::to_string(source_faces) + " source faces, " + std::to_string(size) + "x" +
-                           std::to_string(size) + " texels), more than the limit of " +
+                           std::to_string(size) + " texels" + (atlases > 1 ? " in each of " + std::to_string(atlases) + " atlases" : std::string()) + "), more than the limit of " +
                            mib(o.max_memory_bytes) + " per job; use a smaller --size or fewer faces");
 }
 

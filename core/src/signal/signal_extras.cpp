@@ -1,6 +1,8 @@
 #include "sigparam/signal/signal_extras.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 namespace sigparam {
@@ -54,6 +56,8 @@ std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& enco
   if (!storage.normal_space.empty()) sig["normal_space"] = storage.normal_space;
   if (storage.image >= 0) sig["image"] = storage.image;
   if (storage.max_distance >= 0) sig["max_distance"] = storage.max_distance;
+  if (!storage.slot.empty()) sig["slot"] = storage.slot;
+  if (!storage.atlas_per.empty()) sig["atlas_per"] = storage.atlas_per;
   json extras;
   extras["signal"] = sig;
   return extras.dump();
@@ -128,6 +132,22 @@ Result<std::optional<SignalExtras>> readSignalExtras(std::string_view asset_extr
     if (!d.is_number() || !std::isfinite(d.get<double>()) || d.get<double>() < 0)
       return invalidArgument("asset.extras.signal.max_distance: not a distance >= 0");
     out.max_distance = d.get<double>();
+  }
+  static char const* const kSlots[] = {"none", "normal", "base-color", "emissive", "occlusion", "metallic-roughness", "orm"};
+  if (sig.contains("slot")) {
+    json const& sl = sig["slot"];
+    if (!sl.is_string() || std::find(std::begin(kSlots), std::end(kSlots), sl.get<std::string>()) == std::end(kSlots))
+      return invalidArgument("asset.extras.signal.slot: not a material slot (none, normal, base-color, emissive, "
+                             "occlusion, metallic-roughness or orm)");
+    out.slot = sl.get<std::string>();
+  }
+  if (sig.contains("atlas_per")) {
+    json const& ap = sig["atlas_per"];
+    if (!ap.is_string() || (ap != "scene" && ap != "material"))
+      return invalidArgument("asset.extras.signal.atlas_per: not \"scene\" or \"material\"");
+    out.atlas_per = ap.get<std::string>();
+    if (out.atlas_per == "material" && (out.slot.empty() || out.slot == "none"))
+      return invalidArgument("asset.extras.signal.atlas_per: \"material\" needs the slot that names each material's texture");
   }
   return std::optional<SignalExtras>(std::move(out));
 }

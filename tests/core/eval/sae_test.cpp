@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
 
 #include "sigparam/bake/bake.h"
@@ -238,6 +240,34 @@ TEST(Sae, BreakdownPutsAKinkAlongAnInteriorEdgeInTheNearInteriorBands) {
     if (band.border && band.max_distance <= 1.0) near_border += band.error_share;
   }
   EXPECT_GT(near_border, 0.9);
+}
+
+// Several textures (one atlas per material): each face is reconstructed from its own texture, so
+// constant textures against a constant truth give each face's error exactly, and the RMS is theirs
+// weighted by the faces' share of the sample points.
+TEST(Sae, EachFaceReadsItsOwnTexture) {
+  Mesh m = square(true);  // areas 1/2 and 1/4
+  AnalyticSignal const truth = fnSignal(m, 1, [](Vector3d const&, double* o) { o[0] = 0.5; });
+  SignalEncoding const enc{"attribute:_T", {0}, {1}};
+  Image a(4, 4, 1), b(8, 8, 1);
+  std::fill(a.data.begin(), a.data.end(), 0.5);  // exact on face 0
+  std::fill(b.data.begin(), b.data.end(), 0.8);  // 0.3 off on face 1
+  SaeOptions so{100000, 7};
+  Result<SaeResult> r = measureSae(m, {&a, &b}, {0, 1}, enc, truth, so);
+  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  int64_t on1 = 0;
+  for (SurfacePoint const& p : samplePointsByArea(m, so.samples, so.seed)) on1 += p.face == 1;
+  EXPECT_NEAR(r->rms, 0.3 * std::sqrt(double(on1) / double(so.samples)), 1e-12);
+  EXPECT_NEAR(r->max, 0.3, 1e-12);
+  // The same face texture for both is the single-texture measurement.
+  Result<SaeResult> one = measureSae(m, {&a, &b}, {1, 1}, enc, truth, so);
+  Result<SaeResult> single = measureSae(m, b, enc, truth, so);
+  ASSERT_TRUE(one.isOk() && single.isOk());
+  EXPECT_EQ(one->rms, single->rms);
+  // Indices that do not fit are refused.
+  EXPECT_EQ(measureSae(m, {&a, &b}, {0}, enc, truth, so).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(measureSae(m, {&a, &b}, {0, 2}, enc, truth, so).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(measureSae(m, {}, {0, 0}, enc, truth, so).status().code(), StatusCode::kInvalidArgument);
 }
 
 }  // namespace

@@ -187,5 +187,54 @@ TEST(GltfMaterials, EveryPrimitiveOfASceneKeepsItsOwnMaterial) {
   }
 }
 
+// One atlas per material (GltfWriteOptions::material_textures): each material's slot names its own
+// texture, and slotImages reads back which image each primitive's slot samples; a material without
+// its own textures keeps the shared ones.
+TEST(GltfMaterials, EachMaterialCanNameItsOwnTextures) {
+  std::string const bytes = testing::readFile(testing::assetPath("scene.glb"));
+  auto loaded = loadGltf(bytes, "scene.glb");
+  ASSERT_TRUE(loaded.isOk()) << loaded.status().toString();
+  GltfWriteOptions o;
+  o.input_materials = keptMaterials(loaded->materials.materials_json, M::kNormal).materials;
+  o.material_textures = {{0, {{M::kNormal, "cap.png", ""}}}, {1, {{M::kNormal, "stone.png", ""}}}};
+  auto glb = writeGlbWithScene(loaded->mesh, *loaded, o);
+  ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+  json const doc = docOf(*glb);
+  ASSERT_EQ(doc["images"].size(), 2u);
+  std::vector<std::string> uris;
+  for (auto const& mesh : doc["meshes"])
+    for (auto const& prim : mesh["primitives"]) {
+      json const& mat = doc["materials"][prim["material"].get<int>()];
+      uris.push_back(doc["images"][doc["textures"][mat["normalTexture"]["index"].get<int>()]["source"].get<int>()]["uri"]);
+    }
+  EXPECT_EQ(uris, (std::vector<std::string>{"cap.png", "cap.png", "stone.png"}));
+  auto result = loadGltf(*glb, "result.glb");
+  ASSERT_TRUE(result.isOk()) << result.status().toString();
+  auto images = slotImages(*result, M::kNormal);
+  ASSERT_TRUE(images.isOk()) << images.status().toString();
+  ASSERT_EQ(images->size(), 3u);
+  EXPECT_EQ(result->images[size_t((*images)[0])].uri, "cap.png");
+  EXPECT_EQ(result->images[size_t((*images)[2])].uri, "stone.png");
+  auto none = slotImages(*result, M::kEmissive);
+  ASSERT_TRUE(none.isOk());
+  EXPECT_EQ(*none, (std::vector<int>{-1, -1, -1}));
+  // The input itself: both materials sample scene.png through their baseColorTexture.
+  auto input = slotImages(*loaded, M::kBaseColor);
+  ASSERT_TRUE(input.isOk());
+  EXPECT_EQ(*input, (std::vector<int>{0, 0, 0}));
+  // Only material 1 with a texture of its own: material 0 keeps the shared one.
+  o.material = M::kNormal;
+  o.texture_uri = "shared.png";
+  o.material_textures = {{1, {{M::kNormal, "stone.png", ""}}}};
+  auto mixed = writeGlbWithScene(loaded->mesh, *loaded, o);
+  ASSERT_TRUE(mixed.isOk());
+  auto reread = loadGltf(*mixed, "mixed.glb");
+  ASSERT_TRUE(reread.isOk());
+  auto mixed_images = slotImages(*reread, M::kNormal);
+  ASSERT_TRUE(mixed_images.isOk());
+  EXPECT_EQ(reread->images[size_t((*mixed_images)[0])].uri, "shared.png");
+  EXPECT_EQ(reread->images[size_t((*mixed_images)[2])].uri, "stone.png");
+}
+
 }  // namespace
 }  // namespace sigparam

@@ -15,6 +15,8 @@ namespace sigparam {
 namespace {
 
 using nlohmann::json;
+using testing::glbJson;
+using testing::glbImageBytes;
 
 // mushroom-low with mushroom-high-textured.glb (tests/assets: the high mesh with a procedural
 // baseColorTexture on planar UVs) as the source of both maps.
@@ -34,19 +36,6 @@ BakeOptions options(std::string const& maps) {
   return o;
 }
 
-// The JSON chunk of a GLB, and the bytes of the buffer view an image lives in.
-json glbJson(std::string const& glb) {
-  uint32_t length = 0;
-  std::memcpy(&length, glb.data() + 12, 4);
-  return json::parse(glb.substr(20, length));
-}
-std::string imageBytes(std::string const& glb, json const& doc, int image) {
-  uint32_t json_length = 0;
-  std::memcpy(&json_length, glb.data() + 12, 4);
-  size_t const bin = 20 + json_length + 8;
-  json const& view = doc["bufferViews"][doc["images"][image]["bufferView"].get<int>()];
-  return glb.substr(bin + view.value("byteOffset", 0), view["byteLength"].get<size_t>());
-}
 
 double measured(BakeOutputs const& out) {
   return json::parse(*out.find("report.json"))["sae"]["measured"].get<double>();
@@ -63,8 +52,8 @@ TEST(Maps, EveryMapHasItsTextureSlotAndMeasurement) {
   json const& material = doc["materials"][0];
   int const normal = material["normalTexture"]["index"], color = material["pbrMetallicRoughness"]["baseColorTexture"]["index"];
   EXPECT_NE(normal, color);
-  EXPECT_EQ(imageBytes(glb, doc, doc["textures"][normal]["source"]), *out->find("texture-normal.png"));
-  EXPECT_EQ(imageBytes(glb, doc, doc["textures"][color]["source"]), *out->find("texture-basecolor.png"));
+  EXPECT_EQ(glbImageBytes(glb, doc, doc["textures"][normal]["source"]), *out->find("texture-normal.png"));
+  EXPECT_EQ(glbImageBytes(glb, doc, doc["textures"][color]["source"]), *out->find("texture-basecolor.png"));
   json const& extras = doc["asset"]["extras"];
   ASSERT_EQ(extras["maps"].size(), 2u);
   EXPECT_EQ(extras["signal"], extras["maps"][0]);

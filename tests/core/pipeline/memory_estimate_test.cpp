@@ -18,6 +18,9 @@ TEST(MemoryEstimate, SumsItsMeasuredParts) {
   EXPECT_EQ(estimateBakeBytes(1000, 4000, 512, false),
             kBakeBaseBytes + 1000 * kBakeBytesPerFace + 4000 * kBakeBytesPerSourceFace + 512 * 512 * kBakeBytesPerTexel);
   EXPECT_EQ(estimateBakeBytes(0, 0, 512, true) - estimateBakeBytes(0, 0, 512, false), 512 * 512 * kBakeTuneBytesPerTexel);
+  // One atlas per material: the final measurement holds every atlas's texture decoded.
+  EXPECT_EQ(estimateBakeBytes(0, 0, 512, false, false, 1, 3) - estimateBakeBytes(0, 0, 512, false),
+            2 * 512 * 512 * kBakeBytesPerTexelPerAtlas);
   // No overflow at the largest inputs the server admits: 2M faces, a 4M-face source, 8192².
   int64_t const big = estimateBakeBytes(2'000'000, 4'000'000, 8192, true);
   EXPECT_GT(big, int64_t(7) << 30);

@@ -151,5 +151,30 @@ TEST(SignalExtras, DeclaredRangesMustFitTheChannelsAndBeNonEmpty) {
   EXPECT_FALSE(declaredEncoding(nan, nan.spec, 3).isOk());
 }
 
+// One atlas per material: "slot" and "atlas_per" are written and read back; atlas_per "material"
+// without a slot (what names each part's texture) and unknown values are refused by name.
+TEST(SignalExtras, AtlasPerMaterialNamesTheSlot) {
+  SignalSpec const normal = *parseSignalSpec("normal");
+  SignalStorage storage;
+  storage.normal_space = "tangent";
+  storage.slot = "normal";
+  storage.atlas_per = "material";
+  std::string const json = writeSignalExtras(normal, defaultEncoding(normal, 3), storage);
+  auto read = readSignalExtras(json);
+  ASSERT_TRUE(read.isOk() && read->has_value()) << read.status().toString();
+  EXPECT_EQ((*read)->slot, "normal");
+  EXPECT_EQ((*read)->atlas_per, "material");
+  EXPECT_EQ((*read)->texture, "");
+  for (char const* bad : {R"({"signal":{"atlas_per":"material"}})", R"({"signal":{"atlas_per":"part","slot":"normal"}})",
+                          R"({"signal":{"slot":"albedo"}})", R"({"signal":{"slot":3}})",
+                          R"({"signal":{"atlas_per":"material","slot":"none"}})"}) {
+    auto r = readSignalExtras(bad);
+    ASSERT_FALSE(r.isOk()) << bad;
+    EXPECT_TRUE(r.status().message().find("asset.extras.signal.slot") != std::string::npos ||
+                r.status().message().find("asset.extras.signal.atlas_per") != std::string::npos)
+        << r.status().message();
+  }
+}
+
 }  // namespace
 }  // namespace sigparam

@@ -87,5 +87,13 @@ Result<SaeResult> measureSae(Mesh const& result, Image const& texture,
                              SignalEncoding const& encoding, Signal const& truth,
                              SaeOptions const& options = {},
                              std::function<bool(double)> const& tick = {});
+// The same for a result of several atlases (BakeOptions::atlas_per "material"): face f is
+// reconstructed from textures[face_texture[f]], and its breakdown bands count that texture's texels.
+// One sample stream over the whole surface, so the RMS is the area-weighted one over every atlas.
+// INVALID_ARGUMENT also when face_texture has another size than the faces or an index out of range.
+Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const& textures,
+                             std::vector<int> const& face_texture, SignalEncoding const& encoding,
+                             Signal const& truth, SaeOptions const& options = {},
+                             std::function<bool(double)> const& tick = {});
 
 }  // namespace sigparam

@@ -168,6 +168,15 @@ struct GltfWriteOptions {
     std::string embedded_png;
   };
   std::vector<Texture> more_textures;
+  // One atlas per material (BakeOptions::atlas_per "material"): the baked textures of the
+  // primitives whose input material is `material` (an index of input_materials; -1: the primitives
+  // without one), in their slots as above. They are the file's textures after the shared ones
+  // (material, more_textures), and they fill those primitives' output material instead. Default none.
+  struct MaterialTextures {
+    int material = -1;
+    std::vector<Texture> textures;
+  };
+  std::vector<MaterialTextures> material_textures;
   std::string generator = "sigparam";  // asset.generator, default "sigparam"
   // The input's materials as the result keeps them (keptMaterials below), indexed like
   // GltfPrimitiveSource::material. writeGlbWithScene gives each primitive the kept form of its
@@ -199,6 +208,14 @@ KeptMaterials keptMaterials(std::string const& materials_json,
 KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfWriteOptions::Material> const& filled,
                             bool uvs_kept = false);
 
+// For each primitive instance of a loaded file (LoadedMesh::primitives), the image (an index of
+// LoadedMesh::images) that its material's `slot` samples: the textureInfo's texture's source, -1
+// when the primitive has no material, the material no texture there, or an index is out of range.
+// What a renderer draws each part with, and how `sigparam eval` finds the texture of each atlas of
+// a result baked with one atlas per material. INVALID_ARGUMENT when the materials or textures are
+// not JSON arrays.
+Result<std::vector<int>> slotImages(LoadedMesh const& file, GltfWriteOptions::Material slot);
+
 // KHR_texture_transform's matrix T·R·S (offset, rotation in radians, scale): uv' = M·(u, v, 1).
 // The extension's GLSL, mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1), is column-major: R's first row
 // is (cos, −sin).
@@ -229,7 +246,9 @@ Result<std::string> writeGlb(Mesh const& mesh, GltfWriteOptions const& options =
 // options as in writeGlb (the material goes on every primitive). When the hierarchy cannot be
 // written — source.scene empty, face_primitive not one valid entry per face, an instance without
 // node, a singular world matrix — the output is writeGlb(mesh, options) and *fallback (when given)
-// says why; *fallback is "" when the hierarchy was written. Errors as writeGlb.
+// says why; *fallback is "" when the hierarchy was written. Errors as writeGlb, and
+// INVALID_ARGUMENT when options.material_textures is given, the primitives have different
+// materials and the hierarchy cannot be written (one primitive could not keep their textures apart).
 Result<std::string> writeGlbWithScene(Mesh const& mesh, LoadedMesh const& source,
                                       GltfWriteOptions const& options = {},
                                       std::string* fallback = nullptr);

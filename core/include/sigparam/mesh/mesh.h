@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "sigparam/util/status.h"
+
 namespace sigparam {
 
 using MatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
@@ -34,5 +36,18 @@ double faceArea(Mesh const& mesh, int f);
 double surfaceArea(Mesh const& mesh);
 // Diagonal of the axis-aligned bounding box of the vertices (0 for an empty mesh).
 double boundingBoxDiagonal(Mesh const& mesh);
+
+// The faces `faces` of `mesh` (valid indices), in that order, as a mesh of their own: the vertices
+// they use in order of first use, every attribute and the UVs of those vertices, each face's
+// face_primitive (when the mesh has one per face). *vertex_of, when given, receives for each new
+// vertex its index in `mesh`. Face i keeps its corner order, so a barycentric point of face i is
+// the same point of faces[i].
+Mesh subMesh(Mesh const& mesh, std::vector<int> const& faces, std::vector<int>* vertex_of = nullptr);
+
+// The inverse: parts[p]'s face i becomes face faces[p][i] of one mesh of `num_faces` faces (every
+// index used exactly once), its vertices appended part after part. The parts must have the same
+// attributes (names and columns) and all or none UVs, and face_primitive is kept when every part
+// has one per face. INVALID_ARGUMENT otherwise.
+Result<Mesh> mergeMeshes(std::vector<Mesh> const& parts, std::vector<std::vector<int>> const& faces, int num_faces);
 
 }  // namespace sigparam

@@ -80,6 +80,22 @@ struct BakeReport {
     Sae sae;              // predicted from its own tensors, measured from its stored texture
   };
   std::vector<Map> maps;
+  // With BakeOptions::atlas_per "material" (and more than one material): one entry per atlas, in
+  // increasing material index (the faces without a material last).
+  struct Atlas {
+    int material = -1;                  // the input's material index, -1: none
+    int faces = 0;
+    std::vector<std::string> textures;  // per map, its artifact (texture[-KIND]-material<M>.png)
+    int charts = 0;
+    int size = 0;
+    Sae sae;                            // the first map's, measured on this atlas's faces alone
+    double utilization = 0;
+    double coverage = 0;
+    double stretch = 0;
+    std::vector<Map> maps;              // with several maps: each map's figures on this atlas
+  };
+  std::vector<Atlas> atlases;
+  double area = 0;  // the surface area of the atlas's faces (not written)
   std::vector<std::string> warnings;
   // Seconds per stage ("load", "signal", "charts", "tensors", "param", "pack", "tune", "bake",
   // "eval", "write") and "total".

@@ -75,6 +75,16 @@ struct BakeOptions {
   // rounding") or "nearest" (each texel's nearest level). Point texels and 16-bit textures are
   // rounded to the nearest level either way.
   std::string rounding = "aware";
+  // How a scene of several materials is laid out (docs/FORMAT.md §7.6): "scene" (default: every
+  // triangle of every part in one atlas, one texture per map) or "material": the faces of each
+  // material (a glTF target's primitives grouped by their material; the primitives without one form
+  // one more group) get an atlas of their own, each charted, parameterized, packed at `size` (or
+  // sized by target_sae on its own), baked into its own texture per map,
+  // texture[-KIND]-material<M>.png (M the input's material index, "none" for no material), and
+  // measured on its own (report.json `atlases`); each output material's slot names its own texture.
+  // Every map must fill a material slot (what tells a renderer, and `sigparam eval`, which texture
+  // a part uses). A target of one material (or no glTF materials) gets one atlas, as with "scene".
+  std::string atlas_per = "scene";
   int threads = 1;            // worker threads inside this bake (results do not depend on it)
   uint64_t seed = 1;          // seed of the SAE evaluation's sample points
   int64_t max_faces = 2'000'000;     // refuse meshes with more faces (RESOURCE_EXHAUSTED)

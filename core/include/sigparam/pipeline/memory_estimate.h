@@ -28,15 +28,20 @@ inline constexpr int64_t kBakeLsqBytesPerTexel = 160;
 inline constexpr int64_t kBakeBytesPerFacePerMap = 300;
 inline constexpr int64_t kBakeBytesPerTexelPerMap = 3;
 
+// One atlas per material (BakeOptions::atlas_per): the final measurement of the whole result holds
+// every atlas's texture decoded (doubles, up to 4 channels) at once.
+inline constexpr int64_t kBakeBytesPerTexelPerAtlas = 32;
+
 // faces: the target's triangles; source_faces: the signal mesh's (0 without one); size: texels per
-// side; maps: the number of maps in the atlas.
-int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq = false, int maps = 1);
+// side; maps: the number of maps in the atlas; atlases: the number of atlases (one per material).
+int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq = false, int maps = 1,
+                          int atlases = 1);
 
 // The number of maps of a bake: 1, or the entries of BakeOptions::maps.
 int mapCount(BakeOptions const& o);
 
 // OK when o.max_memory_bytes is 0 or the estimate fits in it; RESOURCE_EXHAUSTED naming the
 // estimate, its parts and the limit otherwise.
-Status checkBakeMemory(int64_t faces, int64_t source_faces, int size, BakeOptions const& o);
+Status checkBakeMemory(int64_t faces, int64_t source_faces, int size, BakeOptions const& o, int atlases = 1);
 
 }  // namespace sigparam

@@ -31,6 +31,13 @@ struct SignalExtras {
   // "max_distance": the shot bound D the bake used (docs/FORMAT.md §5), in the meshes' units, so
   // that an eval against the same source shoots the same way; -1 when absent (the default 5 %).
   double max_distance = -1;
+  // "slot": the material slot the texture fills ("base-color", "normal", ... as
+  // BakeOptions::material_slot; "none"); "" when absent.
+  std::string slot;
+  // "atlas_per": "material" when every material of the result has an atlas and a texture of its
+  // own (BakeOptions::atlas_per): each primitive's texture is the one its material's `slot` names,
+  // and `texture` / `image` are absent. "" when absent (one atlas, "scene").
+  std::string atlas_per;
 };
 
 // Where and how a result stores its texture, as written into asset.extras.signal.
@@ -39,10 +46,12 @@ struct SignalStorage {
   std::string normal_space;  // "normal_space", omitted when empty
   int image = -1;            // "image", omitted when < 0
   double max_distance = -1;  // "max_distance", omitted when < 0
+  std::string slot;          // "slot", omitted when empty
+  std::string atlas_per;     // "atlas_per", omitted when empty
 };
 
 // The JSON of asset.extras for a result: {"signal": {"kind", "lo", "hi", "transfer", "texture",
-// "normal_space", "image", "max_distance"}} with one lo and one hi per channel of `encoding`, "transfer": "srgb"
+// "normal_space", "image", "max_distance", "slot", "atlas_per"}} with one lo and one hi per channel of `encoding`, "transfer": "srgb"
 // when encoding.srgb (docs/FORMAT.md §4).
 std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& encoding,
                               SignalStorage const& storage);
@@ -50,7 +59,8 @@ std::string writeSignalExtras(SignalSpec const& spec, SignalEncoding const& enco
 // Reads asset.extras.signal from the JSON text of asset.extras ("" = no extras). std::nullopt when
 // there is no "signal" member. INVALID_ARGUMENT naming the member for a malformed one (not an
 // object, unknown kind, lo/hi not numbers, texture not a string, normal_space not "tangent" or
-// "object" or given for another kind than normal, image not an integer >= 0).
+// "object" or given for another kind than normal, image not an integer >= 0, slot not a slot name,
+// atlas_per not "scene" or "material", "material" without a slot).
 // map non-empty: the entry of asset.extras.maps (a result of several maps, BakeOptions::maps) whose
 // kind string is `map` ("basecolor", "attribute:_AO") instead; INVALID_ARGUMENT listing the maps
 // when there is none of that kind, or no asset.extras.maps.
