@@ -464,6 +464,10 @@ void addEvalCommand(CLI::App& app) {
       if (!image) fail("texture " + what + ": " + image.status().message());
       images.push_back(std::move(image).value());
     };
+    if (!texture.empty() && sig.atlas_per == "material")
+      fail("--texture: " + a->result + " has one atlas per material (asset.extras.signal.atlas_per), each "
+           "part its own material's texture; one --texture would measure every part against one atlas",
+           2);
     if (texture.empty() && sig.atlas_per == "material") {
       if (!a->per_face.empty()) fail("--per-face: not for a result of one atlas per material", 2);
       Result<std::vector<int>> slot_images = slotImages(result, slotByName(sig.slot));
@@ -482,6 +486,7 @@ void addEvalCommand(CLI::App& app) {
           std::string png = info.bytes, err;
           std::string const what = info.uri.empty() ? a->result + " image " + std::to_string(image)
                                                     : (std::filesystem::path(a->result).parent_path() / info.uri).string();
+          if (png.empty() && info.uri.empty()) fail("result " + a->result + ": " + what + " holds no bytes", 2);
           if (png.empty() && !readFile(what, png, err)) fail(err);
           decodeOrFail(png, what);
         }
@@ -561,7 +566,12 @@ void addEvalCommand(CLI::App& app) {
     out["sae_max"] = sae->max;
     out["samples"] = sae->samples;
     out["size"] = {image->width, image->height};
-    if (images.size() > 1) out["atlases"] = images.size();
+    if (images.size() > 1) {
+      out["atlases"] = images.size();
+      nlohmann::json sizes = nlohmann::json::array();
+      for (Image const& i : images) sizes.push_back({i.width, i.height});
+      out["sizes"] = sizes;  // `size` is the first atlas's
+    }
     out["signal"] = spec->kindString();
     out["charts"] = check.charts;
     out["flipped_triangles"] = check.flipped_triangles;
@@ -593,8 +603,10 @@ void addEvalCommand(CLI::App& app) {
     if (a->json) {
       std::cout << out.dump(2) << "\n";
     } else {
-      std::printf("SAE rms %.6g  max %.6g  (%lld samples, %dx%d)\n", sae->rms, sae->max,
-                  static_cast<long long>(sae->samples), image->width, image->height);
+      std::string sizes;
+      for (Image const& i : images) sizes += (sizes.empty() ? "" : ", ") + std::to_string(i.width) + "x" + std::to_string(i.height);
+      std::printf("SAE rms %.6g  max %.6g  (%lld samples, %s%s)\n", sae->rms, sae->max,
+                  static_cast<long long>(sae->samples), images.size() > 1 ? "atlases " : "", sizes.c_str());
       std::printf("charts %d  flipped %lld  overlapping texels %lld  out-of-range UVs %lld\n",
                   check.charts, static_cast<long long>(check.flipped_triangles),
                   static_cast<long long>(check.overlapping_texels),

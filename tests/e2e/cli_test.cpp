@@ -859,6 +859,9 @@ TEST(CliBake, AtlasPerMaterialAndEvalFindsEachPartsTexture) {
     EXPECT_NEAR(ev["sae_rms"].get<double>(), measured, 1e-5 * measured) << extra;
     CliRun v = validate(fs::path(out) / "result.glb");
     EXPECT_EQ(v.code, 0) << v.out;
+    CliRun one = run("eval " + out + "/result.glb" + source + " --texture " + out + "/texture-material0.png", true);
+    EXPECT_EQ(one.code, 2);
+    EXPECT_NE(one.out.find("one atlas per material"), std::string::npos) << one.out;
     if (!extra.empty()) {  // a texture that is not there is named
       fs::remove(fs::path(out) / "texture-material1.png");
       CliRun missing = run("eval " + out + "/result.glb" + source, true);

@@ -144,7 +144,9 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
       double const dist = (pa + t * d - q).norm();
       if (dist < best) {
         best = dist;
-        border = across[size_t(p.face)][size_t(i)] < 0;
+        int const other = across[size_t(p.face)][size_t(i)];
+        // Faces of different textures (atlases of different materials) meet at a texture border.
+        border = other < 0 || face_texture[size_t(other)] != face_texture[size_t(p.face)];
       }
     }
     int bin = 0;

@@ -291,6 +291,9 @@ class ProgressMeter {
   // One atlas of several (BakeOptions::atlas_per): the per-atlas stages' fractions from here on
   // fill [lo, hi) of each stage (its share of the faces).
   void part(double lo, double hi) {
+    // The stage being left ends within the atlas it belonged to.
+    if (!current_.empty()) done_[current_] = std::max(done_[current_], endOf(current_));
+    current_.clear();
     part_lo_ = lo;
     part_hi_ = hi;
   }
@@ -693,6 +696,10 @@ struct Parameterized {
   std::vector<int> all_faces;
   int threads = 1;
   SurfaceValues const* values = nullptr;  // the first map's, when read from a material (supersampling)
+  // What the memory checks of a size search count (pipeline/memory_estimate.h): the whole target's
+  // faces and the number of atlases (one per material), whichever atlas this is.
+  int64_t whole_faces = 0;
+  int atlases = 1;
 };
 
 // The supersampling of a map's covered texels (BakeOptions::supersample): the option when given,
@@ -808,7 +815,7 @@ Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& 
   if (o.target_sae <= 0) return packAt(p, param, o.size > 0 ? o.size : 512, o, stageProgress(progress, "pack"));
   Result<SizedAtlas> sized = internalError("no atlas");
   for (int size = 64; size <= o.max_size; size *= 2) {
-    if (size > 64 && !checkBakeMemory(p.mesh.numFaces(), source_faces, size, o)) {
+    if (size > 64 && !checkBakeMemory(p.whole_faces, source_faces, size, o, p.atlases)) {
       rep.warnings.push_back("target SAE: the memory limit per job stops the size search at " +
                              std::to_string(size / 2));
       return sized;
@@ -1008,7 +1015,7 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
                              " lowered the measured SAE by less than 1.3x; stopped there");
       last = true;
     }
-    if (!last && !checkBakeMemory(p.mesh.numFaces(), source_faces, size * 2, o)) {
+    if (!last && !checkBakeMemory(p.whole_faces, source_faces, size * 2, o, p.atlases)) {
       rep.warnings.push_back("target SAE: the memory limit per job stops the size at " + std::to_string(size));
       last = true;
     }
@@ -1184,8 +1191,10 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
   Mesh const& atlas_mesh = baked.atlas.atlas.mesh;
   int const size = baked.atlas.size;
   ProgressTicker tick(progress, "eval");
-  Result<AtlasCheck> checked = checkAtlasWithProgress(atlas_mesh, size, size, co, [&](double f) {
-    return tick(0.8 * f, "checking the atlas");
+  // The measurement has brought eval to 1; the check reports there, so the stage's fraction never
+  // goes back.
+  Result<AtlasCheck> checked = checkAtlasWithProgress(atlas_mesh, size, size, co, [&](double) {
+    return tick(1, "checking the atlas");
   });
   if (!checked) return checked.status();
   AtlasCheck const& check = *checked;
@@ -1275,14 +1284,17 @@ class FaceSubsetSignal final : public Signal {
 // The charts, tensors, parameterization, packing, [tuning,] bake and measurement of one atlas of
 // `mesh`, whose maps are `signals` (one per entry of `maps`, read on this mesh). Fills `rep` with
 // the atlas's figures.
+// `label` is the first charts event's message; `whole_faces` and `atlases` are what the memory
+// checks count (Parameterized).
 Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> const& signals,
                                  std::vector<MapState> const& maps, int64_t source_faces, BakeOptions const& o,
-                                 ProgressCallback const& progress, StageTimer& timer, BakeReport& rep) {
+                                 ProgressCallback const& progress, StageTimer& timer, BakeReport& rep,
+                                 std::string const& label = "", int64_t whole_faces = -1, int atlases = 1) {
   Metric const metric = *parseMetric(o.metric);
   bool const several = maps.size() > 1;
   Signal const& signal = *signals[0];
   ConcatenatedSignal const all_maps(signals);
-  if (!report(progress, {"charts", 0, 0, 0, ""})) return cancelled("cancelled");
+  if (!report(progress, {"charts", 0, 0, 0, label})) return cancelled("cancelled");
   Result<ChartSet> charts = chartStage(mesh, several ? static_cast<Signal const&>(all_maps) : signal, o, progress);
   if (!charts) return charts.status();
   timer.lap("charts");
@@ -1316,7 +1328,9 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
 
   std::vector<int> all_faces(mesh.numFaces());
   std::iota(all_faces.begin(), all_faces.end(), 0);
-  Parameterized const p{mesh, *charts, tensors, metric, std::move(all_faces), o.threads, maps[0].values.get()};
+  Parameterized const p{mesh,          *charts,   tensors,
+                        metric,        std::move(all_faces), o.threads,
+                        maps[0].values.get(), whole_faces >= 0 ? whole_faces : mesh.numFaces(), atlases};
   Result<ParameterizedCharts> param = o.uv == "optimize"
                                           ? paramStage(p, o.stretch_fraction, stageProgress(progress, "param"))
                                           : laidOutStage(p, o.uv, progress);
@@ -1396,10 +1410,16 @@ std::vector<MaterialAtlas> materialAtlases(LoadedMesh const& target, BakeOptions
   if (o.atlas_per != "material") return {};
   Mesh const& mesh = target.mesh;
   if (mesh.face_primitive.size() != size_t(mesh.numFaces()) || target.primitives.empty()) return {};
+  // A material index the file's materials do not have is no material, as the writer takes it.
+  nlohmann::json const materials = target.materials.materials_json.empty()
+                                       ? nlohmann::json::array()
+                                       : nlohmann::json::parse(target.materials.materials_json, nullptr, false);
+  int const known = materials.is_array() ? static_cast<int>(materials.size()) : 0;
   std::map<int, std::vector<int>> by_material;
   for (int f = 0; f < mesh.numFaces(); ++f) {
     int const p = mesh.face_primitive[size_t(f)];
-    int const material = p >= 0 && size_t(p) < target.primitives.size() ? target.primitives[size_t(p)].material : -1;
+    int material = p >= 0 && size_t(p) < target.primitives.size() ? target.primitives[size_t(p)].material : -1;
+    if (material >= known) material = -1;
     by_material[material < 0 ? std::numeric_limits<int>::max() : material].push_back(f);
   }
   std::vector<MaterialAtlas> out;
@@ -1485,6 +1505,10 @@ void describeAtlases(std::vector<MaterialAtlas> const& atlases, std::vector<Bake
     a.utilization = r.utilization;
     a.coverage = r.coverage;
     a.stretch = r.stretch;
+    a.stretch_fraction = r.stretch_fraction;
+    a.tuned = r.tuned;
+    a.tune_samples = r.tune_samples;
+    a.tune_tries = r.tune_tries;
     a.maps = r.maps;
     for (size_t i = 0; i < a.maps.size(); ++i) a.maps[i].texture = atlases[g].textures[i];
     rep.atlases.push_back(std::move(a));
@@ -1563,17 +1587,18 @@ std::string reportJson(BakeReport const& r) {
   rj["overlapping_texels"] = r.overlapping_texels;
   rj["stretch_fraction"] = r.stretch_fraction;
   rj["supersample"] = r.supersample;
-  if (r.tuned) {
+  auto tuningJson = [](int64_t samples, std::vector<BakeReport::TuneTry> const& list) {
     nlohmann::json tries = nlohmann::json::array();
-    for (BakeReport::TuneTry const& t : r.tune_tries) {
+    for (BakeReport::TuneTry const& t : list) {
       if (t.sae) {
         tries.push_back({{"stretch_fraction", t.stretch_fraction}, {"sae", *t.sae}});
       } else {
         tries.push_back({{"stretch_fraction", t.stretch_fraction}, {"sae", nullptr}, {"error", t.error}});
       }
     }
-    rj["stretch_fraction_tuning"] = {{"samples", r.tune_samples}, {"tries", tries}};
-  }
+    return nlohmann::json{{"samples", samples}, {"tries", tries}};
+  };
+  if (r.tuned) rj["stretch_fraction_tuning"] = tuningJson(r.tune_samples, r.tune_tries);
   nlohmann::json per_chart = nlohmann::json::array();
   for (BakeReport::Chart const& c : r.chart_details) {
     per_chart.push_back({{"faces", c.faces},
@@ -1622,7 +1647,10 @@ std::string reportJson(BakeReport const& r) {
                           {"sae", saeJson(a.sae)},
                           {"utilization", a.utilization},
                           {"coverage", a.coverage},
-                          {"stretch", a.stretch}};
+                          {"stretch", a.stretch},
+                          {"stretch_fraction", a.stretch_fraction}};
+      if (a.tuned) j["stretch_fraction_tuning"] = tuningJson(a.tune_samples, a.tune_tries);
+      if (a.sae.target) j["sae"]["baked_sizes"] = a.sae.baked_sizes;
       if (!a.maps.empty()) j["maps"] = mapsJson(a.maps);
       atlases.push_back(std::move(j));
     }
@@ -1703,7 +1731,9 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   std::vector<MaterialAtlas> atlases = materialAtlases(inputs->target, o);
   if (o.atlas_per == "material" && atlases.size() < 2) {
     rep.warnings.push_back("atlas per material: the target has " +
-                           std::string(atlases.empty() ? "one material (or none)" : "one material") +
+                           std::string(atlases.empty()              ? "no glTF primitives"
+                                       : atlases[0].material < 0 ? "no material"
+                                                                  : "one material") +
                            ", so it has one atlas");
     atlases.clear();
   }
@@ -1738,7 +1768,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     double done_faces = 0;
     for (size_t g = 0; g < atlases.size(); ++g) {
       MaterialAtlas& a = atlases[g];
-      meter.part(done_faces / total_faces, (done_faces + double(a.faces.size())) / total_faces * 0.95);
+      meter.part(done_faces / total_faces * 0.95, (done_faces + double(a.faces.size())) / total_faces * 0.95);
       done_faces += double(a.faces.size());
       Mesh const part = subMesh(mesh, a.faces);
       std::vector<std::unique_ptr<Signal>> own;
@@ -1748,11 +1778,13 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
         signals.push_back(own.back().get());
       }
       std::string const label = a.material >= 0 ? "material " + std::to_string(a.material) : "no material";
-      if (!report(progress, {"charts", 0, 0, 0, label + " (" + std::to_string(a.faces.size()) + " faces)"}))
-        return cancelled("cancelled");
       BakeReport part_rep;
       part_rep.metric = rep.metric;
-      Result<AtlasOutcome> outcome = atlasStages(part, signals, maps, source_faces, o, progress, timer, part_rep);
+      part_rep.sae.target = rep.sae.target;
+      Result<AtlasOutcome> outcome =
+          atlasStages(part, signals, maps, source_faces, o, progress, timer, part_rep,
+                      label + " (" + std::to_string(a.faces.size()) + " faces)", mesh.numFaces(),
+                      static_cast<int>(atlases.size()));
       if (!outcome) return Status(outcome.status().code(), label + ": " + outcome.status().message());
       for (size_t i = 0; i < maps.size(); ++i) {
         std::string const name = maps[i].texture;  // texture.png or texture-KIND.png

@@ -264,6 +264,20 @@ TEST(Sae, EachFaceReadsItsOwnTexture) {
   Result<SaeResult> single = measureSae(m, b, enc, truth, so);
   ASSERT_TRUE(one.isOk() && single.isOk());
   EXPECT_EQ(one->rms, single->rms);
+  // The breakdown counts the edge between faces of different textures as a chart border: the two
+  // faces' shared diagonal is interior with one texture, and a border with two.
+  SaeOptions bo = so;
+  bo.breakdown = true;
+  auto interior = [](SaeResult const& x) {
+    double sum = 0;
+    for (SaeBand const& band : x.bands) sum += band.border ? 0 : band.area_fraction;
+    return sum;
+  };
+  Result<SaeResult> shared = measureSae(m, {&a, &b}, {1, 1}, enc, truth, bo);
+  Result<SaeResult> apart = measureSae(m, {&a, &b}, {0, 1}, enc, truth, bo);
+  ASSERT_TRUE(shared.isOk() && apart.isOk());
+  EXPECT_GT(interior(*shared), 0.2);
+  EXPECT_EQ(interior(*apart), 0);
   // Indices that do not fit are refused.
   EXPECT_EQ(measureSae(m, {&a, &b}, {0}, enc, truth, so).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(measureSae(m, {&a, &b}, {0, 2}, enc, truth, so).status().code(), StatusCode::kInvalidArgument);

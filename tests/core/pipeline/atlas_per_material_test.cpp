@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <set>
 #include <vector>
 #include <string>
@@ -15,6 +16,7 @@
 #include "sigparam/image/png_io.h"
 #include "sigparam/mesh/gltf_io.h"
 #include "sigparam/pipeline/bake.h"
+#include "sigparam/pipeline/memory_estimate.h"
 
 namespace sigparam {
 namespace {
@@ -209,6 +211,57 @@ TEST(AtlasPerMaterial, ProgressRunsThroughEveryAtlasAndACancelStopsIt) {
   });
   ASSERT_FALSE(stopped.isOk());
   EXPECT_EQ(stopped.status().code(), StatusCode::kCancelled);
+}
+
+// --target-sae and --tune-stretch-fraction work per atlas: each searches its own size and tunes its
+// own λ, and report.json says so per atlas.
+TEST(AtlasPerMaterial, EachAtlasSearchesItsOwnSizeAndTunesItsOwnStretchFraction) {
+  BakeOptions o = perMaterial();
+  o.size = 0;
+  o.target_sae = 1e-4;
+  o.max_size = 256;
+  Result<BakeOutputs> sized = bake(scene(), o, {});
+  ASSERT_TRUE(sized.isOk()) << sized.status().toString();
+  json const r = json::parse(*sized->find("report.json"));
+  ASSERT_EQ(r["atlases"].size(), 2u);
+  size_t tries = 0;
+  for (json const& a : r["atlases"]) {
+    ASSERT_TRUE(a["sae"].contains("baked_sizes")) << a.dump();
+    EXPECT_EQ(a["sae"]["baked_sizes"].back(), a["size"][0]);
+    tries += a["sae"]["baked_sizes"].size();
+  }
+  EXPECT_EQ(r["sae"]["baked_sizes"].size(), tries);
+  o = perMaterial();
+  o.size = 64;
+  o.tune_stretch_fraction = true;
+  Result<BakeOutputs> tuned = bake(scene(), o, {});
+  ASSERT_TRUE(tuned.isOk()) << tuned.status().toString();
+  json const t = json::parse(*tuned->find("report.json"));
+  for (json const& a : t["atlases"]) {
+    ASSERT_TRUE(a.contains("stretch_fraction_tuning")) << a.dump();
+    EXPECT_EQ(a["stretch_fraction_tuning"]["tries"].size(), std::size(kTuneStretchFractions));
+    EXPECT_GT(a["stretch_fraction"].get<double>(), 0);
+  }
+  EXPECT_EQ(t["stretch_fraction"], t["atlases"][0]["stretch_fraction"]);
+}
+
+// The memory limit counts every atlas's texture: a bake that fits as one scene atlas can be refused
+// per material, before any heavy stage, naming the atlases.
+TEST(AtlasPerMaterial, TheMemoryLimitCountsEveryAtlas) {
+  BakeOptions o = perMaterial();
+  o.size = 1024;
+  int64_t const faces = 2 * 934 + 562;
+  int64_t const one = estimateBakeBytes(faces, 0, 1024, false, false, 1, 1);
+  int64_t const two = estimateBakeBytes(faces, 0, 1024, false, false, 1, 2);
+  ASSERT_LT(one, two);
+  o.max_memory_bytes = (one + two) / 2;
+  Result<BakeOutputs> refused = bake(scene(), o, {});
+  ASSERT_FALSE(refused.isOk());
+  EXPECT_EQ(refused.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(refused.status().message().find("in each of 2 atlases"), std::string::npos) << refused.status().message();
+  o.atlas_per = "scene";
+  o.size = 128;  // the same limit admits the scene layout
+  EXPECT_TRUE(bake(scene(), o, {}).isOk());
 }
 
 // A target of one material gets one atlas, with a note saying so.

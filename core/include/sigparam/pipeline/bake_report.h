@@ -92,6 +92,10 @@ struct BakeReport {
     double utilization = 0;
     double coverage = 0;
     double stretch = 0;
+    double stretch_fraction = 0;        // λ used (each atlas tunes its own)
+    bool tuned = false;
+    int64_t tune_samples = 0;
+    std::vector<TuneTry> tune_tries;
     std::vector<Map> maps;              // with several maps: each map's figures on this atlas
   };
   std::vector<Atlas> atlases;
