@@ -468,7 +468,29 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
     // else computed as sigparam computes a result's (mesh/tangents.h).
     bool const own = mesh.hasAttribute("NORMAL") && mesh.hasAttribute("TANGENT") &&
                      mesh.attributes.at("TANGENT").cols() == 4 && mesh.attributes.at("NORMAL").cols() == 3;
-    Result<Mesh> framed = own ? Result<Mesh>(mesh) : withTangentFrames(mesh);
+    // Computed frames follow the UV set the normal textures sample (glTF: "the texture coordinates
+    // associated with the normal texture"); materials that sample different sets cannot share them.
+    int set = -1;
+    std::string first;
+    for (size_t i = 0; i < v->materials_.size(); ++i) {
+      MaterialRule const& r = v->materials_[i];
+      if (!r.has[0]) continue;
+      if (set >= 0 && r.textures[0].set != set)
+        return invalidArgument("normal map frames: the normalTexture of material " + first + " samples TEXCOORD_" +
+                               std::to_string(set) + " and that of material " + std::to_string(i) + " TEXCOORD_" +
+                               std::to_string(r.textures[0].set) + "; the source's tangent frames (computed, it has no "
+                               "TANGENT) follow one UV set");
+      if (set < 0) first = std::to_string(i);
+      set = r.textures[0].set;
+    }
+    Mesh frames_from = mesh;
+    if (!own && set > 0) {
+      if (size_t(set) >= v->sets_.size() || v->sets_[size_t(set)].rows() != mesh.numVertices())
+        return invalidArgument("normal map frames: the mesh has no TEXCOORD_" + std::to_string(set) +
+                               " for the normalTexture to compute its tangent frames from");
+      frames_from.UV = v->sets_[size_t(set)];  // the frames only; the values still sample each set
+    }
+    Result<Mesh> framed = own ? Result<Mesh>(mesh) : withTangentFrames(frames_from);
     if (!framed) return Status(framed.status().code(), "normal map frames: " + framed.status().message());
     return std::shared_ptr<SurfaceValues const>(
         std::make_shared<NormalMapValues>(std::shared_ptr<SurfaceValues const>(std::move(v)), std::move(framed).value()));

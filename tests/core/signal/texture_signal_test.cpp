@@ -188,6 +188,23 @@ TEST(TextureSignal, ANormalMapBecomesObjectSpaceNormalsThroughTheFrames) {
     worst = std::max(worst, (Eigen::Vector3d(out[0], out[1], out[2]) - expected).norm());
   }
   EXPECT_LT(worst, 1e-5);  // the frame's float32 rounding
+  // A normalTexture on TEXCOORD_1 (TEXCOORD_0 another, rotated layout): the computed frames follow
+  // the set it samples, so the normals are the same as above.
+  json on_set1 = {{"normalTexture", {{"index", 0}, {"scale", scale}, {"texCoord", 1}}}};
+  LoadedMesh second = texturedPlane(on_set1, 33071);
+  second.mesh.attributes["TEXCOORD_1"] = second.mesh.UV;
+  for (int v = 0; v < second.mesh.numVertices(); ++v)
+    second.mesh.UV.row(v) << second.mesh.V(v, 1), 1 - second.mesh.V(v, 0);  // 90° turned
+  auto from_set1 = makeMaterialValues(second, *spec);
+  ASSERT_TRUE(from_set1.isOk()) << from_set1.status().toString();
+  double apart = 0;
+  for (auto const& sp : test::randomPoints(high.mesh, 500, 9)) {
+    double a[3], b[3];
+    (*values)->at(sp.face, sp.bary, a);
+    (*from_set1)->at(sp.face, sp.bary, b);
+    for (int k = 0; k < 3; ++k) apart = std::max(apart, std::abs(a[k] - b[k]));
+  }
+  EXPECT_LT(apart, 1e-6);
   // Without a normalTexture in any material there is no map to read.
   auto none = makeMaterialValues(texturedPlane(json::object(), 33071), *spec);
   EXPECT_EQ(none.status().code(), StatusCode::kInvalidArgument);
