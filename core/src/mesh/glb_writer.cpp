@@ -158,31 +158,57 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
     own[m.material] = {first, textures.size()};
   }
   bool const baked = !textures.empty();
+  std::set<std::string> extensions;  // of the materials and their textureInfos: extensionsUsed
+  json images = json::array(), texture_list = json::array(), samplers = json::array();
+  auto embed = [&](std::string const& bytes, char const* mime) {
+    pad4();
+    size_t const offset = bin_.size();
+    bin_ += bytes;
+    views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset}});
+    return json{{"bufferView", views_.size() - 1}, {"mimeType", mime}};
+  };
   if (baked) {
-    json images = json::array(), texture_list = json::array();
     for (size_t i = 0; i < textures.size(); ++i) {
-      json image;
-      if (!textures[i].embedded_png.empty()) {
-        pad4();
-        size_t const offset = bin_.size();
-        bin_ += textures[i].embedded_png;
-        views_.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin_.size() - offset}});
-        image = {{"bufferView", views_.size() - 1}, {"mimeType", "image/png"}};
-      } else {
-        image = {{"uri", textures[i].uri}};
-      }
-      images.push_back(image);
+      images.push_back(!textures[i].embedded_png.empty() ? embed(textures[i].embedded_png, "image/png")
+                                                         : json{{"uri", textures[i].uri}});
       texture_list.push_back({{"sampler", 0}, {"source", i}});
     }
-    doc["images"] = std::move(images);
-    doc["samplers"] = json::array(
-        {{{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}}});
-    doc["textures"] = std::move(texture_list);
+    samplers.push_back({{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}});
   }
+  // The input's textures the kept materials still name (--uv keep), after the baked ones.
+  std::map<int, int> carried;  // input texture -> output texture
+  for (GltfWriteOptions::CarriedTexture const& t : options.carried_textures) {
+    json texture = {{"source", images.size()}};
+    images.push_back(embed(t.image_bytes, t.mime_type == "image/jpeg" ? "image/jpeg" : "image/png"));
+    json const sampler = t.sampler_json.empty() ? json() : json::parse(t.sampler_json, nullptr, false);
+    if (sampler.is_object()) {
+      texture["sampler"] = samplers.size();
+      samplers.push_back(sampler);
+    }
+    carried[t.input] = static_cast<int>(texture_list.size());
+    texture_list.push_back(std::move(texture));
+  }
+  if (!images.empty()) doc["images"] = std::move(images);
+  if (!samplers.empty()) doc["samplers"] = std::move(samplers);
+  if (!texture_list.empty()) doc["textures"] = std::move(texture_list);
+  // A kept material's textureInfos name input textures: renumbered, or left out when not carried.
+  auto renumber = [&](json& owner, char const* key) {
+    if (!owner.is_object() || !owner.contains(key)) return;
+    json& info = owner[key];
+    auto const it = info.is_object() && info.contains("index") && info["index"].is_number_integer()
+                        ? carried.find(info["index"].get<int>())
+                        : carried.end();
+    if (it == carried.end()) {
+      owner.erase(key);
+      return;
+    }
+    info["index"] = it->second;
+    if (info.contains("extensions") && info["extensions"].is_object())
+      for (auto e = info["extensions"].begin(); e != info["extensions"].end(); ++e) extensions.insert(e.key());
+  };
   // Each primitive's "material" holds its input material's index until here (or nothing).
   json materials = json::array();
   std::map<int, int> output_of;  // input material (-1: none) -> output material
-  std::set<std::string> extensions;
   for (auto& m : doc["meshes"])
     for (auto& p : m["primitives"]) {
       int input = p.contains("material") ? p["material"].get<int>() : -1;
@@ -194,6 +220,10 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
         json material = input >= 0 ? json::parse(options.input_materials[size_t(input)], nullptr, false) : json();
         if (!material.is_object())
           material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}};
+        for (char const* key : {"normalTexture", "occlusionTexture", "emissiveTexture"}) renumber(material, key);
+        if (material.contains("pbrMetallicRoughness"))
+          for (char const* key : {"baseColorTexture", "metallicRoughnessTexture"})
+            renumber(material["pbrMetallicRoughness"], key);
         auto const mine = own.find(input);
         auto const [first, end] = mine != own.end() ? mine->second : std::pair<size_t, size_t>{0, shared};
         for (size_t i = first; i < end; ++i) setBakedSlot(material, textures[i].slot, static_cast<int>(i));

@@ -37,7 +37,7 @@ KeptMaterials keptMaterials(std::string const& materials_json, GltfWriteOptions:
 }
 
 KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfWriteOptions::Material> const& filled,
-                            bool uvs_kept) {
+                            bool uvs_kept, KeptTextures const* keep) {
   using M = GltfWriteOptions::Material;
   auto fills = [](M slot, std::string const& key) {
     switch (slot) {
@@ -64,6 +64,37 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
     std::string dropped, malformed;
     auto note = [](std::string& list, std::string const& what) { list += (list.empty() ? "" : ", ") + what; };
     auto isUnit = [](json const& v) { return v.is_number() && v.get<double>() >= 0 && v.get<double>() <= 1; };
+    std::string carried_note;  // why a texture the UVs would still fit was dropped
+    // A textureInfo of a slot the bake does not fill, kept when the result can carry its texture.
+    auto carry = [&](std::string const& key, json const& v, json& into) {
+      if (!uvs_kept || !keep) return false;
+      if (!v.is_object() || !v.contains("index") || !v["index"].is_number_integer()) return false;
+      int64_t const t = v["index"].get<int64_t>();
+      if (t < 0 || size_t(t) >= keep->carriable.size() || !keep->carriable[size_t(t)]) {
+        note(carried_note, key + ": its image is not PNG or JPEG bytes the bake has");
+        return false;
+      }
+      if (v.contains("texCoord") && !(v["texCoord"].is_number_integer() && v["texCoord"].get<int64_t>() == 0)) {
+        note(carried_note, key + ": it samples another UV set than TEXCOORD_0, which the result does not carry");
+        return false;
+      }
+      json info = json::object();
+      info["index"] = t;
+      if (v.contains("scale") && v["scale"].is_number()) info["scale"] = v["scale"];
+      if (v.contains("strength") && isUnit(v["strength"])) info["strength"] = v["strength"];
+      if (v.contains("extras")) info["extras"] = v["extras"];
+      if (!keep->uvs_transformed && v.contains("extensions") && v["extensions"].is_object()) {
+        json const& e = v["extensions"];
+        if (e.contains("KHR_texture_transform") && e["KHR_texture_transform"].is_object()) {
+          json tt = e["KHR_texture_transform"];
+          tt.erase("texCoord");  // TEXCOORD_0 only
+          info["extensions"]["KHR_texture_transform"] = tt;
+        }
+      }
+      into[key] = std::move(info);
+      out.textures.push_back(static_cast<int>(t));
+      return true;
+    };
     auto unitArray = [&](json const& v, size_t n) {
       if (!v.is_array() || v.size() != n) return false;
       for (json const& e : v)
@@ -76,7 +107,7 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
       std::string const& key = it.key();
       json const& v = it.value();
       if (key == "normalTexture" || key == "occlusionTexture" || key == "emissiveTexture") {
-        if (!replaced(key)) note(dropped, key);
+        if (!replaced(key) && !carry(key, v, m)) note(dropped, key);
       } else if (key == "name" ? v.is_string()
                  : key == "extras" ? true
                  : key == "doubleSided" ? v.is_boolean()
@@ -89,7 +120,7 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
         json pbr = json::object();
         for (auto p = v.begin(); p != v.end(); ++p) {
           if (p.key() == "baseColorTexture" || p.key() == "metallicRoughnessTexture") {
-            if (!replaced(p.key())) note(dropped, p.key());
+            if (!replaced(p.key()) && !carry(p.key(), p.value(), pbr)) note(dropped, p.key());
           } else if (p.key() == "baseColorFactor" ? unitArray(p.value(), 4)
                      : p.key() == "metallicFactor" || p.key() == "roughnessFactor" ? isUnit(p.value())
                      : p.key() == "extras") {
@@ -119,13 +150,19 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
     std::string const label = "material " + std::to_string(i) + (name.empty() ? "" : " '" + name + "'");
     if (!dropped.empty())
       out.warnings.push_back(label + ": kept without " + dropped +
-                             (uvs_kept ? " (the result keeps the input's UVs, so they still fit, but it does not carry the "
-                                         "input's images: attach them again from the input)"
-                                       : " (its textures map the input's UVs, which the atlas replaces)"));
+                             (uvs_kept && keep ? " (not carried: " +
+                                                     (carried_note.empty() ? std::string("textures named inside material extensions")
+                                                                           : carried_note) +
+                                                     ")"
+                              : uvs_kept ? " (the result keeps the input's UVs, so they still fit, but it does not carry the "
+                                           "input's images: attach them again from the input)"
+                                         : " (its textures map the input's UVs, which the atlas replaces)"));
     if (!malformed.empty())
       out.warnings.push_back(label + ": " + malformed + " dropped (not valid glTF 2.0, or unknown)");
     out.materials.push_back(m.dump());
   }
+  std::sort(out.textures.begin(), out.textures.end());
+  out.textures.erase(std::unique(out.textures.begin(), out.textures.end()), out.textures.end());
   return out;
 }
 

@@ -502,7 +502,10 @@ struct Inputs {
 
 Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, bool from_material, BakeReport& rep) {
   bool const own = in.signal_bytes.empty();
-  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o, own && from_material);
+  // The target's images: a signal read from its own material, or (--uv keep) textures the result
+  // carries.
+  Result<LoadedMesh> target =
+      loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o, (own && from_material) || o.uv == "keep");
   if (!target) return target.status();
   if (target->mesh.numFaces() > o.max_faces) {
     return resourceExhausted("mesh: " + std::to_string(target->mesh.numFaces()) +
@@ -1099,10 +1102,59 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
     if (maps.size() > 1) extras["maps"].push_back(one["signal"]);
   }
   wo.asset_extras_json = extras.dump();
-  // The input's materials, without the textures that map its old UVs.
-  KeptMaterials kept = keptMaterials(target.materials.materials_json, filled, o.uv == "keep");
+  // The input's materials, without the textures that map its old UVs; under --uv keep with the
+  // textures the bake does not replace, which still fit the kept UVs.
+  std::optional<KeptTextures> carry;
+  nlohmann::json const textures = nlohmann::json::parse(
+      target.materials.textures_json.empty() ? std::string("[]") : target.materials.textures_json, nullptr, false);
+  nlohmann::json const samplers = nlohmann::json::parse(
+      target.materials.samplers_json.empty() ? std::string("[]") : target.materials.samplers_json, nullptr, false);
+  // Texture t's image, when it is PNG or JPEG bytes at hand.
+  auto imageOf = [&](size_t t) -> GltfImageInfo const* {
+    if (!textures.is_array() || t >= textures.size() || !textures[t].is_object() || !textures[t].contains("source") ||
+        !textures[t]["source"].is_number_integer())
+      return nullptr;
+    int64_t const i = textures[t]["source"].get<int64_t>();
+    if (i < 0 || size_t(i) >= target.images.size()) return nullptr;
+    std::string const& b = target.images[size_t(i)].bytes;
+    bool const png = b.size() > 8 && b.compare(0, 4, "\x89PNG") == 0;
+    bool const jpeg = b.size() > 3 && static_cast<unsigned char>(b[0]) == 0xFF && static_cast<unsigned char>(b[1]) == 0xD8;
+    return png || jpeg ? &target.images[size_t(i)] : nullptr;
+  };
+  if (o.uv == "keep") {
+    carry.emplace();
+    for (size_t t = 0; textures.is_array() && t < textures.size(); ++t) carry->carriable.push_back(imageOf(t) != nullptr);
+    for (GltfPrimitiveSource const& p : target.primitives) carry->uvs_transformed |= !p.texcoord_transform.isIdentity();
+  }
+  KeptMaterials kept = keptMaterials(target.materials.materials_json, filled, o.uv == "keep", carry ? &*carry : nullptr);
   for (std::string const& w : kept.warnings) rep.warnings.push_back("result.glb: " + w);
   wo.input_materials = std::move(kept.materials);
+  for (int t : kept.textures) {
+    GltfImageInfo const* image = imageOf(size_t(t));
+    GltfWriteOptions::CarriedTexture c;
+    c.input = t;
+    c.image_bytes = image->bytes;
+    c.mime_type = static_cast<unsigned char>(image->bytes[0]) == 0xFF ? "image/jpeg" : "image/png";
+    // Its sampler, with the fields glTF defines in their valid values only.
+    if (textures[size_t(t)].contains("sampler") && textures[size_t(t)]["sampler"].is_number_integer()) {
+      int64_t const si = textures[size_t(t)]["sampler"].get<int64_t>();
+      if (samplers.is_array() && si >= 0 && size_t(si) < samplers.size() && samplers[size_t(si)].is_object()) {
+        nlohmann::json const& in = samplers[size_t(si)];
+        nlohmann::json out = nlohmann::json::object();
+        auto oneOf = [&](char const* key, std::initializer_list<int> values) {
+          if (in.contains(key) && in[key].is_number_integer() &&
+              std::find(values.begin(), values.end(), in[key].get<int>()) != values.end())
+            out[key] = in[key];
+        };
+        oneOf("magFilter", {9728, 9729});
+        oneOf("minFilter", {9728, 9729, 9984, 9985, 9986, 9987});
+        oneOf("wrapS", {33071, 33648, 10497});
+        oneOf("wrapT", {33071, 33648, 10497});
+        c.sampler_json = out.dump();
+      }
+    }
+    wo.carried_textures.push_back(std::move(c));
+  }
   // glTF multiplies the base colour by COLOR_0: a result whose texture is the base colour keeps the
   // target's colours as _COLOR_0 (data, not drawn; what eval compares a colour bake with).
   Mesh const* written = &atlas_mesh;

@@ -31,6 +31,20 @@ Mesh triangleWithUv() {
   return m;
 }
 
+// A triangle with UVs loaded as one primitive of input material 0, without a node hierarchy (the
+// one-node form of writeGlbWithScene).
+LoadedMesh oneMaterialTriangle() {
+  LoadedMesh source;
+  source.mesh = triangleWithUv();
+  source.mesh.face_primitive = {0};
+  GltfPrimitiveSource p;
+  p.mesh = 0;
+  p.primitive = 0;
+  p.material = 0;
+  source.primitives = {p};
+  return source;
+}
+
 TEST(GltfMaterials, KeptMaterialsKeepEveryPropertyButTheTextures) {
   json const input = json::array(
       {{{"name", "Paint"},
@@ -134,15 +148,7 @@ TEST(GltfMaterials, TheBakedSlotGoesIntoTheKeptMaterialAndItsExtensionsAreDeclar
   KeptMaterials const kept = keptMaterials(
       R"([{"name": "Glow", "pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 1], "roughnessFactor": 0.2},
            "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 2}}}])");
-  Mesh const m = triangleWithUv();
-  LoadedMesh source;  // no hierarchy: the one-node form, with the input's one material
-  source.mesh = m;
-  source.mesh.face_primitive = {0};
-  GltfPrimitiveSource p;
-  p.mesh = 0;
-  p.primitive = 0;
-  p.material = 0;
-  source.primitives = {p};
+  LoadedMesh const source = oneMaterialTriangle();
   GltfWriteOptions o;
   o.input_materials = kept.materials;
   o.material = M::kBaseColor;
@@ -234,6 +240,60 @@ TEST(GltfMaterials, EachMaterialCanNameItsOwnTextures) {
   ASSERT_TRUE(mixed_images.isOk());
   EXPECT_EQ(reread->images[size_t((*mixed_images)[0])].uri, "shared.png");
   EXPECT_EQ(reread->images[size_t((*mixed_images)[2])].uri, "stone.png");
+}
+
+// --uv keep: the input's textures of slots the bake does not fill still fit the kept UVs and are
+// carried (KeptTextures): kept where the texture can be carried and samples TEXCOORD_0, with their
+// KHR_texture_transform unless the UVs carry it already; the writer embeds their images after the
+// baked texture, renumbers them and declares the transform.
+TEST(GltfMaterials, UnderKeptUvsTheInputsOwnTexturesAreCarried) {
+  json const input = json::array({{{"name", "Painted"},
+                                   {"pbrMetallicRoughness",
+                                    {{"baseColorTexture",
+                                      {{"index", 0},
+                                       {"extensions", {{"KHR_texture_transform", {{"scale", {2.0, 2.0}}}}}}}}}},
+                                   {"normalTexture", {{"index", 1}, {"texCoord", 1}}},
+                                   {"occlusionTexture", {{"index", 1}}},
+                                   {"emissiveTexture", {{"index", 2}}}}});
+  KeptTextures keep;
+  keep.carriable = {1, 1, 0};  // texture 2's image is not at hand
+  KeptMaterials const kept = keptMaterials(input.dump(), {M::kOcclusion}, true, &keep);
+  ASSERT_EQ(kept.materials.size(), 1u);
+  json const m = json::parse(kept.materials[0]);
+  EXPECT_EQ(m["pbrMetallicRoughness"]["baseColorTexture"]["index"], 0);
+  EXPECT_EQ(m["pbrMetallicRoughness"]["baseColorTexture"]["extensions"]["KHR_texture_transform"]["scale"],
+            json::array({2.0, 2.0}));
+  EXPECT_FALSE(m.contains("normalTexture"));    // TEXCOORD_1
+  EXPECT_FALSE(m.contains("occlusionTexture"));  // the baked slot: the writer fills it
+  EXPECT_FALSE(m.contains("emissiveTexture"));   // not carriable
+  EXPECT_EQ(kept.textures, std::vector<int>{0});
+  ASSERT_EQ(kept.warnings.size(), 1u);
+  EXPECT_NE(kept.warnings[0].find("normalTexture: it samples another UV set"), std::string::npos) << kept.warnings[0];
+  EXPECT_NE(kept.warnings[0].find("emissiveTexture: its image is not PNG or JPEG"), std::string::npos) << kept.warnings[0];
+  keep.uvs_transformed = true;  // quantized UVs the loader already transformed
+  json const applied = json::parse(keptMaterials(input.dump(), {M::kOcclusion}, true, &keep).materials[0]);
+  EXPECT_FALSE(applied["pbrMetallicRoughness"]["baseColorTexture"].contains("extensions"));
+
+  GltfWriteOptions o;
+  o.material = M::kOcclusion;
+  o.input_materials = kept.materials;
+  o.carried_textures = {{0, R"({"wrapS": 10497, "wrapT": 33648})", "\x89PNG painted", "image/png"}};
+  LoadedMesh const source = oneMaterialTriangle();
+  auto glb = writeGlbWithScene(source.mesh, source, o);
+  ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+  json doc;
+  std::string bin;
+  splitGlb(*glb, doc, bin);
+  json const& out = doc["materials"][0];
+  EXPECT_EQ(out["occlusionTexture"]["index"], 0);                   // baked
+  EXPECT_EQ(out["pbrMetallicRoughness"]["baseColorTexture"]["index"], 1);  // carried, renumbered
+  json const& texture = doc["textures"][1];
+  EXPECT_EQ(doc["samplers"][texture["sampler"].get<int>()], json::parse(R"({"wrapS": 10497, "wrapT": 33648})"));
+  json const& image = doc["images"][texture["source"].get<int>()];
+  EXPECT_EQ(image["mimeType"], "image/png");
+  json const& view = doc["bufferViews"][image["bufferView"].get<int>()];
+  EXPECT_EQ(bin.substr(view.value("byteOffset", 0), view["byteLength"].get<size_t>()), "\x89PNG painted");
+  EXPECT_EQ(doc["extensionsUsed"], json::array({"KHR_texture_transform"}));
 }
 
 }  // namespace

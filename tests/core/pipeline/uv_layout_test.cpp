@@ -76,6 +76,30 @@ TEST(UvLayout, KeepBakesOntoTheTargetsUvsUnchanged) {
   EXPECT_GT(r["sae"]["measured"].get<double>(), 0);
 }
 
+// The scene of the glTF assets has a base-colour texture on its own TEXCOORD_0: a normal map baked
+// onto those UVs (--uv keep) leaves it fitting, so result.glb carries it, its image as it was, beside
+// the baked normalTexture.
+TEST(UvLayout, KeepCarriesTheInputsTexturesTheBakeDoesNotReplace) {
+  BakeInputs in;
+  in.mesh_bytes = testing::readFile(std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/scene.glb");
+  in.mesh_name = "scene.glb";
+  Result<BakeOutputs> out = bake(in, layout("keep"), {});
+  ASSERT_TRUE(out.isOk()) << out.status().toString();
+  Result<LoadedMesh> input = loadGltf(in.mesh_bytes, "scene.glb", {.load_images = true});
+  Result<LoadedMesh> result = loadGltf(*out->find("result.glb"), "result.glb", {.load_images = true});
+  ASSERT_TRUE(input.isOk() && result.isOk());
+  Result<std::vector<int>> color = slotImages(*result, GltfWriteOptions::Material::kBaseColor);
+  Result<std::vector<int>> normal = slotImages(*result, GltfWriteOptions::Material::kNormal);
+  ASSERT_TRUE(color.isOk() && normal.isOk());
+  for (size_t p = 0; p < color->size(); ++p) {
+    ASSERT_GE((*color)[p], 0) << p;
+    EXPECT_EQ(result->images[size_t((*color)[p])].bytes, input->images[0].bytes);
+    EXPECT_EQ(result->images[size_t((*normal)[p])].bytes, *out->find("texture.png"));
+  }
+  for (nlohmann::json const& w : reportOf(*out)["warnings"])
+    EXPECT_EQ(w.get<std::string>().find("baseColorTexture"), std::string::npos) << w;
+}
+
 // The glTF assets (tests/assets) carry a planar projection as TEXCOORD_0: one island folds onto
 // itself (front and back), so keep reports shared texels and mirrored faces instead of refusing;
 // the quantized form (gltfpack's 12-bit integer UVs with their dequantization in

@@ -177,6 +177,17 @@ struct GltfWriteOptions {
     std::vector<Texture> textures;
   };
   std::vector<MaterialTextures> material_textures;
+  // The input's own textures that kept materials still name (--uv keep, keptMaterials with
+  // KeptTextures): each written after the baked ones with its sampler (JSON object; "" = none, glTF's
+  // default) and its image embedded (bytes and MIME type). input_materials name them by `input`, the
+  // input's texture index, which the writer renumbers. Default none.
+  struct CarriedTexture {
+    int input = -1;
+    std::string sampler_json;
+    std::string image_bytes;
+    std::string mime_type;
+  };
+  std::vector<CarriedTexture> carried_textures;
   std::string generator = "sigparam";  // asset.generator, default "sigparam"
   // The input's materials as the result keeps them (keptMaterials below), indexed like
   // GltfPrimitiveSource::material. writeGlbWithScene gives each primitive the kept form of its
@@ -196,17 +207,30 @@ struct GltfWriteOptions {
 struct KeptMaterials {
   std::vector<std::string> materials;  // one JSON object per input material, in order
   std::vector<std::string> warnings;
+  std::vector<int> textures;  // with KeptTextures: the input texture indices the materials still name
+};
+// Under --uv keep the result's TEXCOORD_0 is the input's, so the input's textures that the bake does
+// not replace still fit, and a result can carry them (GltfWriteOptions::carried_textures):
+// `carriable[t]` says whether input texture t can be carried (its image's bytes at hand, PNG or
+// JPEG). `uvs_transformed`: the loader applied a KHR_texture_transform to TEXCOORD_0 (a quantized
+// one, GltfPrimitiveSource::texcoord_transform), so a kept textureInfo's own transform is dropped
+// (the UVs carry it already).
+struct KeptTextures {
+  std::vector<char> carriable;
+  bool uvs_transformed = false;
 };
 // `filled`: the slots the bake fills (GltfWriteOptions::material): their textures are replaced, not
 // lost, and not warned about. `uvs_kept`: the result keeps the input's TEXCOORD_0 (--uv keep), so
-// the dropped textures would still fit; the warning says so (the result does not carry the input's
-// images).
+// the dropped textures would still fit; without KeptTextures the warning says so (the result then
+// does not carry the input's images).
 KeptMaterials keptMaterials(std::string const& materials_json,
                             GltfWriteOptions::Material filled = GltfWriteOptions::Material::kNone,
                             bool uvs_kept = false);
-// The same with several filled slots (several maps).
+// The same with several filled slots (several maps). With `keep` (and uvs_kept) the textureInfos
+// of slots the bake does not fill are kept where they sample TEXCOORD_0 and name a carriable
+// texture; the others are dropped with a warning naming why.
 KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfWriteOptions::Material> const& filled,
-                            bool uvs_kept = false);
+                            bool uvs_kept = false, KeptTextures const* keep = nullptr);
 
 // For each primitive instance of a loaded file (LoadedMesh::primitives), the image (an index of
 // LoadedMesh::images) that its material's `slot` samples: the textureInfo's texture's source, -1
