@@ -175,11 +175,36 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
     }
     samplers.push_back({{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}});
   }
-  // The input's textures the kept materials still name (--uv keep), after the baked ones.
-  std::map<int, int> carried;  // input texture -> output texture
+  // The input's textures the kept materials still name (--uv keep), after the baked ones: those an
+  // output material names, each image once.
+  std::set<int> named;
+  auto textureOf = [](json const& owner, char const* key) {
+    return owner.is_object() && owner.contains(key) && owner[key].is_object() && owner[key].contains("index") &&
+                   owner[key]["index"].is_number_integer()
+               ? owner[key]["index"].get<int>()
+               : -1;
+  };
+  if (!options.carried_textures.empty())
+    for (auto const& m : doc["meshes"])
+      for (auto const& p : m["primitives"]) {
+        int const input = p.contains("material") ? p["material"].get<int>() : -1;
+        if (input < 0 || input >= static_cast<int>(options.input_materials.size())) continue;
+        json const mat = json::parse(options.input_materials[size_t(input)], nullptr, false);
+        for (char const* key : {"normalTexture", "occlusionTexture", "emissiveTexture"}) named.insert(textureOf(mat, key));
+        if (mat.is_object() && mat.contains("pbrMetallicRoughness"))
+          for (char const* key : {"baseColorTexture", "metallicRoughnessTexture"})
+            named.insert(textureOf(mat["pbrMetallicRoughness"], key));
+      }
+  std::map<int, int> carried;        // input texture -> output texture
+  std::map<int, size_t> image_of;    // input image -> output image
   for (GltfWriteOptions::CarriedTexture const& t : options.carried_textures) {
-    json texture = {{"source", images.size()}};
-    images.push_back(embed(t.image_bytes, t.mime_type == "image/jpeg" ? "image/jpeg" : "image/png"));
+    if (!named.count(t.input)) continue;
+    auto const shared = t.image >= 0 ? image_of.find(t.image) : image_of.end();
+    json texture = {{"source", shared != image_of.end() ? shared->second : images.size()}};
+    if (shared == image_of.end()) {
+      if (t.image >= 0) image_of[t.image] = images.size();
+      images.push_back(embed(t.image_bytes, t.mime_type == "image/jpeg" ? "image/jpeg" : "image/png"));
+    }
     json const sampler = t.sampler_json.empty() ? json() : json::parse(t.sampler_json, nullptr, false);
     if (sampler.is_object()) {
       texture["sampler"] = samplers.size();

@@ -64,36 +64,80 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
     std::string dropped, malformed;
     auto note = [](std::string& list, std::string const& what) { list += (list.empty() ? "" : ", ") + what; };
     auto isUnit = [](json const& v) { return v.is_number() && v.get<double>() >= 0 && v.get<double>() <= 1; };
-    std::string carried_note;  // why a texture the UVs would still fit was dropped
-    // A textureInfo of a slot the bake does not fill, kept when the result can carry its texture.
-    auto carry = [&](std::string const& key, json const& v, json& into) {
+    // A textureInfo of a slot the bake does not fill, kept when the result can carry its texture;
+    // else `why` says what stops it.
+    auto carry = [&](std::string const& key, json const& v, json& into, std::string& why) {
       if (!uvs_kept || !keep) return false;
-      if (!v.is_object() || !v.contains("index") || !v["index"].is_number_integer()) return false;
-      int64_t const t = v["index"].get<int64_t>();
-      if (t < 0 || size_t(t) >= keep->carriable.size() || !keep->carriable[size_t(t)]) {
-        note(carried_note, key + ": its image is not PNG or JPEG bytes the bake has");
+      if (!v.is_object() || !v.contains("index") || !v["index"].is_number_integer()) {
+        why = "its index is not a texture";
         return false;
       }
-      if (v.contains("texCoord") && !(v["texCoord"].is_number_integer() && v["texCoord"].get<int64_t>() == 0)) {
-        note(carried_note, key + ": it samples another UV set than TEXCOORD_0, which the result does not carry");
+      int64_t const t = v["index"].get<int64_t>();
+      if (t < 0 || size_t(t) >= keep->carriable.size() || !keep->carriable[size_t(t)]) {
+        why = "its image is not PNG or JPEG bytes the bake has";
+        return false;
+      }
+      json const* tt = nullptr;
+      if (v.contains("extensions") && v["extensions"].is_object() && v["extensions"].contains("KHR_texture_transform"))
+        tt = &v["extensions"]["KHR_texture_transform"];
+      auto onSet0 = [](json const& j) {
+        return !j.is_object() || !j.contains("texCoord") || (j["texCoord"].is_number_integer() && j["texCoord"].get<int64_t>() == 0);
+      };
+      if (!onSet0(v) || (tt && !onSet0(*tt))) {
+        why = "it samples another UV set than TEXCOORD_0, which the result does not carry";
+        return false;
+      }
+      // Its transform (glTF's defaults where absent), each field a finite number.
+      Eigen::Vector2d offset(0, 0), scale(1, 1);
+      double rotation = 0;
+      if (tt) {
+        auto pair = [](json const& j, char const* k, Eigen::Vector2d& out) {
+          if (!j.contains(k)) return true;
+          json const& a = j[k];
+          if (!a.is_array() || a.size() != 2 || !a[0].is_number() || !a[1].is_number()) return false;
+          out = Eigen::Vector2d(a[0].get<double>(), a[1].get<double>());
+          return out.allFinite();
+        };
+        bool const ok = tt->is_object() && pair(*tt, "offset", offset) && pair(*tt, "scale", scale) &&
+                        (!tt->contains("rotation") || ((*tt)["rotation"].is_number() &&
+                                                       std::isfinite(rotation = (*tt)["rotation"].get<double>())));
+        if (!ok) {
+          why = "its KHR_texture_transform is malformed";
+          return false;
+        }
+      }
+      // The transform the loader applied to this material's quantized UVs, which they now carry.
+      KeptTextures::Applied const applied = i < keep->applied.size() ? keep->applied[i] : KeptTextures::Applied{};
+      if (applied.mixed) {
+        why = "the material's primitives have both dequantized and float UVs";
+        return false;
+      }
+      bool const applied_one = !applied.transform.isIdentity(1e-12);
+      if (applied_one && !(textureTransformMatrix(offset, rotation, scale) - applied.transform).isZero(1e-9)) {
+        why = "its KHR_texture_transform is not the one the quantized UVs were dequantized with";
         return false;
       }
       json info = json::object();
       info["index"] = t;
-      if (v.contains("scale") && v["scale"].is_number()) info["scale"] = v["scale"];
-      if (v.contains("strength") && isUnit(v["strength"])) info["strength"] = v["strength"];
+      if (key == "normalTexture" && v.contains("scale") && v["scale"].is_number()) info["scale"] = v["scale"];
+      if (key == "occlusionTexture" && v.contains("strength") && isUnit(v["strength"])) info["strength"] = v["strength"];
       if (v.contains("extras")) info["extras"] = v["extras"];
-      if (!keep->uvs_transformed && v.contains("extensions") && v["extensions"].is_object()) {
-        json const& e = v["extensions"];
-        if (e.contains("KHR_texture_transform") && e["KHR_texture_transform"].is_object()) {
-          json tt = e["KHR_texture_transform"];
-          tt.erase("texCoord");  // TEXCOORD_0 only
-          info["extensions"]["KHR_texture_transform"] = tt;
-        }
+      if (tt && !applied_one) {
+        json clean = json::object();
+        if (tt->contains("offset")) clean["offset"] = {offset.x(), offset.y()};
+        if (tt->contains("rotation")) clean["rotation"] = rotation;
+        if (tt->contains("scale")) clean["scale"] = {scale.x(), scale.y()};
+        info["extensions"]["KHR_texture_transform"] = clean;
       }
       into[key] = std::move(info);
       out.textures.push_back(static_cast<int>(t));
       return true;
+    };
+    // A texture slot the bake does not fill: carried, or noted as dropped (with why, under keep).
+    auto slot = [&](std::string const& key, json const& v, json& into) {
+      std::string why;
+      if (carry(key, v, into, why)) return;
+      note(dropped, why.empty() ? key : key + " (" + why + ")");
     };
     auto unitArray = [&](json const& v, size_t n) {
       if (!v.is_array() || v.size() != n) return false;
@@ -107,7 +151,7 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
       std::string const& key = it.key();
       json const& v = it.value();
       if (key == "normalTexture" || key == "occlusionTexture" || key == "emissiveTexture") {
-        if (!replaced(key) && !carry(key, v, m)) note(dropped, key);
+        if (!replaced(key)) slot(key, v, m);
       } else if (key == "name" ? v.is_string()
                  : key == "extras" ? true
                  : key == "doubleSided" ? v.is_boolean()
@@ -120,7 +164,7 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
         json pbr = json::object();
         for (auto p = v.begin(); p != v.end(); ++p) {
           if (p.key() == "baseColorTexture" || p.key() == "metallicRoughnessTexture") {
-            if (!replaced(p.key()) && !carry(p.key(), p.value(), pbr)) note(dropped, p.key());
+            if (!replaced(p.key())) slot(p.key(), p.value(), pbr);
           } else if (p.key() == "baseColorFactor" ? unitArray(p.value(), 4)
                      : p.key() == "metallicFactor" || p.key() == "roughnessFactor" ? isUnit(p.value())
                      : p.key() == "extras") {
@@ -136,7 +180,7 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
           if (!e.value().is_object()) {
             note(malformed, e.key());
           } else if (namesTexture(e.value())) {
-            note(dropped, e.key());
+            note(dropped, uvs_kept && keep ? e.key() + " (a material extension's textures are not carried)" : e.key());
           } else {
             ext[e.key()] = e.value();
           }
@@ -150,10 +194,7 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
     std::string const label = "material " + std::to_string(i) + (name.empty() ? "" : " '" + name + "'");
     if (!dropped.empty())
       out.warnings.push_back(label + ": kept without " + dropped +
-                             (uvs_kept && keep ? " (not carried: " +
-                                                     (carried_note.empty() ? std::string("textures named inside material extensions")
-                                                                           : carried_note) +
-                                                     ")"
+                             (uvs_kept && keep ? std::string()
                               : uvs_kept ? " (the result keeps the input's UVs, so they still fit, but it does not carry the "
                                            "input's images: attach them again from the input)"
                                          : " (its textures map the input's UVs, which the atlas replaces)"));

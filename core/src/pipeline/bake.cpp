@@ -503,9 +503,17 @@ struct Inputs {
 Result<Inputs> loadStage(BakeInputs const& in, BakeOptions const& o, bool from_material, BakeReport& rep) {
   bool const own = in.signal_bytes.empty();
   // The target's images: a signal read from its own material, or (--uv keep) textures the result
-  // carries.
-  Result<LoadedMesh> target =
-      loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o, (own && from_material) || o.uv == "keep");
+  // carries, where they can be read; else the result carries none.
+  bool const images = own && from_material;
+  Result<LoadedMesh> target = loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o, images || o.uv == "keep");
+  if (!target && !images && o.uv == "keep") {
+    Result<LoadedMesh> bare = loadInput(in.mesh_bytes, in.mesh_name, in.mesh_dir, "mesh", o, false);
+    if (bare) {
+      rep.warnings.push_back("mesh: its images could not be read (" + target.status().message() +
+                             "), so result.glb does not carry its textures");
+      target = std::move(bare);
+    }
+  }
   if (!target) return target.status();
   if (target->mesh.numFaces() > o.max_faces) {
     return resourceExhausted("mesh: " + std::to_string(target->mesh.numFaces()) +
@@ -776,6 +784,24 @@ Status checkKeptUvs(Mesh const& mesh) {
   return Status::ok();
 }
 
+// NORMAL (VEC3, unit) and TANGENT (VEC4, unit xyz orthogonal to it, w = ±1) on every vertex, as
+// glTF requires of a mesh's own frames (to float32 rounding).
+bool validFrames(Mesh const& m) {
+  auto n = m.attributes.find("NORMAL");
+  auto t = m.attributes.find("TANGENT");
+  if (n == m.attributes.end() || t == m.attributes.end() || n->second.cols() != 3 || t->second.cols() != 4 ||
+      n->second.rows() != m.numVertices() || t->second.rows() != m.numVertices())
+    return false;
+  for (int v = 0; v < m.numVertices(); ++v) {
+    Eigen::Vector3d const nv = n->second.row(v).transpose(), tv = t->second.row(v).head<3>().transpose();
+    double const w = t->second(v, 3);
+    if (!nv.allFinite() || !tv.allFinite() || std::abs(nv.norm() - 1) > 1e-3 || std::abs(tv.norm() - 1) > 1e-3 ||
+        std::abs(nv.dot(tv)) > 1e-3 || (w != 1 && w != -1))
+      return false;
+  }
+  return true;
+}
+
 // An atlas packed at one size, with its predicted SAE.
 struct SizedAtlas {
   int size = 0;
@@ -796,10 +822,13 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
     atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads);
   }
   if (!atlas) return atlas.status();
-  // Every result carries NORMAL and TANGENT (docs/FORMAT.md §7.1); the frame follows the packed UVs.
-  Result<Mesh> framed = withTangentFrames(atlas->mesh);
-  if (!framed) return framed.status();
-  atlas->mesh = std::move(framed).value();
+  // Every result carries NORMAL and TANGENT (docs/FORMAT.md §7.1); the frame follows the packed UVs,
+  // or under --uv keep is the target's own where it has a valid one (its normal maps were made in it).
+  if (!(o.uv == "keep" && validFrames(atlas->mesh))) {
+    Result<Mesh> framed = withTangentFrames(atlas->mesh);
+    if (!framed) return framed.status();
+    atlas->mesh = std::move(framed).value();
+  }
   SaePrediction const predicted = predictedSae(p.tensors, atlas->mesh, p.all_faces, size, size);
   double uv = 0, area = 0;
   for (int f = 0; f < atlas->mesh.numFaces(); ++f) {
@@ -1124,7 +1153,16 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
   if (o.uv == "keep") {
     carry.emplace();
     for (size_t t = 0; textures.is_array() && t < textures.size(); ++t) carry->carriable.push_back(imageOf(t) != nullptr);
-    for (GltfPrimitiveSource const& p : target.primitives) carry->uvs_transformed |= !p.texcoord_transform.isIdentity();
+    // Per material: the transform the loader applied to its primitives' quantized TEXCOORD_0.
+    std::map<int, Eigen::Matrix3d> seen;
+    for (GltfPrimitiveSource const& p : target.primitives) {
+      if (p.material < 0) continue;
+      if (carry->applied.size() <= size_t(p.material)) carry->applied.resize(size_t(p.material) + 1);
+      auto [it, added] = seen.emplace(p.material, p.texcoord_transform);
+      KeptTextures::Applied& a = carry->applied[size_t(p.material)];
+      if (!added && !(it->second - p.texcoord_transform).isZero(1e-12)) a.mixed = true;
+      a.transform = it->second;
+    }
   }
   KeptMaterials kept = keptMaterials(target.materials.materials_json, filled, o.uv == "keep", carry ? &*carry : nullptr);
   for (std::string const& w : kept.warnings) rep.warnings.push_back("result.glb: " + w);
@@ -1133,6 +1171,7 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
     GltfImageInfo const* image = imageOf(size_t(t));
     GltfWriteOptions::CarriedTexture c;
     c.input = t;
+    c.image = static_cast<int>(image - target.images.data());  // textures of one image share it
     c.image_bytes = image->bytes;
     c.mime_type = static_cast<unsigned char>(image->bytes[0]) == 0xFF ? "image/jpeg" : "image/png";
     // Its sampler, with the fields glTF defines in their valid values only.

@@ -472,7 +472,7 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
     // associated with the normal texture"); materials that sample different sets cannot share them.
     int set = -1;
     std::string first;
-    for (size_t i = 0; i < v->materials_.size(); ++i) {
+    for (size_t i = 0; i < v->materials_.size() && !own; ++i) {
       MaterialRule const& r = v->materials_[i];
       if (!r.has[0]) continue;
       if (set >= 0 && r.textures[0].set != set)
@@ -483,14 +483,19 @@ Result<std::shared_ptr<SurfaceValues const>> makeMaterialValues(LoadedMesh const
       if (set < 0) first = std::to_string(i);
       set = r.textures[0].set;
     }
-    Mesh frames_from = mesh;
-    if (!own && set > 0) {
+    Result<Mesh> framed = internalError("no frames");
+    if (own) {
+      framed = mesh;
+    } else if (set > 0) {
       if (size_t(set) >= v->sets_.size() || v->sets_[size_t(set)].rows() != mesh.numVertices())
         return invalidArgument("normal map frames: the mesh has no TEXCOORD_" + std::to_string(set) +
                                " for the normalTexture to compute its tangent frames from");
+      Mesh frames_from = mesh;
       frames_from.UV = v->sets_[size_t(set)];  // the frames only; the values still sample each set
+      framed = withTangentFrames(frames_from);
+    } else {
+      framed = withTangentFrames(mesh);
     }
-    Result<Mesh> framed = own ? Result<Mesh>(mesh) : withTangentFrames(frames_from);
     if (!framed) return Status(framed.status().code(), "normal map frames: " + framed.status().message());
     return std::shared_ptr<SurfaceValues const>(
         std::make_shared<NormalMapValues>(std::shared_ptr<SurfaceValues const>(std::move(v)), std::move(framed).value()));

@@ -268,16 +268,32 @@ TEST(GltfMaterials, UnderKeptUvsTheInputsOwnTexturesAreCarried) {
   EXPECT_FALSE(m.contains("emissiveTexture"));   // not carriable
   EXPECT_EQ(kept.textures, std::vector<int>{0});
   ASSERT_EQ(kept.warnings.size(), 1u);
-  EXPECT_NE(kept.warnings[0].find("normalTexture: it samples another UV set"), std::string::npos) << kept.warnings[0];
-  EXPECT_NE(kept.warnings[0].find("emissiveTexture: its image is not PNG or JPEG"), std::string::npos) << kept.warnings[0];
-  keep.uvs_transformed = true;  // quantized UVs the loader already transformed
+  EXPECT_NE(kept.warnings[0].find("normalTexture (it samples another UV set"), std::string::npos) << kept.warnings[0];
+  EXPECT_NE(kept.warnings[0].find("emissiveTexture (its image is not PNG or JPEG"), std::string::npos) << kept.warnings[0];
+  // Quantized UVs the loader dequantized with this very transform: kept without it (the UVs carry
+  // it); with another transform, or primitives that disagree, dropped with the reason.
+  keep.applied.resize(1);
+  keep.applied[0].transform = textureTransformMatrix({0, 0}, 0, {2, 2});
   json const applied = json::parse(keptMaterials(input.dump(), {M::kOcclusion}, true, &keep).materials[0]);
-  EXPECT_FALSE(applied["pbrMetallicRoughness"]["baseColorTexture"].contains("extensions"));
+  EXPECT_EQ(applied["pbrMetallicRoughness"]["baseColorTexture"], json({{"index", 0}}));
+  keep.applied[0].transform = textureTransformMatrix({0.5, 0}, 0, {2, 2});
+  KeptMaterials const other = keptMaterials(input.dump(), {M::kOcclusion}, true, &keep);
+  EXPECT_FALSE(json::parse(other.materials[0])["pbrMetallicRoughness"].contains("baseColorTexture"));
+  EXPECT_NE(other.warnings[0].find("not the one the quantized UVs were dequantized with"), std::string::npos);
+  keep.applied[0].mixed = true;
+  EXPECT_NE(keptMaterials(input.dump(), {M::kOcclusion}, true, &keep).warnings[0].find("both dequantized and float UVs"),
+            std::string::npos);
+  // A transform onto another UV set is not TEXCOORD_0's.
+  json on_set1 = input;
+  on_set1[0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"]["KHR_texture_transform"]["texCoord"] = 1;
+  KeptTextures plain;
+  plain.carriable = {1, 1, 0};
+  EXPECT_TRUE(keptMaterials(on_set1.dump(), {M::kOcclusion}, true, &plain).textures.empty());
 
   GltfWriteOptions o;
   o.material = M::kOcclusion;
   o.input_materials = kept.materials;
-  o.carried_textures = {{0, R"({"wrapS": 10497, "wrapT": 33648})", "\x89PNG painted", "image/png"}};
+  o.carried_textures = {{0, 0, R"({"wrapS": 10497, "wrapT": 33648})", "\x89PNG painted", "image/png"}};
   LoadedMesh const source = oneMaterialTriangle();
   auto glb = writeGlbWithScene(source.mesh, source, o);
   ASSERT_TRUE(glb.isOk()) << glb.status().toString();

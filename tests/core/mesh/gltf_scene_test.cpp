@@ -198,7 +198,8 @@ TEST(GltfScene, TangentFramesSurviveTheNodeTransforms) {
   ASSERT_TRUE(framed.isOk()) << framed.status().toString();
   Result<std::string> glb = writeGlbWithScene(*framed, in, {});
   ASSERT_TRUE(glb.isOk()) << glb.status().toString();
-  for (auto const& m : docOf(*glb)["meshes"])
+  auto const doc = docOf(*glb);  // kept: a range over a temporary's member would dangle
+  for (auto const& m : doc["meshes"])
     for (auto const& p : m["primitives"]) EXPECT_TRUE(p["attributes"].contains("TANGENT"));
   LoadedMesh const back = load(*glb);
   ASSERT_EQ(back.mesh.numFaces(), framed->numFaces());

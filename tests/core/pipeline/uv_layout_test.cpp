@@ -60,6 +60,14 @@ BakeOptions layout(std::string const& uv) {
 
 TEST(UvLayout, KeepBakesOntoTheTargetsUvsUnchanged) {
   BakeInputs in = authored("mushroom");
+  {  // Its tangent frames made other than a recomputation would give: T and w negated (B unchanged).
+    Mesh m = loaded(in.mesh_bytes);
+    ASSERT_TRUE(m.hasAttribute("TANGENT"));
+    m.attributes["TANGENT"] *= -1.0;
+    Result<std::string> glb = writeGlb(m);
+    ASSERT_TRUE(glb.isOk()) << glb.status().toString();
+    in.mesh_bytes = *glb;
+  }
   Result<BakeOutputs> out = bake(in, layout("keep"), {});
   ASSERT_TRUE(out.isOk()) << out.status().toString();
   Mesh const before = loaded(in.mesh_bytes), after = loaded(*out->find("result.glb"));
@@ -69,6 +77,15 @@ TEST(UvLayout, KeepBakesOntoTheTargetsUvsUnchanged) {
     for (int k = 0; k < 3; ++k)
       worst = std::max(worst, (before.UV.row(before.F(f, k)) - after.UV.row(after.F(f, k))).cwiseAbs().maxCoeff());
   EXPECT_EQ(worst, 0.0) << "float UVs written back as they were read";
+  // The target's own tangent frames (valid ones: it is a result itself) are kept, as the normal
+  // maps made for it were made in them.
+  ASSERT_TRUE(before.hasAttribute("TANGENT") && after.hasAttribute("TANGENT"));
+  double frames = 0;
+  for (int f = 0; f < before.numFaces(); ++f)
+    for (int k = 0; k < 3; ++k)
+      frames = std::max(frames, (before.attributes.at("TANGENT").row(before.F(f, k)) -
+                                 after.attributes.at("TANGENT").row(after.F(f, k))).cwiseAbs().maxCoeff());
+  EXPECT_LT(frames, 1e-6);  // the writer's float32 renormalization
   nlohmann::json const r = reportOf(*out);
   EXPECT_EQ(r["uv"], "keep");
   EXPECT_EQ(r["charts"].get<int>(), chartsFromUvIslands(before)->count);
@@ -96,8 +113,27 @@ TEST(UvLayout, KeepCarriesTheInputsTexturesTheBakeDoesNotReplace) {
     EXPECT_EQ(result->images[size_t((*color)[p])].bytes, input->images[0].bytes);
     EXPECT_EQ(result->images[size_t((*normal)[p])].bytes, *out->find("texture.png"));
   }
-  for (nlohmann::json const& w : reportOf(*out)["warnings"])
+  nlohmann::json const r = reportOf(*out);
+  for (nlohmann::json const& w : r["warnings"])
     EXPECT_EQ(w.get<std::string>().find("baseColorTexture"), std::string::npos) << w;
+}
+
+// An image the bake cannot read (an external URI in bytes without their folder, as a server gets
+// them) does not stop a --uv keep bake: it bakes, and says that result.glb does not carry it.
+TEST(UvLayout, KeepBakesWhenTheInputsImagesCannotBeRead) {
+  nlohmann::json doc =
+      nlohmann::json::parse(testing::readFile(std::string(SIGPARAM_GLTF_ASSETS_DIR) + "/scene-embedded.gltf"));
+  doc["images"][0] = {{"uri", "elsewhere.png"}};
+  BakeInputs in;
+  in.mesh_bytes = doc.dump();
+  in.mesh_name = "scene.gltf";
+  Result<BakeOutputs> out = bake(in, layout("keep"), {});
+  ASSERT_TRUE(out.isOk()) << out.status().toString();
+  bool said = false;
+  nlohmann::json const r = reportOf(*out);
+  for (nlohmann::json const& w : r["warnings"])
+    said |= w.get<std::string>().find("does not carry its textures") != std::string::npos;
+  EXPECT_TRUE(said) << r["warnings"].dump();
 }
 
 // The glTF assets (tests/assets) carry a planar projection as TEXCOORD_0: one island folds onto

@@ -180,9 +180,11 @@ struct GltfWriteOptions {
   // The input's own textures that kept materials still name (--uv keep, keptMaterials with
   // KeptTextures): each written after the baked ones with its sampler (JSON object; "" = none, glTF's
   // default) and its image embedded (bytes and MIME type). input_materials name them by `input`, the
-  // input's texture index, which the writer renumbers. Default none.
+  // input's texture index, which the writer renumbers; only those an output material names are
+  // written. Default none.
   struct CarriedTexture {
     int input = -1;
+    int image = -1;  // the input's image: textures of one image embed it once (-1: its own)
     std::string sampler_json;
     std::string image_bytes;
     std::string mime_type;
@@ -212,12 +214,18 @@ struct KeptMaterials {
 // Under --uv keep the result's TEXCOORD_0 is the input's, so the input's textures that the bake does
 // not replace still fit, and a result can carry them (GltfWriteOptions::carried_textures):
 // `carriable[t]` says whether input texture t can be carried (its image's bytes at hand, PNG or
-// JPEG). `uvs_transformed`: the loader applied a KHR_texture_transform to TEXCOORD_0 (a quantized
-// one, GltfPrimitiveSource::texcoord_transform), so a kept textureInfo's own transform is dropped
-// (the UVs carry it already).
+// JPEG). `applied[m]`: the KHR_texture_transform the loader applied to the TEXCOORD_0 of material
+// m's primitives (quantized UVs, GltfPrimitiveSource::texcoord_transform; identity for float UVs),
+// which the kept UVs then carry: a textureInfo of that material is kept without its own transform
+// when that is the one applied, and dropped when it is another or when the material's primitives
+// disagree (`mixed`). A material past the end of `applied` has float UVs.
 struct KeptTextures {
   std::vector<char> carriable;
-  bool uvs_transformed = false;
+  struct Applied {
+    bool mixed = false;
+    Eigen::Matrix3d transform = Eigen::Matrix3d::Identity();
+  };
+  std::vector<Applied> applied;
 };
 // `filled`: the slots the bake fills (GltfWriteOptions::material): their textures are replaced, not
 // lost, and not warned about. `uvs_kept`: the result keeps the input's TEXCOORD_0 (--uv keep), so
