@@ -409,9 +409,13 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
     }
   }
   if (!best.ok) {
-    return resourceExhausted("pack: the charts do not fit into " + std::to_string(o.width) + "x" +
-                             std::to_string(o.height) + " texels with gutter " +
-                             std::to_string(o.gutter));
+    // Every chart takes at least one texel and its gutter on every side.
+    int64_t const least = static_cast<int64_t>(charts.size()) * (2 * o.gutter + 1) * (2 * o.gutter + 1);
+    return resourceExhausted("pack: the " + std::to_string(charts.size()) + " charts do not fit into " +
+                             std::to_string(o.width) + "x" + std::to_string(o.height) + " texels with gutter " +
+                             std::to_string(o.gutter) + " (each takes at least " +
+                             std::to_string((2 * o.gutter + 1) * (2 * o.gutter + 1)) + " texels with its gutter, " +
+                             std::to_string(least) + " in all); a larger size or a smaller gutter fits them");
   }
   for (int step = 0; step < o.search_steps; ++step) {
     double const mid = 0.5 * (lo + hi);

@@ -114,6 +114,20 @@ TEST(Pack, RejectsBadInput) {
   EXPECT_FALSE(packCharts({}, PackOptions{}).isOk());
 }
 
+// More charts than the texture holds with their gutters (each at least (2g + 1)² texels): refused
+// with RESOURCE_EXHAUSTED, the count and what would fit them.
+TEST(Pack, TooManyChartsForTheTextureAreRefusedWithTheCount) {
+  std::vector<PackChart> charts(200, square(1.0, 1.0));
+  PackOptions o;
+  o.width = o.height = 32;  // 1024 texels; 200 charts × 25 need 5000
+  o.gutter = 2;
+  Result<PackResult> r = packCharts(charts, o);
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(r.status().message().find("the 200 charts do not fit into 32x32"), std::string::npos) << r.status().message();
+  EXPECT_NE(r.status().message().find("5000 in all"), std::string::npos) << r.status().message();
+}
+
 }  // namespace
 }  // namespace sigparam
 
