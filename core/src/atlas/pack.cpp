@@ -360,6 +360,10 @@ Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const&
   return at;
 }
 
+// Fewer texels per chart than this (the texture's over the chart count): the bisection runs ahead
+// rather than the rotations in parallel (packCharts).
+constexpr double kAheadTexelsPerChart = 1000;
+
 }  // namespace
 
 Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions const& o,
@@ -417,10 +421,47 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
                              std::to_string((2 * o.gutter + 1) * (2 * o.gutter + 1)) + " texels with its gutter, " +
                              std::to_string(least) + " in all); a larger size or a smaller gutter fits them");
   }
-  for (int step = 0; step < o.search_steps; ++step) {
+  // Small charts (a scene of many parts) are too quick to share their four rotations out over the
+  // threads. Then the bisection runs one step ahead instead: beside each step's attempt, on another
+  // thread, the attempt the next step makes when this one fits. The decisions are those of the
+  // steps one after the other, so the result is the same whatever the threads.
+  bool const ahead = resolveThreads(o.threads) >= 2 &&
+                     static_cast<double>(o.width) * o.height < kAheadTexelsPerChart * static_cast<double>(charts.size());
+  PackOptions serial = o;
+  serial.threads = 1;
+  for (int step = 0; step < o.search_steps;) {
     double const mid = 0.5 * (lo + hi);
+    if (ahead && step + 1 < o.search_steps) {
+      double const next = 0.5 * (mid + hi);  // the next step's scale when mid fits
+      Attempt at[2];
+      bool const ran = parallelForTicked(
+          2, 2, {}, [&](int64_t i, std::function<bool(double)> const& t) {
+            at[i] = tryPack(charts, rel, order, i == 0 ? mid : next, serial,
+                            [&](double f) { return t(f); });
+          },
+          [&](double f) { return tick(std::min(1.0, f)); });
+      tries += 1;
+      if (!ran || at[0].cancelled || at[1].cancelled) return cancelled("pack: cancelled");
+      ++step;
+      if (!at[0].ok) {
+        hi = mid;
+        continue;
+      }
+      best = std::move(at[0]);
+      lo = mid;
+      ++step;
+      ++tries;
+      if (at[1].ok) {
+        best = std::move(at[1]);
+        lo = next;
+      } else {
+        hi = next;
+      }
+      continue;
+    }
     Attempt a = tryPack(charts, rel, order, mid, o, tick);
     ++tries;
+    ++step;
     if (a.cancelled) return cancelled("pack: cancelled");
     if (a.ok) {
       best = std::move(a);

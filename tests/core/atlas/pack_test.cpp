@@ -114,6 +114,30 @@ TEST(Pack, RejectsBadInput) {
   EXPECT_FALSE(packCharts({}, PackOptions{}).isOk());
 }
 
+// Many small charts (fewer than 1,000 texels each): with two threads the scale search runs one step
+// ahead instead of sharing the rotations out; the result is the one of one thread, texel for texel.
+TEST(Pack, ManySmallChartsPackTheSameWhateverTheThreads) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.5, 2.0);
+  std::vector<PackChart> charts;
+  for (int i = 0; i < 60; ++i) charts.push_back(i % 3 ? square(u(rng), u(rng)) : lShape(u(rng)));
+  PackOptions o;
+  o.width = o.height = 96;  // 9,216 texels, 154 per chart
+  o.gutter = 1;
+  o.threads = 1;
+  Result<PackResult> one = packCharts(charts, o);
+  o.threads = 2;
+  Result<PackResult> two = packCharts(charts, o);
+  ASSERT_TRUE(one.isOk() && two.isOk()) << one.status().toString() << two.status().toString();
+  ASSERT_EQ(one->uv.size(), two->uv.size());
+  for (size_t c = 0; c < one->uv.size(); ++c) {
+    EXPECT_EQ(one->uv[c], two->uv[c]) << c;
+    EXPECT_EQ(one->placement[c].rotation, two->placement[c].rotation) << c;
+  }
+  EXPECT_EQ(one->utilization, two->utilization);
+  EXPECT_GE(minTexelGap(*two, charts, o.width, o.height), 1);
+}
+
 // More charts than the texture holds with their gutters (each at least (2g + 1)² texels): refused
 // with RESOURCE_EXHAUSTED, the count and what would fit them.
 TEST(Pack, TooManyChartsForTheTextureAreRefusedWithTheCount) {
