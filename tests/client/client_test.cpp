@@ -11,6 +11,8 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <thread>
 
 #include "client/sdk_testing.h"
@@ -69,6 +71,27 @@ std::string expectRemoteEqualsLocal(sc::Client& c, sigparam::BakeInputs const& i
     }
   }
   return id;
+}
+
+// A server of its own on loopback bakes `in` with `o` as the core does locally (every artifact the
+// same, expectRemoteEqualsLocal) and lists exactly `names` as the job's artifacts, each fetchable;
+// the job's record, for its stored options.
+std::optional<sc::JobInfo> remoteJobEqualsLocal(sigparam::BakeInputs const& in, sigparam::BakeOptions const& o,
+                                                std::set<std::string> const& names) {
+  TempDir dir;
+  ServerProcess server(dir.path + "/data");
+  auto c = connect(server.address());
+  std::string const id = expectRemoteEqualsLocal(*c, in, o);
+  EXPECT_FALSE(id.empty());
+  if (id.empty()) return std::nullopt;
+  auto j = c->getJob(id);
+  EXPECT_TRUE(j.isOk()) << j.status().toString();
+  if (!j.isOk()) return std::nullopt;
+  std::set<std::string> listed;
+  for (sc::ArtifactInfo const& a : j->artifacts) listed.insert(a.name);
+  EXPECT_EQ(listed, names);
+  for (std::string const& name : names) EXPECT_TRUE(c->fetch(id, name).isOk()) << name;
+  return std::move(j).value();
 }
 
 }  // namespace
@@ -190,16 +213,10 @@ TEST(Client, SeveralMapsRemoteEqualLocal) {
   in.signal_name = "mushroom-high-textured.glb";
   sigparam::BakeOptions o = small();
   o.maps = "normal,basecolor";
-  TempDir dir;
-  ServerProcess server(dir.path + "/data");
-  auto c = connect(server.address());
-  std::string const id = expectRemoteEqualsLocal(*c, in, o);
-  ASSERT_FALSE(id.empty());
-  auto j = c->getJob(id);
-  ASSERT_TRUE(j.isOk());
+  auto j = remoteJobEqualsLocal(
+      in, o, {"result.glb", "texture-normal.png", "texture-basecolor.png", "preview.png", "report.json"});
+  ASSERT_TRUE(j);
   EXPECT_EQ(j->options.maps, "normal,basecolor");
-  EXPECT_EQ(j->artifacts.size(), 5u);  // result.glb, two textures, preview.png, report.json
-  for (char const* name : {"texture-normal.png", "texture-basecolor.png"}) EXPECT_TRUE(c->fetch(id, name).isOk()) << name;
 }
 
 // atlas_per travels through the SDK, the proto and the job record: the two-material scene
@@ -211,17 +228,10 @@ TEST(Client, AtlasPerMaterialRemoteEqualsLocal) {
   in.mesh_name = "scene.glb";
   sigparam::BakeOptions o = small();
   o.atlas_per = "material";
-  TempDir dir;
-  ServerProcess server(dir.path + "/data");
-  auto c = connect(server.address());
-  std::string const id = expectRemoteEqualsLocal(*c, in, o);
-  ASSERT_FALSE(id.empty());
-  auto j = c->getJob(id);
-  ASSERT_TRUE(j.isOk());
+  auto j = remoteJobEqualsLocal(
+      in, o, {"result.glb", "texture-material0.png", "texture-material1.png", "preview.png", "report.json"});
+  ASSERT_TRUE(j);
   EXPECT_EQ(j->options.atlas_per, "material");
-  EXPECT_EQ(j->artifacts.size(), 5u);  // result.glb, two textures, preview.png, report.json
-  for (char const* name : {"texture-material0.png", "texture-material1.png"})
-    EXPECT_TRUE(c->fetch(id, name).isOk()) << name;
 }
 
 // tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite

@@ -1,4 +1,4 @@
-// decodeTextureImage (image/image_decode.h): PNG through png_io, JPEG through stb_image.
+// imageMimeType and decodeTextureImage (image/image_decode.h): PNG through png_io, JPEG through stb_image.
 #include "sigparam/image/image_decode.h"
 
 #include <stb/stb_image.h>
@@ -9,10 +9,17 @@
 
 namespace sigparam {
 
-Result<Image> decodeTextureImage(std::string_view bytes, int64_t max_pixels) {
+std::string_view imageMimeType(std::string_view bytes) {
   auto starts = [&](std::string_view magic) { return bytes.substr(0, magic.size()) == magic; };
-  if (starts("\x89PNG\r\n\x1a\n")) return decodePng(bytes, max_pixels);
-  if (!starts("\xff\xd8\xff")) return invalidArgument("image: neither PNG nor JPEG (by its first bytes)");
+  if (starts("\x89PNG\r\n\x1a\n")) return "image/png";
+  if (starts("\xff\xd8\xff")) return "image/jpeg";
+  return "";
+}
+
+Result<Image> decodeTextureImage(std::string_view bytes, int64_t max_pixels) {
+  std::string_view const mime = imageMimeType(bytes);
+  if (mime == "image/png") return decodePng(bytes, max_pixels);
+  if (mime != "image/jpeg") return invalidArgument("image: neither PNG nor JPEG (by its first bytes)");
   if (bytes.size() > size_t(1) << 30) return resourceExhausted("image: JPEG larger than 1 GiB");
   auto const* data = reinterpret_cast<stbi_uc const*>(bytes.data());
   int const n = static_cast<int>(bytes.size());

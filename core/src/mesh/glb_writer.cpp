@@ -184,17 +184,21 @@ Result<std::string> GlbBuilder::finish(json doc, json const& extras, GltfWriteOp
                ? owner[key]["index"].get<int>()
                : -1;
   };
-  if (!options.carried_textures.empty())
+  if (!options.carried_textures.empty()) {
+    std::set<int> used;  // the input materials some primitive has
     for (auto const& m : doc["meshes"])
       for (auto const& p : m["primitives"]) {
         int const input = p.contains("material") ? p["material"].get<int>() : -1;
-        if (input < 0 || input >= static_cast<int>(options.input_materials.size())) continue;
-        json const mat = json::parse(options.input_materials[size_t(input)], nullptr, false);
-        for (char const* key : {"normalTexture", "occlusionTexture", "emissiveTexture"}) named.insert(textureOf(mat, key));
-        if (mat.is_object() && mat.contains("pbrMetallicRoughness"))
-          for (char const* key : {"baseColorTexture", "metallicRoughnessTexture"})
-            named.insert(textureOf(mat["pbrMetallicRoughness"], key));
+        if (input >= 0 && input < static_cast<int>(options.input_materials.size())) used.insert(input);
       }
+    for (int input : used) {
+      json const mat = json::parse(options.input_materials[size_t(input)], nullptr, false);
+      for (char const* key : {"normalTexture", "occlusionTexture", "emissiveTexture"}) named.insert(textureOf(mat, key));
+      if (mat.is_object() && mat.contains("pbrMetallicRoughness"))
+        for (char const* key : {"baseColorTexture", "metallicRoughnessTexture"})
+          named.insert(textureOf(mat["pbrMetallicRoughness"], key));
+    }
+  }
   std::map<int, int> carried;        // input texture -> output texture
   std::map<int, size_t> image_of;    // input image -> output image
   for (GltfWriteOptions::CarriedTexture const& t : options.carried_textures) {

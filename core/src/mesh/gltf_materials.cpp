@@ -1,10 +1,11 @@
-// keptMaterials, slotImages and textureTransformMatrix (mesh/gltf_io.h): materials of a result, textures of a
-// source.
+// keptMaterials, keptTextures, carriedTextures, slotImages and textureTransformMatrix (mesh/gltf_io.h):
+// materials of a result, textures of a source.
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "sigparam/image/image_decode.h"
 #include "sigparam/mesh/gltf_io.h"
 
 namespace sigparam {
@@ -204,6 +205,76 @@ KeptMaterials keptMaterials(std::string const& materials_json, std::vector<GltfW
   }
   std::sort(out.textures.begin(), out.textures.end());
   out.textures.erase(std::unique(out.textures.begin(), out.textures.end()), out.textures.end());
+  return out;
+}
+
+namespace {
+json arrayOf(std::string const& text) {
+  json const j = json::parse(text.empty() ? std::string("[]") : text, nullptr, false);
+  return j.is_array() ? j : json::array();
+}
+// Texture t's image in `file`, when it is PNG or JPEG bytes at hand; else null.
+GltfImageInfo const* carriableImage(LoadedMesh const& file, json const& textures, size_t t) {
+  if (t >= textures.size() || !textures[t].is_object() || !textures[t].contains("source") ||
+      !textures[t]["source"].is_number_integer())
+    return nullptr;
+  int64_t const i = textures[t]["source"].get<int64_t>();
+  if (i < 0 || size_t(i) >= file.images.size()) return nullptr;
+  return imageMimeType(file.images[size_t(i)].bytes).empty() ? nullptr : &file.images[size_t(i)];
+}
+}  // namespace
+
+KeptTextures keptTextures(LoadedMesh const& file) {
+  KeptTextures out;
+  json const textures = arrayOf(file.materials.textures_json);
+  for (size_t t = 0; t < textures.size(); ++t) out.carriable.push_back(carriableImage(file, textures, t) != nullptr);
+  std::vector<char> seen;
+  for (GltfPrimitiveSource const& p : file.primitives) {
+    if (p.material < 0) continue;
+    size_t const m = size_t(p.material);
+    if (out.applied.size() <= m) {
+      out.applied.resize(m + 1);
+      seen.resize(m + 1, 0);
+    }
+    KeptTextures::Applied& a = out.applied[m];
+    if (seen[m] && !(a.transform - p.texcoord_transform).isZero(1e-12)) a.mixed = true;
+    if (!seen[m]) a.transform = p.texcoord_transform;
+    seen[m] = 1;
+  }
+  return out;
+}
+
+std::vector<GltfWriteOptions::CarriedTexture> carriedTextures(LoadedMesh const& file, std::vector<int> const& textures) {
+  json const all = arrayOf(file.materials.textures_json), samplers = arrayOf(file.materials.samplers_json);
+  std::vector<GltfWriteOptions::CarriedTexture> out;
+  for (int t : textures) {
+    GltfImageInfo const* image = t >= 0 ? carriableImage(file, all, size_t(t)) : nullptr;
+    if (!image) continue;
+    GltfWriteOptions::CarriedTexture c;
+    c.input = t;
+    c.image = static_cast<int>(image - file.images.data());  // textures of one image share it
+    c.image_bytes = image->bytes;
+    c.mime_type = std::string(imageMimeType(image->bytes));
+    json const& texture = all[size_t(t)];
+    if (texture.contains("sampler") && texture["sampler"].is_number_integer()) {
+      int64_t const si = texture["sampler"].get<int64_t>();
+      if (si >= 0 && size_t(si) < samplers.size() && samplers[size_t(si)].is_object()) {
+        json const& in = samplers[size_t(si)];
+        json sampler = json::object();
+        auto oneOf = [&](char const* key, std::initializer_list<int> values) {
+          if (in.contains(key) && in[key].is_number_integer() &&
+              std::find(values.begin(), values.end(), in[key].get<int>()) != values.end())
+            sampler[key] = in[key];
+        };
+        oneOf("magFilter", {9728, 9729});
+        oneOf("minFilter", {9728, 9729, 9984, 9985, 9986, 9987});
+        oneOf("wrapS", {33071, 33648, 10497});
+        oneOf("wrapT", {33071, 33648, 10497});
+        c.sampler_json = sampler.dump();
+      }
+    }
+    out.push_back(std::move(c));
+  }
   return out;
 }
 

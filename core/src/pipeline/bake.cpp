@@ -452,17 +452,40 @@ TextureBakeOptions textureOptions(BakeOptions const& o, int size) {
   return bo;
 }
 
+// The SAE of the stored textures on `mesh`, face f reading pngs[face_texture[f]] (one texture, or
+// one per atlas of a bake with one atlas per material), as `sigparam eval` measures it; *decoded,
+// when given, keeps the decoded images (what the preview draws, not decoded again).
+Result<SaeResult> measureStoredAtlases(std::vector<std::string> const& pngs, std::vector<int> const& face_texture,
+                                       Mesh const& mesh, SignalEncoding const& encoding, Signal const& signal,
+                                       SaeOptions const& so, ProgressCallback const& progress,
+                                       std::string const& stage = "eval", std::vector<Image>* decoded = nullptr) {
+  ProgressTicker tick(progress, stage);
+  std::vector<Image> images;
+  for (size_t i = 0; i < pngs.size(); ++i) {
+    double const lo = 0.2 * double(i) / double(pngs.size()), hi = 0.2 * double(i + 1) / double(pngs.size());
+    Result<Image> image =
+        decodePng(pngs[i], int64_t(8192) * 8192, [&](double f) { return tick(lo + (hi - lo) * f, "decoding"); });
+    if (!image && image.status().code() == StatusCode::kCancelled) return image.status();
+    if (!image) return internalError("eval: the baked PNG does not decode: " + image.status().message());
+    images.push_back(std::move(image).value());
+  }
+  std::vector<Image const*> textures;
+  for (Image const& image : images) textures.push_back(&image);
+  Result<SaeResult> m = measureSae(mesh, textures, face_texture, encoding, signal, so,
+                                   [&](double f) { return tick(0.2 + 0.8 * f, "sampling"); });
+  if (m && decoded) *decoded = std::move(images);
+  return m;
+}
+
 // The SAE of what is stored: `png` decoded again, measured on `mesh`.
 Result<SaeResult> measureStored(std::string const& png, Mesh const& mesh, SignalEncoding const& encoding,
                                 Signal const& signal, SaeOptions const& so,
                                 ProgressCallback const& progress = {}, std::string const& stage = "eval",
                                 Image* decoded = nullptr) {
-  ProgressTicker tick(progress, stage);
-  Result<Image> stored = decodePng(png, int64_t(8192) * 8192, [&](double f) { return tick(0.2 * f, "decoding"); });
-  if (!stored && stored.status().code() == StatusCode::kCancelled) return stored.status();
-  if (!stored) return internalError("eval: the baked PNG does not decode: " + stored.status().message());
-  Result<SaeResult> m = measureSae(mesh, *stored, encoding, signal, so, [&](double f) { return tick(0.2 + 0.8 * f, "sampling"); });
-  if (m && decoded) *decoded = std::move(stored).value();  // what the preview draws, not decoded again
+  std::vector<Image> images;
+  Result<SaeResult> m = measureStoredAtlases({png}, std::vector<int>(size_t(mesh.numFaces()), 0), mesh, encoding,
+                                             signal, so, progress, stage, decoded ? &images : nullptr);
+  if (m && decoded) *decoded = std::move(images[0]);
   return m;
 }
 
@@ -1134,66 +1157,11 @@ Result<std::string> writeStage(Mesh const& atlas_mesh, LoadedMesh const& target,
   // The input's materials, without the textures that map its old UVs; under --uv keep with the
   // textures the bake does not replace, which still fit the kept UVs.
   std::optional<KeptTextures> carry;
-  nlohmann::json const textures = nlohmann::json::parse(
-      target.materials.textures_json.empty() ? std::string("[]") : target.materials.textures_json, nullptr, false);
-  nlohmann::json const samplers = nlohmann::json::parse(
-      target.materials.samplers_json.empty() ? std::string("[]") : target.materials.samplers_json, nullptr, false);
-  // Texture t's image, when it is PNG or JPEG bytes at hand.
-  auto imageOf = [&](size_t t) -> GltfImageInfo const* {
-    if (!textures.is_array() || t >= textures.size() || !textures[t].is_object() || !textures[t].contains("source") ||
-        !textures[t]["source"].is_number_integer())
-      return nullptr;
-    int64_t const i = textures[t]["source"].get<int64_t>();
-    if (i < 0 || size_t(i) >= target.images.size()) return nullptr;
-    std::string const& b = target.images[size_t(i)].bytes;
-    bool const png = b.size() > 8 && b.compare(0, 4, "\x89PNG") == 0;
-    bool const jpeg = b.size() > 3 && static_cast<unsigned char>(b[0]) == 0xFF && static_cast<unsigned char>(b[1]) == 0xD8;
-    return png || jpeg ? &target.images[size_t(i)] : nullptr;
-  };
-  if (o.uv == "keep") {
-    carry.emplace();
-    for (size_t t = 0; textures.is_array() && t < textures.size(); ++t) carry->carriable.push_back(imageOf(t) != nullptr);
-    // Per material: the transform the loader applied to its primitives' quantized TEXCOORD_0.
-    std::map<int, Eigen::Matrix3d> seen;
-    for (GltfPrimitiveSource const& p : target.primitives) {
-      if (p.material < 0) continue;
-      if (carry->applied.size() <= size_t(p.material)) carry->applied.resize(size_t(p.material) + 1);
-      auto [it, added] = seen.emplace(p.material, p.texcoord_transform);
-      KeptTextures::Applied& a = carry->applied[size_t(p.material)];
-      if (!added && !(it->second - p.texcoord_transform).isZero(1e-12)) a.mixed = true;
-      a.transform = it->second;
-    }
-  }
+  if (o.uv == "keep") carry = keptTextures(target);
   KeptMaterials kept = keptMaterials(target.materials.materials_json, filled, o.uv == "keep", carry ? &*carry : nullptr);
   for (std::string const& w : kept.warnings) rep.warnings.push_back("result.glb: " + w);
   wo.input_materials = std::move(kept.materials);
-  for (int t : kept.textures) {
-    GltfImageInfo const* image = imageOf(size_t(t));
-    GltfWriteOptions::CarriedTexture c;
-    c.input = t;
-    c.image = static_cast<int>(image - target.images.data());  // textures of one image share it
-    c.image_bytes = image->bytes;
-    c.mime_type = static_cast<unsigned char>(image->bytes[0]) == 0xFF ? "image/jpeg" : "image/png";
-    // Its sampler, with the fields glTF defines in their valid values only.
-    if (textures[size_t(t)].contains("sampler") && textures[size_t(t)]["sampler"].is_number_integer()) {
-      int64_t const si = textures[size_t(t)]["sampler"].get<int64_t>();
-      if (samplers.is_array() && si >= 0 && size_t(si) < samplers.size() && samplers[size_t(si)].is_object()) {
-        nlohmann::json const& in = samplers[size_t(si)];
-        nlohmann::json out = nlohmann::json::object();
-        auto oneOf = [&](char const* key, std::initializer_list<int> values) {
-          if (in.contains(key) && in[key].is_number_integer() &&
-              std::find(values.begin(), values.end(), in[key].get<int>()) != values.end())
-            out[key] = in[key];
-        };
-        oneOf("magFilter", {9728, 9729});
-        oneOf("minFilter", {9728, 9729, 9984, 9985, 9986, 9987});
-        oneOf("wrapS", {33071, 33648, 10497});
-        oneOf("wrapT", {33071, 33648, 10497});
-        c.sampler_json = out.dump();
-      }
-    }
-    wo.carried_textures.push_back(std::move(c));
-  }
+  wo.carried_textures = carriedTextures(target, kept.textures);
   // glTF multiplies the base colour by COLOR_0: a result whose texture is the base colour keeps the
   // target's colours as _COLOR_0 (data, not drawn; what eval compares a colour bake with).
   Mesh const* written = &atlas_mesh;
@@ -1521,30 +1489,6 @@ std::vector<MaterialAtlas> materialAtlases(LoadedMesh const& target, BakeOptions
     out.push_back(std::move(a));
   }
   return out;
-}
-
-// The SAE of several atlases' stored textures on the merged result (face f reads
-// pngs[face_texture[f]]), as `sigparam eval` measures it. *decoded, when given, keeps the images.
-Result<SaeResult> measureStoredAtlases(std::vector<std::string> const& pngs, std::vector<int> const& face_texture,
-                                       Mesh const& mesh, SignalEncoding const& encoding, Signal const& signal,
-                                       SaeOptions const& so, ProgressCallback const& progress,
-                                       std::vector<Image>* decoded) {
-  ProgressTicker tick(progress, "eval");
-  std::vector<Image> images;
-  for (size_t i = 0; i < pngs.size(); ++i) {
-    double const lo = 0.2 * double(i) / double(pngs.size()), hi = 0.2 * double(i + 1) / double(pngs.size());
-    Result<Image> image = decodePng(pngs[i], int64_t(8192) * 8192,
-                                    [&](double f) { return tick(lo + (hi - lo) * f, "decoding every atlas"); });
-    if (!image && image.status().code() == StatusCode::kCancelled) return image.status();
-    if (!image) return internalError("eval: a baked PNG does not decode: " + image.status().message());
-    images.push_back(std::move(image).value());
-  }
-  std::vector<Image const*> textures;
-  for (Image const& image : images) textures.push_back(&image);
-  Result<SaeResult> m = measureSae(mesh, textures, face_texture, encoding, signal, so,
-                                   [&](double f) { return tick(0.2 + 0.8 * f, "sampling every atlas"); });
-  if (m && decoded) *decoded = std::move(images);
-  return m;
 }
 
 // report.json of a bake with one atlas per material: `atlases` (each atlas's own figures) and the
@@ -1901,7 +1845,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
       for (MaterialAtlas const& a : atlases) pngs.push_back(a.pngs[i]);
       std::vector<Image> images;
       Result<SaeResult> sae = measureStoredAtlases(pngs, face_texture, atlas_mesh, maps[i].encoding, *maps[i].signal,
-                                                   evalOptions(o, maps[i].encoding), progress,
+                                                   evalOptions(o, maps[i].encoding), progress, "eval",
                                                    i == 0 && o.preview ? &decoded : nullptr);
       if (!sae) return sae.status();
       measured.push_back(*sae);

@@ -11,6 +11,9 @@
 
 namespace sigparam {
 
+// "image/png" or "image/jpeg" for bytes that start with that format's signature, else "".
+std::string_view imageMimeType(std::string_view bytes);
+
 // Decodes PNG or JPEG bytes (told apart by their signature) into an RGB or RGBA image (gray is
 // expanded to RGB) of stored integer / (2^bits − 1) values, no colour conversion. INVALID_ARGUMENT
 // for another format or corrupt data (the message names the format); RESOURCE_EXHAUSTED when

@@ -227,6 +227,14 @@ struct KeptTextures {
   };
   std::vector<Applied> applied;
 };
+// What of a loaded file's textures a result with its TEXCOORD_0 (--uv keep) can carry: a texture
+// whose image is PNG or JPEG bytes at hand (GltfLoadOptions::load_images), and per material the
+// transform the loader applied to its primitives' TEXCOORD_0.
+KeptTextures keptTextures(LoadedMesh const& file);
+// The input textures `textures` (KeptMaterials::textures of keptMaterials with keptTextures(file))
+// as the result carries them: each its image's bytes and MIME type and its sampler's fields glTF
+// defines, in their valid values.
+std::vector<GltfWriteOptions::CarriedTexture> carriedTextures(LoadedMesh const& file, std::vector<int> const& textures);
 // `filled`: the slots the bake fills (GltfWriteOptions::material): their textures are replaced, not
 // lost, and not warned about. `uvs_kept`: the result keeps the input's TEXCOORD_0 (--uv keep), so
 // the dropped textures would still fit; without KeptTextures the warning says so (the result then
