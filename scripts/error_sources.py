@@ -70,21 +70,21 @@ def main():
                         rep = bake(cli, low, smooth, "attribute:_SIGNAL", metric, size, out, charts)
                         res["smooth"].setdefault(model, {}).setdefault(charts, {}).setdefault(
                             str(size), {})[metric] = {"measured": rep["sae"]["measured"],
-                                                      "predicted": rep["sae"]["predicted"],
+                                                      "predicted": rep["sae"]["predicted_taylor"],
                                                       "charts": rep["charts"]}
                         if size == top and metric != "stretch":
                             rms, near = breakdown(cli, out, smooth)
                             res["breakdown"].append({
                                 "model": model, "signal": "smooth", "charts": charts,
                                 "metric": metric, "measured": rms,
-                                "predicted": rep["sae"]["predicted"], "near": near})
+                                "predicted": rep["sae"]["predicted_taylor"], "near": near})
             for metric in ["linear", "constant"]:
                 out = os.path.join(tmp, "out")
                 rep = bake(cli, low, real, "normal", metric, top, out, "auto")
                 rms, near = breakdown(cli, out, real)
                 res["breakdown"].append({"model": model, "signal": "scan normal", "charts": "auto",
                                          "metric": metric, "measured": rms,
-                                         "predicted": rep["sae"]["predicted"], "near": near})
+                                         "predicted": rep["sae"]["predicted_taylor"], "near": near})
     with open(args.json, "w") as f:
         json.dump(res, f, indent=1)
 

@@ -439,7 +439,7 @@ TEST(CliBake, DeterministicWhateverTheThreadCount) {
   fs::remove_all(dir);
 }
 
-// --target-sae: the smallest power-of-two size whose predicted SAE meets the target, then one size up
+// --target-sae: the smallest power-of-two size predicted within 30 % of the target, then one size up
 // at a time while the measurement misses it (up to --max-size).
 TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
   fs::path dir = tempDir("target");
@@ -452,14 +452,20 @@ TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
   EXPECT_GE(size, 64);
   EXPECT_DOUBLE_EQ(rep["sae"]["target"].get<double>(), 0.02);
   EXPECT_LE(rep["sae"]["measured"].get<double>(), 0.02);
-  // A smaller target never gives a smaller texture, and is met too: the prediction alone undershoots
-  // on this model, so this also exercises the step up.
-  CliRun r2 = run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
-                  " --target-sae 0.002 --bits 16 -q -o " + (dir / "fine").string());
+  // A smaller target never gives a smaller texture, and is met too. On mushroom's 8-bit normals the
+  // prediction (fitted at 256-1024) is 2.6x below the measurement at 128 (docs/RESULTS.md, "A
+  // prediction to trust"), so the first size misses and the bake steps up.
+  CliRun r2 = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                  " --target-sae 0.005 -q -o " + (dir / "fine").string());
   ASSERT_EQ(r2.code, 0);
   nlohmann::json rep2 = nlohmann::json::parse(readAll(dir / "fine" / "report.json"));
-  EXPECT_GE(rep2["size"][0].get<int>(), size);
-  EXPECT_LE(rep2["sae"]["measured"].get<double>(), 0.002);
+  CliRun r3 = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                  " --target-sae 0.02 -q -o " + (dir / "coarse").string());
+  ASSERT_EQ(r3.code, 0);
+  nlohmann::json rep3 = nlohmann::json::parse(readAll(dir / "coarse" / "report.json"));
+  EXPECT_GE(rep2["size"][0].get<int>(), rep3["size"][0].get<int>());
+  EXPECT_LE(rep3["sae"]["measured"].get<double>(), 0.02);
+  EXPECT_LE(rep2["sae"]["measured"].get<double>(), 0.005);
   EXPECT_TRUE(rep2["warnings"].empty()) << rep2["warnings"].dump();
   // The predicted size missed and the bake stepped up, doubling.
   std::vector<int> const tried = rep2["sae"]["baked_sizes"].get<std::vector<int>>();
@@ -677,13 +683,14 @@ TEST(CliBake, TuneStretchFractionKeepsTheLowestTry) {
   fs::remove_all(dir);
 }
 
-// With --target-sae the tuned bake steps up in size like an untuned one; each step bakes its own
+// With --target-sae the tuned bake steps up in size like an untuned one (mushroom's first size, 128,
+// misses: see TargetSaePicksAPowerOfTwoAndReportsIt); each step bakes its own
 // texture (the tuning's texture is reused only at the size it was made for): the stored texture has
 // the final size and eval of the outputs gives the reported SAE.
 TEST(CliBake, TuneWithTargetSaeBakesEachSteppedSizeAfresh) {
   fs::path dir = tempDir("tune-target");
-  ASSERT_EQ(run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
-                " --target-sae 0.002 --bits 16 --tune-stretch-fraction -q -o " + dir.string())
+  ASSERT_EQ(run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                " --target-sae 0.005 --tune-stretch-fraction -q -o " + dir.string())
                 .code,
             0);
   nlohmann::json rep = nlohmann::json::parse(readAll(dir / "report.json"));
@@ -693,12 +700,13 @@ TEST(CliBake, TuneWithTargetSaeBakesEachSteppedSizeAfresh) {
   ASSERT_TRUE(png.isOk()) << png.status().toString();
   EXPECT_EQ(png->width, tried.back());
   EXPECT_EQ(png->height, tried.back());
-  CliRun e = run("eval " + (dir / "result.glb").string() + " --signal " + data("nefertiti-high.glb") +
+  CliRun e = run("eval " + (dir / "result.glb").string() + " --signal " + data("mushroom-high.glb") +
                  " --json");
   ASSERT_EQ(e.code, 0) << e.out;
   nlohmann::json ej = nlohmann::json::parse(e.out);
   double const measured = rep["sae"]["measured"].get<double>();
-  EXPECT_NEAR(ej["sae_rms"].get<double>(), measured, 1e-6 * measured);
+  // (eval rebuilds the tangent frames from result.glb's float NORMAL and TANGENT)
+  EXPECT_NEAR(ej["sae_rms"].get<double>(), measured, 1e-5 * measured);
   fs::remove_all(dir);
 }
 

@@ -3,6 +3,7 @@
 #include "sigparam/metric/energy.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -120,20 +121,88 @@ KinkEnergy kinkEnergy(FaceTensors const& t, Mesh const& mesh, std::vector<int> c
   return k;
 }
 
+namespace {
+// SaePrediction::hot: the faces whose gradient variance exceeds this multiple of the squared mean
+// gradient (the signal turns within the face, at a scale its quadratic fit does not follow).
+constexpr double kHotSpotRatio = 4.0;
+
+// In the canonical frame X of a face (corners 0, X.col(0), X.col(1)), its edge opposite corner i
+// rotated by 90° to point out of the face, with the edge's length.
+Eigen::Vector2d outward(Eigen::Matrix2d const& X, int i) {
+  Eigen::Vector2d const c[3] = {Eigen::Vector2d::Zero(), X.col(0), X.col(1)};
+  Eigen::Vector2d const e = c[(i + 2) % 3] - c[(i + 1) % 3];
+  Eigen::Vector2d m(e.y(), -e.x());
+  if (m.dot(c[i] - c[(i + 1) % 3]) > 0) m = -m;
+  return m;
+}
+}  // namespace
+
 SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
                            int width, int height, FaceAdjacency const* adjacency) {
   SaePrediction p;
+  FaceAdjacency own;
+  if (!adjacency) own = faceAdjacency(mesh, {}, /*uv_seams=*/true);
+  FaceAdjacency const& adj = adjacency ? *adjacency : own;
+  std::vector<char> in(mesh.numFaces(), 0);
+  for (int f : faces) in[f] = 1;
+  bool const edges = t.hasEdgeGradients();
+  FaceAdjacency const across = edges ? faceAdjacency(mesh) : FaceAdjacency{};  // across chart borders too
   for (int f : faces) {
-    p.sum_r += faceEnergyTerm(Metric::kLinear, t, f, faceUvEdges(mesh, f, width, height));
+    Eigen::Matrix2d const U = faceUvEdges(mesh, f, width, height);
+    p.sum_r += faceEnergyTerm(Metric::kLinear, t, f, U);
     p.area += t.area[f];
+    double const d = U.determinant();
+    if (!(std::abs(d) > 0) || !(t.area[f] > 0)) continue;
+    Eigen::Matrix2d const J = textureToCanonical(t.X[f], U);
+    double const gf = transformImt(t.imt[f], J).trace();  // ∫_f |∇g|² in texel units
+    if (edges) {  // a hot spot: the gradient's variance over f above 4 × its mean squared
+      Eigen::MatrixX2d const mean = (t.edgeGradient(f, 0) + t.edgeGradient(f, 1) + t.edgeGradient(f, 2)) / 3.0;
+      double const m2 = t.area[f] * (mean * J).squaredNorm();
+      if (gf - m2 > kHotSpotRatio * m2) p.hot += gf - m2;
+    }
+    if (!edges) continue;
+    // Border edges: the gutter beyond holds the signal shot from f's plane continued, which is
+    // the neighbour's side: its value drifts from f's linear continuation by the jump Δ of the
+    // derivative across the edge times the distance. Each border edge adds ρ·|e|·|Δ_texel|²
+    // (a strip one texel wide, |e| texels long, of surface area ρ·|e|).
+    double const rho = t.area[f] / (0.5 * std::abs(d));
+    for (int i = 0; i < 3; ++i) {
+      int const in_chart = adj.neighbour[f][i];
+      if (in_chart >= 0 && in[in_chart]) continue;
+      int const g = across.neighbour[f][i];
+      if (g < 0 || !(t.area[g] > 0)) continue;  // a boundary of the mesh: no other side
+      double const e3 = outward(t.X[f], i).norm();
+      if (!(e3 > 0)) continue;
+      Eigen::VectorXd const jump = -t.edgeGradient(g, across.neighbour_edge[f][i]) * outward(t.X[g], across.neighbour_edge[f][i]) / e3 -
+                                   t.edgeGradient(f, i) * outward(t.X[f], i) / e3;
+      // The edge opposite corner i in texels: u2 − u1, u0 − u2 or u1 − u0.
+      double const len = (i == 0 ? Eigen::Vector2d(U.col(1) - U.col(0)) : Eigen::Vector2d(U.col(i == 1 ? 1 : 0))).norm();
+      double const per_texel = rho * len / e3;  // surface distance across the edge per texel
+      p.border += rho * len * per_texel * per_texel * jump.squaredNorm();
+    }
   }
   double const delta = 0.5;  // texel spacing 2δ = 1 in texel coordinates
   double const d4 = delta * delta * delta * delta;
   p.integrated_squared_error = d4 * p.sum_r;
   p.rms = p.area > 0 ? delta * delta * std::sqrt(p.sum_r / p.area) : 0.0;
-  p.kink = kinkEnergy(t, mesh, faces, width, height, nullptr, adjacency).sum;
+  p.kink = kinkEnergy(t, mesh, faces, width, height, nullptr, &adj).sum;
   p.rms_with_kinks = p.area > 0 ? std::sqrt((p.integrated_squared_error + p.kink) / p.area) : 0.0;
   return p;
+}
+
+SaeModel saeModel(bool least_squares) {
+  // Fitted by scripts/fit_prediction.py (docs/RESULTS.md, "A prediction to trust").
+  // Fitted on the four bundled models at 256-1024, object-space 16-bit and default (tangent-space,
+  // 8-bit) bakes, both sample sets; the Taylor term's share is negligible at these sizes.
+  if (least_squares) return {0.03474, 1.741, 0.08199, 0.03145, 0.3184};
+  return {0.0, 3.802, 0.1026, 0.03866, 0.5774};
+}
+
+double modelledSae(SaePrediction const& p, bool least_squares, double quantization_variance) {
+  if (!(p.area > 0)) return 0.0;
+  SaeModel const m = saeModel(least_squares);
+  double const e = m.taylor * p.integrated_squared_error + m.kink * p.kink + m.hot * p.hot + m.border * p.border;
+  return std::sqrt(std::max(0.0, e) / p.area + m.quantization * quantization_variance);
 }
 
 }  // namespace sigparam

@@ -734,7 +734,30 @@ struct Parameterized {
   // faces and the number of atlases (one per material), whichever atlas this is.
   int64_t whole_faces = 0;
   int atlases = 1;
+  double quantization = 0;  // quantizationVariance of the first map's stored texels
 };
+
+// The mean squared error of rounding a texel to `bits` bits, summed over the channels (a uniform
+// error of one step: step²/12 each; for sRGB-encoded colour the step of the encoded value).
+double quantizationVariance(SignalEncoding const& e, int bits) {
+  double const levels = std::ldexp(1.0, bits) - 1;
+  double v = 0;
+  for (size_t c = 0; c < e.lo.size() && c < e.hi.size(); ++c) {
+    double const step = (e.hi[c] - e.lo[c]) / levels;
+    v += step * step / 12;
+  }
+  return v;
+}
+
+// The reported prediction of an atlas: the fitted model's (metric/energy.h modelledSae), the
+// Taylor term alone and with kinks, and the model's terms.
+void setPrediction(BakeReport::Sae& sae, SaePrediction const& p, bool least_squares, double quantization) {
+  sae.predicted = modelledSae(p, least_squares, quantization);
+  sae.predicted_taylor = p.rms;
+  sae.predicted_with_kinks = p.rms_with_kinks;
+  sae.terms = {{"taylor", p.integrated_squared_error}, {"kink", p.kink}, {"hot", p.hot},
+               {"border", p.border}, {"quantization", quantization * p.area}, {"area", p.area}};
+}
 
 // The supersampling of a map's covered texels (BakeOptions::supersample): the option when given,
 // else, for values read from textures, from r = the square root of the ratio of the source's texels
@@ -831,6 +854,7 @@ struct SizedAtlas {
   AtlasResult atlas;
   SaePrediction predicted;
   double texels_per_area = 0;  // size² × Σ |UV area| / Σ 3-D area: what supersampleFactor compares
+  double modelled = 0;         // modelledSae of `predicted`: what the size search compares  // size² × Σ |UV area| / Σ 3-D area: what supersampleFactor compares
 };
 
 Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& param, int size,
@@ -859,11 +883,33 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
     area += p.tensors.area[f];  // the atlas's faces are the mesh's, in order
   }
   double const density = area > 0 ? double(size) * size * uv / area : 0;
-  return SizedAtlas{size, std::move(atlas).value(), predicted, density};
+  return SizedAtlas{size, std::move(atlas).value(), predicted, density,
+                    modelledSae(predicted, leastSquaresTexels(o), p.quantization)};
+}
+
+// A doubling that lowers the measured SAE (or, for a target below the predicted floor, the predicted
+// SAE) by less than this factor stops --target-sae's search: the error is then dominated by something more texels do not fix (8-bit
+// quantization, a signal discontinuity), and going on to max_size would only cost time and memory.
+constexpr double kMinGainPerDoubling = 1.3;
+
+// The prediction is within this factor of the measurement on most bakes of the bundled models at
+// 256-1024 (docs/RESULTS.md, "A prediction to trust"): the size search starts from the smallest
+// size whose prediction is at most this factor above the target, so that an overestimate does not
+// give a larger texture than needed (bakeStage steps up when the measurement misses).
+constexpr double kPredictionBand = 1.3;
+
+// Whether the target SAE is below what the prediction says any size reaches: the rounding of the
+// stored bits alone (the other terms vanish as the texels shrink). Then the size search stops where
+// a doubling is predicted to gain less than kMinGainPerDoubling, and the bake steps up from there
+// while the measurement gains.
+bool predictedUnreachable(Parameterized const& p, BakeOptions const& o) {
+  SaePrediction exact;
+  exact.area = 1;
+  return kPredictionBand * o.target_sae < modelledSae(exact, leastSquaresTexels(o), p.quantization);
 }
 
 // The size: BakeOptions::size (512 when 0), or with a target SAE the smallest power of two from 64
-// whose predicted SAE meets it.
+// whose predicted SAE is within kPredictionBand of it.
 Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& param, int64_t source_faces,
                              BakeOptions const& o, ProgressCallback const& progress,
                              BakeReport& rep) {
@@ -876,9 +922,15 @@ Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& 
       return sized;
     }
     if (!report(progress, {"pack", 0, 0, 0, "trying " + std::to_string(size)})) return cancelled("cancelled");
-    sized = packAt(p, param, size, o, stageProgress(progress, "pack"));
-    if (!sized) return sized.status();
-    if (sized->predicted.rms <= o.target_sae) return sized;
+    Result<SizedAtlas> next = packAt(p, param, size, o, stageProgress(progress, "pack"));
+    if (!next) return next.status();
+    if (size > 64 && predictedUnreachable(p, o) && next->modelled * kMinGainPerDoubling > sized->modelled) {
+      rep.warnings.push_back("target SAE is not predicted to be met: doubling the size to " + std::to_string(size) +
+                             " lowers the predicted SAE by less than 1.3x; stopped at " + std::to_string(size / 2));
+      return sized;
+    }
+    sized = std::move(next);
+    if (sized->modelled <= kPredictionBand * o.target_sae) return sized;
     if (size > o.max_size / 2) break;
   }
   rep.warnings.push_back("target SAE is not predicted to be met within max_size " +
@@ -1028,15 +1080,10 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
   return best_png;
 }
 
-// A doubling that lowers the measured SAE by less than this factor stops --target-sae's step up:
-// the error is then dominated by something more texels do not fix (8-bit quantization, a signal
-// discontinuity), and going on to max_size would only cost time and memory.
-constexpr double kMinGainPerDoubling = 1.3;
-
 // Bakes the atlas (or keeps `png` when the tuning already baked it), measures what is stored, and
 // with a target SAE steps one size up while the measurement misses it (up to max_size, and while a
-// doubling pays). The prediction leaves out chart borders and edge kinks, so on scanned models it
-// can be several times below the measurement (docs/RESULTS.md).
+// doubling pays). The prediction is a fit (metric/energy.h modelledSae), within 30 % on most bakes
+// of the bundled models but further off elsewhere (docs/RESULTS.md, "A prediction to trust").
 Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& param, SizedAtlas sized,
                              std::string png, Signal const& signal, SignalEncoding const& encoding,
                              int64_t source_faces, BakeOptions const& o, ProgressCallback const& progress,
@@ -1289,8 +1336,7 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
     rep.energies[metricName(m)] = chartEnergy(m, p.tensors, atlas_mesh, p.all_faces).energy;
   }
   rep.energy = rep.energies[metricName(p.metric)];
-  rep.sae.predicted = baked.atlas.predicted.rms;
-  rep.sae.predicted_with_kinks = baked.atlas.predicted.rms_with_kinks;
+  setPrediction(rep.sae, baked.atlas.predicted, leastSquaresTexels(o), p.quantization);
   rep.sae.measured = baked.sae.rms;
   rep.sae.max = baked.sae.max;
   rep.sae.samples = baked.sae.samples;
@@ -1389,7 +1435,8 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
   std::iota(all_faces.begin(), all_faces.end(), 0);
   Parameterized const p{mesh,          *charts,   tensors,
                         metric,        std::move(all_faces), o.threads,
-                        maps[0].values.get(), whole_faces >= 0 ? whole_faces : mesh.numFaces(), atlases};
+                        maps[0].values.get(), whole_faces >= 0 ? whole_faces : mesh.numFaces(), atlases,
+                        quantizationVariance(maps[0].encoding, o.bits)};
   Result<ParameterizedCharts> param = o.uv == "optimize"
                                           ? paramStage(p, o.stretch_fraction, stageProgress(progress, "param"))
                                           : laidOutStage(p, o.uv, progress);
@@ -1443,16 +1490,18 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
       entry.energy = energy[i];
       entry.weight = weight[i];
       entry.supersample = supersampleFactor(o, maps[i].values.get(), baked->atlas.texels_per_area);
-      entry.sae.predicted = predicted.rms;
-      entry.sae.predicted_with_kinks = predicted.rms_with_kinks;
+      setPrediction(entry.sae, predicted, leastSquaresTexels(o), quantizationVariance(maps[i].encoding, o.bits));
       entry.sae.measured = measured[i].rms;
       entry.sae.max = measured[i].max;
       entry.sae.samples = measured[i].samples;
       rep.maps.push_back(entry);
     }
     // The top-level figures are the first map's (describeAtlas predicted from the sum).
-    rep.sae.predicted = rep.maps[0].sae.predicted;
-    rep.sae.predicted_with_kinks = rep.maps[0].sae.predicted_with_kinks;
+    BakeReport::Sae const& first = rep.maps[0].sae;
+    rep.sae.predicted = first.predicted;
+    rep.sae.predicted_taylor = first.predicted_taylor;
+    rep.sae.predicted_with_kinks = first.predicted_with_kinks;
+    rep.sae.terms = first.terms;
   }
   rep.area = 0;
   for (double a : tensors.area) rep.area += a;
@@ -1554,15 +1603,23 @@ void describeAtlases(std::vector<MaterialAtlas> const& atlases, std::vector<Bake
   rep.utilization = by_texels([](BakeReport const& r) { return r.utilization; });
   rep.coverage = by_texels([](BakeReport const& r) { return r.coverage; });
   rep.stretch = by_area([](BakeReport const& r) { return r.stretch; });
-  auto predicted = [&](size_t map, bool kinks) {
-    return std::sqrt(by_area([&](BakeReport const& r) {
-      BakeReport::Sae const& s = r.maps.empty() ? r.sae : r.maps[map].sae;
-      double const v = kinks ? s.predicted_with_kinks : s.predicted;
-      return v * v;
-    }));
+  // Each prediction the area-weighted RMS of the atlases', the terms summed.
+  auto predicted = [&](size_t map, BakeReport::Sae& out) {
+    auto rms = [&](double BakeReport::Sae::*field) {
+      return std::sqrt(by_area([&](BakeReport const& r) {
+        double const v = (r.maps.empty() ? r.sae : r.maps[map].sae).*field;
+        return v * v;
+      }));
+    };
+    out.predicted = rms(&BakeReport::Sae::predicted);
+    out.predicted_taylor = rms(&BakeReport::Sae::predicted_taylor);
+    out.predicted_with_kinks = rms(&BakeReport::Sae::predicted_with_kinks);
+    out.terms.clear();
+    for (BakeReport const& r : parts) {
+      for (auto const& [term, v] : (r.maps.empty() ? r.sae : r.maps[map].sae).terms) out.terms[term] += v;
+    }
   };
-  rep.sae.predicted = predicted(0, false);
-  rep.sae.predicted_with_kinks = predicted(0, true);
+  predicted(0, rep.sae);
   rep.sae.measured = measured[0].rms;
   rep.sae.max = measured[0].max;
   rep.sae.samples = measured[0].samples;
@@ -1573,8 +1630,7 @@ void describeAtlases(std::vector<MaterialAtlas> const& atlases, std::vector<Bake
       entry.energy = 0;
       for (BakeReport const& r : parts) entry.energy += r.maps[i].energy;
       entry.weight = by_area([&](BakeReport const& r) { return r.maps[i].weight; });
-      entry.sae.predicted = predicted(i, false);
-      entry.sae.predicted_with_kinks = predicted(i, true);
+      predicted(i, entry.sae);
       entry.sae.measured = measured[i].rms;
       entry.sae.max = measured[i].max;
       entry.sae.samples = measured[i].samples;
@@ -1588,7 +1644,9 @@ void describeAtlases(std::vector<MaterialAtlas> const& atlases, std::vector<Bake
 namespace {
 nlohmann::json saeJson(BakeReport::Sae const& sae) {
   return {{"predicted", sae.predicted},
+          {"predicted_taylor", sae.predicted_taylor},
           {"predicted_with_kinks", sae.predicted_with_kinks},
+          {"terms", sae.terms},
           {"measured", sae.measured},
           {"max", sae.max},
           {"samples", sae.samples}};

@@ -322,6 +322,64 @@ TEST(Energy, KinkEnergyOfAStraightKinkMatchesTheFormula) {
     for (int c = 0; c < 3; ++c) cut.F(f, c) += nv;
   }
   EXPECT_LT(kinkEnergy(t.value(), cut, allFaces(cut), 64, 64).sum, 1e-20);
+
+  // The same kink as a chart border (the cut): predictedSae's border term. The left faces' outward
+  // derivative across x = 1/2 is −s − 0.1, the right side's continuation s − 0.1, so Δ = 2s; the
+  // surface distance per texel across the line is 1/W and ρ = 1/(WH): each side adds
+  // ρ · H · (1/W)² · Δ² = 4s²/W³, and the square's outer boundary (no other side) nothing.
+  for (int W : {64, 128}) {
+    SaePrediction const whole = predictedSae(t.value(), m, allFaces(m), W, W / 2);
+    EXPECT_LT(whole.border, 1e-20) << W;  // no chart border but the mesh's boundary
+    SaePrediction const b = predictedSae(t.value(), cut, allFaces(cut), W, W / 2);
+    double const expected = 8 * s * s / (double(W) * W * W);
+    EXPECT_NEAR(b.border, expected, 1e-9 * expected) << W;
+    EXPECT_LT(b.kink, 1e-20);
+    EXPECT_LT(b.hot, 1e-20);  // linear on every face
+  }
+}
+
+// A signal that turns inside the faces (sin 9x on a 2 × 2 grid: several periods per face) is a hot
+// spot on every face: hot is each face's gradient variance in texel units, which scales with h²
+// (a texture twice as large divides it by 4); a linear signal has none.
+TEST(Energy, HotSpotsAreFacesWhoseGradientTurns) {
+  Mesh m = testing_metric::unitSquare(2);
+  PositionSignal const wavy(m, 1, [&](Eigen::Vector3d const& p, double* o) { o[0] = std::sin(9 * 2 * M_PI * p.x()); });
+  Result<FaceTensors> t = computeFaceTensors(m, wavy);
+  ASSERT_TRUE(t.isOk());
+  SaePrediction const p = predictedSae(t.value(), m, allFaces(m), 64, 64);
+  SaePrediction const p2 = predictedSae(t.value(), m, allFaces(m), 128, 128);
+  EXPECT_GT(p.hot, 0);
+  EXPECT_NEAR(p.hot / p2.hot, 4.0, 1e-9);
+  // At most the whole ∫|∇g|² in texel units (J = I/64 here: tr IMT / 64²).
+  double imt = 0;
+  for (int f = 0; f < m.numFaces(); ++f) imt += t->imt[f].trace();
+  EXPECT_LE(p.hot, imt / (64.0 * 64.0) * (1 + 1e-12));
+  PositionSignal const linear(m, 1, [&](Eigen::Vector3d const& q, double* o) { o[0] = 0.4 * q.x() - q.y(); });
+  Result<FaceTensors> tl = computeFaceTensors(m, linear);
+  ASSERT_TRUE(tl.isOk());
+  EXPECT_LT(predictedSae(tl.value(), m, allFaces(m), 64, 64).hot, 1e-20);
+}
+
+// modelledSae is the documented sum of the terms with saeModel's coefficients, plus the scaled
+// rounding noise; nothing but the noise for an exactly reproduced signal; 0 without area.
+TEST(Energy, ModelledSaeIsTheFittedSumOfTheTerms) {
+  SaePrediction p;
+  p.area = 2.0;
+  p.integrated_squared_error = 1e-6;
+  p.kink = 2e-6;
+  p.hot = 3e-6;
+  p.border = 4e-6;
+  for (bool lsq : {false, true}) {
+    SaeModel const c = saeModel(lsq);
+    double const e = c.taylor * 1e-6 + c.kink * 2e-6 + c.hot * 3e-6 + c.border * 4e-6;
+    EXPECT_NEAR(modelledSae(p, lsq, 5e-6), std::sqrt(e / 2.0 + c.quantization * 5e-6), 1e-15);
+    SaePrediction exact;
+    exact.area = 1.0;
+    EXPECT_NEAR(modelledSae(exact, lsq, 5e-6), std::sqrt(c.quantization * 5e-6), 1e-15);
+    EXPECT_EQ(modelledSae(SaePrediction{}, lsq, 5e-6), 0.0);
+    EXPECT_GT(c.kink, 0);
+    EXPECT_GT(c.quantization, 0);
+  }
 }
 
 }  // namespace

@@ -100,8 +100,31 @@ struct SaePrediction {
   double rms = 0;                       // δ^2 sqrt(Σ_f R_f / Σ_f A_f)
   double kink = 0;                      // kinkEnergy in texel coordinates (integrated squared error)
   double rms_with_kinks = 0;            // sqrt((δ^4 Σ_f R_f + kink) / Σ_f A_f)
+  // Two more terms for the fitted prediction (modelledSae), integrated squared signal gradients in
+  // texel units, so first order in the texel size h:
+  double hot = 0;     // over the hot spots: faces whose gradient varies more than twice its mean
+                      // (tr J^T IMT_f J − A_f·|ḡ_f J|² > 4·A_f·|ḡ_f J|², ḡ_f the mean of f's edge
+                      // gradients), that variance: what no quadratic on f follows (∝ h²; 0 without
+                      // edge gradients)
+  double border = 0;  // over a strip one texel wide along each chart border (an edge without a
+                      // neighbour among `faces` across the same POSITION and TEXCOORD_0), the face's
+                      // one-sided squared gradient at that edge (its IMT without edge gradients) (∝ h³)
 };
 SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
                            int width, int height, FaceAdjacency const* adjacency = nullptr);
+
+// The prediction a bake reports as sae.predicted and --target-sae sizes by: the integrated squared
+// error as a sum of the terms above, with coefficients fitted on measured bakes of some of the
+// bundled models and validated on the others (scripts/fit_prediction.py; docs/RESULTS.md, "A
+// prediction to trust"), plus the noise of rounding the texels (quantization_variance: Σ_c step_c²/12
+// per point, scaled by the fitted share that survives bilinear averaging and the rounding mode):
+//   rms = sqrt((a·δ⁴ΣR + b·kink + c·hot + d·border) / area + e·quantization_variance).
+// least_squares: the coefficients of least-squares texels (BakeOptions::texels "lsq") instead of
+// point samples. 0 for an empty prediction (no area).
+struct SaeModel {
+  double taylor = 0, kink = 0, hot = 0, border = 0, quantization = 0;
+};
+SaeModel saeModel(bool least_squares);
+double modelledSae(SaePrediction const& p, bool least_squares, double quantization_variance);
 
 }  // namespace sigparam

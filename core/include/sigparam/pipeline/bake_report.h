@@ -26,8 +26,13 @@ struct BakeReport {
   std::map<std::string, double> energies;  // the energy of every metric on the same atlas
 
   struct Sae {
-    double predicted = 0;             // the paper's Taylor prediction (RMS)
-    double predicted_with_kinks = 0;  // plus the edge-kink term
+    double predicted = 0;             // the fitted model's prediction (RMS, metric/energy.h modelledSae)
+    double predicted_taylor = 0;      // the paper's Taylor prediction alone (RMS)
+    double predicted_with_kinks = 0;  // the Taylor prediction plus the edge-kink term
+    // The model's terms, integrated squared errors (metric/energy.h SaePrediction): "taylor",
+    // "kink", "hot", "border", "quantization" (the rounding noise of the stored bits, Σ_c step_c²/12
+    // times the area, before the model's factor), and "area".
+    std::map<std::string, double> terms;
     double measured = 0;              // RMS over `samples` points, the stored PNG decoded
     double max = 0;
     int64_t samples = 0;

@@ -15,7 +15,7 @@ struct BakeOptions {
   std::string metric = "linear";       // "linear", "constant" or "stretch"
   std::string charts = "auto";         // "auto", "uv", "components" or "attribute:NAME"
   int size = 0;               // texture width = height in texels; 0 = choose (target_sae or 512)
-  double target_sae = 0;      // > 0: smallest power-of-two size whose predicted SAE meets it, then
+  double target_sae = 0;      // > 0: smallest power-of-two size predicted within 30 % of it, then
                               // one size up while the measured SAE misses it (up to max_size, and
                               // only while each doubling lowers it by at least 1.3x); the sizes
                               // tried are report.json's sae.baked_sizes
