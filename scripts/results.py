@@ -10,6 +10,11 @@ With --compare-texels it instead bakes the linear metric with point and with lea
 (--texels point|lsq) on every bundled model at 64-512, and prints the table of docs/RESULTS.md
 "Least-squares texels" (measured SAE of each, their ratio, the utilization); plot docs/texels.png.
 
+With --compare-charts it instead bakes the linear metric with fixed and with budget-aware chart
+counts (--chart-count fixed|budget), point and least-squares texels, on every bundled model at
+64-512, and prints the table of docs/RESULTS.md "A chart count that fits the budget"; plot
+docs/chart-budget.png.
+
 With --stretch-fractions L1,L2,... it instead bakes the two signal metrics at every λ of the list (on
 lion-head and mushroom at 64-512 and fandisk at 256-1024 unless --models/--sizes say otherwise), prints
 the table of docs/RESULTS.md "Stretch fraction" and, per metric and λ, the geometric mean over models
@@ -145,6 +150,48 @@ def compare_texels(args):
     print("\n".join(lines))
 
 
+def compare_charts(args):
+    """Fixed versus budget-aware chart counts (--chart-count fixed|budget), point and least-squares
+    texels, on every bundled model at 64-512; prints the table of docs/RESULTS.md "A chart count that
+    fits the budget"; plot docs/chart-budget.png."""
+    models = args.models.split(",") if args.models else ["lion-head", "mushroom", "nefertiti", "fandisk"]
+    sizes = [int(x) for x in args.sizes.split(",")] if args.sizes else [64, 128, 256, 512]
+    cells = [(m, s, t, c) for m in models for s in sizes for t in ["point", "lsq"] for c in ["fixed", "budget"]]
+    with tempfile.TemporaryDirectory() as tmp:
+        def run(cell):
+            m, s, t, c = cell
+            r = bake(args.cli, m, "linear", s, os.path.join(tmp, "-".join(map(str, cell))),
+                     ["--texels", t, "--chart-count", c])
+            print(f"{m} {s} {t} {c}: SAE {r['sae']['measured']:.6g}, {r['charts']} charts", file=sys.stderr)
+            return {"sae": r["sae"]["measured"], "utilization": r["utilization"], "charts": r["charts"],
+                    "seconds": r["seconds"]["total"]}
+        res = dict(run_all(run, cells, args.jobs))
+    with open(args.json, "w") as f:
+        json.dump([{"model": c[0], "size": c[1], "texels": c[2], "chart_count": c[3], **v} for c, v in res.items()],
+                  f, indent=1)
+    lines = ["| model | size | texels | fixed: charts, utilization, SAE | budget: charts, utilization, SAE "
+             "| budget / fixed | seconds fixed, budget |",
+             "|---|---:|---|---|---|---:|---|"]
+    fig, axes = plt.subplots(1, len(models), figsize=(4.5 * len(models), 4), squeeze=False)
+    for ax, m in zip(axes[0], models):
+        for t in ["point", "lsq"]:
+            for c, style in zip(["fixed", "budget"], ["o-", "s--"]):
+                ax.loglog(sizes, [res[(m, s, t, c)]["sae"] for s in sizes], style, label=f"{t}, {c}", base=2)
+            for s in sizes:
+                a, b = res[(m, s, t, "fixed")], res[(m, s, t, "budget")]
+                lines.append(f"| {m} | {s} | {t} | {a['charts']}, {a['utilization']:.3f}, {a['sae']:.5g} | "
+                             f"{b['charts']}, {b['utilization']:.3f}, {b['sae']:.5g} | {b['sae'] / a['sae']:.3f} | "
+                             f"{a['seconds']:.2f}, {b['seconds']:.2f} |")
+        ax.set_title(m)
+        ax.set_xlabel("texture size N")
+        ax.set_ylabel("measured RMS SAE")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(args.plot, dpi=110)
+    print("\n".join(lines))
+
+
 def area_to_reach(sizes, sae, target):
     """Texture area (texels) at which the log-log SAE curve reaches `target` (interpolated)."""
     pts = list(zip([s * s for s in sizes], sae))
@@ -171,17 +218,21 @@ def main():
                     "are then measured under load")
     ap.add_argument("--stretch-fractions", default=None, help="sweep these λ instead (see above)")
     ap.add_argument("--compare-texels", action="store_true", help="point versus least-squares texels (see above)")
+    ap.add_argument("--compare-charts", action="store_true", help="fixed versus budget-aware chart counts (see above)")
     args = ap.parse_args()
     if args.jobs < 1:
         ap.error("--jobs must be at least 1")
     global SEED
     SEED = args.seed
-    if args.compare_texels:
-        args.json = args.json or os.path.join(ROOT, "docs", "texels.json")
-        if args.plot == os.path.join(ROOT, "docs", "results.png"):
-            args.plot = os.path.join(ROOT, "docs", "texels.png")
-        compare_texels(args)
-        return
+    # A comparison mode: its function and the name of its JSON and plot in docs/.
+    for enabled, compare, name in ((args.compare_texels, compare_texels, "texels"),
+                                   (args.compare_charts, compare_charts, "chart-budget")):
+        if enabled:
+            args.json = args.json or os.path.join(ROOT, "docs", name + ".json")
+            if args.plot == os.path.join(ROOT, "docs", "results.png"):
+                args.plot = os.path.join(ROOT, "docs", name + ".png")
+            compare(args)
+            return
     if args.stretch_fractions:
         args.json = args.json or os.path.join(ROOT, "docs", "stretch-fractions.json")
         sweep_stretch_fractions(args)

@@ -178,6 +178,11 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "scene: one atlas for every part of the target; material: one atlas (and one texture per map, "
                 "texture-material<M>.png) per material of the glTF target, each in its material's slot")
       ->capture_default_str()->check(CLI::IsMember({"scene", "material"}));
+  c->add_option("--chart-count", a.options.chart_count,
+                "fixed: the automatic segmentation's chart count; budget: also try fewer charts (each "
+                "parameterized and packed at --size) and keep the count whose predicted SAE, gutters "
+                "included, is lowest (for small textures; not with --target-sae)")
+      ->capture_default_str()->check(CLI::IsMember({"fixed", "budget"}));
   c->add_flag("--tune-stretch-fraction", a.options.tune_stretch_fraction,
               "Choose the stretch fraction by measured SAE: bake with each of 0.002..0.1, keep the lowest (2-6x slower)");
   a.options.threads = 0;  // the CLI uses every core by default (a server caps it to its share)

@@ -27,6 +27,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_supersample(o.supersample);
   out->set_rounding(o.rounding);
   out->set_atlas_per(o.atlas_per);
+  out->set_chart_count(o.chart_count);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -55,6 +56,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_supersample()) b.supersample = o.supersample();
   if (o.has_rounding()) b.rounding = o.rounding();
   if (o.has_atlas_per()) b.atlas_per = o.atlas_per();
+  if (o.has_chart_count()) b.chart_count = o.chart_count();
   return b;
 }
 

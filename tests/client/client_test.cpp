@@ -234,6 +234,17 @@ TEST(Client, AtlasPerMaterialRemoteEqualsLocal) {
   EXPECT_EQ(j->options.atlas_per, "material");
 }
 
+// chart_count travels through the SDK, the proto and the job record: mushroom at 64² with a chart
+// budget (fewer charts than the default's 101) has the same artifacts remotely.
+TEST(Client, ChartBudgetRemoteEqualsLocal) {
+  sigparam::BakeOptions o = small();
+  o.size = 64;
+  o.chart_count = "budget";
+  auto j = remoteJobEqualsLocal(mushroom(), o, {"result.glb", "texture.png", "preview.png", "report.json"});
+  ASSERT_TRUE(j);
+  EXPECT_EQ(j->options.chart_count, "budget");
+}
+
 // tune_stretch_fraction travels through the SDK, the proto, the server's resolution and its SQLite
 // job record, and the tuned bake is the same on the server as locally.
 TEST(Client, TunedStretchFractionRemoteEqualsLocal) {

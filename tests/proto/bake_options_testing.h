@@ -36,6 +36,7 @@ inline BakeOptions unusualOptions() {
   o.supersample = 3;
   o.rounding = "nearest";
   o.atlas_per = "material";
+  o.chart_count = "budget";
   return o;
 }
 
@@ -64,6 +65,7 @@ inline void expectSameOptions(BakeOptions const& a, BakeOptions const& b) {
   EXPECT_EQ(a.supersample, b.supersample);
   EXPECT_EQ(a.rounding, b.rounding);
   EXPECT_EQ(a.atlas_per, b.atlas_per);
+  EXPECT_EQ(a.chart_count, b.chart_count);
 }
 
 }  // namespace sigparam::test

@@ -114,6 +114,7 @@ TEST_F(SqliteStoreTest, LoadsARowInTheFormEarlierServersWrote) {
   expected.supersample = defaults.supersample;
   expected.rounding = defaults.rounding;
   expected.atlas_per = defaults.atlas_per;
+  expected.chart_count = defaults.chart_count;
   expectSameOptions(r.options, expected);
   EXPECT_EQ(r.progress.stage, "param");
   EXPECT_EQ(r.progress.fraction, 0.25);

@@ -182,6 +182,16 @@ Status validateBakeOptions(BakeOptions const& o) {
                            " optimizes no parameterization, so there is no stretch fraction to tune");
   if (o.atlas_per != "scene" && o.atlas_per != "material")
     return invalidArgument("options.atlas_per: '" + o.atlas_per + "' is not scene or material");
+  if (o.chart_count != "fixed" && o.chart_count != "budget")
+    return invalidArgument("options.chart_count: '" + o.chart_count + "' is not fixed or budget");
+  if (o.chart_count == "budget") {
+    if (o.charts != "auto" || o.uv != "optimize")
+      return invalidArgument("options.chart_count: budget chooses how many automatic charts; it needs charts auto "
+                             "and uv optimize");
+    if (o.target_sae > 0)
+      return invalidArgument("options.chart_count: budget weighs the charts at one texture size; give options.size, "
+                             "not options.target_sae");
+  }
   if (o.gutter < 0 || o.gutter > 64) return invalidArgument("options.gutter: must be in 0..64");
   if (!std::isfinite(o.stretch_fraction) || o.stretch_fraction > kMaxStretchFraction ||
       (o.stretch_fraction >= 0 && o.stretch_fraction < kMinStretchFraction)) {
@@ -279,6 +289,8 @@ class ProgressMeter {
              {"param", (laid_out ? 1.0e-6 : 4.0e-5) * faces},
              {"pack", 3.0e-7 * texels},
              {"tune", options_.tune_stretch_fraction ? (passes - 1) * (4.0e-5 * faces + 1.2e-6 * texels + 0.3) : 0},
+             // --chart-count budget: up to 6 more segmentations, parameterizations and packings
+             {"budget", options_.chart_count == "budget" ? 6 * (7.0e-5 * faces + 3.0e-7 * texels) : 0},
              {"bake", maps * 6.0e-7 * texels},
              {"eval", maps * (0.3 + 1.0e-7 * texels)},
              {"preview", options_.preview ? 0.1 + 2.0e-7 * (faces + source_faces) : 0},
@@ -328,8 +340,8 @@ class ProgressMeter {
   }
   // The stages that run once per atlas (BakeOptions::atlas_per "material").
   static bool perAtlas(std::string const& stage) {
-    return stage == "charts" || stage == "tensors" || stage == "param" || stage == "pack" || stage == "tune" ||
-           stage == "bake" || stage == "eval";
+    return stage == "charts" || stage == "tensors" || stage == "param" || stage == "pack" || stage == "budget" ||
+           stage == "tune" || stage == "bake" || stage == "eval";
   }
   double endOf(std::string const& stage) const { return perAtlas(stage) ? part_hi_ : 1.0; }
   ProgressCallback user_;
@@ -611,10 +623,15 @@ Status pairingStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o
   return Status::ok();
 }
 
+// max_charts: SegmentOptions::max_charts of automatic charts (0: its default).
 Result<ChartSet> chartStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o,
-                            ProgressCallback const& progress) {
+                            ProgressCallback const& progress, int max_charts = 0) {
   if (o.uv != "optimize") return chartsFromUvIslands(mesh);  // the islands as they are, disks or not
-  if (o.charts == "auto") return segmentCharts(mesh, &signal, SegmentOptions{}, stageProgress(progress, "charts"));
+  if (o.charts == "auto") {
+    SegmentOptions so;
+    if (max_charts > 0) so.max_charts = max_charts;
+    return segmentCharts(mesh, &signal, so, stageProgress(progress, "charts"));
+  }
   if (o.charts == "components") return makeDisks(mesh, chartsFromComponents(mesh));
   Result<ChartSet> c = o.charts == "uv"
                            ? chartsFromUvIslands(mesh)
@@ -936,6 +953,80 @@ Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& 
   rep.warnings.push_back("target SAE is not predicted to be met within max_size " +
                             std::to_string(o.max_size));
   return sized;
+}
+
+// ------------------------------------------------------------------------------------ chart budget
+// BakeOptions::chart_count "budget": the caps on the segmentation's charts (SegmentOptions::
+// max_charts, 64 by default) tried after the default, in order. The search stops at the first cap
+// predicted more than kChartBudgetStop above the best so far (on the bundled models the predicted
+// SAE falls, not always steadily, then rises quickly as the cap goes down: docs/RESULTS.md "A chart
+// count that fits the budget").
+constexpr int kChartBudgetCaps[] = {48, 32, 24, 16, 12, 8};
+constexpr double kChartBudgetStop = 1.3;
+
+// One chart count's atlas.
+struct ChartCandidate {
+  ChartSet charts;
+  ParameterizedCharts param;
+  SizedAtlas sized;
+};
+
+// Segments `mesh` (for `segment_signal`, what chartStage segmented) under each cap of
+// kChartBudgetCaps, parameterizes and packs it at `size`, and returns the candidate with the lowest
+// predicted SAE (modelledSae) when it is below the default segmentation's (`fallback`: its atlas at
+// that size, or null when it could not be packed there). Each try is listed in rep.chart_budget. A
+// cap that gives the same charts as the try before is skipped; one that cannot be parameterized or
+// packed is listed with its error. Progress: stage "budget".
+Result<std::optional<ChartCandidate>> budgetStage(Mesh const& mesh, Signal const& segment_signal, Parameterized const& p,
+                                                  SizedAtlas const* fallback, int size, BakeOptions const& o,
+                                                  ProgressCallback const& progress, BakeReport& rep) {
+  double const inf = std::numeric_limits<double>::infinity();
+  size_t chosen = rep.chart_budget.size();
+  rep.chart_budget.push_back({SegmentOptions{}.max_charts, p.charts.count, fallback ? fallback->modelled : inf,
+                              fallback ? "" : "could not be packed at this size"});
+  double best = fallback ? fallback->modelled : inf;
+  std::vector<int> previous_labels = p.charts.face_chart;
+  std::optional<ChartCandidate> winner;
+  // Each connected part is at least one chart: with one chart per part there is nothing to merge.
+  int parts = 0;
+  faceComponents(faceAdjacency(mesh), &parts);
+  size_t const n = p.charts.count > parts ? std::size(kChartBudgetCaps) : 0;
+  for (size_t i = 0; i < n; ++i) {
+    int const cap = kChartBudgetCaps[i];
+    std::string const label = "at most " + std::to_string(cap) + " charts before disk splitting";
+    auto slice = [&progress, i, n, &label](double lo, double hi) -> ProgressCallback {
+      if (!progress) return {};
+      return [&progress, i, n, lo, hi, &label](Progress const& q) {
+        double const f = lo + (hi - lo) * std::clamp(q.fraction, 0.0, 1.0);
+        return progress({"budget", (double(i) + f) / double(n), q.iteration, q.energy,
+                         label + (q.message.empty() ? "" : ", " + q.message)});
+      };
+    };
+    if (!report(progress, {"budget", double(i) / n, 0, 0, label})) return cancelled("cancelled");
+    Result<ChartSet> charts = chartStage(mesh, segment_signal, o, slice(0.0, 0.3), cap);
+    if (!charts) return charts.status();
+    if (charts->face_chart == previous_labels) continue;  // the segmentation stopped below the cap
+    previous_labels = charts->face_chart;
+    Parameterized const pc{p.mesh, *charts, p.tensors, p.metric, p.all_faces, p.threads, p.values,
+                           p.whole_faces, p.atlases, p.quantization};
+    Result<ParameterizedCharts> param = paramStage(pc, o.stretch_fraction, slice(0.3, 0.9));
+    Result<SizedAtlas> sized = param ? packAt(pc, *param, size, o, slice(0.9, 1.0)) : Result<SizedAtlas>(param.status());
+    if (!sized) {
+      if (sized.status().code() == StatusCode::kCancelled) return sized.status();
+      rep.chart_budget.push_back({cap, charts->count, inf, sized.status().toString()});
+      continue;
+    }
+    double const predicted = sized->modelled;
+    rep.chart_budget.push_back({cap, charts->count, predicted, ""});
+    if (predicted < best) {
+      best = predicted;
+      chosen = rep.chart_budget.size() - 1;
+      winner = ChartCandidate{std::move(charts).value(), std::move(param).value(), std::move(sized).value()};
+    }
+    if (predicted > kChartBudgetStop * best) break;
+  }
+  rep.chart_budget[chosen].chosen = winner || fallback;
+  return winner;
 }
 
 // An atlas's texture as stored (PNG), and the SAE of the stored texture.
@@ -1444,8 +1535,32 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
   timer.lap("param");
 
   Result<SizedAtlas> sized = packStage(p, *param, source_faces, o, progress, rep);
-  if (!sized) return sized.status();
+  bool const budget = o.chart_count == "budget";
+  // With a chart budget, fewer charts may fit where the default's did not.
+  if (!sized && !(budget && sized.status().code() != StatusCode::kCancelled)) return sized.status();
   timer.lap("pack");
+  if (budget) {
+    Result<std::optional<ChartCandidate>> fewer =
+        budgetStage(mesh, several ? static_cast<Signal const&>(all_maps) : signal, p, sized ? &*sized : nullptr,
+                    o.size > 0 ? o.size : 512, o, progress, rep);
+    if (!fewer) return fewer.status();
+    if (*fewer) {  // p.charts is *charts: the later stages see the winner's
+      *charts = std::move((*fewer)->charts);
+      *param = std::move((*fewer)->param);
+      sized = std::move((*fewer)->sized);
+    }
+    if (!sized) {  // no chart count could be packed at this size
+      if (sized.status().code() != StatusCode::kResourceExhausted) return sized.status();
+      int fewest = p.charts.count;
+      for (BakeReport::ChartBudgetTry const& t : rep.chart_budget) fewest = std::min(fewest, t.charts);
+      int const n = o.size > 0 ? o.size : 512;
+      return resourceExhausted("pack: no chart count tried fits into " + std::to_string(n) + "x" + std::to_string(n) +
+                               " texels with gutter " + std::to_string(o.gutter) + " (the fewest was " +
+                               std::to_string(fewest) + " charts; each connected part is at least one); a larger "
+                               "size or a smaller gutter would fit");
+    }
+    timer.lap("budget");
+  }
 
   std::string png;  // with tuning: the winning try's texture, which bakeStage reuses
   if (o.tune_stretch_fraction) {
@@ -1593,6 +1708,7 @@ void describeAtlases(std::vector<MaterialAtlas> const& atlases, std::vector<Bake
     a.tuned = r.tuned;
     a.tune_samples = r.tune_samples;
     a.tune_tries = r.tune_tries;
+    a.chart_budget = r.chart_budget;
     a.maps = r.maps;
     for (size_t i = 0; i < a.maps.size(); ++i) a.maps[i].texture = atlases[g].textures[i];
     rep.atlases.push_back(std::move(a));
@@ -1692,6 +1808,19 @@ std::string reportJson(BakeReport const& r) {
     return nlohmann::json{{"samples", samples}, {"tries", tries}};
   };
   if (r.tuned) rj["stretch_fraction_tuning"] = tuningJson(r.tune_samples, r.tune_tries);
+  auto budgetJson = [](std::vector<BakeReport::ChartBudgetTry> const& list) {
+    nlohmann::json tries = nlohmann::json::array();
+    for (BakeReport::ChartBudgetTry const& t : list) {
+      nlohmann::json j = {{"max_charts", t.max_charts},
+                          {"charts", t.charts},
+                          {"predicted", std::isfinite(t.predicted) ? nlohmann::json(t.predicted) : nlohmann::json()},
+                          {"chosen", t.chosen}};
+      if (!t.error.empty()) j["error"] = t.error;
+      tries.push_back(std::move(j));
+    }
+    return tries;
+  };
+  if (!r.chart_budget.empty()) rj["chart_budget"] = budgetJson(r.chart_budget);
   nlohmann::json per_chart = nlohmann::json::array();
   for (BakeReport::Chart const& c : r.chart_details) {
     per_chart.push_back({{"faces", c.faces},
@@ -1743,6 +1872,7 @@ std::string reportJson(BakeReport const& r) {
                           {"stretch", a.stretch},
                           {"stretch_fraction", a.stretch_fraction}};
       if (a.tuned) j["stretch_fraction_tuning"] = tuningJson(a.tune_samples, a.tune_tries);
+      if (!a.chart_budget.empty()) j["chart_budget"] = budgetJson(a.chart_budget);
       if (a.sae.target) j["sae"]["baked_sizes"] = a.sae.baked_sizes;
       if (!a.maps.empty()) j["maps"] = mapsJson(a.maps);
       atlases.push_back(std::move(j));

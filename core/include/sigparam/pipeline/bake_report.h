@@ -48,6 +48,16 @@ struct BakeReport {
   double stretch_fraction = 0;  // λ used
   int supersample = 1;          // the box filter of the (first map's) covered texels, s × s
 
+  // BakeOptions::chart_count "budget": every chart count tried, the default segmentation's first.
+  struct ChartBudgetTry {
+    int max_charts = 0;   // SegmentOptions::max_charts
+    int charts = 0;       // charts after disk splitting and merging
+    double predicted = 0; // predicted SAE at the bake's size (infinity when it could not be packed)
+    std::string error;    // why it could not be parameterized or packed, "" otherwise
+    bool chosen = false;
+  };
+  std::vector<ChartBudgetTry> chart_budget;
+
   struct TuneTry {
     double stretch_fraction = 0;
     std::optional<double> sae;  // empty when the try failed
@@ -101,6 +111,7 @@ struct BakeReport {
     bool tuned = false;
     int64_t tune_samples = 0;
     std::vector<TuneTry> tune_tries;
+    std::vector<ChartBudgetTry> chart_budget;
     std::vector<Map> maps;              // with several maps: each map's figures on this atlas
   };
   std::vector<Atlas> atlases;

@@ -14,6 +14,11 @@ struct BakeOptions {
   std::string signal_kind = "normal";  // "normal", "color" or "attribute:NAME"
   std::string metric = "linear";       // "linear", "constant" or "stretch"
   std::string charts = "auto";         // "auto", "uv", "components" or "attribute:NAME"
+  // How many automatic charts: "fixed" (default: the segmentation's own count) or "budget" (also
+  // segment with fewer charts, parameterize and pack each at the texture size, and keep the count
+  // whose predicted SAE, gutters included, is lowest: metric/energy.h modelledSae; docs/RESULTS.md
+  // "A chart count that fits the budget"). budget needs charts "auto" and uv "optimize", and not target_sae.
+  std::string chart_count = "fixed";
   int size = 0;               // texture width = height in texels; 0 = choose (target_sae or 512)
   double target_sae = 0;      // > 0: smallest power-of-two size predicted within 30 % of it, then
                               // one size up while the measured SAE misses it (up to max_size, and
