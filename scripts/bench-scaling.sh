@@ -7,8 +7,10 @@
 # reproducible, offline), bakes each at its size with --threads 1 and 2, and prints one table row per
 # run, measured here and now: wall seconds and peak RSS (GNU time), report.json's per-stage seconds,
 # and the peak RSS per target face. Environment:
-#   CASES    which inputs (default "fandisk-l1 mushroom-l2"; add mushroom-l3 for 295k target faces
-#            shot from a 1.18M-face source, several minutes per run)
+#   CASES    which inputs (default "fandisk-l1 mushroom-l2"; add fandisk-high for the bundled
+#            207k-face model as the target, shot from its own Loop subdivision (829k faces) at
+#            4096², and mushroom-l3 for 295k target faces shot from a 1.18M-face source, several
+#            minutes per run)
 #   THREADS  thread counts (default "1 2")
 #   WORK     scratch directory for the models and outputs (default a fresh temporary directory)
 set -euo pipefail
@@ -37,12 +39,14 @@ declare -A target source size
 target[fandisk-l1]=fandisk-low-l1;  source[fandisk-l1]=tests/data/fandisk-high.glb; size[fandisk-l1]=2048
 target[mushroom-l2]=mushroom-high-l2; source[mushroom-l2]=mushroom-high-l3;      size[mushroom-l2]=2048
 target[mushroom-l3]=mushroom-high-l3; source[mushroom-l3]=mushroom-high-l4;      size[mushroom-l3]=4096
+target[fandisk-high]=tests/data/fandisk-high.glb; source[fandisk-high]=fandisk-high-l1; size[fandisk-high]=4096
 
 printf '%-12s %8s %6s %3s %8s %8s %7s %7s %7s %7s %7s %7s %7s %9s %8s\n' \
   case faces size thr wall_s load signal charts tensors param pack bake eval peak_MB KB/face
 for c in $cases; do
-  [[ -n ${target[$c]:-} ]] || { echo "bench-scaling: unknown case '$c' (fandisk-l1, mushroom-l2, mushroom-l3)" >&2; exit 1; }
-  low=$(model "${target[$c]}")
+  [[ -n ${target[$c]:-} ]] || { echo "bench-scaling: unknown case '$c' (fandisk-l1, mushroom-l2, mushroom-l3, fandisk-high)" >&2; exit 1; }
+  low=${target[$c]}
+  [[ $low == */* ]] || low=$(model "$low")
   src=${source[$c]}
   [[ $src == */* ]] || src=$(model "$src")
   for t in $threads; do
