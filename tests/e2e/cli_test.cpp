@@ -475,6 +475,27 @@ TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
   fs::remove_all(dir);
 }
 
+// --chart-count budget from the command line: report.json lists the chart counts tried; an unknown
+// value and --target-sae are refused.
+TEST(CliBake, ChartCountBudgetFromTheCommandLine) {
+  fs::path dir = tempDir("chart-budget");
+  CliRun r = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                 " --size 64 --chart-count budget --no-preview -q -o " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  nlohmann::json rep = nlohmann::json::parse(readAll(dir / "report.json"));
+  ASSERT_TRUE(rep.contains("chart_budget"));
+  EXPECT_GE(rep["chart_budget"].size(), 2u);
+  EXPECT_LT(rep["charts"].get<int>(), rep["chart_budget"][0]["charts"].get<int>());
+  CliRun bad = run("bake " + data("mushroom-low.glb") + " --size 64 --chart-count some -q -o " + (dir / "x").string(), true);
+  EXPECT_NE(bad.code, 0);
+  CliRun target = run("bake " + data("mushroom-low.glb") + " --target-sae 0.01 --chart-count budget -q -o " +
+                          (dir / "y").string(),
+                      true);
+  EXPECT_NE(target.code, 0);
+  EXPECT_NE(target.out.find("chart_count"), std::string::npos) << target.out;
+  fs::remove_all(dir);
+}
+
 // A target that cannot be met within --max-size: the largest allowed size, and a warning saying the
 // measurement misses the target (the bake still succeeds).
 // Bakes nefertiti with `options` into a fresh directory `name` and returns its report.json.

@@ -45,6 +45,34 @@ BakeOptions perMaterial() {
 }
 
 
+// --chart-count budget weighs each material's atlas on its own: every atlas of report.json lists its
+// tries (its default segmentation's first, one chosen, the one baked), and the top level has none.
+TEST(AtlasPerMaterial, EachAtlasWeighsItsOwnChartBudget) {
+  BakeOptions o = perMaterial();
+  o.size = 64;
+  o.chart_count = "budget";
+  Result<BakeOutputs> out = bake(scene(), o, {});
+  ASSERT_TRUE(out.isOk()) << out.status().toString();
+  json const r = json::parse(*out->find("report.json"));
+  EXPECT_FALSE(r.contains("chart_budget"));
+  ASSERT_EQ(r["atlases"].size(), 2u);
+  int charts = 0;
+  for (json const& a : r["atlases"]) {
+    ASSERT_TRUE(a.contains("chart_budget")) << a.dump();
+    json const& tries = a["chart_budget"];
+    EXPECT_EQ(tries[0]["max_charts"].get<int>(), 64);
+    int chosen = 0;
+    for (json const& t : tries) {
+      if (!t["chosen"].get<bool>()) continue;
+      ++chosen;
+      EXPECT_EQ(t["charts"].get<int>(), a["charts"].get<int>()) << tries.dump();
+    }
+    EXPECT_EQ(chosen, 1) << tries.dump();
+    charts += a["charts"].get<int>();
+  }
+  EXPECT_EQ(r["charts"].get<int>(), charts);
+}
+
 TEST(AtlasPerMaterial, EachMaterialHasItsAtlasTextureAndMeasurement) {
   Result<BakeOutputs> out = bake(scene(), perMaterial(), {});
   ASSERT_TRUE(out.isOk()) << out.status().toString();
