@@ -31,9 +31,6 @@ import subprocess
 import sys
 import tempfile
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import run_all  # noqa: E402
-
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MODELS = ["lion-head", "mushroom", "nefertiti", "fandisk"]
 SIZES = [128, 256, 512, 1024]
@@ -114,6 +111,13 @@ def fit(rows):
         if cost(rows, c) < best_cost:
             best, best_cost = c, cost(rows, c)
     return best
+
+
+def run_all(fn, cells, jobs):
+    """results.py's run_all, imported only where bakes run (results.py needs matplotlib)."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from results import run_all as run
+    return run(fn, cells, jobs)
 
 
 def target_counts(args):

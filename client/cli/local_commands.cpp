@@ -148,7 +148,7 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
       ->capture_default_str();
   c->add_option("--size", a.options.size, "Texture size N (N×N texels); default 512 unless --target-sae");
   c->add_option("--target-sae", a.options.target_sae,
-                "Choose the smallest power-of-two size whose SAE meets this RMS error (predicted, then measured: one size up while it misses)");
+                "Choose the smallest power-of-two size predicted within 30 % of this RMS error, then measured: one size up while it misses");
   c->add_option("--bits", a.options.bits, "8 or 16 bits per channel")->capture_default_str();
   c->add_option("--gutter", a.options.gutter, "Gutter between charts, in texels")->capture_default_str();
   c->add_option("--stretch-fraction", a.options.stretch_fraction,
@@ -314,6 +314,7 @@ void addAnalyzeCommand(CLI::App& app) {
     std::vector<int> sizes;
     for (int n = 64; n <= 4096; n *= 2) sizes.push_back(n);
     FaceAdjacency const adjacency = faceAdjacency(mesh, {}, /*uv_seams=*/true);
+    FaceAdjacency const welded = faceAdjacency(mesh);
     auto describe = [&](std::vector<int> const& faces) {
       nlohmann::json j;
       j["faces"] = faces.size();
@@ -321,7 +322,7 @@ void addAnalyzeCommand(CLI::App& app) {
         j["energy"][metricName(m)] = chartEnergy(m, *t, mesh, faces).energy;
       }
       for (int n : sizes) {
-        SaePrediction const p = predictedSae(*t, mesh, faces, n, n, &adjacency);
+        SaePrediction const p = predictedSae(*t, mesh, faces, n, n, &adjacency, &welded);
         j["predicted_sae"][std::to_string(n)] = p.rms;
         j["predicted_sae_with_kinks"][std::to_string(n)] = p.rms_with_kinks;
       }
@@ -350,7 +351,8 @@ void addAnalyzeCommand(CLI::App& app) {
     std::printf("%-8s %8s  energy\n", "chart", "faces");
     for (size_t c = 0; c < out["charts"].size(); ++c) row(std::to_string(c), out["charts"][c]);
     row("total", out["total"]);
-    std::printf("\npredicted RMS SAE (%s signal) for N×N textures:\n", spec->kindString().c_str());
+    std::printf("\npredicted RMS SAE (%s signal; the paper's Taylor term, bake's sae.predicted_taylor) for N×N textures:\n",
+                spec->kindString().c_str());
     for (int n : sizes) {
       std::printf("  %5d  %.6g\n", n, out["total"]["predicted_sae"][std::to_string(n)].get<double>());
     }

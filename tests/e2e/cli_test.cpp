@@ -486,8 +486,11 @@ TEST(CliBake, ChartCountBudgetFromTheCommandLine) {
   ASSERT_TRUE(rep.contains("chart_budget"));
   EXPECT_GE(rep["chart_budget"].size(), 2u);
   EXPECT_LT(rep["charts"].get<int>(), rep["chart_budget"][0]["charts"].get<int>());
-  CliRun bad = run("bake " + data("mushroom-low.glb") + " --size 64 --chart-count some -q -o " + (dir / "x").string(), true);
+  CliRun bad = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                       " --size 64 --chart-count some -q -o " + (dir / "x").string(),
+                   true);
   EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("chart-count"), std::string::npos) << bad.out;
   CliRun target = run("bake " + data("mushroom-low.glb") + " --target-sae 0.01 --chart-count budget -q -o " +
                           (dir / "y").string(),
                       true);
@@ -600,7 +603,13 @@ TEST(CliBake, TargetSaeStopsWhenDoublingNoLongerPays) {
   std::vector<int> const tried = rep["sae"]["baked_sizes"].get<std::vector<int>>();
   EXPECT_GE(tried.size(), 3u) << rep["sae"].dump();
   EXPECT_EQ(tried.back(), rep["size"][0].get<int>());
-  EXPECT_NE(rep["warnings"].dump().find("less than 1.3x"), std::string::npos) << rep["warnings"].dump();
+  EXPECT_NE(rep["warnings"].dump().find("lowered the measured SAE by less than 1.3x"), std::string::npos)
+      << rep["warnings"].dump();
+  // The prediction nears its floor (8-bit rounding) before the target: the size search hands the
+  // bake its last size that still gained.
+  EXPECT_NE(rep["warnings"].dump().find("is predicted to lower the SAE by less than 1.3x; the bake starts at"),
+            std::string::npos)
+      << rep["warnings"].dump();
 }
 
 // A glTF scene with a node hierarchy (gltf_test_util.h: parent TRS, children with a matrix and TRS,

@@ -419,7 +419,7 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
                              std::to_string(o.width) + "x" + std::to_string(o.height) + " texels with gutter " +
                              std::to_string(o.gutter) + " (each takes at least " +
                              std::to_string((2 * o.gutter + 1) * (2 * o.gutter + 1)) + " texels with its gutter, " +
-                             std::to_string(least) + " in all); a larger size, a smaller gutter or fewer charts (--chart-count budget) would fit");
+                             std::to_string(least) + " in all); a larger size, a smaller gutter or fewer charts would fit");
   }
   // Small charts (a scene of many parts) are too quick to share their four rotations out over the
   // threads. Then the bisection runs one step ahead instead: beside each step's attempt, on another

@@ -138,7 +138,7 @@ Eigen::Vector2d outward(Eigen::Matrix2d const& X, int i) {
 }  // namespace
 
 SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
-                           int width, int height, FaceAdjacency const* adjacency) {
+                           int width, int height, FaceAdjacency const* adjacency, FaceAdjacency const* welded) {
   SaePrediction p;
   FaceAdjacency own;
   if (!adjacency) own = faceAdjacency(mesh, {}, /*uv_seams=*/true);
@@ -146,7 +146,9 @@ SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<i
   std::vector<char> in(mesh.numFaces(), 0);
   for (int f : faces) in[f] = 1;
   bool const edges = t.hasEdgeGradients();
-  FaceAdjacency const across = edges ? faceAdjacency(mesh) : FaceAdjacency{};  // across chart borders too
+  FaceAdjacency own_welded;  // across chart borders too
+  if (edges && !welded) own_welded = faceAdjacency(mesh);
+  FaceAdjacency const& across = welded ? *welded : own_welded;
   for (int f : faces) {
     Eigen::Matrix2d const U = faceUvEdges(mesh, f, width, height);
     p.sum_r += faceEnergyTerm(Metric::kLinear, t, f, U);
@@ -154,13 +156,12 @@ SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<i
     double const d = U.determinant();
     if (!(std::abs(d) > 0) || !(t.area[f] > 0)) continue;
     Eigen::Matrix2d const J = textureToCanonical(t.X[f], U);
-    double const gf = transformImt(t.imt[f], J).trace();  // ∫_f |∇g|² in texel units
-    if (edges) {  // a hot spot: the gradient's variance over f above 4 × its mean squared
-      Eigen::MatrixX2d const mean = (t.edgeGradient(f, 0) + t.edgeGradient(f, 1) + t.edgeGradient(f, 2)) / 3.0;
-      double const m2 = t.area[f] * (mean * J).squaredNorm();
-      if (gf - m2 > kHotSpotRatio * m2) p.hot += gf - m2;
-    }
     if (!edges) continue;
+    // A hot spot: the gradient's variance over f above 4 × its mean squared.
+    double const gf = transformImt(t.imt[f], J).trace();  // ∫_f |∇g|² in texel units
+    Eigen::MatrixX2d const mean = (t.edgeGradient(f, 0) + t.edgeGradient(f, 1) + t.edgeGradient(f, 2)) / 3.0;
+    double const m2 = t.area[f] * (mean * J).squaredNorm();
+    if (gf - m2 > kHotSpotRatio * m2) p.hot += gf - m2;
     // Border edges: the gutter beyond holds the signal shot from f's plane continued, which is
     // the neighbour's side: its value drifts from f's linear continuation by the jump Δ of the
     // derivative across the edge times the distance. Each border edge adds ρ·|e|·|Δ_texel|²
@@ -201,7 +202,13 @@ SaeModel saeModel(bool least_squares) {
 double modelledSae(SaePrediction const& p, bool least_squares, double quantization_variance) {
   if (!(p.area > 0)) return 0.0;
   SaeModel const m = saeModel(least_squares);
-  double const e = m.taylor * p.integrated_squared_error + m.kink * p.kink + m.hot * p.hot + m.border * p.border;
+  double e = 0;
+  // A term without weight does not count, even when it is infinite (a degenerate UV triangle).
+  for (auto [c, term] : {std::pair{m.taylor, p.integrated_squared_error}, std::pair{m.kink, p.kink},
+                         std::pair{m.hot, p.hot}, std::pair{m.border, p.border}}) {
+    if (c != 0) e += c * term;
+  }
+  if (!std::isfinite(e)) return std::numeric_limits<double>::infinity();
   return std::sqrt(std::max(0.0, e) / p.area + m.quantization * quantization_variance);
 }
 

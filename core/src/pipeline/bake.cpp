@@ -363,6 +363,22 @@ ProgressCallback stageProgress(ProgressCallback const& cb, std::string const& st
   };
 }
 
+// Try i of n inside `stage` (the λ tries of tuning, the chart counts of a budget): a callback whose
+// fractions in [lo, hi) of the try fill [i/n, (i+1)/n) of the stage, its messages prefixed by
+// `label` (which must outlive it).
+ProgressCallback tryProgress(ProgressCallback const& progress, char const* stage, size_t i, size_t n,
+                             std::string const& label, double lo, double hi) {
+  if (!progress) return {};
+  return [&progress, stage, i, n, lo, hi, &label](Progress const& q) {
+    double const f = lo + (hi - lo) * std::clamp(q.fraction, 0.0, 1.0);
+    return progress({stage, (double(i) + f) / double(n), q.iteration, q.energy,
+                     label + (q.message.empty() ? "" : ", " + q.message)});
+  };
+}
+
+// BakeOptions::size, 512 when 0 (the size of a bake without a target SAE).
+int fixedSize(BakeOptions const& o) { return o.size > 0 ? o.size : 512; }
+
 // The seed of the tuning's SAE points: splitmix64's output function of seed + 1, so the points are
 // not those of the reported measurement (seeded with `seed`) nor a shifted copy of them.
 uint64_t tuneSeed(uint64_t seed) {
@@ -751,7 +767,9 @@ struct Parameterized {
   // faces and the number of atlases (one per material), whichever atlas this is.
   int64_t whole_faces = 0;
   int atlases = 1;
-  double quantization = 0;  // quantizationVariance of the first map's stored texels
+  double quantization = 0;  // quantizationVariance of the first map's stored texels (with several maps
+                            // it goes with the combined tensors: only the budget's ranking uses it,
+                            // as --target-sae does not combine with maps)
 };
 
 // The mean squared error of rounding a texel to `bits` bits, summed over the channels (a uniform
@@ -871,7 +889,7 @@ struct SizedAtlas {
   AtlasResult atlas;
   SaePrediction predicted;
   double texels_per_area = 0;  // size² × Σ |UV area| / Σ 3-D area: what supersampleFactor compares
-  double modelled = 0;         // modelledSae of `predicted`: what the size search compares  // size² × Σ |UV area| / Σ 3-D area: what supersampleFactor compares
+  double modelled = 0;         // modelledSae of `predicted`: what the size search and the budget compare  // size² × Σ |UV area| / Σ 3-D area: what supersampleFactor compares
 };
 
 Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& param, int size,
@@ -904,8 +922,8 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
                     modelledSae(predicted, leastSquaresTexels(o), p.quantization)};
 }
 
-// A doubling that lowers the measured SAE (or, for a target below the predicted floor, the predicted
-// SAE) by less than this factor stops --target-sae's search: the error is then dominated by something more texels do not fix (8-bit
+// A doubling that lowers the measured or the predicted SAE by less than this factor stops
+// --target-sae's search: the error is then dominated by something more texels do not fix (8-bit
 // quantization, a signal discontinuity), and going on to max_size would only cost time and memory.
 constexpr double kMinGainPerDoubling = 1.3;
 
@@ -915,22 +933,14 @@ constexpr double kMinGainPerDoubling = 1.3;
 // give a larger texture than needed (bakeStage steps up when the measurement misses).
 constexpr double kPredictionBand = 1.3;
 
-// Whether the target SAE is below what the prediction says any size reaches: the rounding of the
-// stored bits alone (the other terms vanish as the texels shrink). Then the size search stops where
-// a doubling is predicted to gain less than kMinGainPerDoubling, and the bake steps up from there
-// while the measurement gains.
-bool predictedUnreachable(Parameterized const& p, BakeOptions const& o) {
-  SaePrediction exact;
-  exact.area = 1;
-  return kPredictionBand * o.target_sae < modelledSae(exact, leastSquaresTexels(o), p.quantization);
-}
-
 // The size: BakeOptions::size (512 when 0), or with a target SAE the smallest power of two from 64
-// whose predicted SAE is within kPredictionBand of it.
+// whose predicted SAE is within kPredictionBand of it. The search also stops where a doubling is
+// predicted to gain less than kMinGainPerDoubling (the prediction nears its floor, the rounding of
+// the stored bits), and the bake steps up from there while the measurement still gains.
 Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& param, int64_t source_faces,
                              BakeOptions const& o, ProgressCallback const& progress,
                              BakeReport& rep) {
-  if (o.target_sae <= 0) return packAt(p, param, o.size > 0 ? o.size : 512, o, stageProgress(progress, "pack"));
+  if (o.target_sae <= 0) return packAt(p, param, fixedSize(o), o, stageProgress(progress, "pack"));
   Result<SizedAtlas> sized = internalError("no atlas");
   for (int size = 64; size <= o.max_size; size *= 2) {
     if (size > 64 && !checkBakeMemory(p.whole_faces, source_faces, size, o, p.atlases)) {
@@ -941,9 +951,10 @@ Result<SizedAtlas> packStage(Parameterized const& p, ParameterizedCharts const& 
     if (!report(progress, {"pack", 0, 0, 0, "trying " + std::to_string(size)})) return cancelled("cancelled");
     Result<SizedAtlas> next = packAt(p, param, size, o, stageProgress(progress, "pack"));
     if (!next) return next.status();
-    if (size > 64 && predictedUnreachable(p, o) && next->modelled * kMinGainPerDoubling > sized->modelled) {
-      rep.warnings.push_back("target SAE is not predicted to be met: doubling the size to " + std::to_string(size) +
-                             " lowers the predicted SAE by less than 1.3x; stopped at " + std::to_string(size / 2));
+    if (size > 64 && next->modelled * kMinGainPerDoubling > sized->modelled) {
+      rep.warnings.push_back("target SAE: doubling the size to " + std::to_string(size) +
+                             " is predicted to lower the SAE by less than 1.3x; the bake starts at " +
+                             std::to_string(size / 2));
       return sized;
     }
     sized = std::move(next);
@@ -974,16 +985,18 @@ struct ChartCandidate {
 // Segments `mesh` (for `segment_signal`, what chartStage segmented) under each cap of
 // kChartBudgetCaps, parameterizes and packs it at `size`, and returns the candidate with the lowest
 // predicted SAE (modelledSae) when it is below the default segmentation's (`fallback`: its atlas at
-// that size, or null when it could not be packed there). Each try is listed in rep.chart_budget. A
-// cap that gives the same charts as the try before is skipped; one that cannot be parameterized or
-// packed is listed with its error. Progress: stage "budget".
+// that size, or null when it could not be packed there, fallback_error saying why). Each try is
+// listed in rep.chart_budget. A cap that gives the same charts as the try before is skipped; one
+// that cannot be segmented, parameterized or packed is listed with its error. Progress: stage
+// "budget".
 Result<std::optional<ChartCandidate>> budgetStage(Mesh const& mesh, Signal const& segment_signal, Parameterized const& p,
-                                                  SizedAtlas const* fallback, int size, BakeOptions const& o,
-                                                  ProgressCallback const& progress, BakeReport& rep) {
+                                                  SizedAtlas const* fallback, std::string const& fallback_error, int size,
+                                                  BakeOptions const& o, ProgressCallback const& progress,
+                                                  BakeReport& rep) {
   double const inf = std::numeric_limits<double>::infinity();
   size_t chosen = rep.chart_budget.size();
   rep.chart_budget.push_back({SegmentOptions{}.max_charts, p.charts.count, fallback ? fallback->modelled : inf,
-                              fallback ? "" : "could not be packed at this size"});
+                              fallback_error});
   double best = fallback ? fallback->modelled : inf;
   std::vector<int> previous_labels = p.charts.face_chart;
   std::optional<ChartCandidate> winner;
@@ -994,17 +1007,14 @@ Result<std::optional<ChartCandidate>> budgetStage(Mesh const& mesh, Signal const
   for (size_t i = 0; i < n; ++i) {
     int const cap = kChartBudgetCaps[i];
     std::string const label = "at most " + std::to_string(cap) + " charts before disk splitting";
-    auto slice = [&progress, i, n, &label](double lo, double hi) -> ProgressCallback {
-      if (!progress) return {};
-      return [&progress, i, n, lo, hi, &label](Progress const& q) {
-        double const f = lo + (hi - lo) * std::clamp(q.fraction, 0.0, 1.0);
-        return progress({"budget", (double(i) + f) / double(n), q.iteration, q.energy,
-                         label + (q.message.empty() ? "" : ", " + q.message)});
-      };
-    };
+    auto slice = [&](double lo, double hi) { return tryProgress(progress, "budget", i, n, label, lo, hi); };
     if (!report(progress, {"budget", double(i) / n, 0, 0, label})) return cancelled("cancelled");
     Result<ChartSet> charts = chartStage(mesh, segment_signal, o, slice(0.0, 0.3), cap);
-    if (!charts) return charts.status();
+    if (!charts) {
+      if (charts.status().code() == StatusCode::kCancelled) return charts.status();
+      rep.chart_budget.push_back({cap, 0, inf, charts.status().toString()});
+      continue;
+    }
     if (charts->face_chart == previous_labels) continue;  // the segmentation stopped below the cap
     previous_labels = charts->face_chart;
     Parameterized const pc{p.mesh, *charts, p.tensors, p.metric, p.all_faces, p.threads, p.values,
@@ -1095,22 +1105,16 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
   rep.tune_samples = kTuneSamples;
   for (size_t i = 0; i < n; ++i) {
     double const lambda = kTuneStretchFractions[i];
-    char label[64];
-    std::snprintf(label, sizeof label, "stretch fraction %g", lambda);
+    char text[64];
+    std::snprintf(text, sizeof text, "stretch fraction %g", lambda);
+    std::string const label = text;
     // Progress of try i: its param, pack and bake fill slices of [i/n, (i+1)/n).
-    auto slice = [&progress, i, n, &label](double lo, double hi) -> ProgressCallback {
-      if (!progress) return {};
-      return [&progress, i, n, lo, hi, &label](Progress const& q) {
-        double const f = lo + (hi - lo) * std::clamp(q.fraction, 0.0, 1.0);
-        return progress({"tune", (double(i) + f) / double(n), q.iteration, q.energy,
-                         std::string(label) + (q.message.empty() ? "" : ", " + q.message)});
-      };
-    };
+    auto slice = [&](double lo, double hi) { return tryProgress(progress, "tune", i, n, label, lo, hi); };
     if (!report(progress, {"tune", double(i) / n, 0, 0, label})) return cancelled("cancelled");
     // One λ that cannot be baked is skipped (the others, and the default, may still be fine); a
     // cancellation ends the bake.
     auto skip = [&](Status const& s) {
-      rep.warnings.push_back(std::string("tune: ") + label + " skipped: " + s.toString());
+      rep.warnings.push_back("tune: " + label + " skipped: " + s.toString());
       rep.tune_tries.push_back({lambda, std::nullopt, s.toString()});
     };
     Result<ParameterizedCharts> computed = internalError("unused");
@@ -1537,12 +1541,17 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
   Result<SizedAtlas> sized = packStage(p, *param, source_faces, o, progress, rep);
   bool const budget = o.chart_count == "budget";
   // With a chart budget, fewer charts may fit where the default's did not.
-  if (!sized && !(budget && sized.status().code() != StatusCode::kCancelled)) return sized.status();
+  if (!sized && !(budget && sized.status().code() == StatusCode::kResourceExhausted)) {
+    if (sized.status().code() == StatusCode::kResourceExhausted && o.charts == "auto" && o.uv == "optimize" &&
+        o.target_sae <= 0)
+      return Status(sized.status().code(), sized.status().message() + "; --chart-count budget tries fewer charts");
+    return sized.status();
+  }
   timer.lap("pack");
   if (budget) {
     Result<std::optional<ChartCandidate>> fewer =
         budgetStage(mesh, several ? static_cast<Signal const&>(all_maps) : signal, p, sized ? &*sized : nullptr,
-                    o.size > 0 ? o.size : 512, o, progress, rep);
+                    sized ? "" : sized.status().toString(), fixedSize(o), o, progress, rep);
     if (!fewer) return fewer.status();
     if (*fewer) {  // p.charts is *charts: the later stages see the winner's
       *charts = std::move((*fewer)->charts);
@@ -1553,7 +1562,7 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
       if (sized.status().code() != StatusCode::kResourceExhausted) return sized.status();
       int fewest = p.charts.count;
       for (BakeReport::ChartBudgetTry const& t : rep.chart_budget) fewest = std::min(fewest, t.charts);
-      int const n = o.size > 0 ? o.size : 512;
+      int const n = fixedSize(o);
       return resourceExhausted("pack: no chart count tried fits into " + std::to_string(n) + "x" + std::to_string(n) +
                                " texels with gutter " + std::to_string(o.gutter) + " (the fewest was " +
                                std::to_string(fewest) + " charts; each connected part is at least one); a larger "

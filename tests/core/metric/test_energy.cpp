@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "core/metric/metric_test_util.h"
@@ -358,6 +359,15 @@ TEST(Energy, HotSpotsAreFacesWhoseGradientTurns) {
   Result<FaceTensors> tl = computeFaceTensors(m, linear);
   ASSERT_TRUE(tl.isOk());
   EXPECT_LT(predictedSae(tl.value(), m, allFaces(m), 64, 64).hot, 1e-20);
+  // A gradient that varies, but by less than twice its mean on every face ((x + 2)², slope 4..6 on
+  // an 8 × 8 grid), is no hot spot.
+  Mesh fine = testing_metric::unitSquare(8);
+  PositionSignal const curved(fine, 1, [&](Eigen::Vector3d const& q, double* o) { o[0] = (q.x() + 2) * (q.x() + 2); });
+  Result<FaceTensors> tc = computeFaceTensors(fine, curved);
+  ASSERT_TRUE(tc.isOk());
+  SaePrediction const pc = predictedSae(tc.value(), fine, allFaces(fine), 64, 64);
+  EXPECT_EQ(pc.hot, 0.0);
+  EXPECT_GT(pc.sum_r, 0.0);
 }
 
 // modelledSae is the documented sum of the terms with saeModel's coefficients, plus the scaled
@@ -377,8 +387,16 @@ TEST(Energy, ModelledSaeIsTheFittedSumOfTheTerms) {
     exact.area = 1.0;
     EXPECT_NEAR(modelledSae(exact, lsq, 5e-6), std::sqrt(c.quantization * 5e-6), 1e-15);
     EXPECT_EQ(modelledSae(SaePrediction{}, lsq, 5e-6), 0.0);
-    EXPECT_GT(c.kink, 0);
-    EXPECT_GT(c.quantization, 0);
+    // An infinite term (a degenerate UV triangle) makes the prediction infinite where it is weighed,
+    // and counts for nothing where it is not.
+    SaePrediction degenerate = p;
+    degenerate.integrated_squared_error = std::numeric_limits<double>::infinity();
+    double const d = modelledSae(degenerate, lsq, 5e-6);
+    if (c.taylor != 0) {
+      EXPECT_TRUE(std::isinf(d)) << lsq;
+    } else {
+      EXPECT_NEAR(d, std::sqrt((e - c.taylor * 1e-6) / 2.0 + c.quantization * 5e-6), 1e-15) << lsq;
+    }
   }
 }
 

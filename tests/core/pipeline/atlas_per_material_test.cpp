@@ -71,6 +71,12 @@ TEST(AtlasPerMaterial, EachAtlasWeighsItsOwnChartBudget) {
     charts += a["charts"].get<int>();
   }
   EXPECT_EQ(r["charts"].get<int>(), charts);
+  // The top-level prediction's terms are the atlases' sums.
+  for (std::string const term : {"area", "kink", "border", "quantization"}) {
+    double sum = 0;
+    for (json const& a : r["atlases"]) sum += a["sae"]["terms"][term].get<double>();
+    EXPECT_NEAR(r["sae"]["terms"][term].get<double>(), sum, 1e-12 * sum) << term;
+  }
 }
 
 TEST(AtlasPerMaterial, EachMaterialHasItsAtlasTextureAndMeasurement) {

@@ -44,7 +44,10 @@ TEST(ChartBudget, FewerChartsWhereTheGuttersEatASmallTexture) {
   EXPECT_DOUBLE_EQ(tries[0]["predicted"].get<double>(), f["sae"]["predicted"].get<double>());
   int chosen = 0;
   double lowest = std::numeric_limits<double>::infinity();
-  for (nlohmann::json const& t : tries) lowest = std::min(lowest, t["predicted"].get<double>());
+  for (nlohmann::json const& t : tries) {
+    ASSERT_FALSE(t["predicted"].is_null()) << tries.dump();  // every count fits 64²
+    lowest = std::min(lowest, t["predicted"].get<double>());
+  }
   for (nlohmann::json const& t : tries) {
     if (!t["chosen"].get<bool>()) continue;
     ++chosen;

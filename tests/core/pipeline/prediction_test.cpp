@@ -49,7 +49,8 @@ TEST(Prediction, IsTheFittedSumOfTheReportedTerms) {
   }
 }
 
-// Two models at 256², defaults (tangent space, 8 bits) and object space at 16 bits: the measurement
+// A regression guard (these models are in the fit: docs/RESULTS.md measures each out of sample):
+// two models at 256², defaults (tangent space, 8 bits) and object space at 16 bits, the measurement
 // within 30 % of the prediction, where the Taylor prediction alone is 3.9-19x below it.
 TEST(Prediction, IsWithinItsBandOnBundledModels) {
   for (std::string const model : {"mushroom", "nefertiti"}) {

@@ -100,27 +100,37 @@ struct SaePrediction {
   double rms = 0;                       // δ^2 sqrt(Σ_f R_f / Σ_f A_f)
   double kink = 0;                      // kinkEnergy in texel coordinates (integrated squared error)
   double rms_with_kinks = 0;            // sqrt((δ^4 Σ_f R_f + kink) / Σ_f A_f)
-  // Two more terms for the fitted prediction (modelledSae), integrated squared signal gradients in
-  // texel units, so first order in the texel size h:
+  // Two more terms for the fitted prediction (modelledSae), integrated squared errors like the
+  // others (the RMS they give is first order in the texel size h for hot spots, h^1.5 for borders);
+  // both 0 without edge gradients:
   double hot = 0;     // over the hot spots: faces whose gradient varies more than twice its mean
                       // (tr J^T IMT_f J − A_f·|ḡ_f J|² > 4·A_f·|ḡ_f J|², ḡ_f the mean of f's edge
-                      // gradients), that variance: what no quadratic on f follows (∝ h²; 0 without
-                      // edge gradients)
-  double border = 0;  // over a strip one texel wide along each chart border (an edge without a
-                      // neighbour among `faces` across the same POSITION and TEXCOORD_0), the face's
-                      // one-sided squared gradient at that edge (its IMT without edge gradients) (∝ h³)
+                      // gradients), that variance in texel units: what no quadratic on f follows (∝ h²)
+  double border = 0;  // over each chart border (an edge without a neighbour among `faces` across the
+                      // same POSITION and TEXCOORD_0, with a neighbour across the same POSITION):
+                      // ρ·|e|·|Δ·d|², Δ the jump between f's outward derivative across the edge and
+                      // the neighbour's continuation, d the surface distance per texel across it,
+                      // ρ·|e| the surface area of a strip one texel wide (∝ h³)
 };
+// adjacency (optional): faceAdjacency(mesh, {}, true); welded (optional): faceAdjacency(mesh), for
+// the border term. Both depend on the mesh only: callers evaluating many face sets or sizes build
+// them once.
 SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<int> const& faces,
-                           int width, int height, FaceAdjacency const* adjacency = nullptr);
+                           int width, int height, FaceAdjacency const* adjacency = nullptr,
+                           FaceAdjacency const* welded = nullptr);
 
 // The prediction a bake reports as sae.predicted and --target-sae sizes by: the integrated squared
-// error as a sum of the terms above, with coefficients fitted on measured bakes of some of the
-// bundled models and validated on the others (scripts/fit_prediction.py; docs/RESULTS.md, "A
-// prediction to trust"), plus the noise of rounding the texels (quantization_variance: Σ_c step_c²/12
-// per point, scaled by the fitted share that survives bilinear averaging and the rounding mode):
+// error as a sum of the terms above, with coefficients fitted on measured bakes of the four bundled
+// models (scripts/fit_prediction.py, which also measures each model with the coefficients fitted on
+// the other three; docs/RESULTS.md, "A prediction to trust"), plus the noise of rounding the texels
+// (quantization_variance: Σ_c step_c²/12 per point of the stored values, scaled by the fitted share
+// that survives bilinear filtering; fitted with the default rounding, "aware" for least-squares
+// texels, so `nearest` and sRGB colour, whose encoded step is not a step of linear colour, are
+// predicted less well):
 //   rms = sqrt((a·δ⁴ΣR + b·kink + c·hot + d·border) / area + e·quantization_variance).
 // least_squares: the coefficients of least-squares texels (BakeOptions::texels "lsq") instead of
-// point samples. 0 for an empty prediction (no area).
+// point samples. 0 for an empty prediction (no area); +infinity when a weighted term is (a
+// degenerate UV triangle where the signal varies).
 struct SaeModel {
   double taylor = 0, kink = 0, hot = 0, border = 0, quantization = 0;
 };
