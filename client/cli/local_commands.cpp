@@ -191,6 +191,10 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
       ->capture_default_str();
   c->add_option("--seed", a.options.seed, "Seed of the SAE sample points")->capture_default_str();
   c->add_option("--max-size", a.options.max_size, "Largest texture size allowed")->capture_default_str();
+  c->add_option("--max-faces", a.options.max_faces,
+                "Refuse a target or signal mesh with more triangles (with --server: capped by the server's limit)")
+      ->capture_default_str()
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40));
   c->add_option("--normal-space", a.options.normal_space,
                 "tangent | object: a normal map in the tangent frame of result.glb's NORMAL/TANGENT "
                 "(a normalTexture), or object space (described in asset.extras only)")

@@ -475,6 +475,17 @@ TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
   fs::remove_all(dir);
 }
 
+// --max-faces: a target over the limit is refused by name; at the limit it bakes.
+TEST(CliBake, MaxFacesRefusesLargerMeshes) {
+  fs::path dir = tempDir("max-faces");
+  CliRun over = run("bake " + data("mushroom-low.glb") + " --size 64 --max-faces 900 -q -o " + dir.string(), true);
+  EXPECT_NE(over.code, 0);
+  EXPECT_NE(over.out.find("max_faces"), std::string::npos) << over.out;
+  CliRun at = run("bake " + data("mushroom-low.glb") + " --size 64 --max-faces 934 --no-preview -q -o " + dir.string());
+  EXPECT_EQ(at.code, 0) << at.out;
+  fs::remove_all(dir);
+}
+
 // --chart-count budget from the command line: report.json lists the chart counts tried; an unknown
 // value and --target-sae are refused.
 TEST(CliBake, ChartCountBudgetFromTheCommandLine) {
