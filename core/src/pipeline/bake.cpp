@@ -1561,7 +1561,8 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
     if (!sized) {  // no chart count could be packed at this size
       if (sized.status().code() != StatusCode::kResourceExhausted) return sized.status();
       int fewest = p.charts.count;
-      for (BakeReport::ChartBudgetTry const& t : rep.chart_budget) fewest = std::min(fewest, t.charts);
+      for (BakeReport::ChartBudgetTry const& t : rep.chart_budget)
+        if (t.charts > 0) fewest = std::min(fewest, t.charts);  // 0: a segmentation that failed
       int const n = fixedSize(o);
       return resourceExhausted("pack: no chart count tried fits into " + std::to_string(n) + "x" + std::to_string(n) +
                                " texels with gutter " + std::to_string(o.gutter) + " (the fewest was " +
