@@ -115,32 +115,49 @@ def sweep_stretch_fractions(args):
     print("\n".join(lines))
 
 
-def compare_texels(args):
+def comparison_grid(args):
+    """The models and sizes of a comparison: every bundled model at 64-512 unless --models/--sizes say otherwise."""
     models = args.models.split(",") if args.models else ["lion-head", "mushroom", "nefertiti", "fandisk"]
     sizes = [int(x) for x in args.sizes.split(",")] if args.sizes else [64, 128, 256, 512]
-    modes = ["point", "lsq"]
-    cells = [(m, s, mode) for m in models for s in sizes for mode in modes]
+    return models, sizes
+
+
+def bake_cells(args, cells, names, extra):
+    """Bakes each cell (model, size, ...) with the linear metric and the options extra(cell), args.jobs
+    at a time; writes args.json (one object per cell, its fields named by `names`) and returns
+    {cell: figures}."""
     with tempfile.TemporaryDirectory() as tmp:
         def run(cell):
-            m, s, mode = cell
-            r = bake(args.cli, m, "linear", s, os.path.join(tmp, f"{m}-{s}-{mode}"), ["--texels", mode])
-            print(f"{m} {s} {mode}: SAE {r['sae']['measured']:.6g}", file=sys.stderr)
+            r = bake(args.cli, cell[0], "linear", cell[1], os.path.join(tmp, "-".join(map(str, cell))), extra(cell))
+            print(f"{' '.join(map(str, cell))}: SAE {r['sae']['measured']:.6g}, {r['charts']} charts", file=sys.stderr)
             return {"sae": r["sae"]["measured"], "utilization": r["utilization"], "charts": r["charts"],
-                    "bake_seconds": r["seconds"]["bake"]}
+                    "bake_seconds": r["seconds"]["bake"], "seconds": r["seconds"]["total"]}
         res = dict(run_all(run, cells, args.jobs))
     with open(args.json, "w") as f:
-        json.dump([{"model": c[0], "size": c[1], "texels": c[2], **v} for c, v in res.items()], f, indent=1)
+        json.dump([{**dict(zip(names, c)), **v} for c, v in res.items()], f, indent=1)
+    return res
+
+
+def sae_axes(ax, title, legend_size=None):
+    ax.set_title(title)
+    ax.set_xlabel("texture size N")
+    ax.set_ylabel("measured RMS SAE")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=legend_size)
+
+
+def compare_texels(args):
+    models, sizes = comparison_grid(args)
+    modes = ["point", "lsq"]
+    cells = [(m, s, mode) for m in models for s in sizes for mode in modes]
+    res = bake_cells(args, cells, ["model", "size", "texels"], lambda c: ["--texels", c[2]])
     lines = ["| model | size | point SAE | lsq SAE | lsq / point | utilization | charts |",
              "|---|---:|---:|---:|---:|---:|---:|"]
     fig, axes = plt.subplots(1, len(models), figsize=(4.5 * len(models), 4), squeeze=False)
     for ax, m in zip(axes[0], models):
         for mode, style in zip(modes, ["o-", "s--"]):
             ax.loglog(sizes, [res[(m, s, mode)]["sae"] for s in sizes], style, label=f"{mode} texels", base=2)
-        ax.set_title(m)
-        ax.set_xlabel("texture size N")
-        ax.set_ylabel("measured RMS SAE")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend()
+        sae_axes(ax, m)
         for s in sizes:
             p, q = res[(m, s, "point")], res[(m, s, "lsq")]
             lines.append(f"| {m} | {s} | {p['sae']:.5g} | {q['sae']:.5g} | {q['sae'] / p['sae']:.3f} | "
@@ -154,21 +171,10 @@ def compare_charts(args):
     """Fixed versus budget-aware chart counts (--chart-count fixed|budget), point and least-squares
     texels, on every bundled model at 64-512; prints the table of docs/RESULTS.md "A chart count that
     fits the budget"; plot docs/chart-budget.png."""
-    models = args.models.split(",") if args.models else ["lion-head", "mushroom", "nefertiti", "fandisk"]
-    sizes = [int(x) for x in args.sizes.split(",")] if args.sizes else [64, 128, 256, 512]
+    models, sizes = comparison_grid(args)
     cells = [(m, s, t, c) for m in models for s in sizes for t in ["point", "lsq"] for c in ["fixed", "budget"]]
-    with tempfile.TemporaryDirectory() as tmp:
-        def run(cell):
-            m, s, t, c = cell
-            r = bake(args.cli, m, "linear", s, os.path.join(tmp, "-".join(map(str, cell))),
-                     ["--texels", t, "--chart-count", c])
-            print(f"{m} {s} {t} {c}: SAE {r['sae']['measured']:.6g}, {r['charts']} charts", file=sys.stderr)
-            return {"sae": r["sae"]["measured"], "utilization": r["utilization"], "charts": r["charts"],
-                    "seconds": r["seconds"]["total"]}
-        res = dict(run_all(run, cells, args.jobs))
-    with open(args.json, "w") as f:
-        json.dump([{"model": c[0], "size": c[1], "texels": c[2], "chart_count": c[3], **v} for c, v in res.items()],
-                  f, indent=1)
+    res = bake_cells(args, cells, ["model", "size", "texels", "chart_count"],
+                     lambda c: ["--texels", c[2], "--chart-count", c[3]])
     lines = ["| model | size | texels | fixed: charts, utilization, SAE | budget: charts, utilization, SAE "
              "| budget / fixed | seconds fixed, budget |",
              "|---|---:|---|---|---|---:|---|"]
@@ -182,11 +188,7 @@ def compare_charts(args):
                 lines.append(f"| {m} | {s} | {t} | {a['charts']}, {a['utilization']:.3f}, {a['sae']:.5g} | "
                              f"{b['charts']}, {b['utilization']:.3f}, {b['sae']:.5g} | {b['sae'] / a['sae']:.3f} | "
                              f"{a['seconds']:.2f}, {b['seconds']:.2f} |")
-        ax.set_title(m)
-        ax.set_xlabel("texture size N")
-        ax.set_ylabel("measured RMS SAE")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        sae_axes(ax, m, legend_size=7)
     fig.tight_layout()
     fig.savefig(args.plot, dpi=110)
     print("\n".join(lines))

@@ -47,6 +47,13 @@ CliRun run(std::string const& args, bool with_stderr = false) {
 
 CliRun validate(fs::path const& file);
 
+// `args` fails (non-zero exit) with `expected` in its output (stdout and stderr).
+void expectRefused(std::string const& args, std::string const& expected) {
+  CliRun const r = run(args, true);
+  EXPECT_NE(r.code, 0) << args;
+  EXPECT_NE(r.out.find(expected), std::string::npos) << args << "\n" << r.out;
+}
+
 std::string readAll(fs::path const& p) {
   std::ifstream f(p, std::ios::binary);
   std::ostringstream s;
@@ -478,9 +485,7 @@ TEST(CliBake, TargetSaePicksAPowerOfTwoAndReportsIt) {
 // --max-faces: a target over the limit is refused by name; at the limit it bakes.
 TEST(CliBake, MaxFacesRefusesLargerMeshes) {
   fs::path dir = tempDir("max-faces");
-  CliRun over = run("bake " + data("mushroom-low.glb") + " --size 64 --max-faces 900 -q -o " + dir.string(), true);
-  EXPECT_NE(over.code, 0);
-  EXPECT_NE(over.out.find("max_faces"), std::string::npos) << over.out;
+  expectRefused("bake " + data("mushroom-low.glb") + " --size 64 --max-faces 900 -q -o " + dir.string(), "max_faces");
   CliRun at = run("bake " + data("mushroom-low.glb") + " --size 64 --max-faces 934 --no-preview -q -o " + dir.string());
   EXPECT_EQ(at.code, 0) << at.out;
   fs::remove_all(dir);
@@ -497,16 +502,12 @@ TEST(CliBake, ChartCountBudgetFromTheCommandLine) {
   ASSERT_TRUE(rep.contains("chart_budget"));
   EXPECT_GE(rep["chart_budget"].size(), 2u);
   EXPECT_LT(rep["charts"].get<int>(), rep["chart_budget"][0]["charts"].get<int>());
-  CliRun bad = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
-                       " --size 64 --chart-count some -q -o " + (dir / "x").string(),
-                   true);
-  EXPECT_NE(bad.code, 0);
-  EXPECT_NE(bad.out.find("chart-count"), std::string::npos) << bad.out;
-  CliRun target = run("bake " + data("mushroom-low.glb") + " --target-sae 0.01 --chart-count budget -q -o " +
-                          (dir / "y").string(),
-                      true);
-  EXPECT_NE(target.code, 0);
-  EXPECT_NE(target.out.find("chart_count"), std::string::npos) << target.out;
+  expectRefused("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
+                    " --size 64 --chart-count some -q -o " + (dir / "x").string(),
+                "chart-count");
+  expectRefused("bake " + data("mushroom-low.glb") + " --target-sae 0.01 --chart-count budget -q -o " +
+                    (dir / "y").string(),
+                "chart_count");
   fs::remove_all(dir);
 }
 

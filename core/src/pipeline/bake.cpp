@@ -1001,9 +1001,7 @@ Result<std::optional<ChartCandidate>> budgetStage(Mesh const& mesh, Signal const
   std::vector<int> previous_labels = p.charts.face_chart;
   std::optional<ChartCandidate> winner;
   // Each connected part is at least one chart: with one chart per part there is nothing to merge.
-  int parts = 0;
-  faceComponents(faceAdjacency(mesh), &parts);
-  size_t const n = p.charts.count > parts ? std::size(kChartBudgetCaps) : 0;
+  size_t const n = p.charts.count > chartsFromComponents(mesh).count ? std::size(kChartBudgetCaps) : 0;
   for (size_t i = 0; i < n; ++i) {
     int const cap = kChartBudgetCaps[i];
     std::string const label = "at most " + std::to_string(cap) + " charts before disk splitting";
@@ -1606,8 +1604,11 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
   timer.lap("eval");
   rep.supersample = supersampleFactor(o, maps[0].values.get(), baked->atlas.texels_per_area);
   if (several) {
+    // Each map's prediction on the same atlas: its adjacencies once.
+    FaceAdjacency const seams = faceAdjacency(atlas_mesh, {}, /*uv_seams=*/true), welded = faceAdjacency(atlas_mesh);
     for (size_t i = 0; i < maps.size(); ++i) {
-      SaePrediction const predicted = predictedSae(map_tensors[i], atlas_mesh, p.all_faces, baked->atlas.size, baked->atlas.size);
+      SaePrediction const predicted = predictedSae(map_tensors[i], atlas_mesh, p.all_faces, baked->atlas.size,
+                                                   baked->atlas.size, &seams, &welded);
       BakeReport::Map entry;
       entry.signal = maps[i].spec.kindString();
       entry.texture = maps[i].texture;

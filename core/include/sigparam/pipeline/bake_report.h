@@ -53,7 +53,7 @@ struct BakeReport {
     int max_charts = 0;   // SegmentOptions::max_charts
     int charts = 0;       // charts after disk splitting and merging
     double predicted = 0; // predicted SAE at the bake's size (infinity when it could not be packed)
-    std::string error;    // why it could not be parameterized or packed, "" otherwise
+    std::string error;    // why it could not be segmented, parameterized or packed, "" otherwise
     bool chosen = false;
   };
   std::vector<ChartBudgetTry> chart_budget;
