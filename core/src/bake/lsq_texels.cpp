@@ -43,10 +43,14 @@ std::vector<int> chartOfFace(Mesh const& mesh) {
   return chart;
 }
 
-// Quadrature of face f: the centroids of its L×L subdivision (L² subtriangles), L from its UV area.
-int subdivisionOf(Mesh const& mesh, int f, int width, int height, double density) {
+// Face f's area in texels.
+double texelArea(Mesh const& mesh, int f, int width, int height) {
   Eigen::Vector2d const a = mesh.UV.row(mesh.F(f, 0)), b = mesh.UV.row(mesh.F(f, 1)), c = mesh.UV.row(mesh.F(f, 2));
-  double const texels = 0.5 * std::abs((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) * width * height;
+  return 0.5 * std::abs((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) * width * height;
+}
+
+// Quadrature of face f: the centroids of its L×L subdivision (L² subtriangles), L from its UV area.
+int subdivisionOf(double texels, double density) {
   double const l = std::ceil(std::sqrt(std::max(texels * density, 1.0)));
   return static_cast<int>(std::min(l, 4096.0));
 }
@@ -98,6 +102,14 @@ constexpr int64_t kBlock = 4096;  // unknowns per block of the solve's parallel 
 
 }  // namespace
 
+double quadratureDensity(Mesh const& mesh, int width, int height, LsqTexelOptions const& o) {
+  double area = 0;
+  for (int f = 0; f < mesh.numFaces(); ++f) area += texelArea(mesh, f, width, height);
+  double const lo = o.points_per_texel, hi = std::max(o.points_per_texel, o.max_points_per_texel);
+  if (!(area > 0) || !std::isfinite(area)) return lo;
+  return std::clamp(o.quadrature_points / area, lo, hi);
+}
+
 Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEncoding const& encoding,
                                Image& image, LsqTexelOptions const& o, ProgressCallback const& progress) {
   if (!mesh.hasUV()) return invalidArgument("least-squares texels: the mesh has no UVs");
@@ -105,8 +117,11 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   if (image.channels != C || image.width < 1 || image.height < 1 ||
       image.data.size() != static_cast<size_t>(image.width) * image.height * C)
     return invalidArgument("least-squares texels: the image does not match the signal's channels");
-  if (!(o.points_per_texel >= 1) || !(o.smoothness >= 0) || o.max_iterations < 0 || !(o.tolerance > 0))
-    return invalidArgument("least-squares texels: points_per_texel >= 1, smoothness >= 0, tolerance > 0");
+  if (!(o.points_per_texel >= 1) || !(o.max_points_per_texel >= 1) || !(o.quadrature_points >= 0) ||
+      !(o.smoothness >= 0) || o.max_iterations < 0 || !(o.tolerance > 0))
+    return invalidArgument(
+        "least-squares texels: points_per_texel >= 1, max_points_per_texel >= 1, quadrature_points >= 0, "
+        "smoothness >= 0, tolerance > 0");
   if (o.quantize_bits != 0 && o.quantize_bits != 8 && o.quantize_bits != 16)
     return invalidArgument("least-squares texels: quantize_bits is 0, 8 or 16");
   if (Status s = validateEncoding(encoding, C); !s) return s;
@@ -122,8 +137,9 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   std::vector<int> const chart = chartOfFace(mesh);
   std::vector<int> owner(static_cast<size_t>(W) * H, -1);
   std::vector<int> levels(nf);
+  double const density = quadratureDensity(mesh, W, H, o);
   for (int f = 0; f < nf; ++f) {
-    levels[f] = subdivisionOf(mesh, f, W, H, o.points_per_texel);
+    levels[f] = subdivisionOf(texelArea(mesh, f, W, H), density);
     Eigen::Vector2d q[3];
     for (int c = 0; c < 3; ++c) q[c] = Eigen::Vector2d(mesh.UV(mesh.F(f, c), 0) * W - 0.5, mesh.UV(mesh.F(f, c), 1) * H - 0.5);
     double const x0 = std::min({q[0].x(), q[1].x(), q[2].x()}), x1 = std::max({q[0].x(), q[1].x(), q[2].x()});
@@ -192,8 +208,21 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   }
   int const blocks = static_cast<int>(block_pieces.size());
   int const group = 4 * std::max(1, resolveThreads(o.threads));  // blocks evaluated at once
+  // Per block, in parallel: the points' signal, then per point its weight, its footprint (the
+  // unknowns of its four texels and their bilinear weights, the texels' offsets from the first)
+  // and its encoded values; the accumulation that follows only adds, in face order.
+  struct Contribution {
+    int r[4];
+    double w[4];       // point weight × bilinear weight
+    double fw[4];      // bilinear weight
+    double weight;     // point weight
+    int8_t di[4], dj[4];
+  };
   std::vector<std::vector<SurfacePoint>> pts(group);
   std::vector<Eigen::MatrixXd> vals(group);
+  std::vector<std::vector<Contribution>> contrib(group);
+  std::vector<std::vector<double>> encoded(group);
+  std::vector<char> block_bad(group);
   for (int g0 = 0; g0 < blocks; g0 += group) {
     int const gn = std::min(group, blocks - g0);
     bool const ok = parallelFor(gn, o.threads, [&](int64_t bi) {
@@ -207,12 +236,12 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
           ps.push_back(sp);
         });
       signal.evaluateMany(ps, vals[bi]);
-    });
-    if (!ok) return cancelled("bake: cancelled");
-    for (int bi = 0; bi < gn; ++bi) {
-      auto const& ps = pts[bi];
-      if (vals[bi].rows() != static_cast<Eigen::Index>(ps.size()) || vals[bi].cols() != C)
-        return internalError("least-squares texels: the signal returned a wrong shape");
+      block_bad[bi] = vals[bi].rows() != static_cast<Eigen::Index>(ps.size()) || vals[bi].cols() != C;
+      if (block_bad[bi]) return;
+      auto& out = contrib[bi];
+      auto& enc = encoded[bi];
+      out.resize(ps.size());
+      enc.resize(ps.size() * C);
       size_t at = 0;
       while (at < ps.size()) {
         int const f = ps[at].face;
@@ -222,23 +251,42 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
         for (; at < ps.size() && ps[at].face == f; ++at) {
           Eigen::Vector2d const uv = a + ps[at].bary[1] * (b - a) + ps[at].bary[2] * (c - a);
           Footprint const fp = footprint(uv.x(), uv.y(), W, H);
-          double enc[4];
-          for (int k = 0; k < C; ++k) {
-            double const s = vals[bi](static_cast<Eigen::Index>(at), k);
-            enc[k] = std::isfinite(s) ? encodeChannel(s, encoding, k) : 0.0;
-          }
-          total_weight += w;
+          Contribution& ct = out[at];
+          ct.weight = w;
+          int const i0 = fp.t[0] % W, j0 = fp.t[0] / W;
           for (int q = 0; q < 4; ++q) {
-            if (fp.w[q] == 0) continue;
-            int const r = index[fp.t[q]];
-            if (r < 0) continue;  // cannot happen (step 1 holds every footprint texel of a face's points)
-            int const ri = fp.t[q] % W, rj = fp.t[q] / W;
-            for (int s = 0; s < 4; ++s) {
-              if (fp.w[s] == 0) continue;
-              A[static_cast<size_t>(r) * kTaps + tapOf(fp.t[s] % W - ri, fp.t[s] / W - rj)] += w * fp.w[q] * fp.w[s];
-            }
-            for (int k = 0; k < C; ++k) rhs[static_cast<size_t>(r) * C + k] += w * fp.w[q] * enc[k];
+            // Every footprint texel of a face's point is an unknown (step 1); a zero weight adds nothing.
+            ct.r[q] = fp.w[q] == 0 ? -1 : index[fp.t[q]];
+            ct.fw[q] = fp.w[q];
+            ct.w[q] = w * fp.w[q];
+            ct.di[q] = static_cast<int8_t>(fp.t[q] % W - i0);
+            ct.dj[q] = static_cast<int8_t>(fp.t[q] / W - j0);
           }
+          for (int k = 0; k < C; ++k) {
+            double const v = vals[bi](static_cast<Eigen::Index>(at), k);
+            enc[at * C + k] = std::isfinite(v) ? encodeChannel(v, encoding, k) : 0.0;
+          }
+        }
+      }
+    });
+    if (!ok) return cancelled("bake: cancelled");
+    for (int bi = 0; bi < gn; ++bi) {
+      if (block_bad[bi]) return internalError("least-squares texels: the signal returned a wrong shape");
+      auto const& out = contrib[bi];
+      double const* enc = encoded[bi].data();
+      for (size_t at = 0; at < out.size(); ++at) {
+        Contribution const& ct = out[at];
+        total_weight += ct.weight;
+        for (int q = 0; q < 4; ++q) {
+          int const r = ct.r[q];
+          if (r < 0) continue;
+          double* row = &A[static_cast<size_t>(r) * kTaps];
+          for (int s = 0; s < 4; ++s) {
+            if (ct.r[s] < 0) continue;
+            row[(ct.dj[s] - ct.dj[q] + 1) * 3 + (ct.di[s] - ct.di[q] + 1)] += ct.w[q] * ct.fw[s];
+          }
+          double* b = &rhs[static_cast<size_t>(r) * C];
+          for (int k = 0; k < C; ++k) b[k] += ct.w[q] * enc[at * C + k];
         }
       }
     }

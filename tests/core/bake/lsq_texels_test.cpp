@@ -182,6 +182,42 @@ TEST(LsqTexels, QuantizationAwareRoundingBeatsNearestRounding) {
   EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), aware, o).code(), StatusCode::kInvalidArgument);
 }
 
+// The quadrature is densest while its points stay within the budget: the budget over the charts'
+// area in texels, clamped to [points_per_texel, max_points_per_texel].
+TEST(LsqTexels, QuadratureDensityFollowsThePointBudget) {
+  Mesh m;
+  addGridChart(m, 0, Eigen::Vector2d(0.1, 0.1), Eigen::Matrix2d::Identity() * 0.5);  // UV area 1/4
+  LsqTexelOptions o;
+  o.points_per_texel = 4;
+  o.max_points_per_texel = 16;
+  o.quadrature_points = 0.25 * 64 * 64 * 10;  // 10 points per texel at 64²
+  EXPECT_NEAR(quadratureDensity(m, 64, 64, o), 10.0, 1e-9);
+  EXPECT_NEAR(quadratureDensity(m, 32, 32, o), 16.0, 1e-9);   // 40 per texel: capped
+  EXPECT_NEAR(quadratureDensity(m, 256, 256, o), 4.0, 1e-9);  // 0.625 per texel: the floor
+  o.max_points_per_texel = 2;  // below the floor: the floor
+  EXPECT_NEAR(quadratureDensity(m, 64, 64, o), 4.0, 1e-9);
+  // The denser quadrature of a small texture is a closer fit of the surface integral: a signal
+  // with detail inside a texel is reconstructed with a lower SAE (other points than the quadrature's).
+  AnalyticSignal s(m, 1, [](Eigen::Vector3d const& p, double* out) { out[0] = 0.5 + 0.4 * std::sin(12 * p.x()) * std::cos(10 * p.y()); });
+  SaeOptions so;
+  so.samples = 200000;
+  double rms[2];
+  for (int i = 0; i < 2; ++i) {
+    LsqTexelOptions q;
+    q.max_points_per_texel = i == 0 ? 4 : 16;
+    TextureBakeOptions bo;
+    bo.width = bo.height = 16;
+    Result<Image> img = bakeTexture(m, s, s.encoding(), bo);
+    ASSERT_TRUE(img.isOk());
+    ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), *img, q).isOk());
+    auto sae = measureSae(m, *img, s.encoding(), s, so);
+    ASSERT_TRUE(sae.isOk());
+    rms[i] = sae->rms;
+  }
+  std::printf("16x16: 4 points per texel %.6f, 16 %.6f\n", rms[0], rms[1]);
+  EXPECT_LT(rms[1], 0.97 * rms[0]);  // 6.5 % lower when written
+}
+
 TEST(LsqTexels, RefusesBadInputAndHonoursCancel) {
   Mesh m;
   addGridChart(m, 0, Eigen::Vector2d(0.1, 0.1), Eigen::Matrix2d::Identity() * 0.5);
@@ -191,6 +227,12 @@ TEST(LsqTexels, RefusesBadInputAndHonoursCancel) {
   Image img(16, 16, 1);
   LsqTexelOptions bad;
   bad.points_per_texel = 0;
+  EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), img, bad).code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.max_points_per_texel = 0.5;
+  EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), img, bad).code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.quadrature_points = -1;
   EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), img, bad).code(), StatusCode::kInvalidArgument);
   Mesh no_uv = m;
   no_uv.UV.resize(0, 2);

@@ -10,7 +10,7 @@
 //   Σ_p w_p (bilinear(T)(u_p) − c_k(p))²  +  μ · ā · Σ_rows,cols (T_{t−1} − 2 T_t + T_{t+1})²,
 //
 // p the quadrature points: the centroids of an L×L subdivision of every face (L chosen so that each
-// subtriangle covers at most 1/4 of a texel in UV), w_p = (the face's 3-D area) / L², so the sum is
+// subtriangle covers at most 1/density of a texel in UV, quadratureDensity), w_p = (the face's 3-D area) / L², so the sum is
 // the surface integral of the squared error the SAE (docs/FORMAT.md §6) samples at other points.
 // The second term is a small smoothness term (μ = smoothness, ā = the mean data weight per texel)
 // on second differences along rows and columns, taken only over three texels that one chart alone
@@ -36,7 +36,15 @@
 namespace sigparam {
 
 struct LsqTexelOptions {
-  double points_per_texel = 4;  // quadrature density in UV: subtriangles per texel of area, ≥ 1
+  // Quadrature density in UV, subtriangles per texel of area: points_per_texel (≥ 1) at least,
+  // raised towards max_points_per_texel while the whole quadrature stays within quadrature_points
+  // (quadratureDensity). The denser quadrature is a closer approximation of the surface integral,
+  // which the SAE's points measure: at 128² (16-bit) 16 points per texel measured 5 % (lion-head)
+  // and 13 % (fandisk) below 4 (docs/RESULTS.md "Least-squares texels"); at 1024² the budget keeps
+  // the cost of 4.
+  double points_per_texel = 4;
+  double max_points_per_texel = 16;
+  double quadrature_points = 1 << 20;
   // μ above, ≥ 0. 0.001 measured best of 0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 0.1 on fandisk,
   // lion-head and mushroom at 128 and 256 (16-bit): 0 leaves weakly held texels wild (SAE 2×
   // point sampling's), 0.01 smooths across creases (fandisk 3 % worse than point sampling).
@@ -59,6 +67,11 @@ struct LsqTexelOptions {
   bool smooth_shared = false;
 };
 inline constexpr int kQuantizationSweeps = 8;
+
+// The quadrature density `options` give for `mesh` at width × height: quadrature_points over the
+// faces' total area in texels, clamped to [points_per_texel, max(points_per_texel,
+// max_points_per_texel)].
+double quadratureDensity(Mesh const& mesh, int width, int height, LsqTexelOptions const& options);
 
 // Replaces the values of every texel a face's bilinear footprint touches in `image` (width ×
 // height × signal.channels() encoded values, e.g. bakeTexture's output, which is the warm start
