@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "sigparam/mesh/normals.h"
@@ -174,9 +175,13 @@ Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const&
 }
 
 Eigen::Vector3d objectToTangent(Eigen::Matrix3d const& frame, Eigen::Vector3d const& n) {
-  Eigen::FullPivLU<Eigen::Matrix3d> lu(frame);
-  if (!lu.isInvertible()) return Vector3d(0, 0, 1);
-  Vector3d const m = lu.solve(n);
+  // Cramer's rule: the frame's columns are unit vectors (three.js's rule) or MikkTSpace's
+  // unnormalized ones; a frame whose determinant is a rounding error of its columns' volume is
+  // singular.
+  double const det = frame.determinant();
+  double const volume = frame.col(0).norm() * frame.col(1).norm() * frame.col(2).norm();
+  if (!(std::abs(det) > 16 * std::numeric_limits<double>::epsilon() * volume)) return Vector3d(0, 0, 1);
+  Vector3d const m = (frame.inverse() * n).eval();
   double const len = m.norm();
   return len > 0 && std::isfinite(len) ? Vector3d(m / len) : Vector3d(0, 0, 1);
 }

@@ -1058,7 +1058,7 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
     };
   };
   std::unique_ptr<Signal> tangent;
-  if (tangentSpace(o, encoding)) tangent = makeTangentSpaceSignal(signal, a.atlas.mesh);
+  if (tangentSpace(o, encoding)) tangent = makeTangentSpaceSignal(signal, a.atlas.mesh, o.threads);
   Signal const& stored = tangent ? *tangent : signal;  // what the texels hold
   TextureBakeOptions to = textureOptions(o, a.size);
   to.supersample = supersample;

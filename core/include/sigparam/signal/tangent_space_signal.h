@@ -13,7 +13,8 @@ namespace sigparam {
 // n = object_normals at the same point: the unit tangent-space normal that a renderer decoding with
 // framed's NORMAL and TANGENT turns back into n. `framed` has the faces of the mesh object_normals
 // is defined on (withTangentFrames keeps them); both must outlive the returned signal. Its
-// encoding is object_normals' (normal, lo −1, hi 1).
-std::unique_ptr<Signal> makeTangentSpaceSignal(Signal const& object_normals, Mesh const& framed);
+// encoding is object_normals' (normal, lo −1, hi 1). evaluateMany turns the points into tangent
+// space on `threads` threads (0: all cores; the values do not depend on it).
+std::unique_ptr<Signal> makeTangentSpaceSignal(Signal const& object_normals, Mesh const& framed, int threads = 1);
 
 }  // namespace sigparam
