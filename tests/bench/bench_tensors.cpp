@@ -81,14 +81,16 @@ void BM_FaceTensorsAnalytic(benchmark::State& state) {
   Fandisk const& f = fandisk();
   if (!f.ok) return state.SkipWithError("fandisk not loaded");
   AnalyticSignal const sig(f.low);
+  sigparam::TensorOptions o;
+  o.fit_points = static_cast<int>(state.range(0));  // 15: the library's default; 40: the bake's
   for (auto _ : state) {
-    auto t = sigparam::computeFaceTensors(f.low, sig);
+    auto t = sigparam::computeFaceTensors(f.low, sig, o);
     if (!t.isOk()) return state.SkipWithError(t.status().toString().c_str());
     benchmark::DoNotOptimize(t.value().htilde.data());
   }
   state.counters["faces"] = f.low.numFaces();
 }
-BENCHMARK(BM_FaceTensorsAnalytic)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FaceTensorsAnalytic)->Arg(15)->Arg(40)->Unit(benchmark::kMillisecond);
 
 // The full stage with the shot normal signal (shooting setup, i.e. the BVH, outside the timing).
 // Counters: seconds spent inside Signal::evaluateMany (shooting) versus the whole call.

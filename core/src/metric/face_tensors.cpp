@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <unordered_map>
 
@@ -67,46 +68,53 @@ double hessianOperator(int k, double const* px, double const* py, double* w, dou
   if (!(l11 > 0) || !(l22 > 1e-9 * l11) || !std::isfinite(l11) || !std::isfinite(l22))
     return 0.0;  // collinear: no second derivative across the line can be estimated
   double const i11 = 1.0 / l11, i21 = -l21 / (l11 * l22), i22 = 1.0 / l22;
-  // z and the monomials; accumulate the linear-basis Gram matrix G and the moments m^T [1 z1 z2].
-  double* z1 = scratch;  // reuse scratch rows: z1, z2 then overwritten by m~
+  // z, and the moments of the monomials against the linear basis: with z centred and whitened,
+  // Σ 1 = k, Σ z = 0 and Σ z zᵀ = k I, so the projection of m_j onto span{1, z1, z2} is
+  // (Mom(j, ·) / k) · [1 z1 z2]. Mom(j, l) = Σ m_j lin_l, m = [z1², z2², √2 z1 z2]: seven
+  // distinct sums.
+  double* z1 = scratch;  // reuse scratch rows: z1, z2
   double* z2 = scratch + k;
-  double g11 = 0, g12 = 0, g22 = 0, s1 = 0, s2 = 0;
+  double a20 = 0, a02 = 0, a11 = 0, a30 = 0, a21 = 0, a12 = 0, a03 = 0;  // Σ z1^p z2^q
   for (int i = 0; i < k; ++i) {
     double const dx = px[i] - cx, dy = py[i] - cy;
-    z1[i] = i11 * dx;
-    z2[i] = i21 * dx + i22 * dy;
-    s1 += z1[i];
-    s2 += z2[i];
-    g11 += z1[i] * z1[i];
-    g12 += z1[i] * z2[i];
-    g22 += z2[i] * z2[i];
+    double const u = i11 * dx, v = i21 * dx + i22 * dy;
+    z1[i] = u;
+    z2[i] = v;
+    double const uu = u * u, vv = v * v, uv = u * v;
+    a20 += uu;
+    a02 += vv;
+    a11 += uv;
+    a30 += uu * u;
+    a21 += uu * v;
+    a12 += uv * v;
+    a03 += vv * v;
   }
-  Eigen::Matrix3d G;
-  G << k, s1, s2, s1, g11, g12, s2, g12, g22;
-  Eigen::Matrix<double, 3, 3> Mom = Eigen::Matrix3d::Zero();  // Mom(j, l) = Σ m_j * lin_l
   double const sqrt2 = std::sqrt(2.0);
-  for (int i = 0; i < k; ++i) {
-    double const m[3] = {z1[i] * z1[i], z2[i] * z2[i], sqrt2 * z1[i] * z2[i]};
-    double const lin[3] = {1.0, z1[i], z2[i]};
-    for (int j = 0; j < 3; ++j)
-      for (int l = 0; l < 3; ++l) Mom(j, l) += m[j] * lin[l];
-  }
-  Eigen::Matrix3d const P = Mom * G.inverse();  // m~_j = m_j - Σ_l P(j, l) lin_l
+  double const ik = 1.0 / k;
+  // P(j, l) = Mom(j, l) / k; m~_j = m_j - P(j, 0) - P(j, 1) z1 - P(j, 2) z2.
+  double const P[3][3] = {{a20 * ik, a30 * ik, a21 * ik},
+                          {a02 * ik, a12 * ik, a03 * ik},
+                          {sqrt2 * a11 * ik, sqrt2 * a21 * ik, sqrt2 * a12 * ik}};
   // m~ stored row-major 3 by k in w (temporarily), S = m~ m~^T.
-  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  double s00 = 0, s01 = 0, s02 = 0, s11 = 0, s12 = 0, s22 = 0;
   for (int i = 0; i < k; ++i) {
-    double const m[3] = {z1[i] * z1[i], z2[i] * z2[i], sqrt2 * z1[i] * z2[i]};
-    double mt[3];
-    for (int j = 0; j < 3; ++j) {
-      mt[j] = m[j] - (P(j, 0) + P(j, 1) * z1[i] + P(j, 2) * z2[i]);
-      w[j * k + i] = mt[j];
-    }
-    for (int j = 0; j < 3; ++j)
-      for (int l = j; l < 3; ++l) S(j, l) += mt[j] * mt[l];
+    double const u = z1[i], v = z2[i];
+    double const t0 = u * u - (P[0][0] + P[0][1] * u + P[0][2] * v);
+    double const t1 = v * v - (P[1][0] + P[1][1] * u + P[1][2] * v);
+    double const t2 = sqrt2 * u * v - (P[2][0] + P[2][1] * u + P[2][2] * v);
+    w[i] = t0;
+    w[k + i] = t1;
+    w[2 * k + i] = t2;
+    s00 += t0 * t0;
+    s01 += t0 * t1;
+    s02 += t0 * t2;
+    s11 += t1 * t1;
+    s12 += t1 * t2;
+    s22 += t2 * t2;
   }
-  S(1, 0) = S(0, 1);
-  S(2, 0) = S(0, 2);
-  S(2, 1) = S(1, 2);
+  Eigen::Matrix3d S;
+  S << s00, s01, s02, s01, s11, s12, s02, s12, s22;
+
   double const tr = S.trace();
   double cond = 0.0;
   Eigen::Matrix3d Sinv;
@@ -130,20 +138,22 @@ double hessianOperator(int k, double const* px, double const* py, double* w, dou
   D << 2, 0, 0, 0, 0, sqrt2, 0, 2, 0;
   Eigen::Matrix3d const M = hessianTransform(Linv) * D * Sinv;
   // W = M m~ (m~ currently in w): column by column.
+  double const M00 = M(0, 0), M01 = M(0, 1), M02 = M(0, 2), M10 = M(1, 0), M11 = M(1, 1), M12 = M(1, 2),
+               M20 = M(2, 0), M21 = M(2, 1), M22 = M(2, 2);
   for (int i = 0; i < k; ++i) {
-    Eigen::Vector3d const mt(w[i], w[k + i], w[2 * k + i]);
-    Eigen::Vector3d const col = M * mt;
-    w[i] = col[0];
-    w[k + i] = col[1];
-    w[2 * k + i] = col[2];
+    double const t0 = w[i], t1 = w[k + i], t2 = w[2 * k + i];
+    w[i] = M00 * t0 + M01 * t1 + M02 * t2;
+    w[k + i] = M10 * t0 + M11 * t1 + M12 * t2;
+    w[2 * k + i] = M20 * t0 + M21 * t1 + M22 * t2;
   }
   return cond;
 }
 
 // Gradient (n by 2, rows are channels) of the linear interpolant of one subface, added to out.
+template <typename Grad>
 inline void addLinearGradient(Eigen::Vector2d const& pa, Eigen::Vector2d const& pb,
                               Eigen::Vector2d const& pc, double const* va, double const* vb,
-                              double const* vc, int n, Eigen::MatrixX2d& out) {
+                              double const* vc, int n, Grad& out) {
   Eigen::Matrix2d E;
   E.col(0) = pb - pa;
   E.col(1) = pc - pa;
@@ -153,19 +163,6 @@ inline void addLinearGradient(Eigen::Vector2d const& pa, Eigen::Vector2d const& 
     out(c, 0) += d1 * Einv(0, 0) + d2 * Einv(1, 0);
     out(c, 1) += d1 * Einv(0, 1) + d2 * Einv(1, 1);
   }
-}
-
-// The edges of the face that the point at canonical position p lies on: bit k set for the edge
-// opposite corner k (its barycentric coordinate k is 0). X = [x1 - x0 | x2 - x0], x0 at the origin.
-inline int edgeMask(Eigen::Matrix2d const& Xinv, Eigen::Vector2d const& p) {
-  Eigen::Vector2d const b = Xinv * p;  // barycentrics of corners 1 and 2
-  double const b0 = 1 - b[0] - b[1];
-  constexpr double kTol = 1e-9;
-  int m = 0;
-  if (std::abs(b0) < kTol) m |= 1;
-  if (std::abs(b[0]) < kTol) m |= 2;
-  if (std::abs(b[1]) < kTol) m |= 4;
-  return m;
 }
 
 // IMT of one subface from its gradient G (n by 2): area * G^T G.
@@ -235,6 +232,9 @@ struct TensorSampling::Impl {
   // Subface corner lattice indices (shared by all faces) and centroids in lattice units (a, b).
   std::vector<std::array<int, 3>> subface_corners;
   std::vector<Eigen::Vector2d> subface_centroid;
+  // Per subface: bit k set when one of its sides lies on the face's edge k (opposite corner k),
+  // i.e. two of its corners have barycentric coordinate k zero: exact, from the lattice.
+  std::vector<uint8_t> subface_sides;
   // Per subface: f's own subvertices (lattice indices) by increasing distance from its centroid in
   // an equilateral triangle. Real faces order them differently, but mostly alike: visiting them in
   // this order makes the insertion of the nearest ones into a sorted list cheap.
@@ -249,6 +249,7 @@ TensorSampling::~TensorSampling() = default;
 std::vector<SurfacePoint> const& TensorSampling::points() const { return impl_->points; }
 int TensorSampling::numSubfaces() const { return impl_->N * impl_->N; }
 int TensorSampling::numSubvertices() const { return impl_->S; }
+std::vector<uint8_t> const& TensorSampling::subfaceSides() const { return impl_->subface_sides; }
 
 Result<TensorSampling> TensorSampling::build(Mesh const& mesh, TensorOptions const& options) {
   if (Status st = validateOptions(options); !st) return st;
@@ -283,6 +284,18 @@ Result<TensorSampling> TensorSampling::build(Mesh const& mesh, TensorOptions con
         m.subface_centroid.emplace_back(a + 2.0 / 3, b + 2.0 / 3);
       }
     }
+  }
+
+  for (auto const& cr : m.subface_corners) {
+    int mask[3];
+    for (int c = 0; c < 3; ++c) {
+      // Lattice index -> (a, b): row b starts at latticeIndex(N, 0, b).
+      int b = 0;
+      while (b < N && latticeIndex(N, 0, b + 1) <= cr[c]) ++b;
+      int const a = cr[c] - latticeIndex(N, 0, b);
+      mask[c] = (N - a - b == 0 ? 1 : 0) | (a == 0 ? 2 : 0) | (b == 0 ? 4 : 0);
+    }
+    m.subface_sides.push_back(static_cast<uint8_t>((mask[0] & mask[1]) | (mask[1] & mask[2]) | (mask[2] & mask[0])));
   }
 
   {
@@ -515,6 +528,80 @@ void TensorSampling::stencil(int f, Stencil& out) const {
 
 // ----------------------------------------------------------------------------- computeFaceTensors
 
+namespace {
+
+// Faces [fbegin, fend) of t: H~ (Σ over subfaces of the fitted Hessians' outer products times the
+// subface area), the IMT of the subfaces' linear interpolants, and the edge gradients (the mean
+// gradient of the subfaces with a side on each edge). values: row-major #samples by n; C = n, or
+// Eigen::Dynamic for any n.
+template <int C>
+void fitFaces(TensorSampling const& sampling, double const* values, int n, int fbegin, int fend,
+              FaceTensors& t) {
+  using Grad = Eigen::Matrix<double, C, 2, C == 1 ? Eigen::RowMajor : Eigen::ColMajor>;
+  int const nsub = sampling.numSubfaces();
+  std::vector<uint8_t> const& sides = sampling.subfaceSides();
+  TensorSampling::Stencil st;
+  std::vector<double> h(3 * static_cast<size_t>(n));
+  Grad grad(n, 2);
+  for (int f = fbegin; f < fend; ++f) {
+    sampling.stencil(f, st);
+    t.area[f] = st.area;
+    if (!st.valid) continue;
+    t.X[f] = st.X;
+    double const sub_area = st.area / nsub;
+    Eigen::Matrix3d hsum = Eigen::Matrix3d::Zero();
+    Eigen::Matrix2d imt = Eigen::Matrix2d::Zero();
+    int edge_count[3] = {0, 0, 0};
+    for (int sf = 0; sf < nsub; ++sf) {
+      std::fill(h.begin(), h.end(), 0.0);
+      for (int e = st.fit_offset[sf]; e < st.fit_offset[sf + 1]; ++e) {
+        double const* v = &values[static_cast<size_t>(st.sample[st.fit[e]]) * n];
+        Eigen::Vector3d const& wt = st.weights[e];
+        for (int c = 0; c < (C == Eigen::Dynamic ? n : C); ++c) {
+          h[3 * c] += wt[0] * v[c];
+          h[3 * c + 1] += wt[1] * v[c];
+          h[3 * c + 2] += wt[2] * v[c];
+        }
+      }
+      for (int c = 0; c < (C == Eigen::Dynamic ? n : C); ++c) {
+        double const a = h[3 * c], b = h[3 * c + 1], d = h[3 * c + 2];
+        hsum(0, 0) += a * a;
+        hsum(0, 1) += a * b;
+        hsum(0, 2) += a * d;
+        hsum(1, 1) += b * b;
+        hsum(1, 2) += b * d;
+        hsum(2, 2) += d * d;
+      }
+      // The subface's linear gradient: its IMT, and the edge gradients of the edges it sits on.
+      auto const& cr = st.corners[sf];
+      grad.setZero();
+      addLinearGradient(st.position[cr[0]], st.position[cr[1]], st.position[cr[2]],
+                        &values[static_cast<size_t>(st.sample[cr[0]]) * n],
+                        &values[static_cast<size_t>(st.sample[cr[1]]) * n],
+                        &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, grad);
+      imt.noalias() += sub_area * (grad.transpose() * grad);
+      if (int const side = sides[static_cast<size_t>(sf)]; side != 0) {
+        for (int k = 0; k < 3; ++k) {
+          if (side & (1 << k)) {
+            t.edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * n, n) += grad;
+            ++edge_count[k];
+          }
+        }
+      }
+    }
+    for (int k = 0; k < 3; ++k)
+      if (edge_count[k] > 0)
+        t.edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * n, n) /= edge_count[k];
+    hsum(1, 0) = hsum(0, 1);
+    hsum(2, 0) = hsum(0, 2);
+    hsum(2, 1) = hsum(1, 2);
+    t.htilde[f] = hsum * sub_area;
+    t.imt[f] = imt;
+  }
+}
+
+}  // namespace
+
 Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
                                        TensorOptions const& options,
                                        ProgressCallback const& progress) {
@@ -564,74 +651,15 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
   t.area.assign(nf, 0.0);
   t.channels = n;
   t.edge_gradient.setZero(3 * static_cast<Eigen::Index>(nf) * n, 2);
-  int const nsub = sampling.numSubfaces();
   constexpr int kChunk = 256;
   int const chunks = (nf + kChunk - 1) / kChunk;
   auto fitChunk = [&](int64_t chunk) {
-    int const ci = static_cast<int>(chunk);
-    TensorSampling::Stencil st;
-    std::vector<double> h(3 * static_cast<size_t>(n));
-    int const fbegin = ci * kChunk, fend = std::min(nf, fbegin + kChunk);
-    for (int f = fbegin; f < fend; ++f) {
-      sampling.stencil(f, st);
-      t.area[f] = st.area;
-      if (!st.valid) continue;
-      t.X[f] = st.X;
-      double const sub_area = st.area / nsub;
-      Eigen::Matrix3d hsum = Eigen::Matrix3d::Zero();
-      Eigen::Matrix2d imt = Eigen::Matrix2d::Zero();
-      Eigen::Matrix2d const Xinv = st.X.inverse();
-      int edge_count[3] = {0, 0, 0};
-      Eigen::MatrixX2d grad(n, 2);
-      for (int sf = 0; sf < nsub; ++sf) {
-        std::fill(h.begin(), h.end(), 0.0);
-        for (int e = st.fit_offset[sf]; e < st.fit_offset[sf + 1]; ++e) {
-          double const* v = &values[static_cast<size_t>(st.sample[st.fit[e]]) * n];
-          Eigen::Vector3d const& wt = st.weights[e];
-          for (int c = 0; c < n; ++c) {
-            h[3 * c] += wt[0] * v[c];
-            h[3 * c + 1] += wt[1] * v[c];
-            h[3 * c + 2] += wt[2] * v[c];
-          }
-        }
-        for (int c = 0; c < n; ++c) {
-          double const a = h[3 * c], b = h[3 * c + 1], d = h[3 * c + 2];
-          hsum(0, 0) += a * a;
-          hsum(0, 1) += a * b;
-          hsum(0, 2) += a * d;
-          hsum(1, 1) += b * b;
-          hsum(1, 2) += b * d;
-          hsum(2, 2) += d * d;
-        }
-        // The subface's linear gradient: its IMT, and the edge gradients of the edges it sits on.
-        auto const& cr = st.corners[sf];
-        grad.setZero();
-        addLinearGradient(st.position[cr[0]], st.position[cr[1]], st.position[cr[2]],
-                          &values[static_cast<size_t>(st.sample[cr[0]]) * n],
-                          &values[static_cast<size_t>(st.sample[cr[1]]) * n],
-                          &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, grad);
-        addImt(grad, sub_area, imt);
-        // A subface has a side on edge k when two of its corners lie on it.
-        int const m0 = edgeMask(Xinv, st.position[cr[0]]), m1 = edgeMask(Xinv, st.position[cr[1]]),
-                  m2 = edgeMask(Xinv, st.position[cr[2]]);
-        int const side = (m0 & m1) | (m1 & m2) | (m2 & m0);
-        if (side != 0) {
-          for (int k = 0; k < 3; ++k) {
-            if (side & (1 << k)) {
-              t.edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * n, n) += grad;
-              ++edge_count[k];
-            }
-          }
-        }
-      }
-      for (int k = 0; k < 3; ++k)
-        if (edge_count[k] > 0)
-          t.edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * n, n) /= edge_count[k];
-      hsum(1, 0) = hsum(0, 1);
-      hsum(2, 0) = hsum(0, 2);
-      hsum(2, 1) = hsum(1, 2);
-      t.htilde[f] = hsum * sub_area;
-      t.imt[f] = imt;
+    int const fbegin = static_cast<int>(chunk) * kChunk, fend = std::min(nf, fbegin + kChunk);
+    switch (n) {  // the common channel counts with fixed-size arithmetic
+      case 1: fitFaces<1>(sampling, values.data(), n, fbegin, fend, t); break;
+      case 3: fitFaces<3>(sampling, values.data(), n, fbegin, fend, t); break;
+      case 4: fitFaces<4>(sampling, values.data(), n, fbegin, fend, t); break;
+      default: fitFaces<Eigen::Dynamic>(sampling, values.data(), n, fbegin, fend, t); break;
     }
   };
   bool const fitted = parallelFor(chunks, threads, fitChunk, [&](double done) {

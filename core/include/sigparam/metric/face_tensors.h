@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -106,6 +107,9 @@ class TensorSampling {
   std::vector<SurfacePoint> const& points() const;
   int numSubfaces() const;     // 4^subdivision_levels
   int numSubvertices() const;  // (N+1)(N+2)/2 per face, N = 2^subdivision_levels
+  // Per subface (the order of Stencil::corners): bit k set when one of its sides lies on the
+  // face's edge k, the edge opposite corner k.
+  std::vector<uint8_t> const& subfaceSides() const;
 
   struct Stencil {
     bool valid = false;                     // false for a degenerate face (nothing else filled)
