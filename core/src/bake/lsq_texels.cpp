@@ -207,16 +207,17 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
   }
   int const blocks = static_cast<int>(block_pieces.size());
-  int const group = 4 * std::max(1, resolveThreads(o.threads));  // blocks evaluated at once
+  // Blocks evaluated at once: enough for every thread (the signal's own evaluation is parallel
+  // too), at most 32 so that the memory in flight stays bounded (about 5 MB per block).
+  int const group = std::min(32, 4 * std::max(1, resolveThreads(o.threads)));
   // Per block, in parallel: the points' signal, then per point its weight, its footprint (the
   // unknowns of its four texels and their bilinear weights, the texels' offsets from the first)
   // and its encoded values; the accumulation that follows only adds, in face order.
   struct Contribution {
-    int r[4];
-    double w[4];       // point weight × bilinear weight
-    double fw[4];      // bilinear weight
-    double weight;     // point weight
-    int8_t di[4], dj[4];
+    int r[4];       // the unknown of each footprint texel, −1 for a zero bilinear weight
+    double fw[4];   // bilinear weights
+    double weight;  // the point's quadrature weight
+    int8_t di[4], dj[4];  // texel offsets from the first
   };
   std::vector<std::vector<SurfacePoint>> pts(group);
   std::vector<Eigen::MatrixXd> vals(group);
@@ -258,7 +259,6 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
             // Every footprint texel of a face's point is an unknown (step 1); a zero weight adds nothing.
             ct.r[q] = fp.w[q] == 0 ? -1 : index[fp.t[q]];
             ct.fw[q] = fp.w[q];
-            ct.w[q] = w * fp.w[q];
             ct.di[q] = static_cast<int8_t>(fp.t[q] % W - i0);
             ct.dj[q] = static_cast<int8_t>(fp.t[q] / W - j0);
           }
@@ -280,13 +280,14 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
         for (int q = 0; q < 4; ++q) {
           int const r = ct.r[q];
           if (r < 0) continue;
+          double const wq = ct.weight * ct.fw[q];
           double* row = &A[static_cast<size_t>(r) * kTaps];
           for (int s = 0; s < 4; ++s) {
             if (ct.r[s] < 0) continue;
-            row[(ct.dj[s] - ct.dj[q] + 1) * 3 + (ct.di[s] - ct.di[q] + 1)] += ct.w[q] * ct.fw[s];
+            row[(ct.dj[s] - ct.dj[q] + 1) * 3 + (ct.di[s] - ct.di[q] + 1)] += wq * ct.fw[s];
           }
           double* b = &rhs[static_cast<size_t>(r) * C];
-          for (int k = 0; k < C; ++k) b[k] += ct.w[q] * enc[at * C + k];
+          for (int k = 0; k < C; ++k) b[k] += wq * enc[at * C + k];
         }
       }
     }
