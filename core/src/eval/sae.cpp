@@ -6,6 +6,7 @@
 #include <iterator>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "sigparam/eval/atlas_check.h"
@@ -109,6 +110,8 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
         t == result.attributes.end() || t->second.rows() != result.numVertices() || t->second.cols() != 4)
       return invalidArgument("tangent space: the mesh needs NORMAL (VEC3) and TANGENT (VEC4) on every vertex");
   }
+  std::optional<FrameSource> const frames =
+      options.tangent_space ? std::optional<FrameSource>(FrameSource(result)) : std::nullopt;
 
   std::vector<SurfacePoint> const pts = samplePointsByArea(result, options.samples, options.seed);
   int64_t const kChunk = 8192;
@@ -173,7 +176,7 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
       bilinear(*textures[size_t(face_texture[size_t(p.face)])], u, v, rec.data());
       for (int k = 0; k < nc; ++k) rec[size_t(k)] = decodeChannel(rec[size_t(k)], encoding, k);
       if (options.tangent_space) {
-        Eigen::Vector3d const n = tangentToObject(renderedFrame(result, p.face, p.bary, options.frame),
+        Eigen::Vector3d const n = tangentToObject(renderedFrame(*frames, p.face, p.bary, options.frame),
                                                   Eigen::Vector3d(rec[0], rec[1], rec[2]));
         for (int k = 0; k < 3; ++k) rec[size_t(k)] = n[k];
       }

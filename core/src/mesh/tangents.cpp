@@ -149,12 +149,20 @@ Result<Mesh> withTangentFrames(Mesh const& in) {
   return out;
 }
 
+FrameSource::FrameSource(Mesh const& mesh)
+    : F(&mesh.F), normals(&mesh.attributes.at("NORMAL")), tangents(&mesh.attributes.at("TANGENT")) {}
+
 Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const& bary, FrameRule rule) {
-  Eigen::MatrixXd const& normals = mesh.attributes.at("NORMAL");
-  Eigen::MatrixXd const& tangents = mesh.attributes.at("TANGENT");
+  return renderedFrame(FrameSource(mesh), face, bary, rule);
+}
+
+Eigen::Matrix3d renderedFrame(FrameSource const& frames, int face, Eigen::Vector3d const& bary, FrameRule rule) {
+  Eigen::MatrixXd const& normals = *frames.normals;
+  Eigen::MatrixXd const& tangents = *frames.tangents;
+  MatrixX3i const& F = *frames.F;
   Vector3d t = Vector3d::Zero(), b = Vector3d::Zero(), n = Vector3d::Zero();
   for (int k = 0; k < 3; ++k) {
-    int const v = mesh.F(face, k);
+    int const v = F(face, k);
     Vector3d const nv = normals.row(v).transpose();
     Vector3d const tv = tangents.row(v).head<3>().transpose();
     t += bary[k] * tv;
@@ -164,7 +172,7 @@ Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const&
   Eigen::Matrix3d frame;
   if (rule == FrameRule::kMikkTSpace) {
     frame.col(0) = t;
-    frame.col(1) = tangents(mesh.F(face, 0), 3) * n.cross(t);
+    frame.col(1) = tangents(F(face, 0), 3) * n.cross(t);
     frame.col(2) = n;
     return frame;
   }

@@ -1352,6 +1352,7 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
                                      ? PreviewShading::kColor
                                      : PreviewShading::kValue;
   bool const tangent = tangentSpace(o, encoding);
+  std::optional<FrameSource> const frames = tangent ? std::optional<FrameSource>(FrameSource(atlas_mesh)) : std::nullopt;
   PreviewSurface top{&source_mesh, [&](int f, Eigen::Vector3d const& b, double* out) {
                        source.evaluate({f, b}, out);
                        if (shading == PreviewShading::kValue)
@@ -1369,7 +1370,7 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
                           for (int k = 0; k < channels; ++k) out[k] = decodeChannel(c[k], encoding, k);
                           if (tangent) {
                             Eigen::Vector3d const n =
-                                tangentToObject(renderedFrame(atlas_mesh, f, b), Eigen::Vector3d(out[0], out[1], out[2]));
+                                tangentToObject(renderedFrame(*frames, f, b), Eigen::Vector3d(out[0], out[1], out[2]));
                             for (int k = 0; k < 3; ++k) out[k] = n[k];
                           }
                         }, channels};

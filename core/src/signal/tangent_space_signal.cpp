@@ -13,7 +13,7 @@ namespace {
 class TangentSpaceSignal final : public Signal {
  public:
   TangentSpaceSignal(Signal const& object, Mesh const& framed, int threads)
-      : object_(object), framed_(framed), threads_(threads) {
+      : object_(object), frames_(framed), threads_(threads) {
     assert(object.channels() == 3);
   }
   int channels() const override { return 3; }
@@ -42,11 +42,11 @@ class TangentSpaceSignal final : public Signal {
  private:
   void toTangent(SurfacePoint const& p, double const* n, double* out) const {
     Eigen::Vector3d const m =
-        objectToTangent(renderedFrame(framed_, p.face, p.bary), Eigen::Vector3d(n[0], n[1], n[2]).normalized());
+        objectToTangent(renderedFrame(frames_, p.face, p.bary), Eigen::Vector3d(n[0], n[1], n[2]).normalized());
     for (int k = 0; k < 3; ++k) out[k] = m[k];
   }
   Signal const& object_;
-  Mesh const& framed_;
+  FrameSource frames_;  // framed's faces, NORMAL and TANGENT
   int threads_;
 };
 

@@ -331,19 +331,22 @@ struct Reader {
 class NormalMapValues final : public SurfaceValues {
  public:
   NormalMapValues(std::shared_ptr<SurfaceValues const> tangent, Mesh framed)
-      : tangent_(std::move(tangent)), framed_(std::move(framed)) {}
+      : tangent_(std::move(tangent)), framed_(std::move(framed)), frames_(framed_) {}
+  NormalMapValues(NormalMapValues const&) = delete;
+  NormalMapValues& operator=(NormalMapValues const&) = delete;
   int channels() const override { return 3; }
   double texelsPerArea() const override { return tangent_->texelsPerArea(); }
   void at(int face, Eigen::Vector3d const& b, double* out) const override {
     double m[3];
     tangent_->at(face, b, m);
-    Eigen::Vector3d const n = tangentToObject(renderedFrame(framed_, face, b), Eigen::Vector3d(m[0], m[1], m[2]));
+    Eigen::Vector3d const n = tangentToObject(renderedFrame(frames_, face, b), Eigen::Vector3d(m[0], m[1], m[2]));
     for (int k = 0; k < 3; ++k) out[k] = n[k];
   }
 
  private:
   std::shared_ptr<SurfaceValues const> tangent_;
   Mesh framed_;
+  FrameSource frames_;  // framed_'s arrays: not copyable
 };
 
 class SurfaceSignal final : public Signal {

@@ -43,6 +43,17 @@ enum class FrameRule {
 Eigen::Matrix3d renderedFrame(Mesh const& mesh, int face, Eigen::Vector3d const& bary,
                               FrameRule rule = FrameRule::kThreeJs);
 
+// The same with the mesh's faces, NORMAL and TANGENT looked up once (per-sample loops): the
+// arrays of `mesh`, which must outlive it.
+struct FrameSource {
+  explicit FrameSource(Mesh const& mesh);
+  MatrixX3i const* F;
+  Eigen::MatrixXd const* normals;
+  Eigen::MatrixXd const* tangents;
+};
+Eigen::Matrix3d renderedFrame(FrameSource const& frames, int face, Eigen::Vector3d const& bary,
+                              FrameRule rule = FrameRule::kThreeJs);
+
 // The unit tangent-space normal m with normalize(frame · m) = n (n unit, object space): the
 // normalized frame⁻¹·n. A singular frame gives (0, 0, 1).
 Eigen::Vector3d objectToTangent(Eigen::Matrix3d const& frame, Eigen::Vector3d const& n);
