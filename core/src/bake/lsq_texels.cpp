@@ -207,9 +207,10 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
   }
   int const blocks = static_cast<int>(block_pieces.size());
-  // Blocks evaluated at once: enough for every thread (the signal's own evaluation is parallel
-  // too), at most 32 so that the memory in flight stays bounded (about 5 MB per block).
-  int const group = std::min(32, 4 * std::max(1, resolveThreads(o.threads)));
+  // Blocks evaluated at once: four per thread, at most 8 (the signal's own evaluation of a block is
+  // parallel too), so that the memory in flight (about 4.7 MB per block) does not grow with the
+  // thread count: the memory estimate (pipeline/memory_estimate.h) does not know it.
+  int const group = std::min(8, 4 * std::max(1, resolveThreads(o.threads)));
   // Per block, in parallel: the points' signal, then per point its weight, its footprint (the
   // unknowns of its four texels and their bilinear weights, the texels' offsets from the first)
   // and its encoded values; the accumulation that follows only adds, in face order.

@@ -18,6 +18,9 @@ TEST(MemoryEstimate, SumsItsMeasuredParts) {
   EXPECT_EQ(estimateBakeBytes(1000, 4000, 512, false),
             kBakeBaseBytes + 1000 * kBakeBytesPerFace + 4000 * kBakeBytesPerSourceFace + 512 * 512 * kBakeBytesPerTexel);
   EXPECT_EQ(estimateBakeBytes(0, 0, 512, true) - estimateBakeBytes(0, 0, 512, false), 512 * 512 * kBakeTuneBytesPerTexel);
+  // Least-squares texels: their system per texel and the quadrature's blocks in flight.
+  EXPECT_EQ(estimateBakeBytes(0, 0, 512, false, true) - estimateBakeBytes(0, 0, 512, false),
+            kBakeLsqBaseBytes + 512 * 512 * kBakeLsqBytesPerTexel);
   // One atlas per material: the final measurement holds every atlas's texture decoded.
   EXPECT_EQ(estimateBakeBytes(0, 0, 512, false, false, 1, 3) - estimateBakeBytes(0, 0, 512, false),
             2 * 512 * 512 * kBakeBytesPerTexelPerAtlas);

@@ -22,6 +22,9 @@ inline constexpr int64_t kBakeTuneBytesPerTexel = 24;
 // --texels lsq: the normal equations' 13-tap stencil, the right-hand sides and the solver's vectors
 // per texel a footprint touches (bake/lsq_texels.h), counted for every texel.
 inline constexpr int64_t kBakeLsqBytesPerTexel = 160;
+// --texels lsq: the quadrature's blocks in flight (at most 8 of 32,768 points, each with its
+// signal, footprint and encoded values: about 38 MB whatever the thread count).
+inline constexpr int64_t kBakeLsqBaseBytes = 40LL << 20;
 
 // Each map of BakeOptions::maps beyond the first keeps its tensors (H̃, IMT, edge gradients) per
 // face and its PNG per texel while the maps are baked one after another.
