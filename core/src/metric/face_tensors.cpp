@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <limits>
 #include <mutex>
 #include <unordered_map>
 
@@ -114,7 +113,6 @@ double hessianOperator(int k, double const* px, double const* py, double* w, dou
   }
   Eigen::Matrix3d S;
   S << s00, s01, s02, s01, s11, s12, s02, s12, s22;
-
   double const tr = S.trace();
   double cond = 0.0;
   Eigen::Matrix3d Sinv;
@@ -166,7 +164,8 @@ inline void addLinearGradient(Eigen::Vector2d const& pa, Eigen::Vector2d const& 
 }
 
 // IMT of one subface from its gradient G (n by 2): area * G^T G.
-inline void addImt(Eigen::MatrixX2d const& grad, double area, Eigen::Matrix2d& imt) {
+template <typename Grad>
+inline void addImt(Grad const& grad, double area, Eigen::Matrix2d& imt) {
   imt.noalias() += area * (grad.transpose() * grad);
 }
 
@@ -579,7 +578,7 @@ void fitFaces(TensorSampling const& sampling, double const* values, int n, int f
                         &values[static_cast<size_t>(st.sample[cr[0]]) * n],
                         &values[static_cast<size_t>(st.sample[cr[1]]) * n],
                         &values[static_cast<size_t>(st.sample[cr[2]]) * n], n, grad);
-      imt.noalias() += sub_area * (grad.transpose() * grad);
+      addImt(grad, sub_area, imt);
       if (int const side = sides[static_cast<size_t>(sf)]; side != 0) {
         for (int k = 0; k < 3; ++k) {
           if (side & (1 << k)) {
