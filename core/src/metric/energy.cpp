@@ -154,9 +154,8 @@ SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<i
     p.sum_r += faceEnergyTerm(Metric::kLinear, t, f, U);
     p.area += t.area[f];
     double const d = U.determinant();
-    if (!(std::abs(d) > 0) || !(t.area[f] > 0)) continue;
+    if (!edges || !(std::abs(d) > 0) || !(t.area[f] > 0)) continue;
     Eigen::Matrix2d const J = textureToCanonical(t.X[f], U);
-    if (!edges) continue;
     // A hot spot: the gradient's variance over f above 4 × its mean squared.
     double const gf = transformImt(t.imt[f], J).trace();  // ∫_f |∇g|² in texel units
     Eigen::MatrixX2d const mean = (t.edgeGradient(f, 0) + t.edgeGradient(f, 1) + t.edgeGradient(f, 2)) / 3.0;
@@ -172,10 +171,11 @@ SaePrediction predictedSae(FaceTensors const& t, Mesh const& mesh, std::vector<i
       if (in_chart >= 0 && in[in_chart]) continue;
       int const g = across.neighbour[f][i];
       if (g < 0 || !(t.area[g] > 0)) continue;  // a boundary of the mesh: no other side
-      double const e3 = outward(t.X[f], i).norm();
+      Eigen::Vector2d const nf = outward(t.X[f], i);
+      double const e3 = nf.norm();
       if (!(e3 > 0)) continue;
-      Eigen::VectorXd const jump = -t.edgeGradient(g, across.neighbour_edge[f][i]) * outward(t.X[g], across.neighbour_edge[f][i]) / e3 -
-                                   t.edgeGradient(f, i) * outward(t.X[f], i) / e3;
+      int const j = across.neighbour_edge[f][i];
+      Eigen::VectorXd const jump = -t.edgeGradient(g, j) * outward(t.X[g], j) / e3 - t.edgeGradient(f, i) * nf / e3;
       // The edge opposite corner i in texels: u2 − u1, u0 − u2 or u1 − u0.
       double const len = (i == 0 ? Eigen::Vector2d(U.col(1) - U.col(0)) : Eigen::Vector2d(U.col(i == 1 ? 1 : 0))).norm();
       double const per_texel = rho * len / e3;  // surface distance across the edge per texel

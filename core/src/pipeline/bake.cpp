@@ -889,7 +889,7 @@ struct SizedAtlas {
   AtlasResult atlas;
   SaePrediction predicted;
   double texels_per_area = 0;  // size² × Σ |UV area| / Σ 3-D area: what supersampleFactor compares
-  double modelled = 0;         // modelledSae of `predicted`: what the size search and the budget compare  // size² × Σ |UV area| / Σ 3-D area: what supersampleFactor compares
+  double modelled = 0;         // modelledSae of `predicted`: what the size search and the budget compare
 };
 
 Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& param, int size,
