@@ -50,6 +50,26 @@ double triangleDist2(Vector2d const& p, Vector2d const& a, Vector2d const& b, Ve
   return d2;
 }
 
+// Whether triangle (a, b, c) meets the open square of half-width 1 about p: whether a bilinear lookup
+// inside the triangle reads the texel centred at p (separating axes: the square's two, the edges'
+// normals).
+bool readsTexel(Vector2d const& p, Vector2d const& a, Vector2d const& b, Vector2d const& c) {
+  for (int k = 0; k < 2; ++k) {
+    double const lo = std::min({a[k], b[k], c[k]}), hi = std::max({a[k], b[k], c[k]});
+    if (hi <= p[k] - 1 || lo >= p[k] + 1) return false;
+  }
+  Vector2d const v[3] = {a, b, c};
+  for (int e = 0; e < 3; ++e) {
+    Vector2d const d = v[(e + 1) % 3] - v[e];
+    Vector2d const n(-d.y(), d.x());
+    double const t0 = n.dot(v[e]), t1 = n.dot(v[(e + 2) % 3]);
+    double const lo = std::min(t0, t1), hi = std::max(t0, t1);
+    double const centre = n.dot(p), half = std::abs(n.x()) + std::abs(n.y());
+    if (hi <= centre - half || lo >= centre + half) return false;
+  }
+  return true;
+}
+
 struct TexelTri {
   Vector2d a, b, c;  // texel-space corners (u * W, v * H)
   double sgn = 0;    // orientation, 0 = skip (degenerate / non-finite)
@@ -255,6 +275,7 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     // Nearest chart triangle of every uncovered texel within radius R (texel units).
     double const R = std::max<double>(options.gutter, std::sqrt(2.0));
     double const R2 = R * R;
+    double const kUnread = 1e9;  // added to the key of a triangle that does not read the texel (> R2)
     std::vector<double> best_d2(n, std::numeric_limits<double>::infinity());
     std::vector<int> best_f(n, -1);
     // Bands of 128 rows: each texel is decided by its band only, so any band count gives the same;
@@ -294,8 +315,14 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
             Vector2d q;
             double const d2 =
                 triangleDist2(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c, tr.sgn, &q);
-            if (d2 <= R2 && d2 < best_d2[t]) {  // faces in increasing order: ties keep the smaller
-              best_d2[t] = d2;
+            if (d2 > R2) continue;
+            // A triangle whose lookups read the texel comes first (the packer keeps every texel
+            // read by one chart at most), then the Euclidean nearest; faces in increasing order:
+            // ties keep the smaller.
+            double const key =
+                d2 < 1 || readsTexel(Vector2d(i + 0.5, j + 0.5), tr.a, tr.b, tr.c) ? d2 : d2 + kUnread;
+            if (key < best_d2[t]) {
+              best_d2[t] = key;
               best_f[t] = f;
             }
           }

@@ -284,6 +284,29 @@ TEST(Bake, NearestChartWinsInTheGapAndEveryTexelIsFilled) {
     EXPECT_TRUE(std::abs(c - 0.25) < 1e-12 || std::abs(c - 0.75) < 1e-12) << c;
 }
 
+TEST(Bake, AGutterTexelHoldsTheChartWhoseLookupsReadIt) {
+  // Texel (32, 32), centre (32.5, 32.5) in texel units: chart A's corner is 0.9 texels from it in
+  // both axes (Euclidean 1.27: bilinear lookups near that corner read it), chart B's edge 1.05 to
+  // its right (Euclidean nearer, but no lookup inside B reads it). It holds A's signal.
+  auto t = [](double x) { return x / 64; };
+  Mesh m;
+  m.V.resize(8, 3);
+  m.UV.resize(8, 2);
+  m.UV << t(20), t(20), t(31.6), t(20), t(31.6), t(31.6), t(20), t(31.6),  //
+      t(33.55), t(20), t(45), t(20), t(45), t(45), t(33.55), t(45);
+  for (int v = 0; v < 8; ++v) m.V.row(v) << m.UV(v, 0), m.UV(v, 1), v < 4 ? 0.0 : 1.0;
+  m.F.resize(4, 3);
+  m.F << 0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7;
+  FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = 0.25 + 0.5 * x.z(); });
+  TextureBakeOptions opt;
+  opt.width = opt.height = 64;
+  opt.gutter = 2;
+  Image img = *bakeTexture(m, sig, unitEncoding(), opt);
+  EXPECT_NEAR(img.at(32, 32, 0), 0.25, 1e-12);  // A's, though B is nearer
+  EXPECT_NEAR(img.at(32, 33, 0), 0.75, 1e-12);  // below A's corner's reach: B's, the nearest
+  EXPECT_NEAR(img.at(33, 32, 0), 0.75, 1e-12);  // centre 33.5, 0.05 from B
+}
+
 TEST(Bake, FarExtrapolationIsClampedAndThreadsDoNotChangeTheImage) {
   // A triangle smaller than a texel with a wide gutter: barycentrics of far texels are pulled back.
   Mesh m;
