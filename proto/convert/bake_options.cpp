@@ -28,6 +28,7 @@ void toProto(BakeOptions const& o, v1::BakeOptions* out) {
   out->set_rounding(o.rounding);
   out->set_atlas_per(o.atlas_per);
   out->set_chart_count(o.chart_count);
+  out->set_gutter_rule(o.gutter_rule);
 }
 
 BakeOptions fromProto(v1::BakeOptions const& o) {
@@ -57,6 +58,7 @@ BakeOptions fromProto(v1::BakeOptions const& o) {
   if (o.has_rounding()) b.rounding = o.rounding();
   if (o.has_atlas_per()) b.atlas_per = o.atlas_per();
   if (o.has_chart_count()) b.chart_count = o.chart_count();
+  if (o.has_gutter_rule()) b.gutter_rule = o.gutter_rule();
   return b;
 }
 

@@ -37,6 +37,7 @@ inline BakeOptions unusualOptions() {
   o.rounding = "nearest";
   o.atlas_per = "material";
   o.chart_count = "budget";
+  o.gutter_rule = "bilinear";
   return o;
 }
 
@@ -66,6 +67,7 @@ inline void expectSameOptions(BakeOptions const& a, BakeOptions const& b) {
   EXPECT_EQ(a.rounding, b.rounding);
   EXPECT_EQ(a.atlas_per, b.atlas_per);
   EXPECT_EQ(a.chart_count, b.chart_count);
+  EXPECT_EQ(a.gutter_rule, b.gutter_rule);
 }
 
 }  // namespace sigparam::test

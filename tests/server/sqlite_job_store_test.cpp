@@ -115,6 +115,7 @@ TEST_F(SqliteStoreTest, LoadsARowInTheFormEarlierServersWrote) {
   expected.rounding = defaults.rounding;
   expected.atlas_per = defaults.atlas_per;
   expected.chart_count = defaults.chart_count;
+  expected.gutter_rule = defaults.gutter_rule;
   expectSameOptions(r.options, expected);
   EXPECT_EQ(r.progress.stage, "param");
   EXPECT_EQ(r.progress.fraction, 0.25);

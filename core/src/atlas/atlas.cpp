@@ -159,7 +159,7 @@ Result<ParameterizedCharts> parameterizeCharts(Mesh const& mesh, ChartSet const&
 }
 
 Result<AtlasResult> packAtlas(Mesh const& mesh, ParameterizedCharts const& pcs, int width, int height,
-                              int gutter, ProgressCallback const& progress, int threads) {
+                              int gutter, ProgressCallback const& progress, int threads, bool bilinear_gutter) {
   std::vector<PackChart> in;
   in.reserve(pcs.charts.size());
   for (auto const& pc : pcs.charts) {
@@ -173,6 +173,7 @@ Result<AtlasResult> packAtlas(Mesh const& mesh, ParameterizedCharts const& pcs, 
   po.width = width;
   po.height = height;
   po.gutter = gutter;
+  po.bilinear_gutter = bilinear_gutter;
   po.threads = threads;
   Result<PackResult> packed = packCharts(in, po, progress);
   if (!packed) return packed.status();

@@ -14,19 +14,19 @@
 namespace sigparam {
 namespace {
 
-// A chart's texels at one scale and rotation: the conservative footprint (every texel whose square
-// meets a triangle) and that footprint dilated by the gutter, both as runs per row, sorted by row
-// then column, each run maximal.
+// A chart's texels at one scale and rotation: its shape (every texel whose square, widened by `reach`
+// on each side, meets a triangle) and that shape dilated by `dilation`, both as runs per row, sorted
+// by row then column, each run maximal.
 struct Run {
   int row, x0, x1;  // texels [x0, x1] of bitmap row `row`
 };
 struct Footprint {
   int w = 0, h = 0;           // bitmap size (includes the gutter margin on every side)
-  int gutter = 0;
-  std::vector<Run> solid;     // the footprint
-  std::vector<Run> dilated;   // the footprint dilated by the gutter (Chebyshev distance)
+  int dilation = 0;
+  std::vector<Run> solid;     // the shape
+  std::vector<Run> dilated;   // the shape dilated by `dilation` (Chebyshev distance)
   std::vector<int> run_order; // indices into `solid`, longest run first (ties: lower index)
-  int sx0 = 0, sy0 = 0, sx1 = -1, sy1 = -1;  // bounding box of the footprint in the bitmap
+  int sx0 = 0, sy0 = 0, sx1 = -1, sy1 = -1;  // bounding box of the shape in the bitmap
   Eigen::Vector2d shift;      // bitmap coordinates = scaled chart coordinates + shift
 };
 
@@ -77,51 +77,69 @@ bool slabRange(Eigen::Vector2d const& a, Eigen::Vector2d const& b, Eigen::Vector
   return true;
 }
 
-Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
+// What a chart occupies in the texture: its conservative footprint (reach 0) dilated by the gutter
+// g; or, with bilinear_gutter and g >= 2, the texels a bilinear lookup inside the chart reads (the
+// squares within half a texel of it: reach 0.5) dilated by g − 2, so that no texel is read by
+// lookups in two charts and g − 2 more lie between. Footprints g = 2 apart keep 2 to 4 texels
+// between two charts' borders (3 on average) where 2 suffice for that; the bilinear rule keeps 2
+// on average, so more of a small texture goes to the charts.
+struct Shape {
+  double reach = 0;
+  int dilation = 0;
+};
+Shape packingShape(PackOptions const& o) {
+  return o.bilinear_gutter && o.gutter >= 2 ? Shape{0.5, o.gutter - 2} : Shape{0, o.gutter};
+}
+
+Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, Shape shape) {
   Footprint fp;
-  fp.gutter = gutter;
+  int const g = shape.dilation;
+  double const r = shape.reach;
+  fp.dilation = g;
+  int const margin = g + static_cast<int>(std::ceil(r));
   Eigen::Vector2d mn = p.colwise().minCoeff().transpose();
   Eigen::Vector2d mx = p.colwise().maxCoeff().transpose();
-  fp.shift = Eigen::Vector2d(gutter - std::floor(mn.x()), gutter - std::floor(mn.y()));
-  fp.w = static_cast<int>(std::floor(mx.x() + fp.shift.x())) + 1 + gutter;
-  fp.h = static_cast<int>(std::floor(mx.y() + fp.shift.y())) + 1 + gutter;
-  // Conservative rasterization row by row: texel (x, y) belongs to the footprint when its square
-  // [x, x+1] × [y, y+1] meets a triangle (touching counts) and x, y lie in the triangle's texel
-  // bounding box [floor(min), floor(max)]; a triangle of zero area covers its whole bounding box.
+  fp.shift = Eigen::Vector2d(margin - std::floor(mn.x()), margin - std::floor(mn.y()));
+  fp.w = static_cast<int>(std::floor(mx.x() + fp.shift.x())) + 1 + margin;
+  fp.h = static_cast<int>(std::floor(mx.y() + fp.shift.y())) + 1 + margin;
+  // Conservative rasterization row by row: texel (x, y) belongs to the shape when its widened square
+  // [x − r, x + 1 + r] × [y − r, y + 1 + r] meets a triangle (touching counts) and x, y lie in the
+  // triangle's widened texel bounding box [floor(min − r), floor(max + r)]; a triangle of zero area
+  // covers its whole box.
   std::vector<std::vector<std::pair<int, int>>> rows(static_cast<size_t>(fp.h));
   for (int f = 0; f < F.rows(); ++f) {
     Eigen::Vector2d a = p.row(F(f, 0)).transpose() + fp.shift;
     Eigen::Vector2d b = p.row(F(f, 1)).transpose() + fp.shift;
     Eigen::Vector2d c = p.row(F(f, 2)).transpose() + fp.shift;
-    int const x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
-    int const x1 = std::min(fp.w - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
-    int const y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))));
-    int const y1 = std::min(fp.h - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+    int const x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}) - r)));
+    int const x1 = std::min(fp.w - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}) + r)));
+    int const y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}) - r)));
+    int const y1 = std::min(fp.h - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}) + r)));
     bool const flat = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x() == 0;
     for (int y = y0; y <= y1; ++y) {
       int lo = x0, hi = x1;
       if (!flat) {
         double sa, sb;
-        if (!slabRange(a, b, c, y, y + 1, &sa, &sb)) continue;
-        lo = std::max(x0, static_cast<int>(std::ceil(sa)) - 1);
-        hi = std::min(x1, static_cast<int>(std::floor(sb)));
+        if (!slabRange(a, b, c, y - r, y + 1 + r, &sa, &sb)) continue;
+        lo = std::max(x0, static_cast<int>(std::ceil(sa - r)) - 1);
+        hi = std::min(x1, static_cast<int>(std::floor(sb + r)));
       }
       if (lo <= hi) rows[static_cast<size_t>(y)].emplace_back(lo, hi);
     }
   }
   for (int y = 0; y < fp.h; ++y) appendMerged(rows[static_cast<size_t>(y)], y, fp.solid);
-  // Dilation by the gutter (Chebyshev): each run widened by `gutter`, and each row the union of
-  // the widened runs of the rows within `gutter` of it.
+  // Dilation (Chebyshev): each run widened by g, and each row the union of the widened runs of the
+  // rows within g of it.
   std::vector<int> solid_begin(static_cast<size_t>(fp.h) + 1, 0);
   for (Run const& r : fp.solid) ++solid_begin[static_cast<size_t>(r.row) + 1];
   for (int y = 0; y < fp.h; ++y) solid_begin[y + 1] += solid_begin[y];
   std::vector<std::pair<int, int>> spans;
   for (int y = 0; y < fp.h; ++y) {
     spans.clear();
-    for (int yy = std::max(0, y - gutter); yy <= std::min(fp.h - 1, y + gutter); ++yy) {
+    for (int yy = std::max(0, y - g); yy <= std::min(fp.h - 1, y + g); ++yy) {
       for (int k = solid_begin[yy]; k < solid_begin[yy + 1]; ++k) {
-        Run const& r = fp.solid[static_cast<size_t>(k)];
-        spans.emplace_back(std::max(0, r.x0 - gutter), std::min(fp.w - 1, r.x1 + gutter));
+        Run const& run = fp.solid[static_cast<size_t>(k)];
+        spans.emplace_back(std::max(0, run.x0 - g), std::min(fp.w - 1, run.x1 + g));
       }
     }
     appendMerged(spans, y, fp.dilated);
@@ -143,11 +161,11 @@ Footprint rasterize(MatrixX2d const& p, MatrixX3i const& F, int gutter) {
   return fp;
 }
 
-// Where a chart's solid footprint may still go: the texels whose Chebyshev neighbourhood of radius
-// `gutter` holds no occupied texel (the free space eroded by the gutter; the space outside the
+// Where a chart's solid shape (its "solid footprint") may still go: the texels whose Chebyshev
+// neighbourhood of radius `dilation` holds no occupied texel (the free space eroded; the space outside the
 // texture counts as free). A chart's dilated footprint avoids every occupied texel exactly when its
 // solid footprint lies inside this set (dilation and erosion by the same square are dual), and
-// occupying a solid footprint S removes exactly S dilated by the gutter — the chart's dilated
+// occupying a solid footprint S removes exactly S dilated by the same square — the chart's dilated
 // footprint — from it. Kept as the sorted, disjoint intervals of every row, plus per row the longest
 // interval in a max-tree over the rows, so that rows without room for a footprint row are skipped in
 // O(log H). The gutters' slivers never appear in it, which keeps the interval lists short.
@@ -328,7 +346,7 @@ Attempt tryPack(std::vector<PackChart> const& charts, std::vector<double> const&
     std::array<Candidate, 4> cand;
     (void)parallelFor(rotations, o.threads, [&](int64_t r) {
       Candidate& cd = cand[static_cast<size_t>(r)];
-      cd.fp = rasterize(rotate90(charts[c].uv, static_cast<int>(r)) * s, charts[c].F, o.gutter);
+      cd.fp = rasterize(rotate90(charts[c].uv, static_cast<int>(r)) * s, charts[c].F, packingShape(o));
       cd.ok = !cd.fp.solid.empty() && firstFit(room, cd.fp, &cd.x, &cd.y);
     });
     bool found = false;
@@ -414,11 +432,12 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
   }
   if (!best.ok) {
     // Every chart takes at least one texel and its gutter on every side.
-    int64_t const least = static_cast<int64_t>(charts.size()) * (2 * o.gutter + 1) * (2 * o.gutter + 1);
+    int64_t const side = 2 * static_cast<int64_t>(packingShape(o).dilation) + 1;
+    int64_t const least = static_cast<int64_t>(charts.size()) * side * side;
     return resourceExhausted("pack: the " + std::to_string(charts.size()) + " charts do not fit into " +
                              std::to_string(o.width) + "x" + std::to_string(o.height) + " texels with gutter " +
                              std::to_string(o.gutter) + " (each takes at least " +
-                             std::to_string((2 * o.gutter + 1) * (2 * o.gutter + 1)) + " texels with its gutter, " +
+                             std::to_string(side * side) + (side == 1 ? " texel" : " texels") + " with its gutter, " +
                              std::to_string(least) + " in all); a larger size, a smaller gutter or fewer charts would fit");
   }
   // Small charts (a scene of many parts) are too quick to share their four rotations out over the
@@ -484,12 +503,13 @@ Result<PackResult> packCharts(std::vector<PackChart> const& charts, PackOptions 
     res.uv.push_back(std::move(p));
   }
   res.utilization = area / (static_cast<double>(o.width) * o.height);
-  // Invariant: the footprints of two charts never share a texel.
+  // Invariant: the shapes of two charts never share a texel (at gutter >= 2: no texel is read by
+  // bilinear lookups in two charts).
   std::vector<int> owner(static_cast<size_t>(o.width) * o.height, -1);
   for (size_t c = 0; c < charts.size(); ++c) {
     PackPlacement const& pl = best.placement[c];
     MatrixX2d p = rotate90(charts[c].uv, pl.rotation) * pl.scale;
-    Footprint fp = rasterize(p, charts[c].F, 0);
+    Footprint fp = rasterize(p, charts[c].F, Shape{packingShape(o).reach, 0});
     Eigen::Vector2d const d = pl.offset - fp.shift;
     int const dx = static_cast<int>(std::lround(d.x())), dy = static_cast<int>(std::lround(d.y()));
     for (Run const& r : fp.solid) {

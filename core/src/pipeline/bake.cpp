@@ -182,6 +182,8 @@ Status validateBakeOptions(BakeOptions const& o) {
                            " optimizes no parameterization, so there is no stretch fraction to tune");
   if (o.atlas_per != "scene" && o.atlas_per != "material")
     return invalidArgument("options.atlas_per: '" + o.atlas_per + "' is not scene or material");
+  if (o.gutter_rule != "footprint" && o.gutter_rule != "bilinear")
+    return invalidArgument("options.gutter_rule: '" + o.gutter_rule + "' is not footprint or bilinear");
   if (o.chart_count != "fixed" && o.chart_count != "budget")
     return invalidArgument("options.chart_count: '" + o.chart_count + "' is not fixed or budget");
   if (o.chart_count == "budget") {
@@ -901,7 +903,7 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
     kept.rotation.assign(param.charts.size(), 0);
     atlas = std::move(kept);
   } else {
-    atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads);
+    atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads, o.gutter_rule == "bilinear");
   }
   if (!atlas) return atlas.status();
   // Every result carries NORMAL and TANGENT (docs/FORMAT.md §7.1); the frame follows the packed UVs,

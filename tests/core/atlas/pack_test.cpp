@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -141,6 +142,18 @@ TEST(Pack, ManySmallChartsPackTheSameWhateverTheThreads) {
 // More charts than the texture holds with their gutters (each at least (2g + 1)² texels): refused
 // with RESOURCE_EXHAUSTED, the count and what would fit them.
 TEST(Pack, TooManyChartsForTheTextureAreRefusedWithTheCount) {
+  {
+    std::vector<PackChart> charts(300, square(1.0, 1.0));
+    PackOptions o;
+    o.width = o.height = 16;  // 256 texels; each chart's lookups read one texel at least
+    o.gutter = 2;
+    o.bilinear_gutter = true;
+    Result<PackResult> r = packCharts(charts, o);
+    ASSERT_FALSE(r.isOk());
+    EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted);
+    EXPECT_NE(r.status().message().find("the 300 charts do not fit into 16x16"), std::string::npos) << r.status().message();
+    EXPECT_NE(r.status().message().find("300 in all"), std::string::npos) << r.status().message();
+  }
   std::vector<PackChart> charts(200, square(1.0, 1.0));
   PackOptions o;
   o.width = o.height = 32;  // 1024 texels; 200 charts × 25 need 5000
@@ -159,11 +172,11 @@ namespace sigparam {
 namespace {
 
 // Random star-shaped polygons (fans): concave charts with several runs per texel row.
-TEST(Pack, ConcaveChartsNeverShareATexel) {
-  std::mt19937 rng(11);
+std::vector<PackChart> stars(int count, unsigned seed) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<PackChart> charts;
-  for (int i = 0; i < 40; ++i) {
+  for (int i = 0; i < count; ++i) {
     int const n = 5 + static_cast<int>(u(rng) * 12);
     PackChart c;
     c.uv.resize(n + 1, 2);
@@ -177,6 +190,11 @@ TEST(Pack, ConcaveChartsNeverShareATexel) {
     c.weight = 0.1 + u(rng);
     charts.push_back(c);
   }
+  return charts;
+}
+
+TEST(Pack, ConcaveChartsNeverShareATexel) {
+  std::vector<PackChart> const charts = stars(40, 11);
   for (int gutter : {0, 1, 3}) {
     PackOptions o;
     o.width = 200;
@@ -187,6 +205,65 @@ TEST(Pack, ConcaveChartsNeverShareATexel) {
     EXPECT_GE(minTexelGap(*r, charts, o.width, o.height), gutter);
     // Spiky random stars pack loosely; a regression to bounding-box packing would fall below this.
     EXPECT_GT(r->utilization, 0.3) << "gutter " << gutter;
+  }
+}
+
+// With bilinear_gutter and g >= 2 the packer keeps apart what bilinear filtering reads (pack.cpp, packingShape):
+// no texel is read by lookups inside two charts, and g − 2 texels lie between the texels they read.
+// That is tighter than footprints g texels apart: some charts' conservative footprints come closer.
+TEST(Pack, BilinearLookupsInTwoChartsNeverReadOneTexel) {
+  std::vector<PackChart> charts = stars(40, 11);
+  for (int gutter : {2, 4}) {
+    PackOptions o;
+    o.width = 200;
+    o.height = 150;
+    o.gutter = gutter;
+    o.bilinear_gutter = true;
+    Result<PackResult> r = packCharts(charts, o);
+    ASSERT_TRUE(r.isOk()) << r.status().toString();
+    int const W = o.width, H = o.height;
+    // Per texel: the chart whose lookups read it (dense barycentric samples of every triangle, the
+    // four texels of FORMAT.md §3 with a positive weight); and each chart's conservative footprint.
+    std::vector<int> reader(W * H, -1), foot(W * H, -1);
+    for (size_t c = 0; c < charts.size(); ++c) {
+      for (int f = 0; f < charts[c].F.rows(); ++f) {
+        Eigen::Vector2d p[3];
+        for (int k = 0; k < 3; ++k) p[k] = r->uv[c].row(charts[c].F(f, k)).transpose().cwiseProduct(Eigen::Vector2d(W, H));
+        int const n = 60;
+        for (int a = 0; a <= n; ++a)
+          for (int b = 0; a + b <= n; ++b) {
+            Eigen::Vector2d const q = p[0] + (p[1] - p[0]) * a / double(n) + (p[2] - p[0]) * b / double(n);
+            int const fx = static_cast<int>(std::floor(q.x())), fy = static_cast<int>(std::floor(q.y()));
+            foot[fy * W + fx] = static_cast<int>(c);
+            double const x = q.x() - 0.5, y = q.y() - 0.5;
+            int const i0 = static_cast<int>(std::floor(x)), j0 = static_cast<int>(std::floor(y));
+            for (int dj = 0; dj < 2; ++dj)
+              for (int di = 0; di < 2; ++di) {
+                double const w = (di ? x - i0 : 1 - (x - i0)) * (dj ? y - j0 : 1 - (y - j0));
+                int const i = std::clamp(i0 + di, 0, W - 1), j = std::clamp(j0 + dj, 0, H - 1);
+                if (w <= 1e-9) continue;
+                int& rd = reader[j * W + i];
+                ASSERT_TRUE(rd == -1 || rd == static_cast<int>(c))
+                    << "gutter " << gutter << ": charts " << rd << " and " << c << " read texel " << i << "," << j;
+                rd = static_cast<int>(c);
+              }
+          }
+      }
+    }
+    // Texels read by two different charts lie more than g − 2 apart; footprints come within g + 1.
+    int read_gap = 1 << 30, foot_gap = 1 << 30;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        for (int yy = std::max(0, y - 4); yy < std::min(H, y + 5); ++yy)
+          for (int xx = std::max(0, x - 4); xx < std::min(W, x + 5); ++xx) {
+            int const d = std::max(std::abs(xx - x), std::abs(yy - y));
+            int const a = reader[y * W + x], b = reader[yy * W + xx];
+            if (a >= 0 && b >= 0 && a != b) read_gap = std::min(read_gap, d);
+            int const fa = foot[y * W + x], fb = foot[yy * W + xx];
+            if (fa >= 0 && fb >= 0 && fa != fb) foot_gap = std::min(foot_gap, d);
+          }
+    EXPECT_GT(read_gap, gutter - 2) << "gutter " << gutter;
+    EXPECT_LE(foot_gap, gutter) << "gutter " << gutter << ": packed no tighter than footprints " << gutter << " apart";
   }
 }
 

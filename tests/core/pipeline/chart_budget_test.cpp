@@ -70,6 +70,26 @@ TEST(ChartBudget, KeepsTheDefaultWhereItIsPredictedBest) {
   EXPECT_EQ(*fixed->find("texture.png"), *budget->find("texture.png"));
 }
 
+// The bilinear gutter rule (atlas/pack.h) packs lion-head's 86 charts at 128² tighter than footprints
+// two texels apart: a higher utilization and a lower SAE, still no overlapping texel and no texel
+// read by two charts (the packer's own invariant); an unknown rule is refused.
+TEST(GutterRule, BilinearPacksSmallTexturesTighter) {
+  BakeOptions o = options(128, "fixed");
+  Result<BakeOutputs> footprint = bake(testing::bundledPair("lion-head"), o, {});
+  o.gutter_rule = "bilinear";
+  Result<BakeOutputs> bilinear = bake(testing::bundledPair("lion-head"), o, {});
+  ASSERT_TRUE(footprint.isOk() && bilinear.isOk());
+  nlohmann::json const f = reportOf(*footprint), b = reportOf(*bilinear);
+  EXPECT_EQ(b["charts"], f["charts"]);
+  EXPECT_GT(b["utilization"].get<double>(), f["utilization"].get<double>() + 0.05);
+  EXPECT_LT(b["sae"]["measured"].get<double>(), 0.95 * f["sae"]["measured"].get<double>());
+  EXPECT_EQ(b["overlapping_texels"].get<int>(), 0);
+  o.gutter_rule = "tight";
+  Result<BakeOutputs> bad = bake(testing::bundledPair("lion-head"), o, {});
+  ASSERT_FALSE(bad.isOk());
+  EXPECT_EQ(bad.status().code(), StatusCode::kInvalidArgument);
+}
+
 // 86 charts cannot be packed into 32² with their gutters; fewer can, and the budget finds them.
 TEST(ChartBudget, FitsATextureTheDefaultChartsDoNotFit) {
   Result<BakeOutputs> fixed = bake(testing::bundledPair("lion-head"), options(32, "fixed"), {});

@@ -73,11 +73,11 @@ struct AtlasResult {
   double utilization = 0;     // chart area / texture area
 };
 
-// Packs the charts into a width×height texture with `gutter` texels between charts, on `threads`
-// threads (util/parallel.h; the result does not depend on it). Progress: stage "pack"; returning
-// false cancels.
+// Packs the charts into a width×height texture with `gutter` texels between charts (PackOptions::
+// gutter and bilinear_gutter), on `threads` threads (util/parallel.h; the result does not depend on
+// it). Progress: stage "pack"; returning false cancels.
 Result<AtlasResult> packAtlas(Mesh const& mesh, ParameterizedCharts const& charts, int width,
                               int height, int gutter, ProgressCallback const& progress = {},
-                              int threads = 1);
+                              int threads = 1, bool bilinear_gutter = false);
 
 }  // namespace sigparam

@@ -3,8 +3,10 @@
 // energies unchanged: docs/ARCHITECTURE.md "The metric", on orientation).
 //
 // Algorithm (rasterized first-fit packing): every chart is conservatively rasterized at texel
-// resolution (a texel belongs to the chart's footprint if its square meets a triangle) and its
-// footprint dilated by the gutter; charts are placed in decreasing order of allocated area, each at
+// resolution into the texels it occupies — its footprint (a texel whose square meets a triangle)
+// dilated by the gutter g, or with bilinear_gutter and g >= 2 the texels that bilinear lookups inside
+// it read (a texel whose square, widened by half a texel on each side, meets a triangle) dilated by
+// g − 2 — and charts are placed in decreasing order of allocated area, each at
 // the first position (lowest row, then leftmost column) and rotation where its dilated footprint meets
 // no texel of the charts already placed (a bitmap of the texture, 64 texels per word; a blocked
 // candidate jumps past the blocking run), so small charts fill the holes between large ones. The
@@ -29,6 +31,8 @@ struct PackOptions {
   int width = 512;            // texture width in texels
   int height = 512;           // texture height in texels
   int gutter = 2;             // minimum number of empty texels between two charts' footprints
+  bool bilinear_gutter = false;  // with gutter g >= 2: keep apart what bilinear lookups read
+                              // instead (no texel read in two charts, g − 2 texels between)
   bool allow_rotation = true; // try rotations by 90°, 180°, 270°
   int search_steps = 10;      // bisection steps on the global scale (10: within 0.1% of the best)
   int threads = 1;            // worker threads (util/parallel.h; 0 = all); the result does not
