@@ -223,7 +223,7 @@ TEST(Pack, BilinearLookupsInTwoChartsNeverReadOneTexel) {
     ASSERT_TRUE(r.isOk()) << r.status().toString();
     int const W = o.width, H = o.height;
     // Per texel: the chart whose lookups read it (dense barycentric samples of every triangle, the
-    // four texels of FORMAT.md §3 with a positive weight); and each chart's conservative footprint.
+    // four texels of docs/FORMAT.md §3 with a positive weight); and each chart's conservative footprint.
     std::vector<int> reader(W * H, -1), foot(W * H, -1);
     for (size_t c = 0; c < charts.size(); ++c) {
       for (int f = 0; f < charts[c].F.rows(); ++f) {
