@@ -179,9 +179,9 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "texture-material<M>.png) per material of the glTF target, each in its material's slot")
       ->capture_default_str()->check(CLI::IsMember({"scene", "material"}));
   c->add_option("--gutter-rule", a.options.gutter_rule,
-                "footprint: --gutter texels between the texels two charts' triangles meet; bilinear "
-                "(--gutter >= 2): no texel read by bilinear lookups in two charts, --gutter - 2 between "
-                "what they read (a tighter packing: more texels for the charts at small sizes)")
+                "bilinear (--gutter >= 2): no texel read by bilinear lookups in two charts, --gutter - 2 "
+                "between what they read (more texels for the charts at small sizes); footprint: --gutter "
+                "texels between the texels two charts' triangles meet (the rule before 2026-12-24)")
       ->capture_default_str()->check(CLI::IsMember({"footprint", "bilinear"}));
   c->add_option("--chart-count", a.options.chart_count,
                 "fixed: the automatic segmentation's chart count; budget: also try fewer charts (each "

@@ -298,8 +298,8 @@ TEST(CliBake, TangentSpaceNormalMapEmbeddedAsTheNormalTextureByDefault) {
 }
 
 // --normal-space object keeps the object-space texture of the bakes before tangent-space maps
-// (its bytes fixed here; last changed 2026-12-24 by the gutter fill's preference for the triangle
-// whose lookups read a texel, SAE unchanged to 1e-7), with no material (glTF's normalTexture is tangent space) and
+// (its bytes fixed here; last changed 2026-12-24 by the bilinear gutter rule's packing and the
+// gutter fill's preference for the triangle whose lookups read a texel), with no material (glTF's normalTexture is tangent space) and
 // "normal_space": "object"; --external-textures names texture.png by URI instead of embedding it.
 TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
   fs::path dir = tempDir("object");
@@ -309,7 +309,7 @@ TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
   ASSERT_EQ(run(args + "-o " + (dir / "tangent").string()).code, 0);
   ASSERT_EQ(run(args + "--external-textures -o " + (dir / "external").string()).code, 0);
   std::string const object_png = readAll(dir / "object" / "texture.png");
-  EXPECT_EQ(fnv1a(object_png), 0x41a851751b7af1bdull) << std::hex << fnv1a(object_png);
+  EXPECT_EQ(fnv1a(object_png), 0x657c89f49c757492ull) << std::hex << fnv1a(object_png);
   EXPECT_NE(object_png, readAll(dir / "tangent" / "texture.png"));
   nlohmann::json const object = glbJson(dir / "object" / "result.glb");
   EXPECT_FALSE(object.contains("materials"));
@@ -733,7 +733,7 @@ TEST(CliBake, TuneStretchFractionKeepsTheLowestTry) {
 TEST(CliBake, TuneWithTargetSaeBakesEachSteppedSizeAfresh) {
   fs::path dir = tempDir("tune-target");
   ASSERT_EQ(run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
-                " --target-sae 0.005 --tune-stretch-fraction -q -o " + dir.string())
+                " --target-sae 0.004 --tune-stretch-fraction -q -o " + dir.string())
                 .code,
             0);
   nlohmann::json rep = nlohmann::json::parse(readAll(dir / "report.json"));

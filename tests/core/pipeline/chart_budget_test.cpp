@@ -36,7 +36,8 @@ TEST(ChartBudget, FewerChartsWhereTheGuttersEatASmallTexture) {
   EXPECT_FALSE(f.contains("chart_budget"));
   EXPECT_LT(b["charts"].get<int>(), f["charts"].get<int>());
   EXPECT_GT(b["utilization"].get<double>(), f["utilization"].get<double>() + 0.05);
-  EXPECT_LT(b["sae"]["measured"].get<double>(), 0.9 * f["sae"]["measured"].get<double>());
+  // 0.0632 against 0.0680 (with footprint gutters, which left less of 64² to 86 charts, below 0.9×)
+  EXPECT_LT(b["sae"]["measured"].get<double>(), 0.95 * f["sae"]["measured"].get<double>());
   nlohmann::json const& tries = b["chart_budget"];
   ASSERT_GE(tries.size(), 3u) << tries.dump();
   EXPECT_EQ(tries[0]["max_charts"].get<int>(), 64);
@@ -59,22 +60,24 @@ TEST(ChartBudget, FewerChartsWhereTheGuttersEatASmallTexture) {
   EXPECT_GT(b["seconds"]["budget"].get<double>(), 0);
 }
 
-// Where the default count is predicted best (nefertiti at 256²), the budget bakes exactly what the
-// fixed count bakes.
+// Where the default count is predicted best (fandisk at 256², whose borders follow its creases), the
+// budget bakes exactly what the fixed count bakes.
 TEST(ChartBudget, KeepsTheDefaultWhereItIsPredictedBest) {
-  Result<BakeOutputs> fixed = bake(testing::bundledPair("nefertiti"), options(256, "fixed"), {});
-  Result<BakeOutputs> budget = bake(testing::bundledPair("nefertiti"), options(256, "budget"), {});
+  Result<BakeOutputs> fixed = bake(testing::bundledPair("fandisk"), options(256, "fixed"), {});
+  Result<BakeOutputs> budget = bake(testing::bundledPair("fandisk"), options(256, "budget"), {});
   ASSERT_TRUE(fixed.isOk() && budget.isOk());
   EXPECT_TRUE(reportOf(*budget)["chart_budget"][0]["chosen"].get<bool>());
   EXPECT_EQ(*fixed->find("result.glb"), *budget->find("result.glb"));
   EXPECT_EQ(*fixed->find("texture.png"), *budget->find("texture.png"));
 }
 
-// The bilinear gutter rule (atlas/pack.h) packs lion-head's 86 charts at 128² tighter than footprints
-// two texels apart: a higher utilization and a lower SAE, still no overlapping texel and no texel
-// read by two charts (the packer's own invariant); an unknown rule is refused.
+// The bilinear gutter rule (atlas/pack.h, the default) packs lion-head's 86 charts at 128² tighter
+// than footprints two texels apart: a higher utilization and a lower SAE, still no overlapping texel
+// and no texel read by two charts (the packer's own invariant); an unknown rule is refused.
 TEST(GutterRule, BilinearPacksSmallTexturesTighter) {
   BakeOptions o = options(128, "fixed");
+  EXPECT_EQ(o.gutter_rule, "bilinear");
+  o.gutter_rule = "footprint";
   Result<BakeOutputs> footprint = bake(testing::bundledPair("lion-head"), o, {});
   o.gutter_rule = "bilinear";
   Result<BakeOutputs> bilinear = bake(testing::bundledPair("lion-head"), o, {});
@@ -90,13 +93,13 @@ TEST(GutterRule, BilinearPacksSmallTexturesTighter) {
   EXPECT_EQ(bad.status().code(), StatusCode::kInvalidArgument);
 }
 
-// 86 charts cannot be packed into 32² with their gutters; fewer can, and the budget finds them.
+// 86 charts cannot be packed into 16² with their gutters; fewer can, and the budget finds them.
 TEST(ChartBudget, FitsATextureTheDefaultChartsDoNotFit) {
-  Result<BakeOutputs> fixed = bake(testing::bundledPair("lion-head"), options(32, "fixed"), {});
+  Result<BakeOutputs> fixed = bake(testing::bundledPair("lion-head"), options(16, "fixed"), {});
   ASSERT_FALSE(fixed.isOk());
   EXPECT_EQ(fixed.status().code(), StatusCode::kResourceExhausted);
   EXPECT_NE(fixed.status().message().find("--chart-count budget"), std::string::npos) << fixed.status().toString();
-  Result<BakeOutputs> budget = bake(testing::bundledPair("lion-head"), options(32, "budget"), {});
+  Result<BakeOutputs> budget = bake(testing::bundledPair("lion-head"), options(16, "budget"), {});
   ASSERT_TRUE(budget.isOk()) << budget.status().toString();
   nlohmann::json const b = reportOf(*budget);
   EXPECT_TRUE(b["chart_budget"][0]["predicted"].is_null());

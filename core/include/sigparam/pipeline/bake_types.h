@@ -26,12 +26,11 @@ struct BakeOptions {
                               // tried are report.json's sae.baked_sizes
   int bits = 8;               // 8 or 16 bits per channel
   int gutter = 2;             // gutter width in texels
-  // How the gutter is measured (atlas/pack.h): "footprint" (default: gutter texels between the
-  // texels two charts' triangles meet) or "bilinear" (with gutter >= 2: no texel read by bilinear
-  // lookups in two charts, gutter − 2 texels between what they read; a tighter packing: lion-head
-  // at 128² utilization 0.44 → 0.53; docs/RESULTS.md "Bilinear gutters"). Not the default yet: the
-  // prediction, the chart budget and the automatic supersampling were measured with footprints.
-  std::string gutter_rule = "footprint";
+  // How the gutter is measured (atlas/pack.h): "bilinear" (default; with gutter >= 2: no texel
+  // read by bilinear lookups in two charts, gutter − 2 texels between what they read; lion-head at
+  // 128² utilization 0.44 → 0.53; docs/RESULTS.md "Bilinear gutters") or "footprint" (gutter
+  // texels between the texels two charts' triangles meet, the rule before 2026-12-24).
+  std::string gutter_rule = "bilinear";
   double stretch_fraction = -1;  // < 0: the metric's default (param/parameterize_chart.h
                                  // defaultStretchFraction: linear 0.005, constant 0.05); else in
                                  // [kMinStretchFraction, kMaxStretchFraction]
