@@ -155,7 +155,7 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
                 "Weight of normalized geometric stretch in the signal metrics, 0.001..100 (default: 0.005 linear, 0.05 constant)");
   c->add_option("--texels", a.options.texels,
                 "point: the signal at texel centres; lsq: least-squares texel values (lowest bilinear error over "
-                "the surface); auto: lsq with --uv keep or repack, point with --uv optimize")
+                "the surface); auto: lsq with --uv keep or repack and at sizes up to 256, point above")
       ->capture_default_str()->check(CLI::IsMember({"auto", "point", "lsq"}));
   c->add_option("--maps", a.options.maps,
                 "Several maps in one atlas, e.g. normal,basecolor (signal kinds, comma-separated): the atlas "

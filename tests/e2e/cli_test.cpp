@@ -183,7 +183,7 @@ TEST(CliBake, MaxDistanceIsRecordedForEvalAndAMismatchedPairWarns) {
   fs::path dir = tempDir("pairing");
   std::string const out = (dir / "tight").string();
   CliRun r = run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
-                     " --size 64 --no-preview --max-distance 0.0005 -q -o " + out, true);
+                     " --size 64 --texels point --no-preview --max-distance 0.0005 -q -o " + out, true);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("sigparam: warning: signal: "), std::string::npos) << "most shots miss 0.0005: " << r.out;
   nlohmann::json const rep = nlohmann::json::parse(readAll(fs::path(out) / "report.json"));
@@ -298,8 +298,9 @@ TEST(CliBake, TangentSpaceNormalMapEmbeddedAsTheNormalTextureByDefault) {
 }
 
 // --normal-space object keeps the object-space texture of the bakes before tangent-space maps
-// (its bytes fixed here; last changed 2026-12-24 by the bilinear gutter rule's packing and the
-// gutter fill's preference for the triangle whose lookups read a texel), with no material (glTF's normalTexture is tangent space) and
+// (its bytes fixed here; last changed 2026-12-24 by the bilinear gutter rule's packing, the gutter
+// fill's preference for the triangle whose lookups read a texel and least-squares texels by
+// default at 64²), with no material (glTF's normalTexture is tangent space) and
 // "normal_space": "object"; --external-textures names texture.png by URI instead of embedding it.
 TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
   fs::path dir = tempDir("object");
@@ -309,7 +310,7 @@ TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
   ASSERT_EQ(run(args + "-o " + (dir / "tangent").string()).code, 0);
   ASSERT_EQ(run(args + "--external-textures -o " + (dir / "external").string()).code, 0);
   std::string const object_png = readAll(dir / "object" / "texture.png");
-  EXPECT_EQ(fnv1a(object_png), 0x657c89f49c757492ull) << std::hex << fnv1a(object_png);
+  EXPECT_EQ(fnv1a(object_png), 0x0f2ff68113e03c80ull) << std::hex << fnv1a(object_png);
   EXPECT_NE(object_png, readAll(dir / "tangent" / "texture.png"));
   nlohmann::json const object = glbJson(dir / "object" / "result.glb");
   EXPECT_FALSE(object.contains("materials"));
@@ -347,7 +348,9 @@ TEST(CliBake, ColourMapIsAnSrgbBaseColorTexture) {
   Result<std::string> glb = writeGlb(m);
   ASSERT_TRUE(glb.isOk()) << glb.status().toString();
   writeAll(dir / "colour.glb", *glb);
-  ASSERT_EQ(run("bake " + (dir / "colour.glb").string() + " --signal-kind color --size 64 -q -o " +
+  // Point texels: each stores the sample itself (least squares may round a texel to the level on
+  // the other side of 187.5 to lower the integrated error).
+  ASSERT_EQ(run("bake " + (dir / "colour.glb").string() + " --signal-kind color --size 64 --texels point -q -o " +
                 (dir / "out").string())
                 .code,
             0);
@@ -733,7 +736,7 @@ TEST(CliBake, TuneStretchFractionKeepsTheLowestTry) {
 TEST(CliBake, TuneWithTargetSaeBakesEachSteppedSizeAfresh) {
   fs::path dir = tempDir("tune-target");
   ASSERT_EQ(run("bake " + data("mushroom-low.glb") + " --signal " + data("mushroom-high.glb") +
-                " --target-sae 0.004 --tune-stretch-fraction -q -o " + dir.string())
+                " --target-sae 0.002 --tune-stretch-fraction -q -o " + dir.string())
                 .code,
             0);
   nlohmann::json rep = nlohmann::json::parse(readAll(dir / "report.json"));

@@ -803,12 +803,12 @@ void setPrediction(BakeReport::Sae& sae, SaePrediction const& p, bool least_squa
 // filter blurs what the texels could still hold: +6 to +18 % SAE at r ≈ 2–3, −1.6 to −16 % at r >= 4;
 // docs/RESULTS.md "Supersampling textured sources"); 1 for other signals.
 // `target`: the atlas's texels per unit of surface (SizedAtlas::texels_per_area).
-int supersampleFactor(BakeOptions const& o, SurfaceValues const* values, double target) {
+int supersampleFactor(BakeOptions const& o, SurfaceValues const* values, double target, int size) {
   if (o.supersample > 0) return o.supersample;
   if (!values || !(values->texelsPerArea() > 0)) return 1;
   if (!(target > 0) || !std::isfinite(target)) return 1;
   double const r = std::sqrt(values->texelsPerArea() / target);
-  if (!leastSquaresTexels(o)) return r >= 3.5 ? 4 : 1;
+  if (!leastSquaresTexels(o, size)) return r >= 3.5 ? 4 : 1;
   return static_cast<int>(std::clamp(std::ceil(r), 1.0, 4.0));
 }
 
@@ -921,7 +921,7 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
   }
   double const density = area > 0 ? double(size) * size * uv / area : 0;
   return SizedAtlas{size, std::move(atlas).value(), predicted, density,
-                    modelledSae(predicted, leastSquaresTexels(o), p.quantization)};
+                    modelledSae(predicted, leastSquaresTexels(o, size), p.quantization)};
 }
 
 // A doubling that lowers the measured or the predicted SAE by less than this factor stops
@@ -1050,7 +1050,7 @@ struct BakedAtlas {
 Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEncoding const& encoding,
                             BakeOptions const& o, ProgressCallback const& progress, int supersample = 1) {
   // The texture's share of the stage: 90 % (least-squares texels: half of it), its PNG encoding the rest.
-  bool const lsq = leastSquaresTexels(o);
+  bool const lsq = leastSquaresTexels(o, a.size);
   auto part = [&progress](double lo, double hi) -> ProgressCallback {
     if (!progress) return {};
     return [&progress, lo, hi](Progress const& p) {
@@ -1144,7 +1144,7 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
       continue;
     }
     Result<std::string> encoded =
-        bakePng(*a, signal, encoding, o, slice(0.7, 0.9), supersampleFactor(o, p.values, a->texels_per_area));
+        bakePng(*a, signal, encoding, o, slice(0.7, 0.9), supersampleFactor(o, p.values, a->texels_per_area, a->size));
     if (!encoded) {
       if (encoded.status().code() == StatusCode::kCancelled) return encoded.status();
       skip(encoded.status());
@@ -1192,7 +1192,7 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
     }
     if (png.empty()) {
       Result<std::string> encoded = bakePng(sized, signal, encoding, o, stageProgress(progress, "bake"),
-                                            supersampleFactor(o, p.values, sized.texels_per_area));
+                                            supersampleFactor(o, p.values, sized.texels_per_area, sized.size));
       if (!encoded) return encoded.status();
       png = std::move(encoded).value();
     }
@@ -1404,7 +1404,7 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
     // The artist's layout: stacked islands (shared texels) and mirrored or folded ones are theirs
     // to make; reported, not refused.
     if (check.overlapping_texels > 0) {
-      std::string const value = leastSquaresTexels(o)
+      std::string const value = leastSquaresTexels(o, size)
                                     ? "each holds the least-squares value of every surface point that maps to it"
                                     : "each holds the sample of the lowest-numbered face on it (--texels point; "
                                       "--texels lsq gives one value for all of them)";
@@ -1432,7 +1432,7 @@ Status describeAtlas(Parameterized const& p, ParameterizedCharts const& param, B
     rep.energies[metricName(m)] = chartEnergy(m, p.tensors, atlas_mesh, p.all_faces).energy;
   }
   rep.energy = rep.energies[metricName(p.metric)];
-  setPrediction(rep.sae, baked.atlas.predicted, leastSquaresTexels(o), p.quantization);
+  setPrediction(rep.sae, baked.atlas.predicted, leastSquaresTexels(o, baked.atlas.size), p.quantization);
   rep.sae.measured = baked.sae.rms;
   rep.sae.max = baked.sae.max;
   rep.sae.samples = baked.sae.samples;
@@ -1593,7 +1593,7 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
     MapState const& m = maps[i];
     Result<std::string> encoded =
         bakePng(baked->atlas, *signals[i], m.encoding, o, stageProgress(progress, "bake"),
-                supersampleFactor(o, m.values.get(), baked->atlas.texels_per_area));
+                supersampleFactor(o, m.values.get(), baked->atlas.texels_per_area, baked->atlas.size));
     if (!encoded) return encoded.status();
     out.pngs.push_back(std::move(encoded).value());
     timer.lap("bake");
@@ -1605,7 +1605,8 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
   }
   if (Status s = describeAtlas(p, *param, *baked, o, progress, rep); !s) return s;
   timer.lap("eval");
-  rep.supersample = supersampleFactor(o, maps[0].values.get(), baked->atlas.texels_per_area);
+  rep.supersample = supersampleFactor(o, maps[0].values.get(), baked->atlas.texels_per_area, baked->atlas.size);
+  rep.texels = leastSquaresTexels(o, baked->atlas.size) ? "lsq" : "point";
   if (several) {
     // Each map's prediction on the same atlas: its adjacencies once.
     FaceAdjacency const seams = faceAdjacency(atlas_mesh, {}, /*uv_seams=*/true), welded = faceAdjacency(atlas_mesh);
@@ -1618,8 +1619,8 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
       entry.slot = materialSlotName(maps[i].slot);
       entry.energy = energy[i];
       entry.weight = weight[i];
-      entry.supersample = supersampleFactor(o, maps[i].values.get(), baked->atlas.texels_per_area);
-      setPrediction(entry.sae, predicted, leastSquaresTexels(o), quantizationVariance(maps[i].encoding, o.bits));
+      entry.supersample = supersampleFactor(o, maps[i].values.get(), baked->atlas.texels_per_area, baked->atlas.size);
+      setPrediction(entry.sae, predicted, leastSquaresTexels(o, baked->atlas.size), quantizationVariance(maps[i].encoding, o.bits));
       entry.sae.measured = measured[i].rms;
       entry.sae.max = measured[i].max;
       entry.sae.samples = measured[i].samples;
@@ -1696,6 +1697,7 @@ void describeAtlases(std::vector<MaterialAtlas> const& atlases, std::vector<Bake
   rep.uv = first.uv;
   rep.stretch_fraction = first.stretch_fraction;
   rep.supersample = first.supersample;
+  rep.texels = first.texels;
   rep.charts = 0;
   rep.size = 0;
   rep.flipped_triangles = rep.overlapping_texels = 0;
@@ -1792,6 +1794,8 @@ std::string reportJson(BakeReport const& r) {
   rj["signal"] = r.signal;
   rj["bits"] = r.bits;
   rj["gutter"] = r.gutter;
+  rj["gutter_rule"] = r.gutter_rule;
+  rj["texels"] = r.texels;
   rj["faces"] = r.faces;
   rj["source_faces"] = r.source_faces;
   rj["memory_estimate_mb"] = std::round(static_cast<double>(r.memory_estimate_bytes) / (1 << 20));
@@ -1919,6 +1923,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   rep.signal = spec.kindString();
   rep.bits = o.bits;
   rep.gutter = o.gutter;
+  rep.gutter_rule = o.gutter_rule;
   if (o.target_sae > 0) rep.sae.target = o.target_sae;
   StageTimer timer(rep.seconds);
   auto begin = [&](char const* stage) { return report(progress, {stage, 0, 0, 0, ""}); };
@@ -2057,7 +2062,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   }
   rep.source_faces = source_faces;
   rep.memory_estimate_bytes =
-      estimateBakeBytes(mesh.numFaces(), source_faces, final_size, o.tune_stretch_fraction, leastSquaresTexels(o),
+      estimateBakeBytes(mesh.numFaces(), source_faces, final_size, o.tune_stretch_fraction, leastSquaresTexels(o, final_size),
                         static_cast<int>(maps.size()), std::max<int>(1, static_cast<int>(atlases.size())));
   std::string preview;
   if (o.preview) {

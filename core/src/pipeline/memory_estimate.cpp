@@ -31,7 +31,7 @@ std::string mib(int64_t bytes) {
 Status checkBakeMemory(int64_t faces, int64_t source_faces, int size, BakeOptions const& o, int atlases) {
   if (o.max_memory_bytes <= 0) return Status::ok();
   int64_t const need =
-      estimateBakeBytes(faces, source_faces, size, o.tune_stretch_fraction, leastSquaresTexels(o), mapCount(o), atlases);
+      estimateBakeBytes(faces, source_faces, size, o.tune_stretch_fraction, leastSquaresTexels(o, size), mapCount(o), atlases);
   if (need <= o.max_memory_bytes) return Status::ok();
   return resourceExhausted("this bake needs about " + mib(need) + " (" + std::to_string(faces) + " faces, " +
                            std::to_string(source_faces) + " source faces, " + std::to_string(size) + "x" +

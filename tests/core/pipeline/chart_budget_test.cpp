@@ -28,9 +28,14 @@ nlohmann::json reportOf(BakeOutputs const& out) { return nlohmann::json::parse(*
 // lion-head at 64²: 86 charts leave a fifth of the texture to the charts; the budget picks fewer,
 // with a higher utilization and a lower measured SAE. Every try is listed, the default's first, and
 // the chosen one has the lowest prediction of them.
+// Point texels: with least squares (the default at 64²) the 21 charts measure 1.5 % above the 86
+// (docs/RESULTS.md "Bilinear gutters").
 TEST(ChartBudget, FewerChartsWhereTheGuttersEatASmallTexture) {
-  Result<BakeOutputs> fixed = bake(testing::bundledPair("lion-head"), options(64, "fixed"), {});
-  Result<BakeOutputs> budget = bake(testing::bundledPair("lion-head"), options(64, "budget"), {});
+  BakeOptions o = options(64, "fixed");
+  o.texels = "point";
+  Result<BakeOutputs> fixed = bake(testing::bundledPair("lion-head"), o, {});
+  o.chart_count = "budget";
+  Result<BakeOutputs> budget = bake(testing::bundledPair("lion-head"), o, {});
   ASSERT_TRUE(fixed.isOk() && budget.isOk());
   nlohmann::json const f = reportOf(*fixed), b = reportOf(*budget);
   EXPECT_FALSE(f.contains("chart_budget"));

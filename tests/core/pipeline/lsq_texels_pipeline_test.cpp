@@ -24,6 +24,7 @@ TEST(LsqTexelsPipeline, NeverWorseThanPointSamplesOnTheBundledModels) {
     o.bits = 16;
     o.threads = 0;
     o.external_textures = true;  // result.glb then differs only if the atlas does
+    o.texels = "point";          // (auto would take lsq at 128²)
     auto point = bake(model(name), o, {});
     o.texels = "lsq";
     auto lsq = bake(model(name), o, {});
@@ -32,6 +33,21 @@ TEST(LsqTexelsPipeline, NeverWorseThanPointSamplesOnTheBundledModels) {
     EXPECT_LE(measured(*lsq), measured(*point)) << name;
     std::printf("%s 128 16-bit: SAE point %.6f, lsq %.6f\n", name.c_str(), measured(*point), measured(*lsq));
   }
+}
+
+// texels "auto" (the default) takes least squares up to 256² (kLsqAutoMaxSize) and point samples
+// above under uv "optimize"; report.json says which.
+TEST(LsqTexelsPipeline, AutoTakesLeastSquaresUpTo256) {
+  auto texels = [](int size) {
+    BakeOptions o;
+    o.size = size;
+    o.preview = false;
+    auto out = bake(model("mushroom"), o, {});
+    EXPECT_TRUE(out.isOk()) << out.status().toString();
+    return out.isOk() ? nlohmann::json::parse(*out->find("report.json"))["texels"].get<std::string>() : "";
+  };
+  EXPECT_EQ(texels(kLsqAutoMaxSize), "lsq");
+  EXPECT_EQ(texels(2 * kLsqAutoMaxSize), "point");
 }
 
 TEST(LsqTexelsPipeline, TheTextureDoesNotDependOnTheThreads) {

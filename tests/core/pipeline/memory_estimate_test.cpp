@@ -59,6 +59,7 @@ TEST(MemoryEstimate, ABakeOverItsLimitIsRefusedBeforeAnyHeavyStage) {
 TEST(MemoryEstimate, TheTargetSaeSearchStopsAtTheLimitWithAWarning) {
   BakeOptions o;
   o.target_sae = 1e-9;  // unreachable: the search climbs until something stops it
+  o.texels = "point";   // one estimate at every size (auto solves least squares up to 256²)
   o.max_memory_bytes = estimateBakeBytes(934, 4608, 256, false) + 1;
   auto out = bake(mushroom(), o, {});
   ASSERT_TRUE(out.isOk()) << out.status().toString();

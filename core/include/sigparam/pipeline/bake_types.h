@@ -47,7 +47,7 @@ struct BakeOptions {
   // How texel values are chosen: "point" (the signal at texel centres, the gutter continued:
   // bake/bake.h), "lsq" (then the values that minimize the bilinear reconstruction's L2 error over
   // the surface: bake/lsq_texels.h, warm-started from the point samples) or "auto" (default: lsq
-  // with uv "keep" or "repack", point with "optimize"). Under keep, stacked islands share texels,
+  // with uv "keep" or "repack" and at sizes up to kLsqAutoMaxSize, point with "optimize" above). Under keep, stacked islands share texels,
   // and least squares gives each shared texel one value for every surface point on it; on the
   // bundled models with their own layouts, lsq lowered the SAE of both keep and repack by 25-50 %
   // (docs/RESULTS.md "UVs the target already has").
@@ -130,9 +130,16 @@ struct BakeOptions {
   bool preview = true;
 };
 
-// Whether a bake solves for least-squares texels (BakeOptions::texels, "auto" resolved).
-inline bool leastSquaresTexels(BakeOptions const& o) {
-  return o.texels == "lsq" || (o.texels == "auto" && o.uv != "optimize");
+// The largest texture size at which texels "auto" means least squares under uv "optimize". Up to
+// 256² the solve adds at most about 0.4 s to a bake of the bundled models (lion-head: 0.16 s at
+// 128², 0.35 s at 256²) and lowers the SAE by 22–42 %; at 512² it adds 1 s (a bake stage 5× the
+// point samples'), more above (docs/RESULTS.md "Least-squares texels").
+inline constexpr int kLsqAutoMaxSize = 256;
+
+// Whether a bake of a size×size texture solves for least-squares texels (BakeOptions::texels,
+// "auto" resolved).
+inline bool leastSquaresTexels(BakeOptions const& o, int size) {
+  return o.texels == "lsq" || (o.texels == "auto" && (o.uv != "optimize" || size <= kLsqAutoMaxSize));
 }
 
 // The most maps BakeOptions::maps may list.
