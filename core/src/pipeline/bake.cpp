@@ -293,7 +293,8 @@ class ProgressMeter {
              {"tune", options_.tune_stretch_fraction ? (passes - 1) * (4.0e-5 * faces + 1.2e-6 * texels + 0.3) : 0},
              // --chart-count budget: up to 6 more segmentations, parameterizations and packings
              {"budget", options_.chart_count == "budget" ? 6 * (7.0e-5 * faces + 3.0e-7 * texels) : 0},
-             {"bake", maps * 6.0e-7 * texels},
+             // least-squares texels: about 5x the point samples' (docs/RESULTS.md "Least-squares texels")
+             {"bake", maps * (leastSquaresTexels(options_, static_cast<int>(n)) ? 3.0e-6 : 6.0e-7) * texels},
              {"eval", maps * (0.3 + 1.0e-7 * texels)},
              {"preview", options_.preview ? 0.1 + 2.0e-7 * (faces + source_faces) : 0},
              {"write", 1.0e-8 * texels + 1.0e-7 * faces}};
