@@ -181,8 +181,9 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
   c->add_option("--gutter-rule", a.options.gutter_rule,
                 "bilinear (--gutter >= 2): no texel read by bilinear lookups in two charts, --gutter - 2 "
                 "between what they read (more texels for the charts at small sizes); footprint: --gutter "
-                "texels between the texels two charts' triangles meet (the rule before 2026-12-24)")
-      ->capture_default_str()->check(CLI::IsMember({"footprint", "bilinear"}));
+                "texels between the texels two charts' triangles meet (the rule before 2026-12-24); auto: "
+                "bilinear at sizes up to 256, footprint above (packing many charts is slower with bilinear)")
+      ->capture_default_str()->check(CLI::IsMember({"auto", "footprint", "bilinear"}));
   c->add_option("--chart-count", a.options.chart_count,
                 "fixed: the automatic segmentation's chart count; budget: also try fewer charts (each "
                 "parameterized and packed at --size) and keep the count whose predicted SAE, gutters "

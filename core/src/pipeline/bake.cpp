@@ -182,8 +182,8 @@ Status validateBakeOptions(BakeOptions const& o) {
                            " optimizes no parameterization, so there is no stretch fraction to tune");
   if (o.atlas_per != "scene" && o.atlas_per != "material")
     return invalidArgument("options.atlas_per: '" + o.atlas_per + "' is not scene or material");
-  if (o.gutter_rule != "footprint" && o.gutter_rule != "bilinear")
-    return invalidArgument("options.gutter_rule: '" + o.gutter_rule + "' is not footprint or bilinear");
+  if (o.gutter_rule != "auto" && o.gutter_rule != "footprint" && o.gutter_rule != "bilinear")
+    return invalidArgument("options.gutter_rule: '" + o.gutter_rule + "' is not auto, footprint or bilinear");
   if (o.chart_count != "fixed" && o.chart_count != "budget")
     return invalidArgument("options.chart_count: '" + o.chart_count + "' is not fixed or budget");
   if (o.chart_count == "budget") {
@@ -904,7 +904,7 @@ Result<SizedAtlas> packAt(Parameterized const& p, ParameterizedCharts const& par
     kept.rotation.assign(param.charts.size(), 0);
     atlas = std::move(kept);
   } else {
-    atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads, o.gutter_rule == "bilinear");
+    atlas = packAtlas(p.mesh, param, size, size, o.gutter, progress, o.threads, bilinearGutters(o, size));
   }
   if (!atlas) return atlas.status();
   // Every result carries NORMAL and TANGENT (docs/FORMAT.md §7.1); the frame follows the packed UVs,
@@ -1608,6 +1608,7 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
   timer.lap("eval");
   rep.supersample = supersampleFactor(o, maps[0].values.get(), baked->atlas.texels_per_area, baked->atlas.size);
   rep.texels = leastSquaresTexels(o, baked->atlas.size) ? "lsq" : "point";
+  rep.gutter_rule = bilinearGutters(o, baked->atlas.size) ? "bilinear" : "footprint";
   if (several) {
     // Each map's prediction on the same atlas: its adjacencies once.
     FaceAdjacency const seams = faceAdjacency(atlas_mesh, {}, /*uv_seams=*/true), welded = faceAdjacency(atlas_mesh);
@@ -1699,6 +1700,7 @@ void describeAtlases(std::vector<MaterialAtlas> const& atlases, std::vector<Bake
   rep.stretch_fraction = first.stretch_fraction;
   rep.supersample = first.supersample;
   rep.texels = first.texels;
+  rep.gutter_rule = first.gutter_rule;
   rep.charts = 0;
   rep.size = 0;
   rep.flipped_triangles = rep.overlapping_texels = 0;
@@ -1924,7 +1926,6 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
   rep.signal = spec.kindString();
   rep.bits = o.bits;
   rep.gutter = o.gutter;
-  rep.gutter_rule = o.gutter_rule;
   if (o.target_sae > 0) rep.sae.target = o.target_sae;
   StageTimer timer(rep.seconds);
   auto begin = [&](char const* stage) { return report(progress, {stage, 0, 0, 0, ""}); };

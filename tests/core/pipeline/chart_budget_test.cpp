@@ -76,12 +76,13 @@ TEST(ChartBudget, KeepsTheDefaultWhereItIsPredictedBest) {
   EXPECT_EQ(*fixed->find("texture.png"), *budget->find("texture.png"));
 }
 
-// The bilinear gutter rule (atlas/pack.h, the default) packs lion-head's 86 charts at 128² tighter
-// than footprints two texels apart: a higher utilization and a lower SAE, still no overlapping texel
-// and no texel read by two charts (the packer's own invariant); an unknown rule is refused.
+// The bilinear gutter rule (atlas/pack.h; "auto", the default, takes it up to 256²) packs
+// lion-head's 86 charts at 128² tighter than footprints two texels apart: a higher utilization and a
+// lower SAE, still no overlapping texel and no texel read by two charts (the packer's own
+// invariant); report.json names the rule used; an unknown rule is refused.
 TEST(GutterRule, BilinearPacksSmallTexturesTighter) {
   BakeOptions o = options(128, "fixed");
-  EXPECT_EQ(o.gutter_rule, "bilinear");
+  Result<BakeOutputs> automatic = bake(testing::bundledPair("lion-head"), o, {});
   o.gutter_rule = "footprint";
   Result<BakeOutputs> footprint = bake(testing::bundledPair("lion-head"), o, {});
   o.gutter_rule = "bilinear";
@@ -92,6 +93,11 @@ TEST(GutterRule, BilinearPacksSmallTexturesTighter) {
   EXPECT_GT(b["utilization"].get<double>(), f["utilization"].get<double>() + 0.05);
   EXPECT_LT(b["sae"]["measured"].get<double>(), 0.95 * f["sae"]["measured"].get<double>());
   EXPECT_EQ(b["overlapping_texels"].get<int>(), 0);
+  EXPECT_EQ(f["gutter_rule"], "footprint");
+  EXPECT_EQ(b["gutter_rule"], "bilinear");
+  ASSERT_TRUE(automatic.isOk());
+  EXPECT_EQ(*automatic->find("texture.png"), *bilinear->find("texture.png"));
+  EXPECT_EQ(reportOf(*automatic)["gutter_rule"], "bilinear");
   o.gutter_rule = "tight";
   Result<BakeOutputs> bad = bake(testing::bundledPair("lion-head"), o, {});
   ASSERT_FALSE(bad.isOk());

@@ -36,18 +36,22 @@ TEST(LsqTexelsPipeline, NeverWorseThanPointSamplesOnTheBundledModels) {
 }
 
 // texels "auto" (the default) takes least squares up to 256² (kLsqAutoMaxSize) and point samples
-// above under uv "optimize"; report.json says which.
+// above under uv "optimize", and gutter_rule "auto" bilinear gutters up to 256²
+// (kBilinearGutterAutoMaxSize) and footprints above; report.json says which.
 TEST(LsqTexelsPipeline, AutoTakesLeastSquaresUpTo256) {
-  auto texels = [](int size) {
+  auto resolved = [](int size) {
     BakeOptions o;
     o.size = size;
     o.preview = false;
     auto out = bake(model("mushroom"), o, {});
     EXPECT_TRUE(out.isOk()) << out.status().toString();
-    return out.isOk() ? nlohmann::json::parse(*out->find("report.json"))["texels"].get<std::string>() : "";
+    if (!out.isOk()) return std::string();
+    nlohmann::json const r = nlohmann::json::parse(*out->find("report.json"));
+    return r["texels"].get<std::string>() + " " + r["gutter_rule"].get<std::string>();
   };
-  EXPECT_EQ(texels(kLsqAutoMaxSize), "lsq");
-  EXPECT_EQ(texels(2 * kLsqAutoMaxSize), "point");
+  static_assert(kLsqAutoMaxSize == kBilinearGutterAutoMaxSize);
+  EXPECT_EQ(resolved(kLsqAutoMaxSize), "lsq bilinear");
+  EXPECT_EQ(resolved(2 * kLsqAutoMaxSize), "point footprint");
 }
 
 TEST(LsqTexelsPipeline, TheTextureDoesNotDependOnTheThreads) {

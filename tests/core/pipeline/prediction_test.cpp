@@ -51,7 +51,7 @@ TEST(Prediction, IsTheFittedSumOfTheReportedTerms) {
 
 // A regression guard (these models are in the fit: docs/RESULTS.md measures each out of sample):
 // two models at 512², defaults (tangent space, 8 bits) and object space at 16 bits, the measurement
-// within 30 % of the prediction, where the Taylor prediction alone is 5.8-77x below it. (At 256²,
+// within 30 % of the prediction, where the Taylor prediction alone is 5.8-73x below it. (At 256²,
 // mushroom's tangent-space bake measures 1.36x its prediction since bilinear gutters: a few hot
 // spots at interior edges carry most of its error; docs/RESULTS.md "Bilinear gutters".)
 TEST(Prediction, IsWithinItsBandOnBundledModels) {

@@ -18,7 +18,7 @@ struct BakeReport {
   std::string signal;        // kind string, e.g. "normal"
   int bits = 8;
   int gutter = 0;
-  std::string gutter_rule = "bilinear";  // BakeOptions::gutter_rule
+  std::string gutter_rule = "bilinear";  // "bilinear" or "footprint": BakeOptions::gutter_rule resolved
   std::string texels = "point";          // "point" or "lsq": BakeOptions::texels resolved at the size
   int faces = 0;             // faces of the target mesh
   int64_t source_faces = 0;  // faces of the signal mesh (0 without one)

@@ -26,11 +26,12 @@ struct BakeOptions {
                               // tried are report.json's sae.baked_sizes
   int bits = 8;               // 8 or 16 bits per channel
   int gutter = 2;             // gutter width in texels
-  // How the gutter is measured (atlas/pack.h): "bilinear" (default; with gutter >= 2: no texel
-  // read by bilinear lookups in two charts, gutter − 2 texels between what they read; lion-head at
-  // 128² utilization 0.44 → 0.53; docs/RESULTS.md "Bilinear gutters") or "footprint" (gutter
-  // texels between the texels two charts' triangles meet, the rule before 2026-12-24).
-  std::string gutter_rule = "bilinear";
+  // How the gutter is measured (atlas/pack.h): "bilinear" (with gutter >= 2: no texel read by
+  // bilinear lookups in two charts, gutter − 2 texels between what they read; lion-head at 128²
+  // utilization 0.44 → 0.53; docs/RESULTS.md "Bilinear gutters"), "footprint" (gutter texels
+  // between the texels two charts' triangles meet, the rule before 2026-12-24) or "auto" (default:
+  // bilinear up to kBilinearGutterAutoMaxSize, footprint above).
+  std::string gutter_rule = "auto";
   double stretch_fraction = -1;  // < 0: the metric's default (param/parameterize_chart.h
                                  // defaultStretchFraction: linear 0.005, constant 0.05); else in
                                  // [kMinStretchFraction, kMaxStretchFraction]
@@ -135,6 +136,18 @@ struct BakeOptions {
 // 128², 0.35 s at 256²) and lowers the SAE by 22–42 %; at 512² it adds 1 s (a bake stage 5× the
 // point samples'), more above (docs/RESULTS.md "Least-squares texels").
 inline constexpr int kLsqAutoMaxSize = 256;
+
+// The largest texture size at which gutter_rule "auto" means bilinear gutters. Up to 256² they
+// lower the SAE of the bundled models by 5–29 % and fit scenes that footprints do not
+// (2CylinderEngine's 4,753 charts at 256²); at 1024² the engine's 4,753 charts packed 3.3× slower
+// (pack 8.9 → 29.5 s: the free space between charts fragments) for an SAE 0.6 % higher.
+inline constexpr int kBilinearGutterAutoMaxSize = 256;
+
+// Whether a bake of a size×size texture packs with bilinear gutters (BakeOptions::gutter_rule,
+// "auto" resolved).
+inline bool bilinearGutters(BakeOptions const& o, int size) {
+  return o.gutter_rule == "bilinear" || (o.gutter_rule == "auto" && size <= kBilinearGutterAutoMaxSize);
+}
 
 // Whether a bake of a size×size texture solves for least-squares texels (BakeOptions::texels,
 // "auto" resolved).
