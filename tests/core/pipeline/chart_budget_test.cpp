@@ -25,7 +25,8 @@ BakeOptions options(int size, std::string const& chart_count) {
 
 nlohmann::json reportOf(BakeOutputs const& out) { return nlohmann::json::parse(*out.find("report.json")); }
 
-// lion-head at 64²: 86 charts leave a fifth of the texture to the charts; the budget picks fewer,
+// lion-head at 64²: 86 charts leave a third of the texture to the charts (a fifth with footprint
+// gutters); the budget picks fewer,
 // with a higher utilization and a lower measured SAE. Every try is listed, the default's first, and
 // the chosen one has the lowest prediction of them.
 // Point texels: with least squares (the default at 64²) the 21 charts measure 1.5 % above the 86
