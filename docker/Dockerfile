@@ -21,7 +21,8 @@ FROM debian:bookworm-slim
 # every library (tests/deploy/deploy_test.py checks that this list covers them when the host is
 # bookworm). libc6, libstdc++6, libgcc-s1 are already in the base image.
 #   gRPC/protobuf: libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libc-ares2 libre2-9 libssl3
-#   store, images, meshes: libsqlite3-0 libpng16-16 zlib1g libtinygltf2d libstb0 libmeshoptimizer2d
+#   store, images, meshes: libsqlite3-0 libpng16-16 libjpeg62-turbo zlib1g libtinygltf2d libstb0
+#   libmeshoptimizer2d
 #   (draco is linked statically: core/CMakeLists.txt)
 #   logging, metrics: libspdlog1.10 libfmt9 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1
 #   PostgreSQL client (--store postgres://): libpqxx-6.4 libpq5 and what libpq links (Kerberos/GSSAPI,
@@ -31,7 +32,7 @@ FROM debian:bookworm-slim
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libc-ares2 libre2-9 libssl3 \
-      libsqlite3-0 libpng16-16 zlib1g libtinygltf2d libstb0 libmeshoptimizer2d \
+      libsqlite3-0 libpng16-16 libjpeg62-turbo zlib1g libtinygltf2d libstb0 libmeshoptimizer2d \
       libspdlog1.10 libfmt9 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1 \
       libpqxx-6.4 libpq5 libgssapi-krb5-2 libkrb5-3 libk5crypto3 libkrb5support0 libcom-err2 \
       libkeyutils1 libldap-2.5-0 libsasl2-2 libgnutls30 libp11-kit0 libidn2-0 libunistring2 libtasn1-6 \

@@ -1,5 +1,5 @@
 // libFuzzer target: decodeTextureImage (core/src/image/image_decode.cpp), the decoder of the PNG and
-// JPEG images a textured source's material names (libpng and stb_image underneath), on arbitrary
+// JPEG images a textured source's material names (libpng and libjpeg-turbo underneath), on arbitrary
 // bytes. Any crash, leak or sanitizer report is a bug, and so is a decoded image whose size does not
 // match its pixels or that lies outside [0, 1].
 #include <cstddef>

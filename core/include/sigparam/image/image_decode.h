@@ -1,5 +1,5 @@
 // The images a glTF material names (docs/FORMAT.md §5, textured sources): PNG (libpng, 8 or 16
-// bits, exact) or JPEG (stb_image, 8 bits), decoded to normalized channel values. Bytes from
+// bits, exact) or JPEG (libjpeg-turbo, 8 bits), decoded to normalized channel values. Bytes from
 // uploads: never trusted (tests/fuzz/fuzz_image.cpp).
 #pragma once
 

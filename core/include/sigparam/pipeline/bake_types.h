@@ -138,7 +138,8 @@ struct BakeOptions {
 inline constexpr int kLsqAutoMaxSize = 256;
 
 // The largest texture size at which gutter_rule "auto" means bilinear gutters. Up to 256² they
-// lower the SAE of the bundled models by 5–29 % and fit scenes that footprints do not
+// lower the SAE of the bundled models by 0.1–29 % (5–29 % at 64–128²) and fit scenes that
+// footprints do not
 // (2CylinderEngine's 4,753 charts at 256²); at 1024² the engine's 4,753 charts packed 3.3× slower
 // (pack 8.9 → 29.5 s: the free space between charts fragments) for an SAE 0.6 % higher.
 inline constexpr int kBilinearGutterAutoMaxSize = 256;
