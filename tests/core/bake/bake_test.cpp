@@ -261,16 +261,23 @@ TEST(Bake, LinearGutterDoesNotReadAcrossACreaseAtTheBorder) {
   EXPECT_GT(e_ext, 0.3);  // a good part of the jump of 1
 }
 
-TEST(Bake, NearestChartWinsInTheGapAndEveryTexelIsFilled) {
-  // Two square charts side by side, 3-D planes z = 0 and z = 1; signal 0.25 + 0.5 z tells them
-  // apart.
+// Two axis-aligned rectangular charts, A = [a0, a1] and B = [b0, b1] in UV (corners (u, v)), each of
+// two triangles, on the 3-D planes z = 0 (A) and z = 1 (B): a signal of z tells them apart.
+Mesh twoRectangleCharts(Eigen::Vector2d a0, Eigen::Vector2d a1, Eigen::Vector2d b0, Eigen::Vector2d b1) {
   Mesh m;
   m.V.resize(8, 3);
   m.UV.resize(8, 2);
-  m.UV << 0.1, 0.1, 0.45, 0.1, 0.45, 0.9, 0.1, 0.9, 0.5, 0.1, 0.9, 0.1, 0.9, 0.9, 0.5, 0.9;
+  m.UV << a0.x(), a0.y(), a1.x(), a0.y(), a1.x(), a1.y(), a0.x(), a1.y(),  //
+      b0.x(), b0.y(), b1.x(), b0.y(), b1.x(), b1.y(), b0.x(), b1.y();
   for (int v = 0; v < 8; ++v) m.V.row(v) << m.UV(v, 0), m.UV(v, 1), v < 4 ? 0.0 : 1.0;
   m.F.resize(4, 3);
   m.F << 0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7;
+  return m;
+}
+
+TEST(Bake, NearestChartWinsInTheGapAndEveryTexelIsFilled) {
+  // Two square charts side by side; signal 0.25 + 0.5 z tells them apart.
+  Mesh const m = twoRectangleCharts({0.1, 0.1}, {0.45, 0.9}, {0.5, 0.1}, {0.9, 0.9});
   FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = 0.25 + 0.5 * x.z(); });
   TextureBakeOptions opt;
   opt.width = opt.height = 64;
@@ -288,15 +295,8 @@ TEST(Bake, AGutterTexelHoldsTheChartWhoseLookupsReadIt) {
   // Texel (32, 32), centre (32.5, 32.5) in texel units: chart A's corner is 0.9 texels from it in
   // both axes (Euclidean 1.27: bilinear lookups near that corner read it), chart B's edge 1.05 to
   // its right (Euclidean nearer, but no lookup inside B reads it). It holds A's signal.
-  auto t = [](double x) { return x / 64; };
-  Mesh m;
-  m.V.resize(8, 3);
-  m.UV.resize(8, 2);
-  m.UV << t(20), t(20), t(31.6), t(20), t(31.6), t(31.6), t(20), t(31.6),  //
-      t(33.55), t(20), t(45), t(20), t(45), t(45), t(33.55), t(45);
-  for (int v = 0; v < 8; ++v) m.V.row(v) << m.UV(v, 0), m.UV(v, 1), v < 4 ? 0.0 : 1.0;
-  m.F.resize(4, 3);
-  m.F << 0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7;
+  Mesh const m = twoRectangleCharts(Eigen::Vector2d(20, 20) / 64, Eigen::Vector2d(31.6, 31.6) / 64,
+                                    Eigen::Vector2d(33.55, 20) / 64, Eigen::Vector2d(45, 45) / 64);
   FnSignal sig(m, 1, [](Vector3d const& x, double* o) { o[0] = 0.25 + 0.5 * x.z(); });
   TextureBakeOptions opt;
   opt.width = opt.height = 64;
