@@ -62,8 +62,10 @@ class AnalyticSignal : public sigparam::Signal {
 void BM_TensorSamplingAndStencils(benchmark::State& state) {
   Fandisk const& f = fandisk();
   if (!f.ok) return state.SkipWithError("fandisk not loaded");
+  sigparam::TensorOptions o;
+  o.fit_points = static_cast<int>(state.range(0));  // 15: the library's default; 40: the bake's
   for (auto _ : state) {
-    auto s = sigparam::TensorSampling::build(f.low);
+    auto s = sigparam::TensorSampling::build(f.low, o);
     sigparam::TensorSampling::Stencil st;
     double acc = 0;
     for (int face = 0; face < f.low.numFaces(); ++face) {
@@ -75,7 +77,7 @@ void BM_TensorSamplingAndStencils(benchmark::State& state) {
   }
   state.counters["faces"] = f.low.numFaces();
 }
-BENCHMARK(BM_TensorSamplingAndStencils)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TensorSamplingAndStencils)->Arg(15)->Arg(40)->Unit(benchmark::kMillisecond);
 
 void BM_FaceTensorsAnalytic(benchmark::State& state) {
   Fandisk const& f = fandisk();
