@@ -13,7 +13,9 @@
 #include <map>
 #include <numeric>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "sigparam/atlas/atlas.h"
@@ -39,6 +41,7 @@
 #include "sigparam/signal/tangent_space_signal.h"
 #include "sigparam/signal/texture_signal.h"
 #include "sigparam/signal/vertex_attribute_signal.h"
+#include "sigparam/util/parallel.h"
 
 namespace sigparam {
 namespace {
@@ -57,6 +60,11 @@ class StageTimer {
     last_ = now;
   }
   void total() { seconds_["total"] = std::chrono::duration<double>(Clock::now() - start_).count(); }
+  // Stages that ran at once: each one's own seconds; the next lap counts from now.
+  void concurrent(std::map<std::string, double> const& own) {
+    for (auto const& [stage, sec] : own) seconds_[stage] += sec;
+    last_ = Clock::now();
+  }
 
  private:
   std::map<std::string, double>& seconds_;
@@ -1497,25 +1505,83 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
   Signal const& signal = *signals[0];
   ConcatenatedSignal const all_maps(signals);
   if (!report(progress, {"charts", 0, 0, 0, label})) return cancelled("cancelled");
-  Result<ChartSet> charts = chartStage(mesh, several ? static_cast<Signal const&>(all_maps) : signal, o, progress);
-  if (!charts) return charts.status();
-  timer.lap("charts");
-
+  Signal const& chart_signal = several ? static_cast<Signal const&>(all_maps) : signal;
   // Each map's tensors; with several, their sum weighted by the mean energy over each map's own.
   std::vector<FaceTensors> map_tensors;
-  for (size_t i = 0; i < maps.size(); ++i) {
-    ProgressCallback part;
-    if (progress) {
-      part = [&progress, i, n = maps.size()](Progress const& q) {
-        Progress r = q;
-        r.stage = "tensors";
-        r.fraction = (double(i) + std::clamp(q.fraction, 0.0, 1.0)) / double(n);
-        return progress(r);
-      };
+  auto tensorsOfMaps = [&](ProgressCallback const& cb) -> Status {
+    for (size_t i = 0; i < maps.size(); ++i) {
+      ProgressCallback part;
+      if (cb) {
+        part = [&cb, i, n = maps.size()](Progress const& q) {
+          Progress r = q;
+          r.stage = "tensors";
+          r.fraction = (double(i) + std::clamp(q.fraction, 0.0, 1.0)) / double(n);
+          return cb(r);
+        };
+      }
+      Result<FaceTensors> tensors = tensorStage(mesh, *signals[i], o, part);
+      if (!tensors) return tensors.status();
+      map_tensors.push_back(std::move(tensors).value());
     }
-    Result<FaceTensors> tensors = tensorStage(mesh, *signals[i], o, part);
-    if (!tensors) return tensors.status();
-    map_tensors.push_back(std::move(tensors).value());
+    return Status::ok();
+  };
+  Result<ChartSet> charts = invalidArgument("charts: not run");
+  if (resolveThreads(o.threads) < 2) {
+    charts = chartStage(mesh, chart_signal, o, progress);
+    if (!charts) return charts.status();
+    timer.lap("charts");
+    if (Status s = tensorsOfMaps(progress); !s) return s;
+  } else {
+    // The charts and the tensors read the same mesh and signals and not each other's results, and
+    // the segmentation runs on one thread (VSA's floods are sequential): on a thread of its own it
+    // runs beside the tensors' parallel fits, which take the job's threads. The results are those
+    // of one after the other. Progress goes out one event at a time: the charts' events, the
+    // tensors' as heartbeats of the charts (their last event again) until the charts are done,
+    // then the tensors' own. A cancel or a failure of either stops both.
+    std::mutex mu;
+    bool stop = false, charts_done = false;
+    Progress last_charts{"charts", 0, 0, 0, label};
+    auto send = [&](Progress const& p) {  // under mu
+      if (stop) return false;
+      if (!report(progress, p)) stop = true;
+      return !stop;
+    };
+    ProgressCallback charts_cb = [&](Progress const& p) {
+      std::lock_guard lock(mu);
+      last_charts = p;
+      return send(p);
+    };
+    ProgressCallback tensors_cb = [&](Progress const& p) {
+      std::lock_guard lock(mu);
+      return send(charts_done ? p : last_charts);
+    };
+    auto const t0 = std::chrono::steady_clock::now();
+    auto since = [&t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    double charts_seconds = 0;
+    std::thread charts_thread([&] {
+      Result<ChartSet> c = internalError("charts: not run");
+      try {
+        c = chartStage(mesh, chart_signal, o, charts_cb);
+      } catch (std::exception const& e) {  // not to end the process from this thread
+        c = internalError(std::string("charts: ") + e.what());
+      }
+      std::lock_guard lock(mu);
+      charts = std::move(c);
+      charts_seconds = since();
+      charts_done = true;
+      if (!charts) stop = true;  // the tensors then stop at their next event
+    });
+    Status const tensors_status = tensorsOfMaps(tensors_cb);
+    double const tensors_seconds = since();
+    if (!tensors_status) {
+      std::lock_guard lock(mu);
+      stop = true;
+    }
+    charts_thread.join();
+    timer.concurrent({{"charts", charts_seconds}, {"tensors", tensors_seconds}});
+    if (!charts) return charts.status();
+    if (!tensors_status) return tensors_status;
+    if (!report(progress, {"tensors", 1, 0, 0, ""})) return cancelled("cancelled");
   }
   std::vector<double> energy(maps.size(), 0.0), weight(maps.size(), 1.0);
   if (several) {

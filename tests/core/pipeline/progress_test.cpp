@@ -33,24 +33,22 @@ struct Event {
   double overall;
 };
 
-// One uncancelled bake's events, recorded once for both tests.
-std::vector<Event> const& recordedEvents() {
-  static std::vector<Event> const events = [] {
-    std::vector<Event> ev;
-    auto const t0 = Clock::now();
-    auto out = bake(fandisk(), large(1), [&](Progress const& p) {
-      ev.push_back({std::chrono::duration<double>(Clock::now() - t0).count(), p.stage, p.fraction, p.overall});
-      return true;
-    });
-    EXPECT_TRUE(out.isOk()) << out.status().toString();
-    ev.push_back({std::chrono::duration<double>(Clock::now() - t0).count(), "(returned)", 1.0, 1.0});
-    return ev;
-  }();
-  return events;
+// One uncancelled bake's events on `threads` threads, recorded once per thread count.
+std::vector<Event> const& recordedEvents(int threads = 1) {
+  static std::map<int, std::vector<Event>> recorded;
+  if (auto it = recorded.find(threads); it != recorded.end()) return it->second;
+  std::vector<Event> ev;
+  auto const t0 = Clock::now();
+  auto out = bake(fandisk(), large(threads), [&](Progress const& p) {
+    ev.push_back({std::chrono::duration<double>(Clock::now() - t0).count(), p.stage, p.fraction, p.overall});
+    return true;
+  });
+  EXPECT_TRUE(out.isOk()) << out.status().toString();
+  ev.push_back({std::chrono::duration<double>(Clock::now() - t0).count(), "(returned)", 1.0, 1.0});
+  return recorded[threads] = std::move(ev);
 }
 
-TEST(PipelineProgress, OverallNeverDecreasesAndNoStageIsSilentFor2s) {
-  auto const& ev = recordedEvents();
+void expectMonotoneAndNeverSilent(std::vector<Event> const& ev) {
   ASSERT_GE(ev.size(), 20u);
   EXPECT_LT(ev.front().t, 2.0) << "first event after " << ev.front().t << " s";
   std::vector<std::string> stages;
@@ -71,6 +69,16 @@ TEST(PipelineProgress, OverallNeverDecreasesAndNoStageIsSilentFor2s) {
     EXPECT_GE(e.overall, 0.0);
     EXPECT_LE(e.overall, 1.0);
   }
+}
+
+TEST(PipelineProgress, OverallNeverDecreasesAndNoStageIsSilentFor2s) {
+  expectMonotoneAndNeverSilent(recordedEvents(1));
+}
+
+// On two threads the charts run beside the tensors (pipeline/bake.cpp): the events still come one
+// stage after the other, and the tensors' work while the charts run keeps the charts' heartbeat.
+TEST(PipelineProgress, ChartsBesideTheTensorsStillReportInOrder) {
+  expectMonotoneAndNeverSilent(recordedEvents(2));
 }
 
 TEST(PipelineProgress, ACancelInTheMiddleOfEveryStageEndsTheBakeWithin1s) {
