@@ -64,7 +64,7 @@ void BM_ShotSignalEvaluateMany(benchmark::State& state) {
   if (!f.ok) return state.SkipWithError("fandisk not loaded");
   bool const by_face = state.range(0) != 0;
   sigparam::ShootingOptions opt;
-  opt.threads = 1;
+  opt.threads = static_cast<int>(state.range(1));
   auto s = sigparam::makeShotSignal(f.low, f.high, *sigparam::parseSignalSpec("normal"), opt);
   if (!s.isOk()) return state.SkipWithError(s.status().toString().c_str());
   auto const pts = points(f.low, 400000, by_face);
@@ -78,7 +78,7 @@ void BM_ShotSignalEvaluateMany(benchmark::State& state) {
       static_cast<double>(state.iterations()) * static_cast<double>(pts.size()), benchmark::Counter::kIsRate);
   state.SetLabel(by_face ? "400k points sorted by face" : "400k points in random face order");
 }
-BENCHMARK(BM_ShotSignalEvaluateMany)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_ShotSignalEvaluateMany)->Args({0, 1})->Args({1, 1})->Args({1, 2})->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 }  // namespace
 
