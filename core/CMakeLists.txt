@@ -40,7 +40,7 @@ set(SIGPARAM_LINK_DRACO TinyGLTF::TinyGLTF -Wl,--push-state,--no-as-needed ${SIG
     -Wl,--pop-state draco::draco_static CACHE INTERNAL "")
 target_link_libraries(sigparam_core
   PUBLIC sigparam_status sigparam_gltf_pack Eigen3::Eigen Threads::Threads
-  PRIVATE CGAL::CGAL nlohmann_json::nlohmann_json PNG::PNG JPEG::JPEG ${SIGPARAM_LINK_DRACO}
+  PRIVATE CGAL::CGAL nlohmann_json::nlohmann_json PNG::PNG ZLIB::ZLIB JPEG::JPEG ${SIGPARAM_LINK_DRACO}
           meshoptimizer::meshoptimizer)
 target_compile_options(sigparam_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # CGAL emits a warning when compiled in Release without this; we always build with NDEBUG there.

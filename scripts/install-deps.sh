@@ -6,7 +6,7 @@ set -euo pipefail
 build_pkgs=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
-  libtinygltf-dev libstb-dev nlohmann-json3-dev libpng-dev libjpeg-dev libdraco-dev libmeshoptimizer-dev
+  libtinygltf-dev libstb-dev nlohmann-json3-dev libpng-dev zlib1g-dev libjpeg-dev libdraco-dev libmeshoptimizer-dev
   libspdlog-dev libfmt-dev libcli11-dev libsqlite3-dev libssl-dev openssl
   libpqxx-dev postgresql
   libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler

@@ -1,14 +1,22 @@
-// libpng's error handling is longjmp-based: every libpng call of a read or write happens in the
+// Encoding writes the PNG itself (zlib for the compression, in parallel bands); decoding reads it with
+// libpng. libpng's error handling is longjmp-based: every libpng call of a read happens in the
 // function that called setjmp, and every C++ object that must survive is declared before setjmp
 // (and not modified between setjmp and a possible longjmp in a way the error path relies on).
 #include "sigparam/image/png_io.h"
 
 #include <png.h>
+#include <zlib.h>
 
+#include <algorithm>
+#include <atomic>
 #include <csetjmp>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <vector>
+
+#include "sigparam/util/parallel.h"
 
 namespace sigparam {
 namespace {
@@ -35,15 +43,78 @@ extern "C" void pngReadFn(png_structp png, png_bytep dst, png_size_t n) {
   st->pos += n;
 }
 
-extern "C" void pngWriteFn(png_structp png, png_bytep src, png_size_t n) {
-  auto* st = static_cast<IoState*>(png_get_io_ptr(png));
-  st->out->append(reinterpret_cast<char const*>(src), n);
-}
-extern "C" void pngFlushFn(png_structp) {}
 
 }  // namespace
 
-Result<std::string> encodePng(Image const& img, int bits, std::function<bool(double)> const& tick) {
+namespace {
+
+// PNG's filters (ISO 15948 §9) of row `cur` against the row above (`prev`, zeros for the first),
+// `bpp` bytes per pixel: out[0] the filter type, out[1..n] the filtered bytes; returns their sum of
+// magnitudes read as signed bytes.
+template <int Type>
+uint64_t filterRow(unsigned char const* cur, unsigned char const* prev, size_t n, int bpp, unsigned char* out) {
+  out[0] = static_cast<unsigned char>(Type);
+  unsigned char* o = out + 1;
+  uint64_t sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    int const a = i >= size_t(bpp) ? cur[i - bpp] : 0;
+    int pred = 0;
+    if constexpr (Type == 1) pred = a;
+    if constexpr (Type == 2) pred = prev[i];
+    if constexpr (Type == 3) pred = (a + prev[i]) >> 1;
+    if constexpr (Type == 4) {
+      int const b = prev[i], c = i >= size_t(bpp) ? prev[i - bpp] : 0;
+      int const p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+      pred = pa <= pb && pa <= pc ? a : (pb <= pc ? b : c);
+    }
+    unsigned char const v = static_cast<unsigned char>(cur[i] - pred);
+    o[i] = v;
+    sum += static_cast<uint64_t>(std::abs(static_cast<int>(static_cast<signed char>(v))));
+  }
+  return sum;
+}
+
+// The filter of a row: the one whose bytes, read as signed, have the least sum of magnitudes (the
+// heuristic of the PNG specification's §12.8 and of libpng); ties to the lower type.
+void bestFilteredRow(unsigned char const* cur, unsigned char const* prev, size_t n, int bpp,
+                     std::vector<unsigned char>& scratch, unsigned char* out) {
+  scratch.resize(5 * (n + 1));
+  uint64_t sums[5];
+  sums[0] = filterRow<0>(cur, prev, n, bpp, &scratch[0]);
+  sums[1] = filterRow<1>(cur, prev, n, bpp, &scratch[n + 1]);
+  sums[2] = filterRow<2>(cur, prev, n, bpp, &scratch[2 * (n + 1)]);
+  sums[3] = filterRow<3>(cur, prev, n, bpp, &scratch[3 * (n + 1)]);
+  sums[4] = filterRow<4>(cur, prev, n, bpp, &scratch[4 * (n + 1)]);
+  int best = 0;
+  for (int t = 1; t < 5; ++t)
+    if (sums[t] < sums[best]) best = t;
+  std::memcpy(out, &scratch[size_t(best) * (n + 1)], n + 1);
+}
+
+void appendBigEndian(std::string& out, uint32_t v) {
+  for (int s = 24; s >= 0; s -= 8) out.push_back(static_cast<char>((v >> s) & 0xff));
+}
+
+void appendChunk(std::string& out, char const* type, char const* data, size_t n) {
+  appendBigEndian(out, static_cast<uint32_t>(n));
+  size_t const start = out.size();
+  out.append(type, 4);
+  out.append(data, n);
+  uLong crc = crc32(0L, Z_NULL, 0);
+  crc = crc32(crc, reinterpret_cast<Bytef const*>(out.data() + start), static_cast<uInt>(4 + n));
+  appendBigEndian(out, static_cast<uint32_t>(crc));
+}
+
+// Rows of filtered data per band (each band about 1 MiB): the bands are filtered and compressed at
+// once, each as raw deflate primed with the 32 KiB before it (as pigz does), so that the stream
+// differs from one deflate of the whole by a few bytes per band; their number depends on the image
+// only, so the bytes do not depend on the threads.
+constexpr size_t kBandBytes = size_t(1) << 20;
+constexpr size_t kWindow = 32768;
+
+}  // namespace
+
+Result<std::string> encodePng(Image const& img, int bits, std::function<bool(double)> const& tick, int threads) {
   if (bits != 8 && bits != 16) return invalidArgument("bits: must be 8 or 16");
   if (img.width <= 0 || img.height <= 0) return invalidArgument("image: empty");
   if (img.channels < 1 || img.channels > 4) {
@@ -55,11 +126,12 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
   if (img.width > 0x7fffff || img.height > 0x7fffff) return invalidArgument("image: too large");
   int const out_ch = img.channels == 4 ? 4 : 3;
   int const bytes_per = bits / 8;
-  size_t const row_bytes = size_t(img.width) * out_ch * bytes_per;
-  // One row at a time: the rows are quantized into `row` and written (the same bytes as writing the
-  // whole image at once), with a chance to stop every 64 rows.
-  std::vector<unsigned char> row(row_bytes);
-  auto fillRow = [&](int j) {
+  int const bpp = out_ch * bytes_per;
+  size_t const row_bytes = size_t(img.width) * bpp;
+  size_t const stride = row_bytes + 1;  // a filtered row: its filter type, then its bytes
+  int const H = img.height;
+  // Row j quantized into `row` (16-bit big-endian, as PNG stores it).
+  auto fillRow = [&](int j, unsigned char* row) {
     for (int i = 0; i < img.width; ++i) {
       for (int k = 0; k < out_ch; ++k) {
         int src_k = img.channels == 1 ? 0 : k;
@@ -74,38 +146,82 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
       }
     }
   };
-
-  std::string out;
-  IoState st;
-  st.out = &out;
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &st, pngErrorFn, pngWarningFn);
-  if (png == nullptr) return internalError("png: cannot create write struct");
-  png_infop info = png_create_info_struct(png);
-  if (info == nullptr) {
-    png_destroy_write_struct(&png, nullptr);
-    return internalError("png: cannot create info struct");
-  }
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    return internalError(std::string("png encode: ") + st.message);
-  }
-  png_set_write_fn(png, &st, pngWriteFn, pngFlushFn);
-  png_set_compression_level(png, 6);
-  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_ALL_FILTERS);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(img.width), static_cast<png_uint_32>(img.height),
-               bits, out_ch == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : PNG_COLOR_TYPE_RGB,
-               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int j = 0; j < img.height; ++j) {
-    if ((j & 63) == 0 && tick && !tick(double(j) / img.height)) {
-      png_destroy_write_struct(&png, &info);
-      return cancelled("png encode: cancelled");
+  int const band_rows = static_cast<int>(std::max<size_t>(1, (kBandBytes + stride - 1) / stride));
+  int const bands = (H + band_rows - 1) / band_rows;
+  std::vector<unsigned char> filtered(stride * size_t(H));
+  std::vector<std::string> deflated(static_cast<size_t>(bands));
+  std::vector<uLong> adler(static_cast<size_t>(bands));
+  std::atomic<bool> failed{false};
+  // Pass 1: each band's rows quantized and filtered (a band also quantizes the row above it).
+  auto filterBand = [&](int64_t band) {
+    int const j0 = static_cast<int>(band) * band_rows, j1 = std::min(H, j0 + band_rows);
+    std::vector<unsigned char> prev(row_bytes, 0), cur(row_bytes), scratch;
+    if (j0 > 0) fillRow(j0 - 1, prev.data());
+    for (int j = j0; j < j1; ++j) {
+      fillRow(j, cur.data());
+      bestFilteredRow(cur.data(), prev.data(), row_bytes, bpp, scratch, &filtered[stride * size_t(j)]);
+      std::swap(prev, cur);
     }
-    fillRow(j);
-    png_write_row(png, row.data());
+  };
+  // Pass 2: each band deflated (raw, level 6, the filtered-data strategy as libpng's default),
+  // primed with the filtered bytes before it; the last one ends the stream.
+  auto deflateBand = [&](int64_t band) {
+    size_t const begin = stride * size_t(band) * band_rows;
+    size_t const end = std::min(filtered.size(), begin + stride * size_t(band_rows));
+    z_stream z{};
+    if (deflateInit2(&z, 6, Z_DEFLATED, -15, 8, Z_FILTERED) != Z_OK) {
+      failed.store(true);
+      return;
+    }
+    if (begin > 0) {
+      size_t const d = std::min(kWindow, begin);
+      deflateSetDictionary(&z, &filtered[begin - d], static_cast<uInt>(d));
+    }
+    std::string& out = deflated[static_cast<size_t>(band)];
+    out.resize(deflateBound(&z, static_cast<uLong>(end - begin)) + 16);
+    z.next_in = &filtered[begin];
+    z.avail_in = static_cast<uInt>(end - begin);
+    z.next_out = reinterpret_cast<Bytef*>(out.data());
+    z.avail_out = static_cast<uInt>(out.size());
+    int const flush = band + 1 == bands ? Z_FINISH : Z_SYNC_FLUSH;
+    int const rc = deflate(&z, flush);
+    if ((flush == Z_FINISH && rc != Z_STREAM_END) || (flush != Z_FINISH && rc != Z_OK) || z.avail_in != 0) failed.store(true);
+    out.resize(out.size() - z.avail_out);
+    deflateEnd(&z);
+    adler[static_cast<size_t>(band)] = adler32(adler32(0L, Z_NULL, 0), &filtered[begin], static_cast<uInt>(end - begin));
+  };
+  auto progress = [&](double lo, double hi) {
+    return [&tick, lo, hi](double f) { return !tick || tick(lo + (hi - lo) * f); };
+  };
+  if (tick && !tick(0)) return cancelled("png encode: cancelled");
+  if (!parallelFor(bands, threads, filterBand, progress(0, 0.4)) ||
+      !parallelFor(bands, threads, deflateBand, progress(0.4, 1))) {
+    return cancelled("png encode: cancelled");
   }
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
+  if (failed.load()) return internalError("png encode: zlib failed");
+
+  std::string out("\x89PNG\r\n\x1a\n", 8);
+  std::string ihdr;
+  appendBigEndian(ihdr, static_cast<uint32_t>(img.width));
+  appendBigEndian(ihdr, static_cast<uint32_t>(H));
+  ihdr.push_back(static_cast<char>(bits));
+  ihdr.push_back(static_cast<char>(out_ch == 4 ? 6 : 2));  // colour type: RGBA, RGB
+  ihdr.append(3, '\0');                                    // deflate, adaptive filters, no interlace
+  appendChunk(out, "IHDR", ihdr.data(), ihdr.size());
+  // The zlib stream: header (deflate, 32 KiB window, default level), the bands, Adler-32.
+  std::string stream("\x78\x9c", 2);
+  uLong a = adler32(0L, Z_NULL, 0);
+  for (int band = 0; band < bands; ++band) {
+    size_t const begin = stride * size_t(band) * band_rows;
+    size_t const len = std::min(filtered.size(), begin + stride * size_t(band_rows)) - begin;
+    stream += deflated[static_cast<size_t>(band)];
+    a = adler32_combine(a, adler[static_cast<size_t>(band)], static_cast<z_off_t>(len));
+  }
+  appendBigEndian(stream, static_cast<uint32_t>(a));
+  constexpr size_t kIdat = size_t(1) << 30;
+  for (size_t at = 0; at < stream.size(); at += kIdat)
+    appendChunk(out, "IDAT", stream.data() + at, std::min(kIdat, stream.size() - at));
+  appendChunk(out, "IEND", nullptr, 0);
   return out;
 }
 

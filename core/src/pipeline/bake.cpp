@@ -1085,7 +1085,7 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
     if (Status s = solveLeastSquaresTexels(a.atlas.mesh, stored, encoding, *image, lo, part(0.45, 0.9)); !s) return s;
   }
   ProgressTicker tick(progress, "bake");
-  return encodePng(*image, o.bits, [&](double f) { return tick(0.9 + 0.1 * f, "encoding the PNG"); });
+  return encodePng(*image, o.bits, [&](double f) { return tick(0.9 + 0.1 * f, "encoding the PNG"); }, o.threads);
 }
 
 // λ chosen by measured SAE at the packed size (BakeOptions::tune_stretch_fraction): every λ of
@@ -1390,7 +1390,7 @@ Result<std::string> previewStage(Inputs const& inputs, Mesh const& atlas_mesh, s
   po.tick = [&](double f) { return tick(0.9 * f, "drawing"); };
   Result<Image> image = renderPreview(top, bottom, shading, po);
   if (!image) return image.status();
-  return encodePng(*image, 8, [&](double f) { return tick(0.9 + 0.1 * f, "encoding"); });
+  return encodePng(*image, 8, [&](double f) { return tick(0.9 + 0.1 * f, "encoding"); }, o.threads);
 }
 
 // The atlas's figures: validity (a failed check is INTERNAL: the pipeline must never produce it),

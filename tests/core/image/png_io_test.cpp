@@ -2,8 +2,13 @@
 
 #include <gtest/gtest.h>
 #include <png.h>
+#include <zlib.h>
 
+#include <cmath>
+#include <cstdio>
 #include <random>
+#include <set>
+#include <vector>
 
 namespace sigparam {
 namespace {
@@ -35,6 +40,59 @@ TEST(PngIo, RoundTripExactIntegers8And16Bit) {
       ASSERT_TRUE(depth.isOk());
       EXPECT_EQ(*depth, bits);
     }
+  }
+}
+
+// An image of several ~1 MiB bands (filtered and compressed at once): the same bytes on 1, 2 and 3
+// threads, decoded bit-exactly by libpng (which checks every chunk's CRC and the stream's Adler-32),
+// and within 1 % of the size of one deflate stream of the same filtered rows (same level and strategy).
+TEST(PngIo, BandsCompressedAtOnceGiveTheSameBytesOnAnyThreads) {
+  for (int bits : {8, 16}) {
+    // A smooth gradient with noise in its low bits: filters and back-references both matter.
+    int const w = 700, h = 650;
+    Image img(w, h, 3);
+    std::mt19937 rng(5);
+    int const m = bits == 8 ? 255 : 65535;
+    for (int j = 0; j < h; ++j)
+      for (int i = 0; i < w; ++i)
+        for (int k = 0; k < 3; ++k)
+          img.at(i, j, k) = std::round(m * (0.5 + 0.4 * std::sin(0.01 * (i + 2 * j + 50 * k))) + int(rng() % 3)) / m;
+    Result<std::string> one = encodePng(img, bits, {}, 1);
+    ASSERT_TRUE(one.isOk()) << one.status().toString();
+    for (int t : {2, 3}) EXPECT_EQ(*encodePng(img, bits, {}, t), *one) << bits << " bits, " << t << " threads";
+    Result<Image> back = decodePng(*one);
+    ASSERT_TRUE(back.isOk()) << back.status().toString();
+    EXPECT_EQ(back->data, img.data) << bits << " bits";
+    // The filtered rows again (the IDAT payload inflated), deflated as one stream at level 6.
+    std::string idat;
+    for (size_t at = 8; at + 8 <= one->size();) {
+      uint32_t const len = (uint32_t(uint8_t((*one)[at])) << 24) | (uint32_t(uint8_t((*one)[at + 1])) << 16) |
+                           (uint32_t(uint8_t((*one)[at + 2])) << 8) | uint32_t(uint8_t((*one)[at + 3]));
+      if (one->compare(at + 4, 4, "IDAT") == 0) idat.append(*one, at + 8, len);
+      at += 12 + len;
+    }
+    std::vector<unsigned char> raw(size_t(h) * (1 + size_t(w) * 3 * (bits / 8)));
+    uLongf raw_len = raw.size();
+    ASSERT_EQ(uncompress(raw.data(), &raw_len, reinterpret_cast<Bytef const*>(idat.data()), idat.size()), Z_OK);
+    ASSERT_EQ(raw_len, raw.size());
+    z_stream z{};
+    ASSERT_EQ(deflateInit2(&z, 6, Z_DEFLATED, 15, 8, Z_FILTERED), Z_OK);
+    std::vector<unsigned char> single(deflateBound(&z, raw_len));
+    z.next_in = raw.data();
+    z.avail_in = static_cast<uInt>(raw_len);
+    z.next_out = single.data();
+    z.avail_out = static_cast<uInt>(single.size());
+    ASSERT_EQ(deflate(&z, Z_FINISH), Z_STREAM_END);
+    unsigned long const single_len = z.total_out;
+    deflateEnd(&z);
+    EXPECT_GT(idat.size(), 1024u * 1024u / 50) << "too small for several bands to matter";
+    EXPECT_LT(double(idat.size()), 1.01 * double(single_len)) << bits << " bits";
+    std::printf("%d bits: %zu bytes in bands, %lu as one stream\n", bits, idat.size(), single_len);
+    // Rows of every filter type: the choice per row is made.
+    std::set<int> types;
+    size_t const stride = 1 + size_t(w) * 3 * (bits / 8);
+    for (int j = 0; j < h; ++j) types.insert(raw[size_t(j) * stride]);
+    EXPECT_GE(types.size(), 2u);
   }
 }
 
