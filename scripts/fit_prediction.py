@@ -19,8 +19,9 @@ on the other three models.
   scripts/fit_prediction.py --from docs/prediction.json      # fit and tables again, no bakes
 
 With --target-counts it instead bakes every bundled model with --target-sae at TARGETS, in both
-configurations, with --cli and with --before-cli (a build of another commit), and prints, for each,
-the sizes baked and the SAE measured: how often the prediction's first size was the last.
+configurations, with --cli and (when given) with --before-cli (a build of another commit), and
+prints, for each, the sizes baked and the SAE measured: how often the prediction's first size was
+the last.
 """
 import argparse
 import itertools
@@ -122,7 +123,8 @@ def run_all(fn, cells, jobs):
 
 def target_counts(args):
     data = os.path.join(ROOT, "tests", "data")
-    cells = [(cli, m, c, t) for cli in (args.before_cli, args.cli) for c in CONFIGS for t in TARGETS[c] for m in MODELS]
+    clis = [c for c in (args.before_cli, args.cli) if c]  # without --before-cli: this build's columns only
+    cells = [(cli, m, c, t) for cli in clis for c in CONFIGS for t in TARGETS[c] for m in MODELS]
 
     def run(cell):
         cli, model, config, target = cell
@@ -135,20 +137,21 @@ def target_counts(args):
         return r["sae"]["baked_sizes"], r["sae"]["measured"], r["seconds"]["total"]
 
     res = dict(run_all(run, cells, args.jobs))
-    print("| model | config | target | before: sizes baked | SAE | seconds | after: sizes baked | SAE | seconds |")
-    print("|---|---|---:|---|---:|---:|---|---:|---:|")
-    bakes = {args.before_cli: 0, args.cli: 0}
+    names = ["before", "after"] if len(clis) == 2 else ["this build"]
+    print("| model | config | target | " + " | ".join(f"{n}: sizes baked | SAE | seconds" for n in names) + " |")
+    print("|---|---|---:|" + "---|---:|---:|" * len(names))
+    bakes = {cli: 0 for cli in clis}
     for config in CONFIGS:
         for target in TARGETS[config]:
             for m in MODELS:
                 cols = []
-                for cli in (args.before_cli, args.cli):
+                for cli in clis:
                     sizes, sae, seconds = res[(cli, m, config, target)]
                     bakes[cli] += len(sizes)
                     cols.append(f"{', '.join(map(str, sizes))} | {sae:.4g} | {seconds:.2f}")
-                print(f"| {m} | {config} | {target} | {cols[0]} | {cols[1]} |")
+                print(f"| {m} | {config} | {target} | " + " | ".join(cols) + " |")
     n = sum(len(TARGETS[c]) for c in CONFIGS) * len(MODELS)
-    print(f"\n{n} bakes: {bakes[args.before_cli]} sizes baked before, {bakes[args.cli]} after")
+    print(f"\n{n} bakes: " + ", ".join(f"{bakes[cli]} sizes baked {name}" for cli, name in zip(clis, names)))
 
 
 def main():
@@ -158,11 +161,9 @@ def main():
     ap.add_argument("--json", default=os.path.join(ROOT, "docs", "prediction.json"))
     ap.add_argument("--from", dest="source", default=None, help="read the bakes from this JSON instead")
     ap.add_argument("--target-counts", action="store_true", help="--target-sae bake counts (see above)")
-    ap.add_argument("--before-cli", default=None, help="with --target-counts: the binary to compare with")
+    ap.add_argument("--before-cli", default=None, help="with --target-counts: the binary to compare with (optional)")
     args = ap.parse_args()
     if args.target_counts:
-        if not args.before_cli:
-            ap.error("--target-counts needs --before-cli")
         return target_counts(args)
     if args.source:
         with open(args.source) as f:
