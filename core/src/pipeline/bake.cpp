@@ -15,7 +15,6 @@
 #include <memory>
 #include <mutex>
 #include <optional>
-#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "sigparam/atlas/atlas.h"
@@ -1558,26 +1557,30 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
     auto const t0 = std::chrono::steady_clock::now();
     auto since = [&t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
     double charts_seconds = 0;
-    std::thread charts_thread([&] {
-      Result<ChartSet> c = internalError("charts: not run");
-      try {
-        c = chartStage(mesh, chart_signal, o, charts_cb);
-      } catch (std::exception const& e) {  // not to end the process from this thread
-        c = internalError(std::string("charts: ") + e.what());
-      }
-      std::lock_guard lock(mu);
-      charts = std::move(c);
-      charts_seconds = since();
-      charts_done = true;
-      if (!charts) stop = true;  // the tensors then stop at their next event
-    });
-    Status const tensors_status = tensorsOfMaps(tensors_cb);
-    double const tensors_seconds = since();
-    if (!tensors_status) {
-      std::lock_guard lock(mu);
-      stop = true;
-    }
-    charts_thread.join();
+    Status tensors_status;
+    double tensors_seconds = 0;
+    runBeside(
+        [&] {
+          Result<ChartSet> c = internalError("charts: not run");
+          try {
+            c = chartStage(mesh, chart_signal, o, charts_cb);
+          } catch (std::exception const& e) {  // not to end the process from this thread
+            c = internalError(std::string("charts: ") + e.what());
+          }
+          std::lock_guard lock(mu);
+          charts = std::move(c);
+          charts_seconds = since();
+          charts_done = true;
+          if (!charts) stop = true;  // the tensors then stop at their next event
+        },
+        [&] {
+          tensors_status = tensorsOfMaps(tensors_cb);
+          tensors_seconds = since();
+          if (!tensors_status) {
+            std::lock_guard lock(mu);
+            stop = true;  // the charts then stop at their next event
+          }
+        });
     timer.concurrent({{"charts", charts_seconds}, {"tensors", tensors_seconds}});
     if (!charts) return charts.status();
     if (!tensors_status) return tensors_status;

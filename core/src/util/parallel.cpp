@@ -16,13 +16,42 @@ int resolveThreads(int threads) {
   return h > 0 ? static_cast<int>(h) : 1;
 }
 
+namespace {
+
+// The threads a parallelFor started on this thread may use (0: as many as it is given): inside a
+// chunk of a loop of n threads out of the t it was given, t / n (at least 1).
+thread_local int t_thread_budget = 0;
+
+// Sets t_thread_budget for the scope, restoring it after.
+class ThreadBudget {
+ public:
+  explicit ThreadBudget(int budget) : saved_(t_thread_budget) { t_thread_budget = budget; }
+  ~ThreadBudget() { t_thread_budget = saved_; }
+  ThreadBudget(ThreadBudget const&) = delete;
+  ThreadBudget& operator=(ThreadBudget const&) = delete;
+
+ private:
+  int saved_;
+};
+
+}  // namespace
+
+int availableThreads(int threads) {
+  int const t = resolveThreads(threads);
+  return t_thread_budget > 0 ? std::min(t, t_thread_budget) : t;
+}
+
 bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> const& work,
                  std::function<bool(double)> const& progress) {
   if (num_chunks <= 0) return true;
   std::atomic<int64_t> next{0};
   std::atomic<int64_t> done{0};
   std::atomic<bool> stop{false};
-  int const n = static_cast<int>(std::min<int64_t>(resolveThreads(threads), num_chunks));
+  int const given = availableThreads(threads);
+  int const n = static_cast<int>(std::min<int64_t>(given, num_chunks));
+  int const inner = n >= 2 ? std::max(1, given / n) : t_thread_budget;  // for loops inside a chunk
+  ThreadBudget const mark(inner);  // the calling thread's chunks, and (below) the helpers'
+
   std::mutex mu;
   std::condition_variable cv;
   int running = n - 1;  // helper threads still working, guarded by mu
@@ -32,6 +61,7 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
     return c < num_chunks ? c : -1;
   };
   auto helper = [&] {
+    ThreadBudget const in_chunk(inner);
     for (int64_t c; (c = take()) >= 0;) {
       work(c);
       done.fetch_add(1);
@@ -120,6 +150,16 @@ bool parallelForTicked(int64_t num_chunks, int threads, std::vector<double> cons
   // parallelFor's own progress: after the caller's chunks and every 100 ms while it waits.
   bool const ok = parallelFor(num_chunks, threads, chunk, [&](double) { return tell(); });
   return ok && !cancelled.load();
+}
+
+void runBeside(std::function<void()> const& side, std::function<void()> const& main) {
+  int const budget = t_thread_budget;  // the side thread shares the caller's
+  std::thread t([&side, budget] {
+    ThreadBudget const b(budget);
+    side();
+  });
+  main();
+  t.join();
 }
 
 }  // namespace sigparam

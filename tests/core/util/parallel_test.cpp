@@ -7,6 +7,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <algorithm>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -120,6 +122,65 @@ TEST(ParallelForTicked, ACancelStopsTheChunksInFlight) {
   double const seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_LT(seconds, 1.0);
   EXPECT_LE(started.load(), 2);
+}
+
+// The threads availableThreads(inner) reports inside the chunks of an outer loop (the most any
+// chunk saw), and whether an inner loop of 8 chunks ran them all on the outer chunk's own thread.
+struct Nested {
+  int available = 0;
+  bool inner_on_caller = true;
+};
+Nested nested(int outer_chunks, int outer_threads, int inner_threads) {
+  std::mutex mu;
+  Nested r;
+  parallelFor(outer_chunks, outer_threads, [&](int64_t) {
+    int const available = availableThreads(inner_threads);
+    std::thread::id const me = std::this_thread::get_id();
+    std::atomic<bool> on_caller{true};
+    parallelFor(8, inner_threads, [&](int64_t) {
+      if (std::this_thread::get_id() != me) on_caller = false;
+    });
+    std::lock_guard lock(mu);
+    r.available = std::max(r.available, available);
+    r.inner_on_caller = r.inner_on_caller && on_caller;
+  });
+  return r;
+}
+
+// Nested loops share the threads out: a loop inside a chunk of one that runs n of its t threads
+// gets t / n; a one-chunk (one-thread) outer loop leaves the inner its own.
+TEST(ParallelFor, NestedLoopsShareTheThreadsOut) {
+  Nested const two = nested(4, 2, 2);  // both threads taken: the inner loop runs on its caller
+  EXPECT_EQ(two.available, 1);
+  EXPECT_TRUE(two.inner_on_caller);
+  EXPECT_EQ(nested(2, 4, 4).available, 2);  // 2 of 4 outer threads: 2 each
+  EXPECT_EQ(nested(2, 4, 1).available, 1);  // never more than asked for
+  EXPECT_EQ(nested(1, 4, 4).available, 4);  // one outer chunk, one thread: the inner takes all 4
+  EXPECT_EQ(nested(2, 1, 3).available, 3);  // an outer loop on one thread: as if not nested
+  EXPECT_EQ(nested(16, 8, 8).available, 1);  // every thread taken
+  // Outside any loop (and after one) a loop has its threads again.
+  EXPECT_EQ(availableThreads(3), 3);
+  EXPECT_EQ(availableThreads(0), resolveThreads(0));
+}
+
+// runBeside: both run, at the same time (each waits for the other to start).
+TEST(RunBeside, RunsBothAtOnceAndReturnsWhenBothHave) {
+  std::atomic<bool> side_started{false}, main_started{false};
+  std::thread::id side_id, main_id;
+  runBeside(
+      [&] {
+        side_id = std::this_thread::get_id();
+        side_started = true;
+        while (!main_started) std::this_thread::yield();
+      },
+      [&] {
+        main_id = std::this_thread::get_id();
+        main_started = true;
+        while (!side_started) std::this_thread::yield();
+      });
+  EXPECT_TRUE(side_started && main_started);
+  EXPECT_EQ(main_id, std::this_thread::get_id());
+  EXPECT_NE(side_id, main_id);
 }
 
 TEST(ParallelFor, ZeroThreadsMeansTheHardware) {

@@ -1,5 +1,5 @@
 // The one parallel loop of sigparam. Every stage that uses more than one thread goes through
-// parallelFor; nothing else in core starts a thread.
+// parallelFor (or runBeside below); nothing else in core starts a thread.
 //
 // Guarantees, stated once for every caller:
 // - Determinism. work(c) runs exactly once for every chunk c in [0, num_chunks) (unless the loop is
@@ -15,17 +15,25 @@
 //   running finish, and parallelFor returns false. A caller keeps chunks small enough that one chunk
 //   ends well within a second (or uses parallelForTicked below).
 // - Threads. `threads` = 0 means every hardware thread; n > 0 at most n threads, the calling thread
-//   being one of them. No more threads than chunks are started.
+//   being one of them. No more threads than chunks are started. A parallelFor inside a chunk of
+//   another one that runs n ≥ 2 threads out of the t it was given uses at most t / n (at least 1):
+//   nested loops share the threads out instead of multiplying them (on two threads, a loop inside
+//   a chunk runs on its calling thread alone, and starts no thread per chunk).
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 namespace sigparam {
 
 // The number of threads parallelFor uses for `threads`: the hardware concurrency for 0 (at least
 // 1), else threads itself.
 int resolveThreads(int threads);
+
+// The threads a parallelFor called here with `threads` may use: resolveThreads(threads), or fewer
+// inside a chunk of another parallel loop (the nested rule above).
+int availableThreads(int threads);
 
 // Runs work(c) for every chunk c in [0, num_chunks) on up to resolveThreads(threads) threads (see
 // the guarantees above). Returns false when progress asked to stop, true otherwise.
@@ -43,5 +51,10 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
 bool parallelForTicked(int64_t num_chunks, int threads, std::vector<double> const& weights,
                        std::function<void(int64_t, std::function<bool(double)> const&)> const& work,
                        std::function<bool(double)> const& progress);
+
+// Runs side() on a thread of its own while main() runs on the calling thread; returns when both
+// have. For two independent stages one of which is serial; the loops inside either may use their
+// own threads. The functions must not throw (an exception escaping side ends the process).
+void runBeside(std::function<void()> const& side, std::function<void()> const& main);
 
 }  // namespace sigparam
