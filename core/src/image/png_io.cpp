@@ -148,26 +148,28 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
   };
   int const band_rows = static_cast<int>(std::max<size_t>(1, (kBandBytes + stride - 1) / stride));
   int const bands = (H + band_rows - 1) / band_rows;
-  std::vector<unsigned char> filtered(stride * size_t(H));
+  // The rows before a band whose filtered bytes prime its compressor (the last 32 KiB before it).
+  int const dict_rows = static_cast<int>(std::min<size_t>(size_t(H), (kWindow + stride - 1) / stride));
   std::vector<std::string> deflated(static_cast<size_t>(bands));
   std::vector<uLong> adler(static_cast<size_t>(bands));
+  std::vector<size_t> length(static_cast<size_t>(bands));
   std::atomic<bool> failed{false};
-  // Pass 1: each band's rows quantized and filtered (a band also quantizes the row above it).
-  auto filterBand = [&](int64_t band) {
-    int const j0 = static_cast<int>(band) * band_rows, j1 = std::min(H, j0 + band_rows);
+  // Each band on its own: its rows and the dictionary rows before it quantized and filtered (a
+  // row's filter needs the row above it only), then deflated raw at level 6 with the filtered-data
+  // strategy (libpng's default), primed with those bytes; the last band ends the stream. Only the
+  // compressed bands are kept, so the memory is a band per thread beside the output.
+  auto band = [&](int64_t bi) {
+    int const j0 = static_cast<int>(bi) * band_rows, j1 = std::min(H, j0 + band_rows);
+    int const d0 = std::max(0, j0 - dict_rows);
+    std::vector<unsigned char> rows(stride * size_t(j1 - d0));
     std::vector<unsigned char> prev(row_bytes, 0), cur(row_bytes), scratch;
-    if (j0 > 0) fillRow(j0 - 1, prev.data());
-    for (int j = j0; j < j1; ++j) {
+    if (d0 > 0) fillRow(d0 - 1, prev.data());
+    for (int j = d0; j < j1; ++j) {
       fillRow(j, cur.data());
-      bestFilteredRow(cur.data(), prev.data(), row_bytes, bpp, scratch, &filtered[stride * size_t(j)]);
+      bestFilteredRow(cur.data(), prev.data(), row_bytes, bpp, scratch, &rows[stride * size_t(j - d0)]);
       std::swap(prev, cur);
     }
-  };
-  // Pass 2: each band deflated (raw, level 6, the filtered-data strategy as libpng's default),
-  // primed with the filtered bytes before it; the last one ends the stream.
-  auto deflateBand = [&](int64_t band) {
-    size_t const begin = stride * size_t(band) * band_rows;
-    size_t const end = std::min(filtered.size(), begin + stride * size_t(band_rows));
+    size_t const begin = stride * size_t(j0 - d0), len = rows.size() - begin;
     z_stream z{};
     if (deflateInit2(&z, 6, Z_DEFLATED, -15, 8, Z_FILTERED) != Z_OK) {
       failed.store(true);
@@ -175,29 +177,25 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
     }
     if (begin > 0) {
       size_t const d = std::min(kWindow, begin);
-      deflateSetDictionary(&z, &filtered[begin - d], static_cast<uInt>(d));
+      deflateSetDictionary(&z, &rows[begin - d], static_cast<uInt>(d));
     }
-    std::string& out = deflated[static_cast<size_t>(band)];
-    out.resize(deflateBound(&z, static_cast<uLong>(end - begin)) + 16);
-    z.next_in = &filtered[begin];
-    z.avail_in = static_cast<uInt>(end - begin);
+    std::string& out = deflated[static_cast<size_t>(bi)];
+    out.resize(deflateBound(&z, static_cast<uLong>(len)) + 16);
+    z.next_in = &rows[begin];
+    z.avail_in = static_cast<uInt>(len);
     z.next_out = reinterpret_cast<Bytef*>(out.data());
     z.avail_out = static_cast<uInt>(out.size());
-    int const flush = band + 1 == bands ? Z_FINISH : Z_SYNC_FLUSH;
+    int const flush = bi + 1 == bands ? Z_FINISH : Z_SYNC_FLUSH;
     int const rc = deflate(&z, flush);
     if ((flush == Z_FINISH && rc != Z_STREAM_END) || (flush != Z_FINISH && rc != Z_OK) || z.avail_in != 0) failed.store(true);
     out.resize(out.size() - z.avail_out);
     deflateEnd(&z);
-    adler[static_cast<size_t>(band)] = adler32(adler32(0L, Z_NULL, 0), &filtered[begin], static_cast<uInt>(end - begin));
-  };
-  auto progress = [&](double lo, double hi) {
-    return [&tick, lo, hi](double f) { return !tick || tick(lo + (hi - lo) * f); };
+    adler[static_cast<size_t>(bi)] = adler32(adler32(0L, Z_NULL, 0), &rows[begin], static_cast<uInt>(len));
+    length[static_cast<size_t>(bi)] = len;
   };
   if (tick && !tick(0)) return cancelled("png encode: cancelled");
-  if (!parallelFor(bands, threads, filterBand, progress(0, 0.4)) ||
-      !parallelFor(bands, threads, deflateBand, progress(0.4, 1))) {
+  if (!parallelFor(bands, threads, band, [&tick](double f) { return !tick || tick(f); }))
     return cancelled("png encode: cancelled");
-  }
   if (failed.load()) return internalError("png encode: zlib failed");
 
   std::string out("\x89PNG\r\n\x1a\n", 8);
@@ -208,19 +206,18 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
   ihdr.push_back(static_cast<char>(out_ch == 4 ? 6 : 2));  // colour type: RGBA, RGB
   ihdr.append(3, '\0');                                    // deflate, adaptive filters, no interlace
   appendChunk(out, "IHDR", ihdr.data(), ihdr.size());
-  // The zlib stream: header (deflate, 32 KiB window, default level), the bands, Adler-32.
-  std::string stream("\x78\x9c", 2);
+  // The zlib stream, one IDAT per band: the header (deflate, 32 KiB window, default level) before
+  // the first band, the Adler-32 of the whole after the last.
   uLong a = adler32(0L, Z_NULL, 0);
-  for (int band = 0; band < bands; ++band) {
-    size_t const begin = stride * size_t(band) * band_rows;
-    size_t const len = std::min(filtered.size(), begin + stride * size_t(band_rows)) - begin;
-    stream += deflated[static_cast<size_t>(band)];
-    a = adler32_combine(a, adler[static_cast<size_t>(band)], static_cast<z_off_t>(len));
+  for (int bi = 0; bi < bands; ++bi)
+    a = adler32_combine(a, adler[static_cast<size_t>(bi)], static_cast<z_off_t>(length[static_cast<size_t>(bi)]));
+  for (int bi = 0; bi < bands; ++bi) {
+    std::string& part = deflated[static_cast<size_t>(bi)];
+    if (bi == 0) part.insert(0, "\x78\x9c", 2);
+    if (bi + 1 == bands) appendBigEndian(part, static_cast<uint32_t>(a));
+    appendChunk(out, "IDAT", part.data(), part.size());
+    std::string().swap(part);
   }
-  appendBigEndian(stream, static_cast<uint32_t>(a));
-  constexpr size_t kIdat = size_t(1) << 30;
-  for (size_t at = 0; at < stream.size(); at += kIdat)
-    appendChunk(out, "IDAT", stream.data() + at, std::min(kIdat, stream.size() - at));
   appendChunk(out, "IEND", nullptr, 0);
   return out;
 }
