@@ -1525,7 +1525,7 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
     return Status::ok();
   };
   Result<ChartSet> charts = invalidArgument("charts: not run");
-  if (resolveThreads(o.threads) < 2) {
+  if (availableThreads(o.threads) < 2) {
     charts = chartStage(mesh, chart_signal, o, progress);
     if (!charts) return charts.status();
     timer.lap("charts");

@@ -51,7 +51,6 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
   int const n = static_cast<int>(std::min<int64_t>(given, num_chunks));
   int const inner = n >= 2 ? std::max(1, given / n) : t_thread_budget;  // for loops inside a chunk
   ThreadBudget const mark(inner);  // the calling thread's chunks, and (below) the helpers'
-
   std::mutex mu;
   std::condition_variable cv;
   int running = n - 1;  // helper threads still working, guarded by mu

@@ -35,7 +35,7 @@ int resolveThreads(int threads);
 // inside a chunk of another parallel loop (the nested rule above).
 int availableThreads(int threads);
 
-// Runs work(c) for every chunk c in [0, num_chunks) on up to resolveThreads(threads) threads (see
+// Runs work(c) for every chunk c in [0, num_chunks) on up to availableThreads(threads) threads (see
 // the guarantees above). Returns false when progress asked to stop, true otherwise.
 bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> const& work,
                  std::function<bool(double)> const& progress = {});
@@ -54,7 +54,8 @@ bool parallelForTicked(int64_t num_chunks, int threads, std::vector<double> cons
 
 // Runs side() on a thread of its own while main() runs on the calling thread; returns when both
 // have. For two independent stages one of which is serial; the loops inside either may use their
-// own threads. The functions must not throw (an exception escaping side ends the process).
+// own threads (side shares the caller's, as a chunk would). Neither may throw: an exception
+// escaping either ends the process.
 void runBeside(std::function<void()> const& side, std::function<void()> const& main);
 
 }  // namespace sigparam
