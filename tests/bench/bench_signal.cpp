@@ -51,13 +51,15 @@ void BM_ShotSignalBuild(benchmark::State& state) {
   Fandisk const& f = fandisk();
   if (!f.ok) return state.SkipWithError("fandisk not loaded");
   auto spec = *sigparam::parseSignalSpec("normal");
+  sigparam::ShootingOptions opt;
+  opt.threads = static_cast<int>(state.range(0));
   for (auto _ : state) {
-    auto s = sigparam::makeShotSignal(f.low, f.high, spec);
+    auto s = sigparam::makeShotSignal(f.low, f.high, spec, opt);
     benchmark::DoNotOptimize(s);
   }
   state.counters["high_faces"] = static_cast<double>(f.high.numFaces());
 }
-BENCHMARK(BM_ShotSignalBuild)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ShotSignalBuild)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_ShotSignalEvaluateMany(benchmark::State& state) {
   Fandisk const& f = fandisk();

@@ -17,6 +17,8 @@ foreach(dir ${SIGPARAM_CORE_TEST_DIRS})
       target_include_directories(test_core_${area} PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
     elseif(area STREQUAL "pipeline")  # bakes the glTF assets onto their own UVs
       set(fixtures gltf_assets)
+    elseif(area STREQUAL "signal")  # checks the internal hierarchy of normal shooting
+      target_include_directories(test_core_${area} PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
     endif()
     gtest_discover_tests(test_core_${area} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS core
       FIXTURES_REQUIRED "${fixtures}")

@@ -38,7 +38,7 @@ class ShotSignal final : public Signal {
         encoding_(std::move(enc)),
         max_distance_(max_distance),
         threads_(threads) {
-    bvh_.build(high.V, high.F);
+    bvh_.build(high.V, high.F, threads);
   }
 
   bool valid() const { return bvh_.numTriangles() > 0; }

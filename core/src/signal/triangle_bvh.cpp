@@ -9,6 +9,8 @@
 #include <limits>
 #include <numeric>
 
+#include "sigparam/util/parallel.h"
+
 namespace sigparam::detail {
 namespace {
 
@@ -17,6 +19,10 @@ constexpr int kMaxLeaf = 4;
 constexpr int kMaxDepth = 60;      // beyond it, object-median splits bound the depth
 constexpr int kStackSize = 160;    // > kMaxDepth + log2(2^31)
 constexpr double kBaryEps = 1e-12; // tolerance of the edge tests (closes cracks between triangles)
+// From this many triangles on, the subtrees below depth kDeferDepth (up to 2^kDeferDepth) are built
+// at once (parallelFor).
+constexpr int kParallelBuildItems = 16384;
+constexpr int kDeferDepth = 3;
 
 struct Box {
   double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
@@ -49,12 +55,25 @@ struct BuildItem {
   int tri;      // index into the unsorted triangle list
 };
 
+// A subtree left for later: node `node` over items [begin, end) at `depth`.
+struct Deferred {
+  int node, begin, end, depth;
+};
+
 struct Builder {
   std::vector<BuildItem> items;
   double pad = 0;
+  // When set, nodes at defer_depth are not built but recorded (in the order met), to be built as
+  // subtrees of their own (TriangleBvh::build).
+  std::vector<Deferred>* deferred = nullptr;
+  int defer_depth = 0;
 
   template <typename NodeVec>
   void build(NodeVec& nodes, int node, int begin, int end, int depth) {
+    if (deferred != nullptr && depth == defer_depth) {
+      deferred->push_back({node, begin, end, depth});
+      return;
+    }
     Box box, cbox;
     for (int i = begin; i < end; ++i) {
       box.grow(items[i].box);
@@ -182,7 +201,7 @@ inline void closestOnTriangle(double const* a, double const* e1, double const* e
 
 }  // namespace
 
-void TriangleBvh::build(MatrixX3d const& V, MatrixX3i const& F) {
+void TriangleBvh::build(MatrixX3d const& V, MatrixX3i const& F, int threads) {
   tris_.clear();
   nodes_.clear();
   std::vector<Tri> raw;
@@ -222,7 +241,36 @@ void TriangleBvh::build(MatrixX3d const& V, MatrixX3i const& F) {
   b.pad = 1e-9 * std::sqrt(diag) + 1e-14 * mag;
   nodes_.reserve(2 * raw.size());
   nodes_.emplace_back();
-  b.build(nodes_, 0, 0, static_cast<int>(b.items.size()), 0);
+  int const count = static_cast<int>(b.items.size());
+  if (count < kParallelBuildItems) {
+    b.build(nodes_, 0, 0, count, 0);
+  } else {
+    // The top kDeferDepth levels here, then the subtrees below them at once, each into nodes of
+    // its own, appended in the order they were met: the same tree as one recursion (each subtree
+    // is its items' own recursion), numbered by a rule that does not depend on the threads.
+    std::vector<Deferred> deferred;
+    b.deferred = &deferred;
+    b.defer_depth = kDeferDepth;
+    b.build(nodes_, 0, 0, count, 0);
+    b.deferred = nullptr;
+    std::vector<std::vector<Node>> sub(deferred.size());
+    (void)parallelFor(static_cast<int64_t>(deferred.size()), threads, [&](int64_t i) {
+      Deferred const& d = deferred[static_cast<size_t>(i)];
+      std::vector<Node>& local = sub[static_cast<size_t>(i)];
+      local.reserve(2 * static_cast<size_t>(d.end - d.begin));
+      local.emplace_back();
+      b.build(local, 0, d.begin, d.end, d.depth);  // disjoint item ranges: safe at once
+    });
+    for (size_t i = 0; i < deferred.size(); ++i) {
+      std::vector<Node>& local = sub[i];
+      int const offset = static_cast<int>(nodes_.size()) - 1;  // local node k > 0 -> offset + k
+      for (Node& n : local)
+        if (n.count == 0) n.first += offset;
+      nodes_[static_cast<size_t>(deferred[i].node)] = local[0];
+      nodes_.insert(nodes_.end(), local.begin() + 1, local.end());
+      std::vector<Node>().swap(local);
+    }
+  }
   tris_.resize(raw.size());
   for (size_t i = 0; i < b.items.size(); ++i) tris_[i] = raw[b.items[i].tri];
 }

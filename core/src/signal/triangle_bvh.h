@@ -22,8 +22,9 @@ struct TriangleHit {
 
 class TriangleBvh {
  public:
-  // Faces whose (b − a) × (c − a) is zero or non-finite are left out (degenerate).
-  void build(MatrixX3d const& V, MatrixX3i const& F);
+  // Faces whose (b − a) × (c − a) is zero or non-finite are left out (degenerate). threads: as
+  // parallelFor's; the hierarchy does not depend on them.
+  void build(MatrixX3d const& V, MatrixX3i const& F, int threads = 1);
 
   int numTriangles() const { return static_cast<int>(tris_.size()); }
 
