@@ -218,7 +218,7 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
     appendChunk(out, "IDAT", part.data(), part.size());
     std::string().swap(part);
   }
-  appendChunk(out, "IEND", nullptr, 0);
+  appendChunk(out, "IEND", "", 0);
   return out;
 }
 

@@ -7,6 +7,8 @@
 #include <stb/stb_image_write.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "core/signal/test_meshes.h"
@@ -318,16 +320,13 @@ TEST(TextureSignal, JpegImagesDecode) {
   EXPECT_EQ(decodeTextureImage(jpeg.substr(0, 40)).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(decodeTextureImage("GIF89a....").status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(decodeTextureImage(jpeg, 100).status().code(), StatusCode::kResourceExhausted);
-  // Malformed Huffman data on which stb_image's decoder asserted (fuzz_image, 2026-12-24; the seed
-  // tests/fuzz/seeds/image-stb-huffman-assert.jpg): an answer, not an abort.
-  std::string const bad(
-      "\xff\xd8\xff\xe0\x00\x10\x14\x14\x14\x14\x14\x14\x14\x14\x14\x14\x14\x14\x14\x14\x14\x14\x14\xff"
-      "\xc0\x00\x11\x08\x00\xcb\x00\x08\x03\x01\x22\x00\x02\x11\x01\x03\x11\x01\xff\xc4\x00\x1f\x00\x00"
-      "\x01\x05\x01\x01\x01\x01\x01\x01\x00\x00\x00\x00\x00\x00\x00\x00\x01\x02\x03\x04\x05\x06\x07\x08"
-      "\x09\x0a\x0b\xff\xff\xda\x00\x0c\x03\x01\x00\x02\x11\x03\x11\x00\x3f\x00\x3e\x1e\xfe\xcb\x1a\x37"
-      "\xee\xb9\x87\xb7\xf0\x9f\xf0\xa2\x8a\x2b\x9f\x8f\xf3\xac\xc7\xfb\x6e\xa7\xef\x99\xec\x78\x6f\xc4"
-      "\x39\xaf\xf6\x05\x2f\xf6\x89\x7f\x56\x3f\xff\xd9",
-      132);
+  // Malformed Huffman data on which stb_image's decoder asserted (fuzz_image, 2026-12-24): the
+  // fuzzer's seed itself, which must get an answer, not an abort.
+  std::ifstream seed(std::string(SIGPARAM_TEST_DATA_DIR) + "/../fuzz/seeds/image-stb-huffman-assert.jpg",
+                     std::ios::binary);
+  std::string const bad((std::istreambuf_iterator<char>(seed)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(bad.size(), 132u);
+  ASSERT_EQ(imageMimeType(bad), "image/jpeg");
   Result<Image> const decoded = decodeTextureImage(bad);
   EXPECT_TRUE(decoded.isOk() || decoded.status().code() == StatusCode::kInvalidArgument) << decoded.status().toString();
 }
