@@ -176,6 +176,9 @@ Status validateOptions(TensorOptions const& o) {
   if (o.fit_points < 6 || o.fit_points > kMaxFitPoints)
     return invalidArgument("fit_points: must be in 6.." + std::to_string(kMaxFitPoints) + ", got " +
                            std::to_string(o.fit_points));
+  if (o.fit_levels < 0 || o.fit_levels > o.subdivision_levels)
+    return invalidArgument("fit_levels: must be in 0..subdivision_levels (" +
+                           std::to_string(o.subdivision_levels) + "), got " + std::to_string(o.fit_levels));
   if (o.threads < 0) return invalidArgument("threads: must be >= 0");
   if (o.batch_size < 1) return invalidArgument("batch_size: must be >= 1");
   return Status::ok();
@@ -228,16 +231,17 @@ struct TensorSampling::Impl {
   FaceAdjacency adj;
   std::vector<SurfacePoint> points;
   std::vector<int> lattice_sample;  // #F * S: sample index of each face's subvertex
-  // Subface corner lattice indices (shared by all faces) and centroids in lattice units (a, b).
+  // Subface corner lattice indices (shared by all faces).
   std::vector<std::array<int, 3>> subface_corners;
-  std::vector<Eigen::Vector2d> subface_centroid;
+  // The fit subfaces' centroids (fit_levels' subdivision) in lattice units (a, b).
+  std::vector<Eigen::Vector2d> fit_centroid;
+  // Per fit subface: f's own subvertices (lattice indices) by increasing distance from its centroid
+  // in an equilateral triangle. Real faces order them differently, but mostly alike: visiting them
+  // in this order makes the insertion of the nearest ones into a sorted list cheap.
+  std::vector<std::vector<int>> own_order;
   // Per subface: bit k set when one of its sides lies on the face's edge k (opposite corner k),
   // i.e. two of its corners have barycentric coordinate k zero: exact, from the lattice.
   std::vector<uint8_t> subface_sides;
-  // Per subface: f's own subvertices (lattice indices) by increasing distance from its centroid in
-  // an equilateral triangle. Real faces order them differently, but mostly alike: visiting them in
-  // this order makes the insertion of the nearest ones into a sorted list cheap.
-  std::vector<std::vector<int>> own_order;
 };
 
 TensorSampling::TensorSampling(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -248,6 +252,7 @@ TensorSampling::~TensorSampling() = default;
 std::vector<SurfacePoint> const& TensorSampling::points() const { return impl_->points; }
 int TensorSampling::numSubfaces() const { return impl_->N * impl_->N; }
 int TensorSampling::numSubvertices() const { return impl_->S; }
+int TensorSampling::numFitSubfaces() const { return static_cast<int>(impl_->fit_centroid.size()); }
 std::vector<uint8_t> const& TensorSampling::subfaceSides() const { return impl_->subface_sides; }
 
 Result<TensorSampling> TensorSampling::build(Mesh const& mesh, TensorOptions const& options) {
@@ -276,11 +281,9 @@ Result<TensorSampling> TensorSampling::build(Mesh const& mesh, TensorOptions con
     for (int a = 0; a + b < N; ++a) {
       m.subface_corners.push_back(
           {latticeIndex(N, a, b), latticeIndex(N, a + 1, b), latticeIndex(N, a, b + 1)});
-      m.subface_centroid.emplace_back(a + 1.0 / 3, b + 1.0 / 3);
       if (a + b + 2 <= N) {
         m.subface_corners.push_back({latticeIndex(N, a + 1, b), latticeIndex(N, a + 1, b + 1),
                                      latticeIndex(N, a, b + 1)});
-        m.subface_centroid.emplace_back(a + 2.0 / 3, b + 2.0 / 3);
       }
     }
   }
@@ -297,9 +300,19 @@ Result<TensorSampling> TensorSampling::build(Mesh const& mesh, TensorOptions con
     m.subface_sides.push_back(static_cast<uint8_t>((mask[0] & mask[1]) | (mask[1] & mask[2]) | (mask[2] & mask[0])));
   }
 
+  // The fit subfaces: the "up" and "down" subfaces of a coarser lattice, in the same order, their
+  // centroids in units of the fine one (the subfaces themselves at subdivision_levels).
+  int const fit_levels = options.fit_levels == 0 ? options.subdivision_levels : options.fit_levels;
   {
+    int const M = 1 << fit_levels;
+    double const unit = static_cast<double>(N) / M;
+    for (int b = 0; b < M; ++b)
+      for (int a = 0; a + b < M; ++a) {
+        m.fit_centroid.emplace_back((a + 1.0 / 3) * unit, (b + 1.0 / 3) * unit);
+        if (a + b + 2 <= M) m.fit_centroid.emplace_back((a + 2.0 / 3) * unit, (b + 2.0 / 3) * unit);
+      }
     Eigen::Vector2d const q1(1, 0), q2(0.5, std::sqrt(3.0) / 2);  // equilateral lattice steps
-    for (Eigen::Vector2d const& cen : m.subface_centroid) {
+    for (Eigen::Vector2d const& cen : m.fit_centroid) {
       Eigen::Vector2d const c = cen.x() * q1 + cen.y() * q2;
       std::vector<std::pair<double, int>> by;
       for (int b = 0; b <= N; ++b)
@@ -446,19 +459,21 @@ void TensorSampling::stencil(int f, Stencil& out) const {
   }
   int const count = static_cast<int>(out.position.size());
   int const k = std::min(m.options.fit_points, count);
-  int const nsub = N * N;
-  out.fit_offset.resize(static_cast<size_t>(nsub) + 1);
+  int const nfit = static_cast<int>(m.fit_centroid.size());
+  out.fit_offset.resize(static_cast<size_t>(nfit) + 1);
+  out.fit_centre.resize(nfit);
   out.fit.clear();
   out.weights.clear();
-  out.conditioning.resize(nsub);
+  out.conditioning.resize(nfit);
   out.corners = m.subface_corners;
   double best_d[kMaxFitPoints];
   int best_i[kMaxFitPoints];
   double px[kMaxFitPoints], py[kMaxFitPoints], w[3 * kMaxFitPoints], scratch[2 * kMaxFitPoints];
   std::vector<std::pair<double, int>> all;  // rare path: every candidate by distance
-  for (int sf = 0; sf < nsub; ++sf) {
+  for (int sf = 0; sf < nfit; ++sf) {
     out.fit_offset[sf] = static_cast<int>(out.fit.size());
-    Eigen::Vector2d const c = m.subface_centroid[sf].x() * e1 + m.subface_centroid[sf].y() * e2;
+    Eigen::Vector2d const c = m.fit_centroid[sf].x() * e1 + m.fit_centroid[sf].y() * e2;
+    out.fit_centre[sf] = c;
     int filled = 0;
     // Keeps the k nearest candidates seen, sorted by (distance, index): lower indices win ties
     // whatever the order candidates are visited in.
@@ -522,7 +537,7 @@ void TensorSampling::stencil(int f, Stencil& out) const {
       out.weights.emplace_back(w[i], w[used + i], w[2 * used + i]);
     }
   }
-  out.fit_offset[nsub] = static_cast<int>(out.fit.size());
+  out.fit_offset[nfit] = static_cast<int>(out.fit.size());
 }
 
 // ----------------------------------------------------------------------------- computeFaceTensors
@@ -537,7 +552,7 @@ template <int C>
 void fitFaces(TensorSampling const& sampling, double const* values, int n, int fbegin, int fend,
               FaceTensors& t) {
   using Grad = Eigen::Matrix<double, C, 2, C == 1 ? Eigen::RowMajor : Eigen::ColMajor>;
-  int const nsub = sampling.numSubfaces();
+  int const nsub = sampling.numSubfaces(), nfit = sampling.numFitSubfaces();
   std::vector<uint8_t> const& sides = sampling.subfaceSides();
   TensorSampling::Stencil st;
   std::vector<double> h(3 * static_cast<size_t>(n));
@@ -549,9 +564,7 @@ void fitFaces(TensorSampling const& sampling, double const* values, int n, int f
     t.X[f] = st.X;
     double const sub_area = st.area / nsub;
     Eigen::Matrix3d hsum = Eigen::Matrix3d::Zero();
-    Eigen::Matrix2d imt = Eigen::Matrix2d::Zero();
-    int edge_count[3] = {0, 0, 0};
-    for (int sf = 0; sf < nsub; ++sf) {
+    for (int sf = 0; sf < nfit; ++sf) {
       std::fill(h.begin(), h.end(), 0.0);
       for (int e = st.fit_offset[sf]; e < st.fit_offset[sf + 1]; ++e) {
         double const* v = &values[static_cast<size_t>(st.sample[st.fit[e]]) * n];
@@ -571,6 +584,14 @@ void fitFaces(TensorSampling const& sampling, double const* values, int n, int f
         hsum(1, 2) += b * d;
         hsum(2, 2) += d * d;
       }
+    }
+    hsum(1, 0) = hsum(0, 1);
+    hsum(2, 0) = hsum(0, 2);
+    hsum(2, 1) = hsum(1, 2);
+    t.htilde[f] = hsum * (st.area / nfit);
+    Eigen::Matrix2d imt = Eigen::Matrix2d::Zero();
+    int edge_count[3] = {0, 0, 0};
+    for (int sf = 0; sf < nsub; ++sf) {
       // The subface's linear gradient: its IMT, and the edge gradients of the edges it sits on.
       auto const& cr = st.corners[sf];
       grad.setZero();
@@ -591,10 +612,6 @@ void fitFaces(TensorSampling const& sampling, double const* values, int n, int f
     for (int k = 0; k < 3; ++k)
       if (edge_count[k] > 0)
         t.edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * n, n) /= edge_count[k];
-    hsum(1, 0) = hsum(0, 1);
-    hsum(2, 0) = hsum(0, 2);
-    hsum(2, 1) = hsum(1, 2);
-    t.htilde[f] = hsum * sub_area;
     t.imt[f] = imt;
   }
 }

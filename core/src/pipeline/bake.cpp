@@ -666,7 +666,9 @@ Result<ChartSet> chartStage(Mesh const& mesh, Signal const& signal, BakeOptions 
   return makeDisks(mesh, *c);
 }
 
-Result<FaceTensors> tensorStage(Mesh const& mesh, Signal const& signal, BakeOptions const& o,
+// shot: the signal is shot from a signal mesh (the fit level: kBakeShotFitLevels from
+// kBakeShotFitLevelsMinFaces faces of `mesh` on).
+Result<FaceTensors> tensorStage(Mesh const& mesh, Signal const& signal, bool shot, BakeOptions const& o,
                                 ProgressCallback const& progress) {
   TensorOptions to;
   to.threads = o.threads;
@@ -676,6 +678,7 @@ Result<FaceTensors> tensorStage(Mesh const& mesh, Signal const& signal, BakeOpti
   // texels on. 40 points (still within the face and its three neighbours) measured better on the
   // bundled models: docs/RESULTS.md, "Fit size".
   to.fit_points = kBakeFitPoints;
+  if (shot && mesh.numFaces() >= kBakeShotFitLevelsMinFaces) to.fit_levels = kBakeShotFitLevels;
   return computeFaceTensors(mesh, signal, to, stageProgress(progress, "tensors"));
 }
 
@@ -1244,6 +1247,7 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
 struct MapState {
   SignalSpec spec;
   std::unique_ptr<Signal> signal;
+  bool shot = false;  // shot from a signal mesh (else the target's own attribute or material)
   std::shared_ptr<SurfaceValues const> values;  // a signal read from a material: its values
   SignalEncoding encoding;
   GltfWriteOptions::Material slot = GltfWriteOptions::Material::kNone;
@@ -1518,7 +1522,7 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
           return cb(r);
         };
       }
-      Result<FaceTensors> tensors = tensorStage(mesh, *signals[i], o, part);
+      Result<FaceTensors> tensors = tensorStage(mesh, *signals[i], maps[i].shot, o, part);
       if (!tensors) return tensors.status();
       map_tensors.push_back(std::move(tensors).value());
     }
@@ -1533,7 +1537,8 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
   } else {
     // The charts and the tensors read the same mesh and signals and not each other's results, and
     // the segmentation runs on one thread (VSA's floods are sequential): on a thread of its own it
-    // runs beside the tensors' parallel fits, which take the job's threads. The results are those
+    // runs beside the tensors' parallel fits, which take the job's other threads (and all of them
+    // once the charts are done: runBeside). The results are those
     // of one after the other. Progress goes out one event at a time: the charts' events, the
     // tensors' as heartbeats of the charts (their last event again) until the charts are done,
     // then the tensors' own. A cancel or a failure of either stops both.
@@ -2022,6 +2027,7 @@ Result<BakeOutputs> bake(BakeInputs const& in, BakeOptions const& o, ProgressCal
     Result<std::unique_ptr<Signal>> signal = signalStage(*inputs, m.spec, o, &m.values);
     if (!signal) return signal.status();
     m.signal = std::move(signal).value();
+    m.shot = inputs->high != nullptr;
     m.encoding = defaultEncoding(m.spec, m.signal->channels());
     Result<GltfWriteOptions::Material> const slot = materialSlot(o, m.spec, m.signal->channels());
     if (!slot) return slot.status();

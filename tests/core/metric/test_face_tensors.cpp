@@ -41,11 +41,16 @@ struct Quadratics {
   }
 };
 
-TEST(FaceTensors, QuadraticSignalHessiansAreExactOnIrregularTiltedPatch) {
+class QuadraticHessiansAtFitLevel : public ::testing::TestWithParam<int> {};
+
+// At every fit level: 0 (the subdivision's own, 3), 2, and 1 (the bake's for shot signals).
+TEST_P(QuadraticHessiansAtFitLevel, AreExactOnIrregularTiltedPatch) {
   Mesh const m = testing_metric::tiltedJitteredPatch(9, 0.3, 7);
   Quadratics const q(3, 11);
   PositionSignal const sig(m, 3, [&](Eigen::Vector3d const& p, double* o) { q(p, o); });
-  Result<FaceTensors> r = computeFaceTensors(m, sig);
+  TensorOptions opt;
+  opt.fit_levels = GetParam();
+  Result<FaceTensors> r = computeFaceTensors(m, sig, opt);
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   FaceTensors const& t = r.value();
   ASSERT_EQ(t.numFaces(), m.numFaces());
@@ -71,6 +76,7 @@ TEST(FaceTensors, QuadraticSignalHessiansAreExactOnIrregularTiltedPatch) {
   EXPECT_LT(worst, 1e-6);
   RecordProperty("worst_relative_error", std::to_string(worst));
 }
+INSTANTIATE_TEST_SUITE_P(FaceTensors, QuadraticHessiansAtFitLevel, ::testing::Values(0, 2, 1));
 
 CanonicalFrame faceFrame(Mesh const& m, int f) {
   return canonicalTriangle(m.V.row(m.F(f, 0)).transpose(), m.V.row(m.F(f, 1)).transpose(),
@@ -186,10 +192,13 @@ void wavySignal(Eigen::Vector3d const& p, double* o) {
   o[2] = std::cos(p.x() + 2 * p.y() - p.z());
 }
 
-TEST(FaceTensors, AffineRuleEqualsRefitInTransformedFrame) {
+class AffineRuleAtFitLevel : public ::testing::TestWithParam<int> {};
+
+TEST_P(AffineRuleAtFitLevel, EqualsRefitInTransformedFrame) {
   Mesh const m = wavySurface();
   PositionSignal const sig(m, 3, wavySignal);
-  TensorOptions const opt;
+  TensorOptions opt;
+  opt.fit_levels = GetParam();
   Result<FaceTensors> r = computeFaceTensors(m, sig, opt);
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   Result<TensorSampling> sampling = TensorSampling::build(m, opt);
@@ -201,7 +210,10 @@ TEST(FaceTensors, AffineRuleEqualsRefitInTransformedFrame) {
   std::uniform_real_distribution<double> u(-1, 1);
   TensorSampling::Stencil st;
   double worst_h = 0, worst_imt = 0, worst_self = 0;
-  int const nsub = sampling->numSubfaces();
+  int const nsub = sampling->numSubfaces(), nfit = sampling->numFitSubfaces();
+  int const levels = opt.fit_levels == 0 ? opt.subdivision_levels : opt.fit_levels;
+  ASSERT_EQ(nfit, 1 << (2 * levels));
+  ASSERT_EQ(nsub, 64);
   for (int f = 0; f < m.numFaces(); f += 3) {
     sampling->stencil(f, st);
     ASSERT_TRUE(st.valid);
@@ -219,7 +231,8 @@ TEST(FaceTensors, AffineRuleEqualsRefitInTransformedFrame) {
     Eigen::Matrix3d h_canon = Eigen::Matrix3d::Zero(), h_tex = Eigen::Matrix3d::Zero();
     Eigen::Matrix2d imt_canon = Eigen::Matrix2d::Zero(), imt_tex = Eigen::Matrix2d::Zero();
     double const sub_area = st.area / nsub;
-    for (int sf = 0; sf < nsub; ++sf) {
+    ASSERT_EQ(static_cast<int>(st.fit_offset.size()), nfit + 1);
+    for (int sf = 0; sf < nfit; ++sf) {
       int const k = st.fit_offset[sf + 1] - st.fit_offset[sf];
       Eigen::MatrixXd P(k, 2), PT(k, 2), Y(k, 3);
       for (int i = 0; i < k; ++i) {
@@ -230,6 +243,8 @@ TEST(FaceTensors, AffineRuleEqualsRefitInTransformedFrame) {
       }
       h_canon += hessianOuterSum(fitQuadraticHessians(P, Y));
       h_tex += hessianOuterSum(fitQuadraticHessians(PT, Y));
+    }
+    for (int sf = 0; sf < nsub; ++sf) {
       Eigen::Matrix<double, 3, 2> C, CT;
       Eigen::MatrixXd YC(3, 3);
       for (int i = 0; i < 3; ++i) {
@@ -241,8 +256,8 @@ TEST(FaceTensors, AffineRuleEqualsRefitInTransformedFrame) {
       imt_canon += linearGradientImt(C, YC, sub_area);
       imt_tex += linearGradientImt(CT, YC, sub_area);
     }
-    h_canon *= sub_area;
-    h_tex *= sub_area;
+    h_canon *= st.area / nfit;
+    h_tex *= st.area / nfit;
     worst_self = std::max(worst_self, relErr(h_canon, r->htilde[f]));
     worst_self = std::max(worst_self, relErr(imt_canon, r->imt[f]));
     worst_h = std::max(worst_h, relErr(transformHtilde(r->htilde[f], J), h_tex));
@@ -258,6 +273,100 @@ TEST(FaceTensors, AffineRuleEqualsRefitInTransformedFrame) {
   Eigen::Matrix2d const Jwrong = A;
   Eigen::Matrix3d const ok = transformHtilde(r->htilde[0], A.inverse());
   EXPECT_GT(relErr(transformHtilde(r->htilde[0], Jwrong), ok), 1e-2);
+}
+INSTANTIATE_TEST_SUITE_P(FaceTensors, AffineRuleAtFitLevel, ::testing::Values(0, 1));
+
+// A coarser fit level fits at the centroids of the coarser subdivision's subfaces, from the same
+// fine subvertices, nearest first; the samples, the subfaces and the IMT stay the fine level's.
+TEST(FaceTensors, CoarserFitLevelFitsAtTheCoarseSubfacesFromTheSameSamples) {
+  Mesh const m = wavySurface();
+  PositionSignal const sig(m, 3, wavySignal);
+  TensorOptions fine, coarse;
+  fine.fit_points = coarse.fit_points = 40;  // the bake's
+  coarse.fit_levels = 2;
+  Result<TensorSampling> sf = TensorSampling::build(m, fine), sc = TensorSampling::build(m, coarse);
+  ASSERT_TRUE(sf.isOk() && sc.isOk());
+  EXPECT_EQ(sc->numSubfaces(), 64);
+  EXPECT_EQ(sc->numFitSubfaces(), 16);
+  EXPECT_EQ(sf->numFitSubfaces(), 64);
+  EXPECT_EQ(sc->points().size(), sf->points().size());
+  TensorSampling::Stencil a, b;
+  for (int f = 0; f < m.numFaces(); f += 5) {
+    sf->stencil(f, a);
+    sc->stencil(f, b);
+    ASSERT_EQ(a.position, b.position);
+    ASSERT_EQ(a.sample, b.sample);
+    // In the fine lattice's coordinates (steps: subvertex 1 and subvertex N + 1 = 9 from 0), each
+    // coarse subface is a triangle of side 2 whose centroid is the mean of the four fine
+    // subfaces' centroids inside it (the 1-to-4 rule).
+    Eigen::Matrix2d E;
+    E << a.position[1] - a.position[0], a.position[9] - a.position[0];
+    Eigen::Matrix2d const Einv = E.inverse();
+    auto lattice = [&](Eigen::Vector2d const& p) -> Eigen::Vector2d { return Einv * (p - a.position[0]); };
+    std::vector<Eigen::Vector2d> mean(16, Eigen::Vector2d::Zero());
+    std::vector<int> count(16, 0);
+    for (int q = 0; q < 64; ++q) {
+      Eigen::Vector2d cq = Eigen::Vector2d::Zero();
+      for (int i : a.corners[q]) cq += a.position[i] / 3.0;
+      Eigen::Vector2d const l = lattice(cq) / 2.0;  // coarse units
+      int const A = static_cast<int>(std::floor(l.x())), B = static_cast<int>(std::floor(l.y()));
+      bool const up = (l.x() - A) + (l.y() - B) < 1;
+      // The coarse subfaces in the order of the fine ones: rows B, in each A, up then down.
+      int s = 0;
+      for (int bb = 0; bb < B; ++bb) s += 2 * (4 - bb) - 1;
+      s += 2 * A + (up ? 0 : 1);
+      ASSERT_LT(s, 16);
+      mean[s] += cq / 4.0;
+      ++count[s];
+    }
+    for (int s = 0; s < 16; ++s) {
+      Eigen::Vector2d const c = b.fit_centre[s];
+      EXPECT_EQ(count[s], 4) << "face " << f << " fit subface " << s;
+      EXPECT_LT((mean[s] - c).norm(), 1e-12 * (1 + c.norm())) << "face " << f << " fit subface " << s;
+      // Nearest first, and truly the nearest of all candidates.
+      std::vector<double> d;
+      for (auto const& p : b.position) d.push_back((p - c).squaredNorm());
+      std::vector<double> sorted = d;
+      std::sort(sorted.begin(), sorted.end());
+      for (int i = 0; i < b.fit_offset[s + 1] - b.fit_offset[s]; ++i)
+        EXPECT_NEAR(d[b.fit[b.fit_offset[s] + i]], sorted[i], 1e-12);
+    }
+  }
+  // The IMT and the edge gradients are the fine subfaces' (the fit level does not enter them).
+  Result<FaceTensors> tf = computeFaceTensors(m, sig, fine), tc = computeFaceTensors(m, sig, coarse);
+  ASSERT_TRUE(tf.isOk() && tc.isOk());
+  for (int f = 0; f < m.numFaces(); ++f) {
+    EXPECT_EQ(tf->imt[f], tc->imt[f]);
+    EXPECT_EQ(tf->X[f], tc->X[f]);
+  }
+  EXPECT_EQ(tf->edge_gradient, tc->edge_gradient);
+  // H~ differs (other fits) but estimates the same mean of H over the face: per face within
+  // RecordProperty's figure, and over the whole surface closer still.
+  double worst = 0;
+  Eigen::Matrix3d sum_f = Eigen::Matrix3d::Zero(), sum_c = Eigen::Matrix3d::Zero();
+  for (int f = 0; f < m.numFaces(); ++f) {
+    worst = std::max(worst, relErr(tc->htilde[f], tf->htilde[f]));
+    sum_f += tf->htilde[f];
+    sum_c += tc->htilde[f];
+  }
+  double const total = relErr(sum_c, sum_f);
+  EXPECT_GT(worst, 0);
+  EXPECT_LT(worst, 0.15);
+  EXPECT_LT(total, 0.02);
+  RecordProperty("worst_relative_difference", std::to_string(worst));
+  RecordProperty("total_relative_difference", std::to_string(total));
+  // The bake's level, 1: four fits per face, a coarser quadrature of the same mean. This surface's
+  // faces are large against its signal's detail (H varies across each), so its total moves by
+  // 8 %; on the bundled models the bake's SAE stayed within 3 % (docs/BENCHMARKS.md).
+  TensorOptions bake = coarse;
+  bake.fit_levels = 1;
+  Result<FaceTensors> t1 = computeFaceTensors(m, sig, bake);
+  ASSERT_TRUE(t1.isOk());
+  Eigen::Matrix3d sum_1 = Eigen::Matrix3d::Zero();
+  for (int f = 0; f < m.numFaces(); ++f) sum_1 += t1->htilde[f];
+  double const total1 = relErr(sum_1, sum_f);
+  EXPECT_LT(total1, 0.12);
+  RecordProperty("total_relative_difference_level_1", std::to_string(total1));
 }
 
 TEST(FaceTensors, SharedSubverticesAreSampledOnce) {
@@ -293,7 +402,7 @@ TEST(FaceTensors, SharedSubverticesAreSampledOnce) {
     int nn = 0;
     for (int i = 0; i < 3; ++i) nn += adj.neighbour[f][i] >= 0;
     EXPECT_EQ(static_cast<int>(st.position.size()), 45 + 36 * nn);
-    for (int sf = 0; sf < s->numSubfaces(); ++sf)
+    for (int sf = 0; sf < s->numFitSubfaces(); ++sf)
       EXPECT_GE(st.fit_offset[sf + 1] - st.fit_offset[sf], 15);
   }
 }
@@ -312,10 +421,12 @@ TEST(FaceTensors, NearestSubverticesIncludeNeighboursNearEdges) {
   ASSERT_GE(interior_face, 0);
   s->stencil(interior_face, st);
   int from_neighbours = 0;
-  for (int sf = 0; sf < s->numSubfaces(); ++sf) {
+  ASSERT_EQ(s->numFitSubfaces(), s->numSubfaces());  // the default: fits at the subfaces
+  for (int sf = 0; sf < s->numFitSubfaces(); ++sf) {
     // Sorted by distance to the centroid, and truly the nearest (brute force check).
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
     for (int i : st.corners[sf]) c += st.position[i] / 3.0;
+    EXPECT_LT((c - st.fit_centre[sf]).norm(), 1e-12);
     std::vector<double> d;
     for (auto const& p : st.position) d.push_back((p - c).squaredNorm());
     std::vector<double> sorted = d;
@@ -354,6 +465,11 @@ TEST(FaceTensors, RejectsBadOptionsAndMeshesAndHonoursCancel) {
   EXPECT_EQ(computeFaceTensors(m, sig, bad).status().code(), StatusCode::kInvalidArgument);
   bad = {};
   bad.subdivision_levels = 0;
+  EXPECT_EQ(computeFaceTensors(m, sig, bad).status().code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.fit_levels = 4;  // finer than the subdivision (3)
+  EXPECT_EQ(computeFaceTensors(m, sig, bad).status().code(), StatusCode::kInvalidArgument);
+  bad.fit_levels = -1;
   EXPECT_EQ(computeFaceTensors(m, sig, bad).status().code(), StatusCode::kInvalidArgument);
   Result<FaceTensors> cancelled =
       computeFaceTensors(m, sig, {}, [](Progress const&) { return false; });

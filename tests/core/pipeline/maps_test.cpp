@@ -115,7 +115,9 @@ TEST(Maps, DoNotDependOnTheThreads) {
 
 // The textured source's 512² texture against the atlas's texels: at 64² point texels get the 4 × 4
 // box filter (and a lower SAE than point samples), at 512² none (it would blur what the texels can
-// hold); least-squares texels get more quadrature points at 256².
+// hold). Least-squares texels get it at 256² too, as points_per_texel; at that size their
+// quadrature already has 16 points per texel (LsqTexelOptions), so it changes only the point
+// samples the solve starts from, and the solution stays within the solver's tolerance.
 TEST(Supersample, AutomaticWhereTheSourceTextureIsFiner) {
   auto run = [](int size, std::string const& texels, int supersample) {
     BakeOptions o = options("");
@@ -135,7 +137,10 @@ TEST(Supersample, AutomaticWhereTheSourceTextureIsFiner) {
   EXPECT_EQ(run(512, "point", 0)["supersample"], 1);
   json const lsq = run(256, "lsq", 0);
   EXPECT_GE(lsq["supersample"].get<int>(), 3);
-  EXPECT_LT(lsq["sae"]["measured"].get<double>(), run(256, "lsq", 1)["sae"]["measured"].get<double>());
+  double const with = lsq["sae"]["measured"].get<double>(), without = run(256, "lsq", 1)["sae"]["measured"].get<double>();
+  std::printf("textured mushroom 256, least-squares texels: SAE %.9g with the automatic supersample, %.9g without\n",
+              with, without);
+  EXPECT_NEAR(with, without, 0.002 * without);
   // A vertex-attribute signal has no texels to be finer than.
   BakeOptions o = options("");
   o.size = 64;

@@ -12,8 +12,9 @@
 // times 1-to-4; the signal is sampled once per distinct subvertex of the mesh (subvertices on a shared
 // edge or vertex are the same surface point and share one sample); for each subface of f a
 // least-squares quadratic is fitted per channel to the `fit_points` subvertices nearest the
-// subface's centroid (from f and its neighbours) and its second derivatives give
-// H = Σ_k h_k h_k^T; H~(f) = area3D(f) * mean of H over the subfaces. IMT(f) sums, over the subfaces,
+// subface's centroid (from f and its neighbours; the subfaces of `fit_levels` subdivisions, by
+// default the same ones) and its second derivatives give H = Σ_k h_k h_k^T;
+// H~(f) = area3D(f) * mean of H over the fitted subfaces. IMT(f) sums, over the subfaces,
 // the subface's area times G^T G, G the linear gradient of the samples at its three corners.
 #pragma once
 
@@ -34,6 +35,13 @@ struct TensorOptions {
   int subdivision_levels = 3;  // default 3: 1-to-4 subdivisions (4^3 = 64 subfaces, 45 subvertices
                                // per face); allowed 1..5
   int fit_points = 15;         // default 15: subvertices per least-squares quadratic; allowed 6..64
+  // default 0 (= subdivision_levels, the paper's): the 1-to-4 subdivisions of the face at whose
+  // subfaces' centroids the quadratics are fitted, 1..subdivision_levels. H~(f) is the face's
+  // area times the mean of H over those 4^fit_levels subfaces; the samples, the IMT and the edge
+  // gradients stay those of the finer subdivision_levels. With fit_points near the face's own
+  // subvertex count, neighbouring subfaces' fits share most of their points, so a coarser level
+  // estimates the same mean with 4^(subdivision_levels - fit_levels) times fewer fits.
+  int fit_levels = 0;
   int threads = 1;             // default 1: worker threads, 0 = all hardware threads; the result is
                                // bit-identical for any thread count
   // default 32768: sample points per Signal::evaluateMany call, also the grain at which a cancel
@@ -106,6 +114,7 @@ class TensorSampling {
   // The distinct sample points (each surface point once).
   std::vector<SurfacePoint> const& points() const;
   int numSubfaces() const;     // 4^subdivision_levels
+  int numFitSubfaces() const;  // 4^fit_levels: the subfaces a quadratic is fitted for
   int numSubvertices() const;  // (N+1)(N+2)/2 per face, N = 2^subdivision_levels
   // Per subface (the order of Stencil::corners): bit k set when one of its sides lies on the
   // face's edge k, the edge opposite corner k.
@@ -117,16 +126,18 @@ class TensorSampling {
                                             // first (numSubvertices()), then each neighbour's
                                             // subvertices that are not on the shared edge
     std::vector<int> sample;                // per candidate: index into points()
-    // Per subface sf, the subvertices of its fit are fit[fit_offset[sf] .. fit_offset[sf+1])
-    // (candidate indices, nearest to the subface centroid first, ties: lower index): the
-    // fit_points nearest, extended by the next nearest when those determine no quadratic (a
-    // sliver face's nearest subvertices lie on two lines).
-    std::vector<int> fit_offset;  // #subfaces + 1
+    // Per fit subface s (numFitSubfaces(); the subfaces themselves when fit_levels is
+    // subdivision_levels), the subvertices of its fit are fit[fit_offset[s] .. fit_offset[s+1])
+    // (candidate indices, nearest to fit_centre[s] first, ties: lower index): the fit_points
+    // nearest, extended by the next nearest when those determine no quadratic (a sliver face's
+    // nearest subvertices lie on two lines).
+    std::vector<Eigen::Vector2d> fit_centre;  // per fit subface: its centroid, f's canonical frame
+    std::vector<int> fit_offset;  // #fit subfaces + 1
     std::vector<int> fit;
     // Per fit entry: its weights in h = Σ_i weights[i] * value_i ([h_ss, h_st, h_tt] of the
     // least-squares quadratic, per channel).
     std::vector<Eigen::Vector3d> weights;
-    // Per subface: conditioning of the fit in [0, 1] (affine invariant; < 1e-6: degenerate, the
+    // Per fit subface: conditioning of the fit in [0, 1] (affine invariant; < 1e-6: degenerate, the
     // minimum-norm fit is used).
     std::vector<double> conditioning;
     std::vector<std::array<int, 3>> corners;  // per subface, its corners (f's own candidates), CCW
