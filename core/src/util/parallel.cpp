@@ -34,6 +34,28 @@ class ThreadBudget {
   int saved_;
 };
 
+// While runBeside's side task runs, it holds one of the threads of the loops that main() starts on
+// its thread: each such loop's last helper waits at this gate until the side task is done (or its
+// loop has no chunk left), then takes chunks like the others. So the job runs the threads it was
+// given, and none stays idle once the side task ends.
+struct BesideGate {
+  std::mutex mu;
+  std::condition_variable cv;
+  bool open = false;
+  void release() {
+    {
+      std::lock_guard lock(mu);
+      open = true;
+    }
+    cv.notify_all();
+  }
+  void poke() {  // a loop's chunks are all taken: its waiting helper need not wait any more
+    { std::lock_guard lock(mu); }
+    cv.notify_all();
+  }
+};
+thread_local BesideGate* t_gate = nullptr;
+
 }  // namespace
 
 int availableThreads(int threads) {
@@ -59,8 +81,20 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
     int64_t const c = next.fetch_add(1);
     return c < num_chunks ? c : -1;
   };
-  auto helper = [&] {
+  // The gate holds back one helper of this loop (with two threads or more; else of the loops
+  // inside its chunks, which get its budget): the loops inside the chunks of a gated loop run on
+  // the threads it gives them.
+  BesideGate* const gate = n >= 2 ? t_gate : nullptr;
+  BesideGate* const outer_gate = t_gate;
+  if (gate) t_gate = nullptr;
+  auto helper = [&](bool gated) {
     ThreadBudget const in_chunk(inner);
+    if (gated) {
+      std::unique_lock lock(gate->mu);
+      gate->cv.wait(lock, [&] {
+        return gate->open || stop.load() || next.load() >= num_chunks;
+      });
+    }
     for (int64_t c; (c = take()) >= 0;) {
       work(c);
       done.fetch_add(1);
@@ -72,7 +106,7 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
   };
   std::vector<std::thread> pool;
   pool.reserve(static_cast<size_t>(n - 1));
-  for (int t = 1; t < n; ++t) pool.emplace_back(helper);
+  for (int t = 1; t < n; ++t) pool.emplace_back(helper, gate != nullptr && t == n - 1);
   bool ok = true;
   auto tell = [&] {
     if (ok && progress && !progress(double(done.load()) / double(num_chunks))) {
@@ -85,6 +119,7 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
     done.fetch_add(1);
     tell();
   }
+  if (gate) gate->poke();
   // No chunk left to take: the calling thread keeps reporting (and so keeps a stop request
   // effective) while the helpers finish theirs.
   {
@@ -99,6 +134,7 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
     }
   }
   for (auto& th : pool) th.join();
+  t_gate = outer_gate;
   if (ok && done.load() == num_chunks) tell();  // the final 1.0 when the caller ran no last chunk
   return ok;
 }
@@ -153,11 +189,18 @@ bool parallelForTicked(int64_t num_chunks, int threads, std::vector<double> cons
 
 void runBeside(std::function<void()> const& side, std::function<void()> const& main) {
   int const budget = t_thread_budget;  // the side thread shares the caller's
-  std::thread t([&side, budget] {
+  BesideGate gate;
+  std::thread t([&side, &gate, budget] {
     ThreadBudget const b(budget);
     side();
+    gate.release();
   });
-  main();
+  {
+    BesideGate* const saved = t_gate;
+    t_gate = &gate;
+    main();
+    t_gate = saved;
+  }
   t.join();
 }
 

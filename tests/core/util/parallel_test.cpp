@@ -9,6 +9,7 @@
 #include <cmath>
 #include <algorithm>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -181,6 +182,52 @@ TEST(RunBeside, RunsBothAtOnceAndReturnsWhenBothHave) {
   EXPECT_TRUE(side_started && main_started);
   EXPECT_EQ(main_id, std::this_thread::get_id());
   EXPECT_NE(side_id, main_id);
+}
+
+// While the side task runs it stands for one of the threads of main's loops: a loop of two threads
+// runs its chunks on the calling thread alone, and its helper joins once the side task is done.
+TEST(RunBeside, MainsLoopsRunOneThreadFewerUntilTheSideIsDone) {
+  std::atomic<int> chunks_done{0};
+  std::atomic<bool> side_done{false};
+  std::thread::id const caller = std::this_thread::get_id();
+  std::mutex mu;
+  std::vector<std::pair<bool, std::thread::id>> ran;  // per chunk: side done when it started, its thread
+  runBeside(
+      [&] {
+        while (chunks_done.load() < 20) std::this_thread::yield();
+        side_done = true;
+      },
+      [&] {
+        EXPECT_TRUE(parallelFor(200, 2, [&](int64_t) {
+          bool const after = side_done.load();
+          std::this_thread::sleep_for(std::chrono::microseconds(300));
+          {
+            std::lock_guard lock(mu);
+            ran.emplace_back(after, std::this_thread::get_id());
+          }
+          ++chunks_done;
+        }));
+      });
+  ASSERT_EQ(ran.size(), 200u);
+  int before = 0, helper_after = 0;
+  for (auto const& [after, id] : ran) {
+    if (!after) {
+      ++before;
+      EXPECT_EQ(id, caller);  // the helper waited at the gate
+    } else if (id != caller) {
+      ++helper_after;
+    }
+  }
+  EXPECT_GE(before, 20);
+  EXPECT_GT(helper_after, 0);  // and joined
+  // Outside runBeside the same loop uses both threads from the start.
+  std::set<std::thread::id> ids;
+  parallelFor(2, 2, [&](int64_t) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::lock_guard lock(mu);
+    ids.insert(std::this_thread::get_id());
+  });
+  EXPECT_EQ(ids.size(), 2u);
 }
 
 TEST(ParallelFor, ZeroThreadsMeansTheHardware) {

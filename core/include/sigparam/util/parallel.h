@@ -53,9 +53,11 @@ bool parallelForTicked(int64_t num_chunks, int threads, std::vector<double> cons
                        std::function<bool(double)> const& progress);
 
 // Runs side() on a thread of its own while main() runs on the calling thread; returns when both
-// have. For two independent stages one of which is serial; the loops inside either may use their
-// own threads (side shares the caller's, as a chunk would). Neither may throw: an exception
-// escaping either ends the process.
+// have. For two independent stages one of which is serial. The loops inside side() may use their
+// own threads (side shares the caller's budget, as a chunk would); a loop that main() starts on its
+// thread runs one helper fewer until side() is done, when that helper joins it (the side thread
+// stands for it meanwhile: the threads running stay the ones given). Neither may throw: an
+// exception escaping either ends the process.
 void runBeside(std::function<void()> const& side, std::function<void()> const& main);
 
 }  // namespace sigparam
