@@ -8,8 +8,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
+#include "sigparam/charts/segment.h"
 #include "sigparam/mesh/gltf_io.h"
 #include "sigparam/metric/face_tensors.h"
 #include "sigparam/signal/normal_shooting.h"
@@ -113,13 +115,26 @@ class TimedSignal : public sigparam::Signal {
   sigparam::Signal const& s_;
 };
 
+// fandisk-high's normal shot onto fandisk-low; null (the benchmark skipped) when either fails.
+std::unique_ptr<sigparam::Signal> shotFandiskNormal(benchmark::State& state) {
+  Fandisk const& f = fandisk();
+  if (!f.ok) {
+    state.SkipWithError("fandisk not loaded");
+    return nullptr;
+  }
+  auto shot = sigparam::makeShotSignal(f.low, f.high, sigparam::parseSignalSpec("normal").value());
+  if (!shot.isOk()) {
+    state.SkipWithError(shot.status().toString().c_str());
+    return nullptr;
+  }
+  return std::move(shot).value();
+}
+
 void BM_FaceTensorsShotNormal(benchmark::State& state) {
   Fandisk const& f = fandisk();
-  if (!f.ok) return state.SkipWithError("fandisk not loaded");
-  auto spec = sigparam::parseSignalSpec("normal");
-  auto shot = sigparam::makeShotSignal(f.low, f.high, spec.value());
-  if (!shot.isOk()) return state.SkipWithError(shot.status().toString().c_str());
-  TimedSignal const sig(*shot.value());
+  std::unique_ptr<sigparam::Signal> const shot = shotFandiskNormal(state);
+  if (!shot) return;
+  TimedSignal const sig(*shot);
   double total = 0;
   int iters = 0;
   for (auto _ : state) {
@@ -135,6 +150,24 @@ void BM_FaceTensorsShotNormal(benchmark::State& state) {
   state.counters["metric_s"] = (total - sig.seconds) / iters;
 }
 BENCHMARK(BM_FaceTensorsShotNormal)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// The charts stage's segmentation (VSA with the signal term, one thread: its floods are serial) of
+// fandisk-low with the normal shot from fandisk-high, as the bake runs it (default options).
+void BM_SegmentFandiskShotNormal(benchmark::State& state) {
+  Fandisk const& f = fandisk();
+  std::unique_ptr<sigparam::Signal> const shot = shotFandiskNormal(state);
+  if (!shot) return;
+  int charts = 0;
+  for (auto _ : state) {
+    auto c = sigparam::segmentCharts(f.low, shot.get(), {});
+    if (!c.isOk()) return state.SkipWithError(c.status().toString().c_str());
+    charts = c.value().count;
+    benchmark::DoNotOptimize(c.value().face_chart.data());
+  }
+  state.counters["faces"] = f.low.numFaces();
+  state.counters["charts"] = charts;
+}
+BENCHMARK(BM_SegmentFandiskShotNormal)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 

@@ -6,9 +6,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <queue>
+#include <vector>
 
 #include "sigparam/mesh/topology.h"
+#include "sigparam/util/quaternary_heap.h"
 
 namespace sigparam {
 namespace {
@@ -55,11 +56,19 @@ std::vector<int> flood(Graph const& graph, std::vector<Feature> const& feat,
       return c != o.c ? c > o.c : (face != o.face ? face > o.face : proxy > o.proxy);
     }
   };
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
+  QuaternaryHeap<Item> pq;
+  pq.reserve(static_cast<size_t>(nf) + 64);
+  // The proxy whose item a node was pushed with last: a node's item for a proxy is the same
+  // whichever neighbour pushes it (its cost depends on the node and the proxy only), so a second
+  // one is a copy that would pop right after the first and be skipped. Items are ordered totally
+  // (cost, node, proxy), so leaving the copies out pops the same sequence.
+  std::vector<int> pushed(nf, -1);
   auto grow = [&](int from, int p) {
     for (int e = graph.offset[from]; e < graph.offset[from + 1]; ++e) {
       int const g = graph.nbr[e];
-      if (label[g] < 0) pq.push({cost(feat[g], proxies[p].mean, area[g]), g, p});
+      if (label[g] >= 0 || pushed[g] == p) continue;
+      pushed[g] = p;
+      pq.push({cost(feat[g], proxies[p].mean, area[g]), g, p});
     }
   };
   for (int p = 0; p < static_cast<int>(proxies.size()); ++p) {
@@ -69,8 +78,7 @@ std::vector<int> flood(Graph const& graph, std::vector<Feature> const& feat,
     grow(s, p);
   }
   while (!pq.empty()) {
-    Item it = pq.top();
-    pq.pop();
+    Item const it = pq.popMin();
     if (label[it.face] >= 0) continue;
     label[it.face] = it.proxy;
     grow(it.face, it.proxy);
