@@ -246,6 +246,7 @@ Result<RepairReport> repairMesh(Mesh& mesh, RepairOptions const& options) {
     double const diag = boundingBoxDiagonal(mesh);
     double const tol = options.zero_area_tolerance * diag * diag;
     std::unordered_set<PositionKey, PositionKeyHash> seen;  // sorted welded triples (reusing the key type)
+    if (options.drop_duplicate_faces) seen.reserve(static_cast<size_t>(mesh.numFaces()));
     int const nf = mesh.numFaces();
     std::vector<int> keep;
     keep.reserve(nf);

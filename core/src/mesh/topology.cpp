@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstring>
-#include <unordered_map>
 
 namespace sigparam {
 uint64_t weldBits(double v) {
@@ -26,31 +25,87 @@ PositionKey positionKey(double x, double y, double z) {
 std::vector<int> weldByPosition(Mesh const& mesh) {
   int const n = mesh.numVertices();
   std::vector<int> rep(n);
-  std::unordered_map<PositionKey, int, PositionKeyHash> first;
-  first.reserve(static_cast<size_t>(n) * 2);
+  // Open addressing with linear probing over the vertices' indices: the first (smallest) index of
+  // each position is the one stored, and later ones find it.
+  size_t cap = 16;
+  while (cap < 2 * static_cast<size_t>(n)) cap <<= 1;
+  size_t const mask = cap - 1;
+  std::vector<int> slot(cap, -1);
+  std::vector<PositionKey> key(n);
+  PositionKeyHash const hash;
+  // The hash's low bits are poor for float32 coordinates (their doubles end in 29 zero bits):
+  // mixed (the splitmix64 finalizer) before they index the table.
+  auto const index = [&](PositionKey const& k) {
+    uint64_t z = hash(k);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return static_cast<size_t>(z ^ (z >> 31)) & mask;
+  };
   for (int v = 0; v < n; ++v) {
     PositionKey const k = positionKey(mesh.V(v, 0), mesh.V(v, 1), mesh.V(v, 2));
-    auto [it, inserted] = first.emplace(k, v);
-    rep[v] = it->second;
+    key[v] = k;
+    size_t h = index(k);
+    while (slot[h] >= 0 && !(key[slot[h]] == k)) h = (h + 1) & mask;
+    if (slot[h] < 0) slot[h] = v;
+    rep[v] = slot[h];
   }
   return rep;
 }
 
 std::vector<EdgeSide> sortedEdgeSides(Mesh const& mesh, std::vector<int> const& weld) {
-  std::vector<EdgeSide> he;
-  he.reserve(static_cast<size_t>(mesh.numFaces()) * 3);
-  for (int f = 0; f < mesh.numFaces(); ++f) {
-    for (int i = 0; i < 3; ++i) {
-      uint32_t a = static_cast<uint32_t>(weld[mesh.F(f, (i + 1) % 3)]);
-      uint32_t b = static_cast<uint32_t>(weld[mesh.F(f, (i + 2) % 3)]);
-      if (a > b) std::swap(a, b);
-      he.push_back({(static_cast<uint64_t>(a) << 32) | b, f, i});
+  int const nf = mesh.numFaces();
+  size_t const n = static_cast<size_t>(nf) * 3;
+  auto const pair = [&](int f, int i) {  // side (f, i)'s welded vertices, a ≤ b
+    uint32_t a = static_cast<uint32_t>(weld[mesh.F(f, (i + 1) % 3)]);
+    uint32_t b = static_cast<uint32_t>(weld[mesh.F(f, (i + 2) % 3)]);
+    return a <= b ? std::pair(a, b) : std::pair(b, a);
+  };
+  uint32_t top = 0;
+  for (int f = 0; f < nf; ++f)
+    for (int i = 0; i < 3; ++i) top = std::max(top, pair(f, i).first);
+  std::vector<EdgeSide> out(n);
+  if (static_cast<size_t>(top) >= 4 * n + 1024) {  // representatives far beyond the sides' count
+    for (int f = 0; f < nf; ++f)
+      for (int i = 0; i < 3; ++i) {
+        auto const [a, b] = pair(f, i);
+        out[3 * static_cast<size_t>(f) + i] = {(static_cast<uint64_t>(a) << 32) | b, f, i};
+      }
+    std::sort(out.begin(), out.end(), [](EdgeSide const& l, EdgeSide const& r) {
+      return l.key != r.key ? l.key < r.key : (l.face != r.face ? l.face < r.face : l.corner < r.corner);
+    });
+    return out;
+  }
+  // Counting sort by a, which keeps the (face, corner) order within a bucket, then each bucket (the
+  // few sides whose smaller vertex is a) sorted by b, stably: the order of (key, face, corner). One
+  // array of sides: on this machine a fresh page costs more than the pass that fills it.
+  std::vector<uint32_t> start(static_cast<size_t>(top) + 2, 0);
+  for (int f = 0; f < nf; ++f)
+    for (int i = 0; i < 3; ++i) ++start[pair(f, i).first + 1];
+  for (size_t v = 1; v < start.size(); ++v) start[v] += start[v - 1];
+  {
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (int f = 0; f < nf; ++f)
+      for (int i = 0; i < 3; ++i) {
+        auto const [a, b] = pair(f, i);
+        out[fill[a]++] = {(static_cast<uint64_t>(a) << 32) | b, f, i};
+      }
+  }
+  auto const by_key = [](EdgeSide const& l, EdgeSide const& r) { return l.key < r.key; };
+  for (size_t v = 0; v + 1 < start.size(); ++v) {
+    // Insertion sort: buckets hold about six sides (a vertex's edges to larger vertices, twice);
+    // a large fan's bucket is merge sorted.
+    if (start[v + 1] - start[v] > 32) {
+      std::stable_sort(out.begin() + start[v], out.begin() + start[v + 1], by_key);
+      continue;
+    }
+    for (uint32_t i = start[v] + 1; i < start[v + 1]; ++i) {
+      EdgeSide const x = out[i];
+      uint32_t j = i;
+      for (; j > start[v] && x.key < out[j - 1].key; --j) out[j] = out[j - 1];
+      out[j] = x;
     }
   }
-  std::sort(he.begin(), he.end(), [](EdgeSide const& l, EdgeSide const& r) {
-    return l.key != r.key ? l.key < r.key : (l.face != r.face ? l.face < r.face : l.corner < r.corner);
-  });
-  return he;
+  return out;
 }
 
 FaceAdjacency faceAdjacency(Mesh const& mesh, std::vector<int> const& weld_in, bool uv_seams) {
