@@ -5,11 +5,13 @@
 
 #include "bake_args.h"
 #include "local_commands.h"
+#include "sigparam/util/allocator.h"
 #ifdef SIGPARAM_WITH_REMOTE
 #include "remote/remote_commands.h"
 #endif
 
 int main(int argc, char** argv) {
+  sigparam::configureAllocator();  // before the first allocation of note (util/allocator.h)
   CLI::App app{"sigparam: signal-specialized texture atlases (piecewise-linear metric, Tewari et al.)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "sigparam 0.1.0");

@@ -25,6 +25,7 @@
 #include "sql_store.h"
 #include "uploads.h"
 #include "watch_hub.h"
+#include "sigparam/util/allocator.h"
 
 namespace {
 
@@ -57,6 +58,7 @@ constexpr char kServiceName[] = "sigparam.v1.Sigparam";
 }  // namespace
 
 int main(int argc, char** argv) {
+  sigparam::configureAllocator();  // before the first allocation of note (util/allocator.h)
   using namespace sigparam::server;
   CLI::App app{"sigparam-server: signal-specialized texture atlas bakes as gRPC jobs (sigparam.v1)"};
   std::string listen = "0.0.0.0:50051";
