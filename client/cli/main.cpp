@@ -11,7 +11,7 @@
 #endif
 
 int main(int argc, char** argv) {
-  sigparam::configureAllocator();  // before the first allocation of note (util/allocator.h)
+  sigparam::configureProcessMemory(argv);  // first: it may execute the program again (util/allocator.h)
   CLI::App app{"sigparam: signal-specialized texture atlases (piecewise-linear metric, Tewari et al.)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "sigparam 0.1.0");

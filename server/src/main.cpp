@@ -58,7 +58,7 @@ constexpr char kServiceName[] = "sigparam.v1.Sigparam";
 }  // namespace
 
 int main(int argc, char** argv) {
-  sigparam::configureAllocator();  // before the first allocation of note (util/allocator.h)
+  sigparam::configureProcessMemory(argv);  // first: it may execute the program again (util/allocator.h)
   using namespace sigparam::server;
   CLI::App app{"sigparam-server: signal-specialized texture atlas bakes as gRPC jobs (sigparam.v1)"};
   std::string listen = "0.0.0.0:50051";
@@ -240,9 +240,10 @@ int main(int argc, char** argv) {
     Maintenance maintenance(cfg, *store, *store, runner, metrics, state, set_ready);
     maintenance.start();  // the first readiness check runs before it returns
     spdlog::info("sigparam-server {} listening on port {} ({}), store {}, {} worker(s) of {} thread(s) and {} MiB "
-                 "each, queue {}{}{}", cfg.replica_id, port, listen, store->describe(), cfg.workers, threadsPerJob(cfg),
+                 "each, queue {}{}{}, heap {}", cfg.replica_id, port, listen, store->describe(), cfg.workers, threadsPerJob(cfg),
                  jobMemoryBytes(cfg) >> 20, cfg.queue_size, tls_cert.empty() ? "" : ", TLS",
-                 tokens_file.empty() ? "" : ", bearer tokens");
+                 tokens_file.empty() ? "" : ", bearer tokens",
+                 sigparam::heapHugePagesRequested() ? "on transparent huge pages" : "on 4 KiB pages");
     if (!port_file.empty()) {
       std::string tmp = port_file + ".tmp";
       std::ofstream(tmp) << port << "\n";

@@ -4,6 +4,7 @@
 
 #include "../core/param/param_test_support.h"
 #include "sigparam/param/parameterize_chart.h"
+#include "sigparam/util/allocator.h"
 
 namespace {
 
@@ -41,4 +42,13 @@ BENCHMARK(BM_ParamLionHeadConstant)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ParamLionHeadStretch)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-BENCHMARK_MAIN();
+// The memory settings of the CLI and the server (util/allocator.h), so that the stages are measured
+// as they run there; GLIBC_TUNABLES=glibc.malloc.hugetlb=0 measures them on 4 KiB pages.
+int main(int argc, char** argv) {
+  sigparam::configureProcessMemory(argv);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -4,6 +4,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -592,6 +593,47 @@ bool lionHeadRequest(Conn& c, int size, v1::SubmitJobRequest* req) {
   req->set_signal_blob_id(high);
   req->mutable_options()->set_size(size);
   return true;
+}
+
+// The server executes itself again with glibc.malloc.hugetlb=1 where the kernel allows transparent
+// huge pages (util/allocator.h): its environment then names the tunable, its log says so, and it
+// serves a bake; a GLIBC_TUNABLES that names the tunable already (here opting out) is left as it is.
+TEST(Server, ItsHeapIsOnTransparentHugePagesUnlessTheTunableIsSet) {
+  std::string thp;
+  std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), thp);
+  bool const allowed = !thp.empty() && thp.find("[never]") == std::string::npos;
+  auto environ_of = [](pid_t pid) {
+    std::string env = readAll("/proc/" + std::to_string(pid) + "/environ");
+    std::replace(env.begin(), env.end(), '\0', '\n');
+    return env;
+  };
+  char const* saved = std::getenv("GLIBC_TUNABLES");
+  std::string const saved_value = saved ? saved : "";
+  unsetenv("GLIBC_TUNABLES");
+  {
+    TempDir dir;
+    ServerProcess server(dir.path + "/data");
+    std::string const env = environ_of(server.pid());
+    EXPECT_EQ(env.find("GLIBC_TUNABLES=glibc.malloc.hugetlb=1\n") != std::string::npos, allowed) << env;
+    EXPECT_NE(server.log().find(allowed ? "heap on transparent huge pages" : "heap on 4 KiB pages"), std::string::npos)
+        << server.log();
+    Conn c(server.address());
+    v1::SubmitJobRequest req;
+    ASSERT_TRUE(lionHeadRequest(c, 128, &req));
+    v1::SubmitJobResponse resp;
+    ASSERT_TRUE(c.submit(req, &resp).ok());
+    v1::Job const j = c.waitDone(resp.job().id(), 120);
+    EXPECT_EQ(j.state(), v1::JOB_STATE_SUCCEEDED) << j.DebugString();
+  }
+  setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=0", 1);
+  {
+    TempDir dir;
+    ServerProcess server(dir.path + "/data");
+    std::string const env = environ_of(server.pid());
+    EXPECT_NE(env.find("GLIBC_TUNABLES=glibc.malloc.hugetlb=0\n"), std::string::npos) << env;
+    EXPECT_NE(server.log().find("heap on 4 KiB pages"), std::string::npos) << server.log();
+  }
+  if (saved) setenv("GLIBC_TUNABLES", saved_value.c_str(), 1); else unsetenv("GLIBC_TUNABLES");
 }
 
 TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {

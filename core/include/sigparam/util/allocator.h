@@ -1,18 +1,23 @@
-// The process's heap settings for a bake: called first thing by the `sigparam` CLI and the server
+// The process's memory settings for a bake: called first thing by the `sigparam` CLI and the server
 // (the library itself never changes them; a program embedding it may call this too).
 //
-// glibc serves a request from 128 KiB up with a fresh mmap until its threshold has adapted, and gives
-// the top of the heap back once 128 KiB of it are free; every such block is faulted in again page by
-// page when it is next used, and the bake's stages allocate and drop arrays of that size all the time
-// (a sorted array of edge sides, a block of sample points, a chart's system). On this project's
-// 2-core VM a page fault costs microseconds: fandisk-low at 1024 spent about 7 % of its wall time
-// faulting pages it had just returned (docs/BENCHMARKS.md "The heap kept").
+// On this project's 2-core VM a page fault costs microseconds, and the stages fill tens of MB of
+// fresh arrays each (a BVH's items and nodes, sorted edge sides, blocks of sample points), so that
+// faulting pages in was a large share of the work: building fandisk-high's BVH took 179 ms at two
+// threads with 4 KiB pages and 45 ms with transparent huge pages (docs/BENCHMARKS.md "Pages").
+// Two settings:
 //
-// configureAllocator() sets the mmap threshold to kMmapThreshold (glibc's own upper bound for its
-// adaptive threshold; larger blocks are still mapped and returned on free) and the trim threshold to
-// kTrimThreshold, so that at most that much free memory at the top of each arena stays mapped. The
-// peak RSS grows by at most about that much per arena. No effect but returning false where the C
-// library is not glibc.
+// - Transparent huge pages for the heap (glibc's tunable glibc.malloc.hugetlb=1: malloc asks the
+//   kernel for 2 MiB pages with madvise where the kernel allows it). A tunable is read when the
+//   process starts only, so configureProcessMemory adds it to GLIBC_TUNABLES and executes the
+//   program again (/proc/self/exe, the same arguments and process id) — unless GLIBC_TUNABLES
+//   already names glibc.malloc.hugetlb (set it to 0 to opt out), the kernel's
+//   /sys/kernel/mm/transparent_hugepage/enabled says "never" or is absent, or the exec fails (then
+//   the process goes on with 4 KiB pages).
+// - glibc's mmap threshold fixed at kMmapThreshold (its own upper bound for the adaptive one; larger
+//   blocks are still mapped and returned on free) and its trim threshold at kTrimThreshold, so that
+//   short-lived arrays are reused from the heap instead of being mapped, returned and faulted in
+//   again; at most kTrimThreshold of free memory at the top of each arena stays mapped.
 #pragma once
 
 #include <cstddef>
@@ -22,7 +27,13 @@ namespace sigparam {
 inline constexpr size_t kMmapThreshold = size_t{32} << 20;
 inline constexpr size_t kTrimThreshold = size_t{16} << 20;
 
-// true when both settings took effect.
-bool configureAllocator();
+// argv: main's, null-terminated (argv[argc] == nullptr). Returns (when it does not execute the
+// program again) true when the mmap and trim thresholds took effect; false where the C library is
+// not glibc.
+bool configureProcessMemory(char** argv);
+
+// Whether this process's heap asks for transparent huge pages (GLIBC_TUNABLES names
+// glibc.malloc.hugetlb with a value other than 0).
+bool heapHugePagesRequested();
 
 }  // namespace sigparam
