@@ -243,7 +243,7 @@ int main(int argc, char** argv) {
                  "each, queue {}{}{}, heap {}", cfg.replica_id, port, listen, store->describe(), cfg.workers, threadsPerJob(cfg),
                  jobMemoryBytes(cfg) >> 20, cfg.queue_size, tls_cert.empty() ? "" : ", TLS",
                  tokens_file.empty() ? "" : ", bearer tokens",
-                 sigparam::heapHugePagesRequested() ? "on transparent huge pages" : "on 4 KiB pages");
+                 sigparam::heapOnHugePages() ? "on transparent huge pages" : "on 4 KiB pages");
     if (!port_file.empty()) {
       std::string tmp = port_file + ".tmp";
       std::ofstream(tmp) << port << "\n";

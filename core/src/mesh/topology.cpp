@@ -1,6 +1,7 @@
 #include "sigparam/mesh/topology.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 
 namespace sigparam {
@@ -64,7 +65,8 @@ std::vector<EdgeSide> sortedEdgeSides(Mesh const& mesh, std::vector<int> const& 
   for (int f = 0; f < nf; ++f)
     for (int i = 0; i < 3; ++i) top = std::max(top, pair(f, i).first);
   std::vector<EdgeSide> out(n);
-  if (static_cast<size_t>(top) >= 4 * n + 1024) {  // representatives far beyond the sides' count
+  // Representatives far beyond the sides' count, or more sides than 32-bit bucket offsets hold.
+  if (static_cast<size_t>(top) >= 4 * n + 1024 || n >= UINT32_MAX) {
     for (int f = 0; f < nf; ++f)
       for (int i = 0; i < 3; ++i) {
         auto const [a, b] = pair(f, i);

@@ -39,20 +39,22 @@ bool kernelAllowsHugePages() {
 
 }  // namespace
 
-bool heapHugePagesRequested() {
+bool heapOnHugePages() {
   std::string const v = hugeTunableValue();
-  return !v.empty() && v != "0";
+  return !v.empty() && v != "0" && kernelAllowsHugePages();
 }
 
 bool configureProcessMemory(char** argv) {
 #if defined(__GLIBC__)
   if (argv != nullptr && argv[0] != nullptr && hugeTunableValue().empty() && kernelAllowsHugePages()) {
     char const* env = std::getenv("GLIBC_TUNABLES");
-    std::string value = env != nullptr && *env != '\0' ? std::string(env) + ":" : std::string();
-    value += std::string(kHugeTunable) + "=1";
+    bool const had = env != nullptr;
+    std::string const before = had ? env : "";
+    std::string const value = (before.empty() ? "" : before + ":") + kHugeTunable + "=1";
     // The tunable now set is also what keeps the program executed again from doing it once more.
     if (setenv("GLIBC_TUNABLES", value.c_str(), 1) == 0) execv("/proc/self/exe", argv);
-    // Here only when the exec failed: go on as we are.
+    // Here only when the exec failed: go on as we are, with the environment as it was.
+    if (had) setenv("GLIBC_TUNABLES", before.c_str(), 1); else unsetenv("GLIBC_TUNABLES");
   }
   // mallopt returns 1 on success. Setting either also stops glibc adapting them on its own.
   bool const mmap_ok = mallopt(M_MMAP_THRESHOLD, static_cast<int>(kMmapThreshold)) == 1;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
 #include <string>
 
 namespace sigparam {
@@ -26,13 +27,17 @@ class Tunables {
   std::string old_;
 };
 
-TEST(Allocator, HugePagesAreRequestedWhenTheTunableIsNamedAndNotZero) {
-  { Tunables t(nullptr); EXPECT_FALSE(heapHugePagesRequested()); }
-  { Tunables t("glibc.malloc.hugetlb=1"); EXPECT_TRUE(heapHugePagesRequested()); }
-  { Tunables t("glibc.malloc.trim_threshold=1024:glibc.malloc.hugetlb=2"); EXPECT_TRUE(heapHugePagesRequested()); }
-  { Tunables t("glibc.malloc.hugetlb=0"); EXPECT_FALSE(heapHugePagesRequested()); }
-  { Tunables t("glibc.malloc.hugetlbx=1:glibc.malloc.arena_max=2"); EXPECT_FALSE(heapHugePagesRequested()); }
-  { Tunables t("xglibc.malloc.hugetlb=1"); EXPECT_FALSE(heapHugePagesRequested()); }
+// The tunable's value as GLIBC_TUNABLES gives it, and the kernel's setting read here on its own.
+TEST(Allocator, TheHeapIsOnHugePagesWhenTheTunableIsNamedNotZeroAndTheKernelAllowsThem) {
+  std::string thp;
+  std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), thp);
+  bool const allowed = !thp.empty() && thp.find("[never]") == std::string::npos;
+  { Tunables t(nullptr); EXPECT_FALSE(heapOnHugePages()); }
+  { Tunables t("glibc.malloc.hugetlb=1"); EXPECT_EQ(heapOnHugePages(), allowed); }
+  { Tunables t("glibc.malloc.trim_threshold=1024:glibc.malloc.hugetlb=2"); EXPECT_EQ(heapOnHugePages(), allowed); }
+  { Tunables t("glibc.malloc.hugetlb=0"); EXPECT_FALSE(heapOnHugePages()); }
+  { Tunables t("glibc.malloc.hugetlbx=1:glibc.malloc.arena_max=2"); EXPECT_FALSE(heapOnHugePages()); }
+  { Tunables t("xglibc.malloc.hugetlb=1"); EXPECT_FALSE(heapOnHugePages()); }
 }
 
 // Without argv nothing is executed again: the thresholds are set and the call returns.

@@ -32,8 +32,8 @@ inline constexpr size_t kTrimThreshold = size_t{16} << 20;
 // not glibc.
 bool configureProcessMemory(char** argv);
 
-// Whether this process's heap asks for transparent huge pages (GLIBC_TUNABLES names
-// glibc.malloc.hugetlb with a value other than 0).
-bool heapHugePagesRequested();
+// Whether this process's heap is on transparent huge pages: GLIBC_TUNABLES names
+// glibc.malloc.hugetlb with a value other than 0 and the kernel allows them.
+bool heapOnHugePages();
 
 }  // namespace sigparam
