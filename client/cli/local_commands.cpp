@@ -28,6 +28,7 @@
 #include "sigparam/signal/signal_spec.h"
 #include "sigparam/signal/texture_signal.h"
 #include "sigparam/signal/vertex_attribute_signal.h"
+#include "sigparam/util/parallel.h"
 
 #include <unistd.h>
 
@@ -297,6 +298,7 @@ void addAnalyzeCommand(CLI::App& app) {
   struct Args {
     std::string mesh, signal, kind = "normal", metric = "linear";
     bool json = false;
+    int threads = 0;
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
@@ -307,7 +309,11 @@ void addAnalyzeCommand(CLI::App& app) {
   c->add_option("--metric", a->metric, "Metric shown first: linear | constant | stretch")
       ->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");
+  c->add_option("--threads", a->threads, "Worker threads, 0 = all cores; results do not depend on it")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   c->callback([a]() {
+    int const threads = resolveThreads(a->threads);
     auto metric = parseMetric(a->metric);
     if (!metric) fail("--metric: '" + a->metric + "' is not linear, constant or stretch", 2);
     Result<SignalSpec> spec = parseSignalSpec(a->kind);
@@ -316,8 +322,12 @@ void addAnalyzeCommand(CLI::App& app) {
     Mesh const& mesh = target.mesh;
     if (!mesh.hasUV()) fail("mesh " + a->mesh + " has no TEXCOORD_0 to analyze");
     LoadedMesh high;
-    std::unique_ptr<Signal> signal = makeSignalOrFail(mesh, a->signal, *spec, &high);
-    Result<FaceTensors> t = computeFaceTensors(mesh, *signal);
+    ShootingOptions shooting;
+    shooting.threads = threads;
+    std::unique_ptr<Signal> signal = makeSignalOrFail(mesh, a->signal, *spec, &high, shooting);
+    TensorOptions to;
+    to.threads = threads;
+    Result<FaceTensors> t = computeFaceTensors(mesh, *signal, to);
     if (!t) fail(t.status().toString());
     Result<ChartSet> islands = chartsFromUvIslands(mesh);
     if (!islands) fail(islands.status().toString());
@@ -388,9 +398,10 @@ GltfWriteOptions::Material slotByName(std::string const& name) {
 }
 
 void writePerFaceCsv(std::string const& path, Mesh const& mesh, Signal const& truth, Image const& image,
-                     SaeResult const& sae) {
+                     SaeResult const& sae, int threads) {
   TensorOptions to;
   to.fit_points = kBakeFitPoints;
+  to.threads = threads;
   Result<FaceTensors> t = computeFaceTensors(mesh, truth, to);
   if (!t) fail("--per-face: " + t.status().toString());
   std::vector<int> all(mesh.numFaces());
@@ -433,6 +444,7 @@ void addEvalCommand(CLI::App& app) {
     std::string frame = "three";
     double max_distance = -1;
     std::string map;
+    int threads = 0;
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand(
@@ -459,7 +471,11 @@ void addEvalCommand(CLI::App& app) {
               "Also split the error by distance (texels) to the nearest interior edge or chart border");
   c->add_option("--per-face", a->per_face,
                 "Write a CSV with one row per face: measured and predicted integrated squared error");
+  c->add_option("--threads", a->threads, "Worker threads, 0 = all cores; results do not depend on it")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   c->callback([a]() {
+    int const threads = resolveThreads(a->threads);
     LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false, /*images=*/true);
     Mesh const& mesh = result.mesh;
     if (!mesh.hasUV()) fail("result " + a->result + " has no TEXCOORD_0");
@@ -532,6 +548,7 @@ void addEvalCommand(CLI::App& app) {
     LoadedMesh high;
     ShootingOptions shooting;  // the bake's bound, so that the truth is shot the same way
     shooting.max_distance = a->max_distance >= 0 ? a->max_distance : sig.max_distance;
+    shooting.threads = threads;
     std::unique_ptr<Signal> truth = makeSignalOrFail(mesh, a->signal, *spec, &high, shooting);
     Result<SignalEncoding> enc = declaredEncoding(sig, *spec, truth->channels());
     if (!enc) fail("result " + a->result + ": " + enc.status().message(), 2);
@@ -540,6 +557,7 @@ void addEvalCommand(CLI::App& app) {
     so.seed = a->seed;
     so.breakdown = a->breakdown;
     so.per_face = !a->per_face.empty();
+    so.threads = threads;
     // A tangent-space map is decoded to object space with the result's NORMAL and TANGENT.
     so.tangent_space = spec->kind == SignalKind::kNormal && sig.normal_space == "tangent";
     so.frame = a->frame == "mikktspace" ? FrameRule::kMikkTSpace : FrameRule::kThreeJs;
@@ -547,12 +565,12 @@ void addEvalCommand(CLI::App& app) {
     for (Image const& i : images) textures.push_back(&i);
     Result<SaeResult> sae = measureSae(mesh, textures, face_texture, *enc, *truth, so);
     if (!sae) fail(sae.status().toString());
-    if (!a->per_face.empty()) writePerFaceCsv(a->per_face, mesh, *truth, *image, *sae);
+    if (!a->per_face.empty()) writePerFaceCsv(a->per_face, mesh, *truth, *image, *sae, threads);
     // Each atlas checked on its own faces (atlases of different materials share UV space); the
     // counts summed, coverage, utilization and stretch the atlases' means (by texels, by area).
     AtlasCheck check;
     if (images.size() == 1) {
-      check = checkAtlas(mesh, image->width, image->height);
+      check = checkAtlas(mesh, image->width, image->height, {threads});
     } else {
       std::vector<std::vector<int>> faces(images.size());
       for (int f = 0; f < mesh.numFaces(); ++f) faces[size_t(face_texture[size_t(f)])].push_back(f);
@@ -564,7 +582,7 @@ void addEvalCommand(CLI::App& app) {
         area += part_area[t];
       }
       for (size_t t = 0; t < images.size(); ++t) {
-        AtlasCheck const c = checkAtlas(subMesh(mesh, faces[t]), images[t].width, images[t].height);
+        AtlasCheck const c = checkAtlas(subMesh(mesh, faces[t]), images[t].width, images[t].height, {threads});
         double const share = double(images[t].width) * images[t].height / texels;
         check.has_uv = t == 0 ? c.has_uv : check.has_uv && c.has_uv;
         check.non_finite += c.non_finite;

@@ -133,6 +133,23 @@ TEST(CliAnalyze, UnitSquareLinearEnergyMatchesClosedForm) {
   fs::remove_all(dir);
 }
 
+// analyze of a baked atlas prints the same bytes on one thread and on two.
+TEST(CliAnalyze, TheSameOutputOnOneAndTwoThreads) {
+  fs::path dir = tempDir("analyze-threads");
+  ASSERT_EQ(run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
+                " --size 128 --no-preview -q -o " + dir.string()).code, 0);
+  std::string outs[2];
+  for (int i = 0; i < 2; ++i) {
+    CliRun const r = run("analyze " + (dir / "result.glb").string() + " --signal " + data("nefertiti-high.glb") +
+                         " --json --threads " + std::to_string(i + 1));
+    ASSERT_EQ(r.code, 0) << r.out;
+    outs[i] = r.out;
+  }
+  EXPECT_GT(nlohmann::json::parse(outs[0])["charts"].size(), 1u);
+  EXPECT_EQ(outs[0], outs[1]);
+  fs::remove_all(dir);
+}
+
 TEST(CliAnalyze, MeshWithoutUvIsAClearError) {
   CliRun r = run("analyze " + data("nefertiti-low.glb") + " --json");
   EXPECT_NE(r.code, 0);
@@ -538,7 +555,8 @@ TEST(CliBake, TargetSaeBeyondMaxSizeWarns) {
 }
 
 // eval --breakdown --json: 8 bands (interior, then border; the last of each open-ended) whose areas
-// and error shares sum to 1, and the worst-sample shares, growing with the fraction.
+// and error shares sum to 1, and the worst-sample shares, growing with the fraction; the same output
+// whatever --threads, which refuses a negative count.
 TEST(CliEval, BreakdownJson) {
   fs::path dir = tempDir("breakdown");
   ASSERT_EQ(run("bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
@@ -561,6 +579,14 @@ TEST(CliEval, BreakdownJson) {
   ASSERT_EQ(ev["worst_samples"].size(), 3u);
   EXPECT_LT(ev["worst_samples"][0]["error_share"].get<double>(),
             ev["worst_samples"][2]["error_share"].get<double>());
+  // The same measurement on one thread and on two (the default is every core) prints the same bytes.
+  for (char const* threads : {"1", "2"}) {
+    CliRun const t = run("eval " + (dir / "result.glb").string() + " --signal " + data("nefertiti-high.glb") +
+                         " --breakdown --json --threads " + threads);
+    ASSERT_EQ(t.code, 0) << t.out;
+    EXPECT_EQ(t.out, r.out) << "--threads " << threads;
+  }
+  EXPECT_NE(run("eval " + (dir / "result.glb").string() + " --threads -1").code, 0);
   fs::remove_all(dir);
 }
 
