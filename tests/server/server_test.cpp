@@ -607,8 +607,15 @@ TEST(Server, ItsHeapIsOnTransparentHugePagesUnlessTheTunableIsSet) {
     std::replace(env.begin(), env.end(), '\0', '\n');
     return env;
   };
-  char const* saved = std::getenv("GLIBC_TUNABLES");
-  std::string const saved_value = saved ? saved : "";
+  // GLIBC_TUNABLES as the test found it, restored however the test ends.
+  struct Restore {
+    bool had;
+    std::string value;
+    ~Restore() {
+      if (had) setenv("GLIBC_TUNABLES", value.c_str(), 1); else unsetenv("GLIBC_TUNABLES");
+    }
+  } const restore{std::getenv("GLIBC_TUNABLES") != nullptr,
+                  std::getenv("GLIBC_TUNABLES") ? std::getenv("GLIBC_TUNABLES") : ""};
   unsetenv("GLIBC_TUNABLES");
   {
     TempDir dir;
@@ -633,7 +640,6 @@ TEST(Server, ItsHeapIsOnTransparentHugePagesUnlessTheTunableIsSet) {
     EXPECT_NE(env.find("GLIBC_TUNABLES=glibc.malloc.hugetlb=0\n"), std::string::npos) << env;
     EXPECT_NE(server.log().find("heap on 4 KiB pages"), std::string::npos) << server.log();
   }
-  if (saved) setenv("GLIBC_TUNABLES", saved_value.c_str(), 1); else unsetenv("GLIBC_TUNABLES");
 }
 
 TEST(Server, SigtermDrainsRefusesSubmissionsAndExitsZero) {

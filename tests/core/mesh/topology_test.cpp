@@ -122,14 +122,14 @@ TEST(Topology, WeldMatchesAMapFromPositionToItsFirstIndex) {
   std::map<std::tuple<uint64_t, uint64_t, uint64_t>, int> first;
   std::vector<int> const w = weldByPosition(m);
   ASSERT_EQ(static_cast<int>(w.size()), n);
-  int distinct = 0;
+  int merged = 0;
   for (int v = 0; v < n; ++v) {
     PositionKey const k = positionKey(m.V(v, 0), m.V(v, 1), m.V(v, 2));
-    auto [it, inserted] = first.emplace(std::make_tuple(k.x, k.y, k.z), v);
-    distinct += inserted;
+    auto const it = first.emplace(std::make_tuple(k.x, k.y, k.z), v).first;
     ASSERT_EQ(w[v], it->second) << v;
+    merged += w[v] != v;
   }
-  EXPECT_LE(distinct, 1331);
+  EXPECT_GT(merged, n / 2);  // most vertices weld onto an earlier one
 }
 
 }  // namespace
