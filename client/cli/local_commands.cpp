@@ -294,6 +294,17 @@ void addPackCommand(CLI::App& app) {
 }
 
 // ------------------------------------------------------------------------------------ analyze
+namespace {
+
+// --threads of the local measurements (analyze, eval): 0, the default, is every core.
+void addThreadsOption(CLI::App* c, int& threads) {
+  c->add_option("--threads", threads, "Worker threads, 0 = all cores; results do not depend on it")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
+}  // namespace
+
 void addAnalyzeCommand(CLI::App& app) {
   struct Args {
     std::string mesh, signal, kind = "normal", metric = "linear";
@@ -309,9 +320,7 @@ void addAnalyzeCommand(CLI::App& app) {
   c->add_option("--metric", a->metric, "Metric shown first: linear | constant | stretch")
       ->capture_default_str();
   c->add_flag("--json", a->json, "Print JSON");
-  c->add_option("--threads", a->threads, "Worker threads, 0 = all cores; results do not depend on it")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+  addThreadsOption(c, a->threads);
   c->callback([a]() {
     int const threads = resolveThreads(a->threads);
     auto metric = parseMetric(a->metric);
@@ -471,9 +480,7 @@ void addEvalCommand(CLI::App& app) {
               "Also split the error by distance (texels) to the nearest interior edge or chart border");
   c->add_option("--per-face", a->per_face,
                 "Write a CSV with one row per face: measured and predicted integrated squared error");
-  c->add_option("--threads", a->threads, "Worker threads, 0 = all cores; results do not depend on it")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+  addThreadsOption(c, a->threads);
   c->callback([a]() {
     int const threads = resolveThreads(a->threads);
     LoadedMesh result = loadOrFail(a->result, "result", /*repair=*/false, /*images=*/true);

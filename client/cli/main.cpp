@@ -2,6 +2,7 @@
 // SDK) remote bakes and job management through a sigparam server.
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <string>
 
 #include "bake_args.h"
 #include "local_commands.h"
@@ -10,8 +11,21 @@
 #include "remote/remote_commands.h"
 #endif
 
+namespace {
+
+// The subcommands that bake or measure here (argv[1]: the app's only options before one are --help and
+// --version). They get the process's memory settings, which may execute the program again
+// (util/allocator.h); health, jobs, pack and --help do not pay for that.
+bool bakesOrMeasures(int argc, char** argv) {
+  if (argc < 2) return false;
+  std::string const sub = argv[1];
+  return sub == "bake" || sub == "eval" || sub == "analyze";
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  sigparam::configureProcessMemory(argv);  // first: it may execute the program again (util/allocator.h)
+  if (bakesOrMeasures(argc, argv)) sigparam::configureProcessMemory(argv);  // first of all
   CLI::App app{"sigparam: signal-specialized texture atlases (piecewise-linear metric, Tewari et al.)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "sigparam 0.1.0");

@@ -1,4 +1,5 @@
-// The process's memory settings for a bake: called first thing by the `sigparam` CLI and the server
+// The process's memory settings for a bake: called first thing by the server and by the `sigparam`
+// CLI for the subcommands that bake or measure (bake, eval, analyze)
 // (the library itself never changes them; a program embedding it may call this too).
 //
 // On this project's 2-core VM a page fault costs microseconds, and the stages fill tens of MB of
