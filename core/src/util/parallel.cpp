@@ -4,9 +4,12 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <mutex>
 #include <thread>
 #include <vector>
+
+#include <pthread.h>
 
 namespace sigparam {
 
@@ -56,6 +59,84 @@ struct BesideGate {
 };
 thread_local BesideGate* t_gate = nullptr;
 
+// Spins until done() or about `micros` have passed; returns done(). Waiting on a condition variable
+// costs a sleep and a wake-up of a few microseconds each on a virtual machine; the loops of a
+// solve follow each other within microseconds, so a short spin catches most of them.
+template <typename Done>
+bool spinFor(int micros, Done&& done) {
+  auto const until = std::chrono::steady_clock::now() + std::chrono::microseconds(micros);
+  for (int i = 1;; ++i) {
+    if (done()) return true;
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+    if ((i & 63) == 0 && std::chrono::steady_clock::now() >= until) return done();
+  }
+}
+constexpr int kSpinMicros = 50;
+
+// The threads that run parallelFor's helpers: kept waiting between loops instead of started and
+// joined by each one (a thread's start and join cost about 50 us on the 2-core VM of
+// docs/BENCHMARKS.md, and a conjugate-gradient solve runs hundreds of loops). A task never waits
+// for a thread: when every thread is busy or spoken for, run() starts one more, so a loop inside a
+// helper's chunk gets its helpers like any other (the threads at work are still those the budgets
+// above allow; the pool only keeps the idle ones). Never destroyed: threads waiting at exit are
+// left alone.
+class HelperPool {
+ public:
+  static HelperPool& get() {
+    static HelperPool* const pool = [] {
+      // A child process of fork() has none of the threads: it starts an empty pool.
+      pthread_atfork(nullptr, nullptr, [] { current() = new HelperPool; });
+      current() = new HelperPool;
+      return current();
+    }();
+    (void)pool;
+    return *current();
+  }
+
+  void run(std::function<void()> task) {
+    std::lock_guard lock(mu_);
+    tasks_.push_back(std::move(task));
+    queued_.store(tasks_.size(), std::memory_order_release);
+    if (idle_ < tasks_.size()) std::thread([this] { serve(); }).detach();
+    else cv_.notify_one();
+  }
+
+ private:
+  static HelperPool*& current() {
+    static HelperPool* p = nullptr;
+    return p;
+  }
+
+  void serve() {
+    std::unique_lock lock(mu_);
+    for (;;) {
+      if (tasks_.empty()) {
+        ++idle_;
+        lock.unlock();
+        spinFor(kSpinMicros, [&] { return queued_.load(std::memory_order_acquire) > 0; });
+        lock.lock();
+        while (tasks_.empty()) cv_.wait(lock);
+        --idle_;
+      }
+      std::function<void()> task = std::move(tasks_.front());
+      tasks_.pop_front();
+      queued_.store(tasks_.size(), std::memory_order_release);
+      lock.unlock();
+      task();
+      task = nullptr;  // its captures go before the thread waits again
+      lock.lock();
+    }
+  }
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> tasks_;  // guarded by mu_
+  size_t idle_ = 0;                           // threads waiting in serve(), guarded by mu_
+  std::atomic<size_t> queued_{0};             // tasks_.size(), for the spin
+};
+
 }  // namespace
 
 int availableThreads(int threads) {
@@ -75,7 +156,7 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
   ThreadBudget const mark(inner);  // the calling thread's chunks, and (below) the helpers'
   std::mutex mu;
   std::condition_variable cv;
-  int running = n - 1;  // helper threads still working, guarded by mu
+  std::atomic<int> running{n - 1};  // helpers still working, decremented under mu
   auto take = [&]() -> int64_t {
     if (stop.load(std::memory_order_relaxed)) return -1;
     int64_t const c = next.fetch_add(1);
@@ -101,12 +182,13 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
       if (progress) cv.notify_one();
     }
     std::lock_guard lock(mu);
-    --running;
+    running.fetch_sub(1, std::memory_order_release);
     cv.notify_one();
   };
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<size_t>(n - 1));
-  for (int t = 1; t < n; ++t) pool.emplace_back(helper, gate != nullptr && t == n - 1);
+  for (int t = 1; t < n; ++t) {
+    bool const gated = gate != nullptr && t == n - 1;
+    HelperPool::get().run([&helper, gated] { helper(gated); });
+  }
   bool ok = true;
   auto tell = [&] {
     if (ok && progress && !progress(double(done.load()) / double(num_chunks))) {
@@ -122,18 +204,20 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
   if (gate) gate->poke();
   // No chunk left to take: the calling thread keeps reporting (and so keeps a stop request
   // effective) while the helpers finish theirs.
+  // A short spin first (helpers usually end within microseconds of the caller); the lock taken
+  // after it is the helpers' last use of mu and cv, which end with this call.
+  spinFor(kSpinMicros, [&] { return running.load(std::memory_order_acquire) == 0; });
   {
     std::unique_lock lock(mu);
-    while (running > 0) {
+    while (running.load() > 0) {
       cv.wait_for(lock, std::chrono::milliseconds(100));
-      if (progress && running > 0) {  // also when nothing finished: a heartbeat that can cancel
+      if (progress && running.load() > 0) {  // also when nothing finished: a heartbeat that can cancel
         lock.unlock();
         tell();
         lock.lock();
       }
     }
   }
-  for (auto& th : pool) th.join();
   t_gate = outer_gate;
   if (ok && done.load() == num_chunks) tell();  // the final 1.0 when the caller ran no last chunk
   return ok;

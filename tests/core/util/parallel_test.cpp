@@ -13,6 +13,10 @@
 #include <thread>
 #include <vector>
 
+#include <csignal>
+#include <sys/wait.h>
+#include <unistd.h>
+
 namespace sigparam {
 namespace {
 
@@ -228,6 +232,74 @@ TEST(RunBeside, MainsLoopsRunOneThreadFewerUntilTheSideIsDone) {
     ids.insert(std::this_thread::get_id());
   });
   EXPECT_EQ(ids.size(), 2u);
+}
+
+// The helpers are kept between loops: a helper thread's thread_local state lives on from one loop
+// to the next (a thread started per loop would begin each loop afresh, whatever its id).
+thread_local int t_loops_seen = 0;
+thread_local int t_last_loop = -1;
+TEST(ParallelFor, HelperThreadsAreKeptBetweenLoops) {
+  std::thread::id const caller = std::this_thread::get_id();
+  std::atomic<int> most_loops_on_a_helper{0};
+  for (int loop = 0; loop < 100; ++loop)
+    ASSERT_TRUE(parallelFor(4, 4, [&](int64_t) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      if (std::this_thread::get_id() == caller) return;
+      if (t_last_loop != loop) t_last_loop = loop, ++t_loops_seen;
+      int seen = most_loops_on_a_helper.load();
+      while (t_loops_seen > seen && !most_loops_on_a_helper.compare_exchange_weak(seen, t_loops_seen)) {
+      }
+    }));
+  // Three helpers per loop: if they were the same threads every time, each saw all 100 loops; a
+  // few more threads started while one was still finishing leave the most-used well above half.
+  EXPECT_GE(most_loops_on_a_helper.load(), 50);
+}
+
+// Loops started at once from many threads, each with helpers of its own, and loops inside their
+// chunks: every chunk runs once and every loop returns (a task never waits for a busy thread).
+TEST(ParallelFor, ConcurrentAndNestedLoopsAllFinish) {
+  constexpr int kCallers = 8;
+  std::vector<std::atomic<int>> inner_runs(kCallers * 16 * 8);
+  std::vector<std::thread> callers;
+  std::atomic<int> ok{0};
+  for (int t = 0; t < kCallers; ++t)
+    callers.emplace_back([&, t] {
+      bool const done = parallelFor(16, 4, [&](int64_t c) {
+        parallelFor(8, 4, [&](int64_t d) { inner_runs[(t * 16 + c) * 8 + d].fetch_add(1); });
+      });
+      if (done) ok.fetch_add(1);
+    });
+  for (auto& c : callers) c.join();
+  EXPECT_EQ(ok.load(), kCallers);
+  for (size_t i = 0; i < inner_runs.size(); ++i) ASSERT_EQ(inner_runs[i].load(), 1) << i;
+}
+
+// A child of fork() has none of its parent's threads: its loops start helpers of their own.
+TEST(ParallelFor, RunsInAForkedChild) {
+  ASSERT_TRUE(parallelFor(4, 4, [](int64_t) { std::this_thread::sleep_for(std::chrono::milliseconds(1)); }));
+  pid_t const pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::atomic<int> runs{0};
+    std::set<std::thread::id> ids;
+    std::mutex mu;
+    bool const done = parallelFor(4, 4, [&](int64_t) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      std::lock_guard lock(mu);
+      ids.insert(std::this_thread::get_id());
+      ++runs;
+    });
+    ::_exit(done && runs.load() == 4 && ids.size() >= 2 ? 0 : 1);
+  }
+  int status = 0;
+  auto const deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  pid_t got = 0;
+  while ((got = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (got == 0) ::kill(pid, SIGKILL), ::waitpid(pid, &status, 0);
+  ASSERT_EQ(got, pid) << "the child's loop did not end";
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
 TEST(ParallelFor, ZeroThreadsMeansTheHardware) {
