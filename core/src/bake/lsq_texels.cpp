@@ -188,7 +188,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   double total_weight = 0;
   // Blocks of about kPointsPerBlock points (whole rows of a face; a face may span several blocks),
   // a group of them evaluated at once: memory stays bounded whatever the face sizes.
-  constexpr int64_t kPointsPerBlock = 32768;
+  constexpr int64_t kPointsPerBlock = 8192;
   std::vector<std::vector<Piece>> block_pieces(1);
   int64_t in_block = 0;
   for (int f = 0; f < nf; ++f) {
@@ -207,10 +207,11 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
   }
   int const blocks = static_cast<int>(block_pieces.size());
-  // Blocks evaluated at once: four per thread, at most 8 (the signal's own evaluation of a block is
-  // parallel too), so that the memory in flight (about 4.7 MB per block) does not grow with the
-  // thread count: the memory estimate (pipeline/memory_estimate.h) does not know it.
-  int const group = std::min(8, 4 * std::max(1, resolveThreads(o.threads)));
+  // Blocks evaluated at once: eight per thread, at most 16 (the signal's own evaluation of a block is
+  // parallel too), so that the memory in flight (about 1.2 MB per block) does not grow with the
+  // thread count: the memory estimate (pipeline/memory_estimate.h) does not know it. Small blocks
+  // share the points out evenly between the threads (lion-head at 128² has 150k points).
+  int const group = std::min(16, 8 * std::max(1, resolveThreads(o.threads)));
   // Per block, in parallel: the points' signal, then per point its weight, its footprint (the
   // unknowns of its four texels and their bilinear weights, the texels' offsets from the first)
   // and its encoded values; the accumulation that follows only adds, in face order.
@@ -320,31 +321,37 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
   }
 
-  // 4. Conjugate gradients per channel with a Jacobi preconditioner, from the image's values.
+  // 4. Conjugate gradients per channel with a Jacobi preconditioner, from the image's values. Three
+  //    parallel passes per iteration (the product with pᵀq, the update with rᵀz and rᵀr, the new
+  //    direction); every inner product sums fixed blocks of unknowns in order.
   int64_t const nblocks = (n + kBlock - 1) / kBlock;
-  std::vector<double> partial(nblocks);
-  auto multiply = [&](std::vector<double> const& x, std::vector<double>& y) {
-    parallelFor(nblocks, o.threads, [&](int64_t b) {
-      for (int64_t u = b * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
-        int const t = texel[u], i = t % W, j = t / W;
-        double sum = 0;
-        for (int s = 0; s < kTaps; ++s) {
-          double const a = A[static_cast<size_t>(u) * kTaps + s];
-          if (a == 0) continue;  // also every tap beyond the image's edge or on a texel not solved for
-          int const v = index[(j + kDj[s]) * W + i + kDi[s]];
-          sum += a * x[v];
-        }
-        y[u] = sum;
-      }
-    });
+  std::vector<std::array<double, 3>> partial(nblocks);
+  auto total = [&](int which) {
+    double s = 0;
+    for (auto const& pb : partial) s += pb[which];
+    return s;
   };
-  auto dot = [&](std::vector<double> const& a, std::vector<double> const& b) {
+  auto rowTimes = [&](int64_t u, std::vector<double> const& x) {
+    int const t = texel[u], i = t % W, j = t / W;
+    double sum = 0;
+    for (int s = 0; s < kTaps; ++s) {
+      double const a = A[static_cast<size_t>(u) * kTaps + s];
+      if (a == 0) continue;  // also every tap beyond the image's edge or on a texel not solved for
+      sum += a * x[index[(j + kDj[s]) * W + i + kDi[s]]];
+    }
+    return sum;
+  };
+  // y = A·x, and returns xᵀy.
+  auto multiply = [&](std::vector<double> const& x, std::vector<double>& y) {
     parallelFor(nblocks, o.threads, [&](int64_t blk) {
       double s = 0;
-      for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) s += a[u] * b[u];
-      partial[blk] = s;
+      for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
+        y[u] = rowTimes(u, x);
+        s += x[u] * y[u];
+      }
+      partial[blk] = {s, 0.0, 0.0};
     });
-    return std::accumulate(partial.begin(), partial.end(), 0.0);
+    return total(0);
   };
   std::vector<double> x(n), r(n), z(n), p(n), q(n), b(n), inv_diag(n);
   for (int64_t u = 0; u < n; ++u) {
@@ -352,33 +359,48 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     inv_diag[u] = d > 0 ? 1.0 / d : 0.0;
   }
   for (int k = 0; k < C; ++k) {
+    // r = b − A·x, z = p = D⁻¹r; rᵀz, rᵀr and bᵀb.
     for (int64_t u = 0; u < n; ++u) {
       x[u] = image.data[static_cast<size_t>(texel[u]) * C + k];
       b[u] = rhs[static_cast<size_t>(u) * C + k];
     }
-    double const bnorm = std::sqrt(dot(b, b));
-    multiply(x, q);
-    for (int64_t u = 0; u < n; ++u) {
-      r[u] = b[u] - q[u];
-      z[u] = inv_diag[u] * r[u];
-      p[u] = z[u];
-    }
-    double rz = dot(r, z);
+    parallelFor(nblocks, o.threads, [&](int64_t blk) {
+      double rz = 0, rr = 0, bb = 0;
+      for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
+        bb += b[u] * b[u];
+        r[u] = b[u] - rowTimes(u, x);
+        z[u] = inv_diag[u] * r[u];
+        p[u] = z[u];
+        rz += r[u] * z[u];
+        rr += r[u] * r[u];
+      }
+      partial[blk] = {rz, rr, bb};
+    });
+    double const bnorm = std::sqrt(total(2));
+    double rz = total(0), rr = total(1);
     for (int it = 0; it < o.max_iterations && bnorm > 0; ++it) {
-      if (std::sqrt(dot(r, r)) <= o.tolerance * bnorm) break;
-      multiply(p, q);
-      double const pq = dot(p, q);
+      if (std::sqrt(rr) <= o.tolerance * bnorm) break;
+      double const pq = multiply(p, q);
       if (!(pq > 0)) break;
       double const alpha = rz / pq;
-      for (int64_t u = 0; u < n; ++u) {
-        x[u] += alpha * p[u];
-        r[u] -= alpha * q[u];
-        z[u] = inv_diag[u] * r[u];
-      }
-      double const rz_next = dot(r, z);
+      parallelFor(nblocks, o.threads, [&](int64_t blk) {
+        double rz_part = 0, rr_part = 0;
+        for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
+          x[u] += alpha * p[u];
+          r[u] -= alpha * q[u];
+          z[u] = inv_diag[u] * r[u];
+          rz_part += r[u] * z[u];
+          rr_part += r[u] * r[u];
+        }
+        partial[blk] = {rz_part, rr_part, 0.0};
+      });
+      double const rz_next = total(0);
+      rr = total(1);
       double const beta = rz_next / rz;
       rz = rz_next;
-      for (int64_t u = 0; u < n; ++u) p[u] = z[u] + beta * p[u];
+      parallelFor(nblocks, o.threads, [&](int64_t blk) {
+        for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) p[u] = z[u] + beta * p[u];
+      });
       if ((it & 7) == 0 &&
           !tick(0.5 + 0.5 * (k + double(it) / std::max(1, o.max_iterations)) / C, "least-squares texels"))
         return cancelled("bake: cancelled");
