@@ -61,16 +61,15 @@ thread_local BesideGate* t_gate = nullptr;
 
 // Spins until done() or about `micros` have passed; returns done(). Waiting on a condition variable
 // costs a sleep and a wake-up of a few microseconds each on a virtual machine; the loops of a
-// solve follow each other within microseconds, so a short spin catches most of them.
+// solve follow each other within microseconds, so a short spin catches most of them. The spin
+// yields the core at each turn: a thread with work (the charts beside the tensors) takes it.
 template <typename Done>
 bool spinFor(int micros, Done&& done) {
   auto const until = std::chrono::steady_clock::now() + std::chrono::microseconds(micros);
   for (int i = 1;; ++i) {
     if (done()) return true;
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
-    if ((i & 63) == 0 && std::chrono::steady_clock::now() >= until) return done();
+    std::this_thread::yield();
+    if ((i & 15) == 0 && std::chrono::steady_clock::now() >= until) return done();
   }
 }
 constexpr int kSpinMicros = 50;

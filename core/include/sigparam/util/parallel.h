@@ -18,7 +18,10 @@
 //   being one of them. No more threads than chunks are started. A parallelFor inside a chunk of
 //   another one that runs n ≥ 2 threads out of the t it was given uses at most t / n (at least 1):
 //   nested loops share the threads out instead of multiplying them (on two threads, a loop inside
-//   a chunk runs on its calling thread alone, and starts no thread per chunk).
+//   a chunk runs on its calling thread alone, and starts no thread per chunk). The helper threads
+//   are kept in a process-wide pool between loops (a thread is started only when none is free, so
+//   a loop never waits for another one's helpers); they spin for about 50 us after a loop, then
+//   sleep.
 #pragma once
 
 #include <cstdint>
