@@ -341,9 +341,10 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
     }
   }
 
-  // Evaluate the signal at every point, in fixed chunks (deterministic for any thread count).
+  // Evaluate the signal at every point, in fixed chunks (deterministic for any thread count), small
+  // enough that a small texture's few thousand points are shared out evenly between the threads.
   Image img(W, H, nc);
-  int64_t const kChunk = 8192;
+  int64_t const kChunk = 2048;
   int64_t const num_chunks = (int64_t(texel.size()) + kChunk - 1) / kChunk;
   auto work = [&](int64_t c) {
     size_t const b = size_t(c * kChunk);
