@@ -287,13 +287,15 @@ bool TriangleBvh::nearestLineHit(Eigen::Vector3d const& pe, Eigen::Vector3d cons
   }
   bool found = false;
   double best_abs = t_max, best_t = 0;
+  // Per axis, the side of a box the line enters first (lo for a positive direction): the slab test
+  // below without a comparison per axis.
+  bool const neg[3] = {inv[0] < 0, inv[1] < 0, inv[2] < 0};
   // Interval of the line inside node n intersected with [-best_abs, best_abs]; returns min |t| or -1.
   auto enter = [&](Node const& n) {
     double t0 = -best_abs, t1 = best_abs;
     for (int k = 0; k < 3; ++k) {
-      double a = (n.lo[k] - p[k]) * inv[k];
-      double b = (n.hi[k] - p[k]) * inv[k];
-      if (a > b) std::swap(a, b);
+      double const a = ((neg[k] ? n.hi[k] : n.lo[k]) - p[k]) * inv[k];
+      double const b = ((neg[k] ? n.lo[k] : n.hi[k]) - p[k]) * inv[k];
       t0 = std::max(t0, a);
       t1 = std::min(t1, b);
     }
