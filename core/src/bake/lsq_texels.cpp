@@ -207,11 +207,12 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
   }
   int const blocks = static_cast<int>(block_pieces.size());
-  // Blocks evaluated at once: eight per thread, at most 16 (the signal's own evaluation of a block is
-  // parallel too), so that the memory in flight (about 1.2 MB per block) does not grow with the
-  // thread count: the memory estimate (pipeline/memory_estimate.h) does not know it. Small blocks
-  // share the points out evenly between the threads (lion-head at 128² has 150k points).
-  int const group = std::min(16, 8 * std::max(1, resolveThreads(o.threads)));
+  // Blocks evaluated at once: four per thread, at most 8 (the signal's own evaluation of a block is
+  // parallel too), in two sets (below), so that the memory in flight (about 1.2 MB per block, 19 MB
+  // at most) does not grow with the thread count: the memory estimate (pipeline/memory_estimate.h)
+  // does not know it. Small blocks share the points out evenly between the threads (lion-head at
+  // 128² has 158k points).
+  int const group = std::min(8, 4 * std::max(1, resolveThreads(o.threads)));
   // Per block, in parallel: the points' signal, then per point its weight, its footprint (the
   // unknowns of its four texels and their bilinear weights, the texels' offsets from the first)
   // and its encoded values; the accumulation that follows only adds, in face order.
@@ -221,28 +222,35 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     double weight;  // the point's quadrature weight
     int8_t di[4], dj[4];  // texel offsets from the first
   };
-  std::vector<std::vector<SurfacePoint>> pts(group);
-  std::vector<Eigen::MatrixXd> vals(group);
-  std::vector<std::vector<Contribution>> contrib(group);
-  std::vector<std::vector<double>> encoded(group);
-  std::vector<char> block_bad(group);
-  for (int g0 = 0; g0 < blocks; g0 += group) {
-    int const gn = std::min(group, blocks - g0);
-    bool const ok = parallelFor(gn, o.threads, [&](int64_t bi) {
-      auto& ps = pts[bi];
+  // Two sets of `group` blocks: while a side thread adds one set into the normal equations (in face
+  // order), the calling thread and the others evaluate the next set.
+  int const slots = 2 * group;
+  std::vector<std::vector<SurfacePoint>> pts(slots);
+  std::vector<Eigen::MatrixXd> vals(slots);
+  std::vector<std::vector<Contribution>> contrib(slots);
+  std::vector<std::vector<double>> encoded(slots);
+  std::vector<char> block_bad(slots);
+  int const groups = (blocks + group - 1) / group;
+  auto firstSlot = [group](int g) { return (g % 2) * group; };
+  auto blocksOf = [group, blocks](int g) { return std::min(group, blocks - g * group); };
+  // Evaluates group g's blocks into its slots; false when cancelled.
+  auto evaluateGroup = [&](int g) {
+    return parallelFor(blocksOf(g), o.threads, [&](int64_t bi) {
+      size_t const slot = static_cast<size_t>(firstSlot(g) + bi);
+      auto& ps = pts[slot];
       ps.clear();
-      for (Piece const& pc : block_pieces[g0 + bi])
+      for (Piece const& pc : block_pieces[static_cast<size_t>(g * group + bi)])
         forEachQuadraturePoint(levels[pc.f], pc.b0, pc.b1, [&](double s1, double s2) {
           SurfacePoint sp;
           sp.face = pc.f;
           sp.bary = Eigen::Vector3d(1 - s1 - s2, s1, s2);
           ps.push_back(sp);
         });
-      signal.evaluateMany(ps, vals[bi]);
-      block_bad[bi] = vals[bi].rows() != static_cast<Eigen::Index>(ps.size()) || vals[bi].cols() != C;
-      if (block_bad[bi]) return;
-      auto& out = contrib[bi];
-      auto& enc = encoded[bi];
+      signal.evaluateMany(ps, vals[slot]);
+      block_bad[slot] = vals[slot].rows() != static_cast<Eigen::Index>(ps.size()) || vals[slot].cols() != C;
+      if (block_bad[slot]) return;
+      auto& out = contrib[slot];
+      auto& enc = encoded[slot];
       out.resize(ps.size());
       enc.resize(ps.size() * C);
       size_t at = 0;
@@ -265,17 +273,20 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
             ct.dj[q] = static_cast<int8_t>(fp.t[q] / W - j0);
           }
           for (int k = 0; k < C; ++k) {
-            double const v = vals[bi](static_cast<Eigen::Index>(at), k);
+            double const v = vals[slot](static_cast<Eigen::Index>(at), k);
             enc[at * C + k] = std::isfinite(v) ? encodeChannel(v, encoding, k) : 0.0;
           }
         }
       }
     });
-    if (!ok) return cancelled("bake: cancelled");
-    for (int bi = 0; bi < gn; ++bi) {
-      if (block_bad[bi]) return internalError("least-squares texels: the signal returned a wrong shape");
-      auto const& out = contrib[bi];
-      double const* enc = encoded[bi].data();
+  };
+  // Adds group g's blocks in block order; false when the signal returned a wrong shape.
+  auto accumulateGroup = [&](int g) {
+    for (int bi = 0; bi < blocksOf(g); ++bi) {
+      size_t const slot = static_cast<size_t>(firstSlot(g) + bi);
+      if (block_bad[slot]) return false;
+      auto const& out = contrib[slot];
+      double const* enc = encoded[slot].data();
       for (size_t at = 0; at < out.size(); ++at) {
         Contribution const& ct = out[at];
         total_weight += ct.weight;
@@ -293,7 +304,20 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
         }
       }
     }
-    if (!tick(0.05 + 0.45 * std::min(1.0, double(g0 + gn) / blocks), "least-squares texels")) return cancelled("bake: cancelled");
+    return true;
+  };
+  if (!evaluateGroup(0)) return cancelled("bake: cancelled");
+  for (int g = 0; g < groups; ++g) {
+    bool added = true, evaluated = true;
+    if (g + 1 < groups) {
+      runBeside([&] { added = accumulateGroup(g); }, [&] { evaluated = evaluateGroup(g + 1); });
+    } else {
+      added = accumulateGroup(g);
+    }
+    if (!added) return internalError("least-squares texels: the signal returned a wrong shape");
+    if (!evaluated) return cancelled("bake: cancelled");
+    if (!tick(0.05 + 0.45 * std::min(1.0, double(g * group + blocksOf(g)) / blocks), "least-squares texels"))
+      return cancelled("bake: cancelled");
   }
 
   // 3. Smoothness: second differences of three texels in a row or a column that one chart alone
