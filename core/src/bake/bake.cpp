@@ -218,16 +218,26 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
 
   // Evaluation points, built per chunk from (texel, face) so memory stays ~8 bytes per texel:
   // entries [0, num_covered) are covered texels, the rest extrapolated gutter texels.
+  // The texels in tiles of kTile × kTile (row-major within a tile, tiles row-major): a chunk of
+  // points is then a compact region whose shots meet the same parts of the signal's hierarchy (in
+  // rows of a large image each face has few points per chunk).
+  constexpr int kTile = 64;
+  auto forEachTexelInTiles = [W, H](auto&& fn) {
+    for (int tj = 0; tj < H; tj += kTile)
+      for (int ti = 0; ti < W; ti += kTile)
+        for (int j = tj; j < std::min(H, tj + kTile); ++j)
+          for (int i = ti; i < std::min(W, ti + kTile); ++i) fn(size_t(j) * W + i);
+  };
   std::vector<int> texel;  // texel index of each evaluation point
   std::vector<int> face;   // its face
   std::vector<char> is_source(n, 0);
-  for (size_t t = 0; t < n; ++t) {
+  forEachTexelInTiles([&](size_t t) {
     int const f = raster.face[t];
-    if (f < 0) continue;
+    if (f < 0) return;
     texel.push_back(int(t));
     face.push_back(f);
     is_source[t] = 1;
-  }
+  });
   size_t const num_covered = texel.size();
   std::vector<TexelTri> tris(mesh.numFaces());
   for (int f = 0; f < mesh.numFaces(); ++f) tris[f] = texelTriangle(mesh, f, W, H);
@@ -333,18 +343,20 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
                      [&](double f) { return tick(0.03 + 0.02 * f, "margin triangles"); })) {
       return cancelled_status();
     }
-    for (size_t t = 0; t < n; ++t) {
-      if (best_f[t] < 0) continue;
+    forEachTexelInTiles([&](size_t t) {
+      if (best_f[t] < 0) return;
       texel.push_back(int(t));
       face.push_back(best_f[t]);
       is_source[t] = 1;
-    }
+    });
   }
 
-  // Evaluate the signal at every point, in fixed chunks (deterministic for any thread count), small
-  // enough that a small texture's few thousand points are shared out evenly between the threads.
+  // Evaluate the signal at every point, in chunks of consecutive points (each point's value does not
+  // depend on its chunk): at least 32 chunks, so that a small texture's few thousand points are
+  // shared out evenly between the threads, of 2,048 to 8,192 points (larger ones keep more shots
+  // on the same faces together).
   Image img(W, H, nc);
-  int64_t const kChunk = 2048;
+  int64_t const kChunk = std::clamp<int64_t>(static_cast<int64_t>(texel.size()) / 32, 2048, 8192);
   int64_t const num_chunks = (int64_t(texel.size()) + kChunk - 1) / kChunk;
   auto work = [&](int64_t c) {
     size_t const b = size_t(c * kChunk);
