@@ -79,22 +79,26 @@ class ShotSignal final : public Signal {
   }
   double maxDistance() const { return max_distance_; }
 
+  // The indices of `points` in order of face, stable (a counting sort).
+  std::vector<int> faceOrder(std::vector<SurfacePoint> const& points) const {
+    std::vector<int> order(points.size());
+    std::vector<int> start(static_cast<size_t>(F_.rows()) + 1, 0);
+    for (auto const& p : points) {
+      assert(p.face >= 0 && p.face < F_.rows());
+      ++start[static_cast<size_t>(p.face) + 1];
+    }
+    for (size_t f = 1; f < start.size(); ++f) start[f] += start[f - 1];
+    for (size_t i = 0; i < points.size(); ++i) order[start[points[i].face]++] = static_cast<int>(i);
+    return order;
+  }
+
   // Evaluates the points in order of face (a counting sort, stable), so consecutive queries touch
   // the same parts of the hierarchy: in random face order the queries are cache-miss bound (about
   // 5x slower on fandisk). Each point's value does not depend on the order or the thread count.
   void evaluateMany(std::vector<SurfacePoint> const& points, Eigen::MatrixXd& out) const override {
     int const n = values_->channels();
     Eigen::Index const count = static_cast<Eigen::Index>(points.size());
-    std::vector<int> order(points.size());
-    {
-      std::vector<int> start(static_cast<size_t>(F_.rows()) + 1, 0);
-      for (auto const& p : points) {
-        assert(p.face >= 0 && p.face < F_.rows());
-        ++start[static_cast<size_t>(p.face) + 1];
-      }
-      for (size_t f = 1; f < start.size(); ++f) start[f] += start[f - 1];
-      for (size_t i = 0; i < points.size(); ++i) order[start[points[i].face]++] = static_cast<int>(i);
-    }
+    std::vector<int> const order = faceOrder(points);
     // Row-major scratch so each evaluate writes contiguous channels.
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> buf(count, n);
     // Fixed chunks of points (deterministic: each chunk writes its own rows of buf).
@@ -131,14 +135,18 @@ Result<ShotStatistics> shotStatistics(Signal const& shot, std::vector<SurfacePoi
   out.points = static_cast<int64_t>(points.size());
   std::vector<double> distance(points.size(), 0.0);
   std::vector<char> missed(points.size(), 0);
+  // The shots in order of face (points spread at random over the surface would each start the
+  // hierarchy's descent cold); the statistics do not depend on the order.
+  std::vector<int> const order = s->faceOrder(points);
   constexpr int64_t kChunk = 4096;
   int64_t const n = out.points, chunks = (n + kChunk - 1) / kChunk;
   (void)parallelFor(chunks, threads, [&](int64_t c) {
-    for (int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+    for (int64_t k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
+      size_t const i = static_cast<size_t>(order[static_cast<size_t>(k)]);
       detail::TriangleHit hit;
       bool shot_hit = false;
-      if (s->find(points[size_t(i)], &hit, &shot_hit)) distance[size_t(i)] = hit.t;
-      missed[size_t(i)] = !shot_hit;
+      if (s->find(points[i], &hit, &shot_hit)) distance[i] = hit.t;
+      missed[i] = !shot_hit;
     }
   });
   for (char m : missed) out.missed += m;
