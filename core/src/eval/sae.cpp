@@ -156,18 +156,23 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
     while (bin < kBins - 1 && !(best < kSaeBandEdges[bin])) ++bin;
     return (border ? kBins : 0) + bin;
   };
+  // The truth at a block of kBlockChunks chunks' points at once (the signal orders its queries,
+  // by face for a shot signal: random points would each start cold); the chunks then measure in
+  // parallel, their sums in chunk order as before.
+  constexpr int64_t kBlockChunks = 32;
+  Eigen::MatrixXd block_vals;
+  size_t block_begin = 0;
   auto work = [&](int64_t c) {
     size_t const b = size_t(c * kChunk);
     size_t const e = std::min(pts.size(), size_t((c + 1) * kChunk));
-    std::vector<SurfacePoint> chunk(pts.begin() + b, pts.begin() + e);
-    Eigen::MatrixXd vals;
-    truth.evaluateMany(chunk, vals);
+    auto const chunk = [&](size_t r) -> SurfacePoint const& { return pts[b + r]; };
+    auto const vals = [&](Eigen::Index r, int k) { return block_vals(Eigen::Index(b - block_begin) + r, k); };
     std::vector<double> rec(static_cast<size_t>(max_channels), 0.0);
     std::array<double, kBands> bsum{};
     std::array<int64_t, kBands> bcount{};
     double sum = 0, mx = 0;
-    for (size_t r = 0; r < chunk.size(); ++r) {
-      SurfacePoint const& p = chunk[r];
+    for (size_t r = 0; r < e - b; ++r) {
+      SurfacePoint const& p = chunk(r);
       double u = 0, v = 0;
       for (int k = 0; k < 3; ++k) {
         u += p.bary[k] * result.UV(result.F(p.face, k), 0);
@@ -202,7 +207,19 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
       band_count[size_t(c)] = bcount;
     }
   };
-  if (!parallelFor(num_chunks, options.threads, work, tick)) return cancelled("eval: cancelled");
+  for (int64_t c0 = 0; c0 < num_chunks; c0 += kBlockChunks) {
+    int64_t const c1 = std::min(num_chunks, c0 + kBlockChunks);
+    block_begin = size_t(c0 * kChunk);
+    size_t const block_end = std::min(pts.size(), size_t(c1 * kChunk));
+    truth.evaluateMany(std::vector<SurfacePoint>(pts.begin() + block_begin, pts.begin() + block_end), block_vals);
+    if (block_vals.rows() != Eigen::Index(block_end - block_begin) || block_vals.cols() < nc)
+      return internalError("eval: the signal returned a wrong shape");
+    auto const progress = [&](double f) {
+      return !tick || tick((double(c0) + f * double(c1 - c0)) / double(num_chunks));
+    };
+    if (!parallelFor(c1 - c0, options.threads, [&](int64_t c) { work(c0 + c); }, progress))
+      return cancelled("eval: cancelled");
+  }
   SaeResult res;
   double total = 0;
   for (int64_t c = 0; c < num_chunks; ++c) {
