@@ -52,7 +52,7 @@ struct Box {
 struct BuildItem {
   Box box;
   double c[3];  // centroid of the box
-  int tri;      // index into the unsorted triangle list
+  int tri;      // its face
 };
 
 // A subtree left for later: node `node` over items [begin, end) at `depth`.
@@ -204,8 +204,20 @@ inline void closestOnTriangle(double const* a, double const* e1, double const* e
 void TriangleBvh::build(MatrixX3d const& V, MatrixX3i const& F, int threads) {
   tris_.clear();
   nodes_.clear();
-  std::vector<Tri> raw;
-  raw.reserve(static_cast<size_t>(F.rows()));
+  // Face f as a triangle of the queries (corner 0 and the two edges from it).
+  auto triangleOf = [&](int f) {
+    Eigen::Vector3d const a = V.row(F(f, 0)).transpose();
+    Eigen::Vector3d const e1 = V.row(F(f, 1)).transpose() - a;
+    Eigen::Vector3d const e2 = V.row(F(f, 2)).transpose() - a;
+    Tri t;
+    for (int k = 0; k < 3; ++k) {
+      t.v0[k] = a[k];
+      t.e1[k] = e1[k];
+      t.e2[k] = e2[k];
+    }
+    t.face = f;
+    return t;
+  };
   Builder b;
   b.items.reserve(static_cast<size_t>(F.rows()));
   Box all;
@@ -215,31 +227,23 @@ void TriangleBvh::build(MatrixX3d const& V, MatrixX3i const& F, int threads) {
     Eigen::Vector3d const e2 = V.row(F(f, 2)).transpose() - a;
     double const area2 = e1.cross(e2).norm();
     if (!(area2 > 0) || !std::isfinite(area2) || !a.allFinite()) continue;  // degenerate: ignored
-    Tri t;
-    for (int k = 0; k < 3; ++k) {
-      t.v0[k] = a[k];
-      t.e1[k] = e1[k];
-      t.e2[k] = e2[k];
-    }
-    t.face = f;
     BuildItem item;
     for (int i = 0; i < 3; ++i) {
       double const q[3] = {V(F(f, i), 0), V(F(f, i), 1), V(F(f, i), 2)};
       item.box.grow(q);
     }
     for (int k = 0; k < 3; ++k) item.c[k] = 0.5 * (item.box.lo[k] + item.box.hi[k]);
-    item.tri = static_cast<int>(raw.size());
+    item.tri = f;
     all.grow(item.box);
-    raw.push_back(t);
     b.items.push_back(item);
   }
-  if (raw.empty()) return;
+  if (b.items.empty()) return;
   double diag = 0;
   for (int k = 0; k < 3; ++k) diag += (all.hi[k] - all.lo[k]) * (all.hi[k] - all.lo[k]);
   double mag = 0;
   for (int k = 0; k < 3; ++k) mag = std::max({mag, std::abs(all.lo[k]), std::abs(all.hi[k])});
   b.pad = 1e-9 * std::sqrt(diag) + 1e-14 * mag;
-  nodes_.reserve(2 * raw.size());
+  nodes_.reserve(2 * b.items.size());
   nodes_.emplace_back();
   int const count = static_cast<int>(b.items.size());
   if (count < kParallelBuildItems) {
@@ -271,8 +275,9 @@ void TriangleBvh::build(MatrixX3d const& V, MatrixX3i const& F, int threads) {
       std::vector<Node>().swap(local);
     }
   }
-  tris_.resize(raw.size());
-  for (size_t i = 0; i < b.items.size(); ++i) tris_[i] = raw[b.items[i].tri];
+  // The triangles in the leaves' order, made again from the mesh (no second copy while building).
+  tris_.resize(b.items.size());
+  for (size_t i = 0; i < b.items.size(); ++i) tris_[i] = triangleOf(b.items[i].tri);
 }
 
 bool TriangleBvh::nearestLineHit(Eigen::Vector3d const& pe, Eigen::Vector3d const& de, double t_max,
