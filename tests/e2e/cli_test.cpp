@@ -315,11 +315,12 @@ TEST(CliBake, TangentSpaceNormalMapEmbeddedAsTheNormalTextureByDefault) {
 }
 
 // --normal-space object keeps the object-space texture of the bakes before tangent-space maps
-// (its bytes fixed here; last changed 2026-12-24 (late) by the PNG encoder's own zlib stream, the pixels
-// unchanged, and before on 2026-12-24 by the bilinear gutter rule's packing, the gutter fill's
-// preference for the triangle whose lookups read a texel and least-squares texels by default at
-// 64²), with no material (glTF's normalTexture is tangent space) and
-// "normal_space": "object"; --external-textures names texture.png by URI instead of embedding it.
+// (its bytes fixed here; last changed 2026-12-25 by zlib level 5 instead of 6, the pixels unchanged;
+// before on 2026-12-24 (late) by the PNG encoder's own zlib stream, the pixels unchanged, and before
+// on 2026-12-24 by the bilinear gutter rule's packing, the gutter fill's preference for the
+// triangle whose lookups read a texel and least-squares texels by default at 64²), with no material
+// (glTF's normalTexture is tangent space) and "normal_space": "object"; --external-textures names
+// texture.png by URI instead of embedding it.
 TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
   fs::path dir = tempDir("object");
   std::string const args = "bake " + data("nefertiti-low.glb") + " --signal " + data("nefertiti-high.glb") +
@@ -328,7 +329,7 @@ TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
   ASSERT_EQ(run(args + "-o " + (dir / "tangent").string()).code, 0);
   ASSERT_EQ(run(args + "--external-textures -o " + (dir / "external").string()).code, 0);
   std::string const object_png = readAll(dir / "object" / "texture.png");
-  EXPECT_EQ(fnv1a(object_png), 0x46e0d7a3f7d918edull) << std::hex << fnv1a(object_png);
+  EXPECT_EQ(fnv1a(object_png), 0xbff59e163b56fbedull) << std::hex << fnv1a(object_png);
   EXPECT_NE(object_png, readAll(dir / "tangent" / "texture.png"));
   nlohmann::json const object = glbJson(dir / "object" / "result.glb");
   EXPECT_FALSE(object.contains("materials"));

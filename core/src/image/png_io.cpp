@@ -111,6 +111,10 @@ void appendChunk(std::string& out, char const* type, char const* data, size_t n)
 // only, so the bytes do not depend on the threads.
 constexpr size_t kBandBytes = size_t(1) << 20;
 constexpr size_t kWindow = 32768;
+// zlib's level: 5 rather than the default 6 measured a 17 % shorter bake stage for a file 4 %
+// larger (fandisk-low at 1024: 0.321 -> 0.266 s, 424,618 -> 441,744 bytes; docs/BENCHMARKS.md
+// "Pooled threads"); 3 or 1 grow it by 20 % or 36 %. The zlib header says "fast" (FLEVEL 1).
+constexpr int kDeflateLevel = 5;
 
 }  // namespace
 
@@ -155,8 +159,8 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
   std::vector<size_t> length(static_cast<size_t>(bands));
   std::atomic<bool> failed{false};
   // Each band on its own: its rows and the dictionary rows before it quantized and filtered (a
-  // row's filter needs the row above it only), then deflated raw at level 6 with the filtered-data
-  // strategy (libpng's default), primed with those bytes; the last band ends the stream. Only the
+  // row's filter needs the row above it only), then deflated raw at kDeflateLevel with the
+  // filtered-data strategy (libpng's), primed with those bytes; the last band ends the stream. Only the
   // compressed bands are kept, so the memory is a band per thread beside the output.
   auto band = [&](int64_t bi) {
     int const j0 = static_cast<int>(bi) * band_rows, j1 = std::min(H, j0 + band_rows);
@@ -171,7 +175,7 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
     }
     size_t const begin = stride * size_t(j0 - d0), len = rows.size() - begin;
     z_stream z{};
-    if (deflateInit2(&z, 6, Z_DEFLATED, -15, 8, Z_FILTERED) != Z_OK) {
+    if (deflateInit2(&z, kDeflateLevel, Z_DEFLATED, -15, 8, Z_FILTERED) != Z_OK) {
       failed.store(true);
       return;
     }
@@ -206,14 +210,14 @@ Result<std::string> encodePng(Image const& img, int bits, std::function<bool(dou
   ihdr.push_back(static_cast<char>(out_ch == 4 ? 6 : 2));  // colour type: RGBA, RGB
   ihdr.append(3, '\0');                                    // deflate, adaptive filters, no interlace
   appendChunk(out, "IHDR", ihdr.data(), ihdr.size());
-  // The zlib stream, one IDAT per band: the header (deflate, 32 KiB window, default level) before
+  // The zlib stream, one IDAT per band: the header (deflate, 32 KiB window, a fast level) before
   // the first band, the Adler-32 of the whole after the last.
   uLong a = adler32(0L, Z_NULL, 0);
   for (int bi = 0; bi < bands; ++bi)
     a = adler32_combine(a, adler[static_cast<size_t>(bi)], static_cast<z_off_t>(length[static_cast<size_t>(bi)]));
   for (int bi = 0; bi < bands; ++bi) {
     std::string& part = deflated[static_cast<size_t>(bi)];
-    if (bi == 0) part.insert(0, "\x78\x9c", 2);
+    if (bi == 0) part.insert(0, "\x78\x5e", 2);
     if (bi + 1 == bands) appendBigEndian(part, static_cast<uint32_t>(a));
     appendChunk(out, "IDAT", part.data(), part.size());
     std::string().swap(part);

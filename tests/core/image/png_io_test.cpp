@@ -63,7 +63,8 @@ TEST(PngIo, BandsCompressedAtOnceGiveTheSameBytesOnAnyThreads) {
     Result<Image> back = decodePng(*one);
     ASSERT_TRUE(back.isOk()) << back.status().toString();
     EXPECT_EQ(back->data, img.data) << bits << " bits";
-    // The filtered rows again (the IDAT payload inflated), deflated as one stream at level 6.
+    // The filtered rows again (the IDAT payload inflated), deflated as one stream at the encoder's
+    // level (5).
     std::string idat;
     for (size_t at = 8; at + 8 <= one->size();) {
       uint32_t const len = (uint32_t(uint8_t((*one)[at])) << 24) | (uint32_t(uint8_t((*one)[at + 1])) << 16) |
@@ -76,7 +77,7 @@ TEST(PngIo, BandsCompressedAtOnceGiveTheSameBytesOnAnyThreads) {
     ASSERT_EQ(uncompress(raw.data(), &raw_len, reinterpret_cast<Bytef const*>(idat.data()), idat.size()), Z_OK);
     ASSERT_EQ(raw_len, raw.size());
     z_stream z{};
-    ASSERT_EQ(deflateInit2(&z, 6, Z_DEFLATED, 15, 8, Z_FILTERED), Z_OK);
+    ASSERT_EQ(deflateInit2(&z, 5, Z_DEFLATED, 15, 8, Z_FILTERED), Z_OK);
     std::vector<unsigned char> single(deflateBound(&z, raw_len));
     z.next_in = raw.data();
     z.avail_in = static_cast<uInt>(raw_len);

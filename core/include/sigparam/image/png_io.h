@@ -14,7 +14,7 @@ namespace sigparam {
 // Encodes img as a PNG of `bits` (8 or 16) per channel. Channels: 1 -> RGB with the value in R, G
 // and B; 2 -> RGB with B = 0; 3 -> RGB; 4 -> RGBA. Values are quantized as quantizeChannel (round,
 // clamp). Deterministic bytes whatever the threads: each row's filter the one of least sum of
-// magnitudes, zlib level 6 (Z_FILTERED) over bands of about 1 MiB compressed at once (each primed with the 32 KiB
+// magnitudes, zlib level 5 (Z_FILTERED) over bands of about 1 MiB compressed at once (each primed with the 32 KiB
 // before it), no time or text chunks, no gamma. INVALID_ARGUMENT for bits other than 8/16, 0 or > 4
 // channels, an empty image or a data size mismatch. tick(fraction done) is called as bands finish;
 // CANCELLED when it returns false. threads: as parallelFor's (0 = all cores).
