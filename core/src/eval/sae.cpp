@@ -211,7 +211,11 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
     int64_t const c1 = std::min(num_chunks, c0 + kBlockChunks);
     block_begin = size_t(c0 * kChunk);
     size_t const block_end = std::min(pts.size(), size_t(c1 * kChunk));
-    truth.evaluateMany(std::vector<SurfacePoint>(pts.begin() + block_begin, pts.begin() + block_end), block_vals);
+    if (block_begin == 0 && block_end == pts.size()) {
+      truth.evaluateMany(pts, block_vals);  // one block (up to 262,144 samples): no copy of the points
+    } else {
+      truth.evaluateMany(std::vector<SurfacePoint>(pts.begin() + block_begin, pts.begin() + block_end), block_vals);
+    }
     if (block_vals.rows() != Eigen::Index(block_end - block_begin) || block_vals.cols() < nc)
       return internalError("eval: the signal returned a wrong shape");
     auto const progress = [&](double f) {
