@@ -6,6 +6,7 @@
 #include <condition_variable>
 #include <deque>
 #include <mutex>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -94,12 +95,27 @@ class HelperPool {
     return *current();
   }
 
+  // Runs task on a pool thread, or on the calling thread when none is free and no thread can be
+  // started (the system's limit): a helper then takes its chunks before the caller does.
   void run(std::function<void()> task) {
-    std::lock_guard lock(mu_);
-    tasks_.push_back(std::move(task));
-    queued_.store(tasks_.size(), std::memory_order_release);
-    if (idle_ < tasks_.size()) std::thread([this] { serve(); }).detach();
-    else cv_.notify_one();
+    {
+      std::lock_guard lock(mu_);
+      tasks_.push_back(std::move(task));
+      queued_.store(tasks_.size(), std::memory_order_release);
+      if (idle_ >= tasks_.size()) {
+        cv_.notify_one();
+        return;
+      }
+      try {
+        std::thread([this] { serve(); }).detach();
+        return;
+      } catch (std::system_error const&) {
+        task = std::move(tasks_.back());
+        tasks_.pop_back();
+        queued_.store(tasks_.size(), std::memory_order_release);
+      }
+    }
+    task();
   }
 
  private:
