@@ -5,8 +5,8 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <exception>
 #include <mutex>
-#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -95,27 +95,27 @@ class HelperPool {
     return *current();
   }
 
-  // Runs task on a pool thread, or on the calling thread when none is free and no thread can be
-  // started (the system's limit): a helper then takes its chunks before the caller does.
-  void run(std::function<void()> task) {
-    {
-      std::lock_guard lock(mu_);
-      tasks_.push_back(std::move(task));
-      queued_.store(tasks_.size(), std::memory_order_release);
-      if (idle_ >= tasks_.size()) {
-        cv_.notify_one();
-        return;
-      }
-      try {
-        std::thread([this] { serve(); }).detach();
-        return;
-      } catch (std::system_error const&) {
-        task = std::move(tasks_.back());
-        tasks_.pop_back();
-        queued_.store(tasks_.size(), std::memory_order_release);
-      }
+  // Hands task to a pool thread: a spinning one takes it, else a sleeping one is woken, else one
+  // more is started. False (task dropped) when no thread is free and none can be started (the
+  // system's limit); the caller then runs its chunks itself. Throws only std::bad_alloc, with the
+  // task not queued.
+  bool run(std::function<void()> task) {
+    std::lock_guard lock(mu_);
+    tasks_.push_back(std::move(task));
+    queued_.store(tasks_.size(), std::memory_order_release);
+    if (spinning_ >= tasks_.size()) return true;  // a spinning thread takes it: no wake-up
+    if (idle_ >= tasks_.size()) {
+      cv_.notify_one();
+      return true;
     }
-    task();
+    try {
+      std::thread([this] { serve(); }).detach();
+      return true;
+    } catch (...) {
+      tasks_.pop_back();
+      queued_.store(tasks_.size(), std::memory_order_release);
+      return false;
+    }
   }
 
  private:
@@ -129,9 +129,11 @@ class HelperPool {
     for (;;) {
       if (tasks_.empty()) {
         ++idle_;
+        ++spinning_;
         lock.unlock();
         spinFor(kSpinMicros, [&] { return queued_.load(std::memory_order_acquire) > 0; });
         lock.lock();
+        --spinning_;
         while (tasks_.empty()) cv_.wait(lock);
         --idle_;
       }
@@ -149,6 +151,7 @@ class HelperPool {
   std::condition_variable cv_;
   std::deque<std::function<void()>> tasks_;  // guarded by mu_
   size_t idle_ = 0;                           // threads waiting in serve(), guarded by mu_
+  size_t spinning_ = 0;                       // of which in their spin (the rest sleep), guarded by mu_
   std::atomic<size_t> queued_{0};             // tasks_.size(), for the spin
 };
 
@@ -183,18 +186,32 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
   BesideGate* const gate = n >= 2 ? t_gate : nullptr;
   BesideGate* const outer_gate = t_gate;
   if (gate) t_gate = nullptr;
+  // The first exception of a chunk (or of progress), rethrown on the calling thread once every
+  // helper is done; it stops the loop as a stop request does. Guarded by mu.
+  std::exception_ptr failure;
+  auto fail = [&](std::exception_ptr e) {
+    {
+      std::lock_guard lock(mu);
+      if (!failure) failure = std::move(e);
+    }
+    stop.store(true);
+  };
   auto helper = [&](bool gated) {
     ThreadBudget const in_chunk(inner);
-    if (gated) {
-      std::unique_lock lock(gate->mu);
-      gate->cv.wait(lock, [&] {
-        return gate->open || stop.load() || next.load() >= num_chunks;
-      });
-    }
-    for (int64_t c; (c = take()) >= 0;) {
-      work(c);
-      done.fetch_add(1);
-      if (progress) cv.notify_one();
+    try {
+      if (gated) {
+        std::unique_lock lock(gate->mu);
+        gate->cv.wait(lock, [&] {
+          return gate->open || stop.load() || next.load() >= num_chunks;
+        });
+      }
+      for (int64_t c; (c = take()) >= 0;) {
+        work(c);
+        done.fetch_add(1);
+        if (progress) cv.notify_one();
+      }
+    } catch (...) {
+      fail(std::current_exception());
     }
     std::lock_guard lock(mu);
     running.fetch_sub(1, std::memory_order_release);
@@ -202,19 +219,33 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
   };
   for (int t = 1; t < n; ++t) {
     bool const gated = gate != nullptr && t == n - 1;
-    HelperPool::get().run([&helper, gated] { helper(gated); });
+    bool started = false;
+    try {
+      started = HelperPool::get().run([&helper, gated] { helper(gated); });
+    } catch (...) {
+      fail(std::current_exception());
+    }
+    if (!started) running.fetch_sub(1);  // never will: the others (and the caller) take its chunks
   }
   bool ok = true;
   auto tell = [&] {
-    if (ok && progress && !progress(double(done.load()) / double(num_chunks))) {
-      ok = false;
-      stop.store(true);
+    try {
+      if (ok && progress && !progress(double(done.load()) / double(num_chunks))) {
+        ok = false;
+        stop.store(true);
+      }
+    } catch (...) {
+      fail(std::current_exception());
     }
   };
-  for (int64_t c; (c = take()) >= 0;) {
-    work(c);
-    done.fetch_add(1);
-    tell();
+  try {
+    for (int64_t c; (c = take()) >= 0;) {
+      work(c);
+      done.fetch_add(1);
+      tell();
+    }
+  } catch (...) {
+    fail(std::current_exception());
   }
   if (gate) gate->poke();
   // No chunk left to take: the calling thread keeps reporting (and so keeps a stop request
@@ -234,7 +265,9 @@ bool parallelFor(int64_t num_chunks, int threads, std::function<void(int64_t)> c
     }
   }
   t_gate = outer_gate;
+  if (failure) std::rethrow_exception(failure);
   if (ok && done.load() == num_chunks) tell();  // the final 1.0 when the caller ran no last chunk
+  if (failure) std::rethrow_exception(failure);
   return ok;
 }
 

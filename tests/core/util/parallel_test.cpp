@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <mutex>
 #include <set>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -272,6 +274,40 @@ TEST(ParallelFor, ConcurrentAndNestedLoopsAllFinish) {
   for (auto& c : callers) c.join();
   EXPECT_EQ(ok.load(), kCallers);
   for (size_t i = 0; i < inner_runs.size(); ++i) ASSERT_EQ(inner_runs[i].load(), 1) << i;
+}
+
+// An exception thrown in a chunk (here on whichever thread runs chunk 5, 6 or 7) leaves parallelFor
+// on the calling thread, and only once every chunk in flight has ended (the helpers still use the
+// caller's state until then); the loops after it run as usual.
+TEST(ParallelFor, AnExceptionInAChunkIsRethrownOnceTheChunksInFlightHaveEnded) {
+  for (int round = 0; round < 20; ++round) {
+    std::atomic<int> in_flight{0}, ran{0};
+    bool caught = false;
+    try {
+      parallelFor(64, 4, [&](int64_t c) {
+        ++in_flight;
+        std::this_thread::sleep_for(std::chrono::microseconds(300));
+        ++ran;
+        --in_flight;
+        if (c == 5 + round % 3) throw std::runtime_error("chunk " + std::to_string(c));
+      });
+    } catch (std::runtime_error const& e) {
+      caught = true;
+      EXPECT_EQ(std::string(e.what()), "chunk " + std::to_string(5 + round % 3));
+      EXPECT_EQ(in_flight.load(), 0) << "a chunk was still running when the exception left";
+    }
+    EXPECT_TRUE(caught);
+    EXPECT_LT(ran.load(), 64) << "the exception stops the loop";
+  }
+  std::atomic<int> after{0};
+  EXPECT_TRUE(parallelFor(100, 4, [&](int64_t) { ++after; }));
+  EXPECT_EQ(after.load(), 100);
+  // From progress too (on the calling thread).
+  EXPECT_THROW(parallelFor(100, 2, [](int64_t) {}, [](double f) -> bool {
+                 if (f > 0.1) throw std::logic_error("progress");
+                 return true;
+               }),
+               std::logic_error);
 }
 
 // A child of fork() has none of its parent's threads: its loops start helpers of their own.

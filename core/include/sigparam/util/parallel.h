@@ -21,7 +21,10 @@
 //   a chunk runs on its calling thread alone, and starts no thread per chunk). The helper threads
 //   are kept in a process-wide pool between loops (a thread is started only when none is free, so
 //   a loop never waits for another one's helpers); they spin for about 50 us after a loop, then
-//   sleep.
+//   sleep. Where no thread can be started (the system's limit), a loop runs on fewer threads.
+// - Exceptions. An exception thrown by work (on any thread) or by progress stops the loop as a stop
+//   request does (no further chunk starts); once the chunks in flight have ended, the first such
+//   exception is rethrown on the calling thread.
 #pragma once
 
 #include <cstdint>
