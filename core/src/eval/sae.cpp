@@ -1,6 +1,7 @@
 #include "sigparam/eval/sae.h"
 
 #include <algorithm>
+#include <atomic>
 #include <array>
 #include <functional>
 #include <iterator>
@@ -156,9 +157,9 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
     while (bin < kBins - 1 && !(best < kSaeBandEdges[bin])) ++bin;
     return (border ? kBins : 0) + bin;
   };
-  // The truth at a block of kBlockChunks chunks' points at once (the signal orders its queries,
-  // by face for a shot signal: random points would each start cold); the chunks then measure in
-  // parallel, their sums in chunk order as before.
+  // The truth at a block of kBlockChunks chunks' points first: in order of face, in pieces of
+  // kChunk evaluated in parallel (random points would each start the signal's queries cold: a shot
+  // signal's hierarchy); the chunks then measure in parallel, their sums in chunk order as before.
   constexpr int64_t kBlockChunks = 32;
   Eigen::MatrixXd block_vals;
   size_t block_begin = 0;
@@ -211,15 +212,37 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
     int64_t const c1 = std::min(num_chunks, c0 + kBlockChunks);
     block_begin = size_t(c0 * kChunk);
     size_t const block_end = std::min(pts.size(), size_t(c1 * kChunk));
-    if (block_begin == 0 && block_end == pts.size()) {
-      truth.evaluateMany(pts, block_vals);  // one block (up to 262,144 samples): no copy of the points
-    } else {
-      truth.evaluateMany(std::vector<SurfacePoint>(pts.begin() + block_begin, pts.begin() + block_end), block_vals);
+    size_t const block_n = block_end - block_begin;
+    std::vector<int> order(block_n);  // the block's points by face (a stable counting sort)
+    {
+      std::vector<int> start(size_t(result.numFaces()) + 1, 0);
+      for (size_t i = block_begin; i < block_end; ++i) ++start[size_t(pts[i].face) + 1];
+      for (size_t f = 1; f < start.size(); ++f) start[f] += start[f - 1];
+      for (size_t i = block_begin; i < block_end; ++i) order[size_t(start[size_t(pts[i].face)]++)] = int(i - block_begin);
     }
-    if (block_vals.rows() != Eigen::Index(block_end - block_begin) || block_vals.cols() < nc)
-      return internalError("eval: the signal returned a wrong shape");
+    block_vals.resize(Eigen::Index(block_n), nc);
+    std::atomic<bool> bad_shape{false};
+    auto const evaluated = [&](double f) {
+      return !tick || tick((double(c0) + 0.5 * f * double(c1 - c0)) / double(num_chunks));
+    };
+    int64_t const pieces = (int64_t(block_n) + kChunk - 1) / kChunk;
+    bool const shot = parallelFor(pieces, options.threads, [&](int64_t piece) {
+      size_t const k0 = size_t(piece * kChunk), k1 = std::min(block_n, size_t((piece + 1) * kChunk));
+      std::vector<SurfacePoint> sub;
+      sub.reserve(k1 - k0);
+      for (size_t k = k0; k < k1; ++k) sub.push_back(pts[block_begin + size_t(order[k])]);
+      Eigen::MatrixXd v;
+      truth.evaluateMany(sub, v);
+      if (v.rows() != Eigen::Index(sub.size()) || v.cols() < nc) {
+        bad_shape = true;
+        return;
+      }
+      for (size_t k = k0; k < k1; ++k) block_vals.row(order[k]) = v.row(Eigen::Index(k - k0)).head(nc);
+    }, evaluated);
+    if (!shot) return cancelled("eval: cancelled");
+    if (bad_shape) return internalError("eval: the signal returned a wrong shape");
     auto const progress = [&](double f) {
-      return !tick || tick((double(c0) + f * double(c1 - c0)) / double(num_chunks));
+      return !tick || tick((double(c0) + (0.5 + 0.5 * f) * double(c1 - c0)) / double(num_chunks));
     };
     if (!parallelFor(c1 - c0, options.threads, [&](int64_t c) { work(c0 + c); }, progress))
       return cancelled("eval: cancelled");

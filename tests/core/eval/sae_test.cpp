@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "sigparam/bake/bake.h"
+#include "sigparam/image/image.h"
 #include "sigparam/signal/analytic_signal.h"
 
 namespace sigparam {
@@ -129,6 +130,51 @@ TEST(Sae, ThreadCountDoesNotChangeTheResult) {
   EXPECT_EQ(ra->rms, rb->rms);
   EXPECT_EQ(ra->max, rb->max);
   EXPECT_GT(ra->rms, 1e-4);
+}
+
+// More samples than one block of the truth's evaluation (262,144): each block's values reach their
+// own samples (a wrong offset would pair a sample with another's truth and multiply the error), and
+// the result is the same on one, two and three threads.
+TEST(Sae, SeveralBlocksOfSamplesMeasureAsOneAndDoNotDependOnThreads) {
+  Mesh m = square(true);
+  AnalyticSignal const sig = fnSignal(m, 1, [](Vector3d const& x, double* o) { o[0] = std::sin(7 * x.x()) * x.y(); });
+  SignalEncoding enc{"attribute:_T", {-1}, {1}};
+  TextureBakeOptions opt;
+  opt.width = opt.height = 32;
+  Image img = *bakeTexture(m, sig, enc, opt);
+  SaeOptions one;
+  one.samples = 600000;
+  one.breakdown = true;
+  one.per_face = true;
+  Result<SaeResult> r1 = measureSae(m, img, enc, sig, one);
+  ASSERT_TRUE(r1.isOk()) << r1.status().toString();
+  // The same samples measured one by one, independently of the blocks.
+  std::vector<SurfacePoint> const pts = samplePointsByArea(m, one.samples, one.seed);
+  double sum = 0;
+  for (SurfacePoint const& p : pts) {
+    double truth = 0, rec = 0;
+    sig.evaluate(p, &truth);
+    double u = 0, v = 0;
+    for (int k = 0; k < 3; ++k) {
+      u += p.bary[k] * m.UV(m.F(p.face, k), 0);
+      v += p.bary[k] * m.UV(m.F(p.face, k), 1);
+    }
+    bilinear(img, u, v, &rec);
+    double const d = decodeChannel(rec, enc, 0) - truth;
+    sum += d * d;
+  }
+  EXPECT_NEAR(r1->rms, std::sqrt(sum / double(pts.size())), 1e-9 * r1->rms);
+  for (int threads : {2, 3}) {
+    SaeOptions o = one;
+    o.threads = threads;
+    Result<SaeResult> r = measureSae(m, img, enc, sig, o);
+    ASSERT_TRUE(r.isOk());
+    EXPECT_EQ(r->rms, r1->rms) << threads;
+    EXPECT_EQ(r->max, r1->max) << threads;
+    EXPECT_EQ(r->face_error, r1->face_error) << threads;
+    ASSERT_EQ(r->bands.size(), r1->bands.size());
+    for (size_t b = 0; b < r->bands.size(); ++b) EXPECT_EQ(r->bands[b].rms, r1->bands[b].rms) << threads;
+  }
 }
 
 // Per-face errors: one entry per face, the samples split by face, Σ of the estimates = rms² · area;
