@@ -352,9 +352,9 @@ Result<Image> bakeTexture(Mesh const& mesh, Signal const& signal, SignalEncoding
   }
 
   // Evaluate the signal at every point, in chunks of consecutive points (each point's value does not
-  // depend on its chunk): at least 32 chunks, so that a small texture's few thousand points are
-  // shared out evenly between the threads, of 2,048 to 8,192 points (larger ones keep more shots
-  // on the same faces together).
+  // depend on its chunk): a 32nd of the points, at least 2,048 (so that a small texture's few
+  // thousand points are still shared out between the threads) and at most 8,192 (larger chunks keep
+  // more shots on the same faces together).
   Image img(W, H, nc);
   int64_t const kChunk = std::clamp<int64_t>(static_cast<int64_t>(texel.size()) / 32, 2048, 8192);
   int64_t const num_chunks = (int64_t(texel.size()) + kChunk - 1) / kChunk;

@@ -233,8 +233,11 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   int const groups = (blocks + group - 1) / group;
   auto firstSlot = [group](int g) { return (g % 2) * group; };
   auto blocksOf = [group, blocks](int g) { return std::min(group, blocks - g * group); };
-  // Evaluates group g's blocks into its slots; false when cancelled.
+  // Evaluates group g's blocks into its slots (on the calling thread and the helpers; progress on
+  // the calling thread); false when cancelled.
+  auto groupDone = [&](int g, double f) { return 0.05 + 0.45 * std::min(1.0, (g * group + f * blocksOf(g)) / blocks); };
   auto evaluateGroup = [&](int g) {
+    auto const progress = [&](double f) { return tick(groupDone(g, f), "least-squares texels"); };
     return parallelFor(blocksOf(g), o.threads, [&](int64_t bi) {
       size_t const slot = static_cast<size_t>(firstSlot(g) + bi);
       auto& ps = pts[slot];
@@ -278,7 +281,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
           }
         }
       }
-    });
+    }, progress);
   };
   // Adds group g's blocks in block order; false when the signal returned a wrong shape.
   auto accumulateGroup = [&](int g) {
@@ -316,8 +319,8 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
     if (!added) return internalError("least-squares texels: the signal returned a wrong shape");
     if (!evaluated) return cancelled("bake: cancelled");
-    if (!tick(0.05 + 0.45 * std::min(1.0, double(g * group + blocksOf(g)) / blocks), "least-squares texels"))
-      return cancelled("bake: cancelled");
+    // The share shot so far (the shots run a set ahead of the additions).
+    if (!tick(groupDone(std::min(g + 1, groups - 1), 1.0), "least-squares texels")) return cancelled("bake: cancelled");
   }
 
   // 3. Smoothness: second differences of three texels in a row or a column that one chart alone
@@ -365,11 +368,15 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
     return sum;
   };
+  // fn(blk, first, end) for every block of unknowns, in parallel.
+  auto forBlocks = [&](auto&& fn) {
+    parallelFor(nblocks, o.threads, [&](int64_t blk) { fn(blk, blk * kBlock, std::min(n, (blk + 1) * kBlock)); });
+  };
   // y = A·x, and returns xᵀy.
   auto multiply = [&](std::vector<double> const& x, std::vector<double>& y) {
-    parallelFor(nblocks, o.threads, [&](int64_t blk) {
+    forBlocks([&](int64_t blk, int64_t first, int64_t end) {
       double s = 0;
-      for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
+      for (int64_t u = first; u < end; ++u) {
         y[u] = rowTimes(u, x);
         s += x[u] * y[u];
       }
@@ -388,9 +395,9 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
       x[u] = image.data[static_cast<size_t>(texel[u]) * C + k];
       b[u] = rhs[static_cast<size_t>(u) * C + k];
     }
-    parallelFor(nblocks, o.threads, [&](int64_t blk) {
+    forBlocks([&](int64_t blk, int64_t first, int64_t end) {
       double rz = 0, rr = 0, bb = 0;
-      for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
+      for (int64_t u = first; u < end; ++u) {
         bb += b[u] * b[u];
         r[u] = b[u] - rowTimes(u, x);
         z[u] = inv_diag[u] * r[u];
@@ -407,9 +414,9 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
       double const pq = multiply(p, q);
       if (!(pq > 0)) break;
       double const alpha = rz / pq;
-      parallelFor(nblocks, o.threads, [&](int64_t blk) {
+      forBlocks([&](int64_t blk, int64_t first, int64_t end) {
         double rz_part = 0, rr_part = 0;
-        for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) {
+        for (int64_t u = first; u < end; ++u) {
           x[u] += alpha * p[u];
           r[u] -= alpha * q[u];
           z[u] = inv_diag[u] * r[u];
@@ -422,8 +429,8 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
       rr = total(1);
       double const beta = rz_next / rz;
       rz = rz_next;
-      parallelFor(nblocks, o.threads, [&](int64_t blk) {
-        for (int64_t u = blk * kBlock, e = std::min(n, u + kBlock); u < e; ++u) p[u] = z[u] + beta * p[u];
+      forBlocks([&](int64_t, int64_t first, int64_t end) {
+        for (int64_t u = first; u < end; ++u) p[u] = z[u] + beta * p[u];
       });
       if ((it & 7) == 0 &&
           !tick(0.5 + 0.5 * (k + double(it) / std::max(1, o.max_iterations)) / C, "least-squares texels"))

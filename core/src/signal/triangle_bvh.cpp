@@ -222,9 +222,8 @@ void TriangleBvh::build(MatrixX3d const& V, MatrixX3i const& F, int threads) {
   b.items.reserve(static_cast<size_t>(F.rows()));
   Box all;
   for (int f = 0; f < F.rows(); ++f) {
-    Eigen::Vector3d const a = V.row(F(f, 0)).transpose();
-    Eigen::Vector3d const e1 = V.row(F(f, 1)).transpose() - a;
-    Eigen::Vector3d const e2 = V.row(F(f, 2)).transpose() - a;
+    Tri const t = triangleOf(f);
+    Eigen::Map<Eigen::Vector3d const> const a(t.v0), e1(t.e1), e2(t.e2);
     double const area2 = e1.cross(e2).norm();
     if (!(area2 > 0) || !std::isfinite(area2) || !a.allFinite()) continue;  // degenerate: ignored
     BuildItem item;

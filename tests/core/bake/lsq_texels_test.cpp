@@ -141,6 +141,35 @@ TEST(LsqTexels, LowerTheSaeOfPointSamplesAndDoNotDependOnThreads) {
   EXPECT_LT(sae_lsq->rms, 0.8 * sae_point->rms) << "point " << sae_point->rms << ", lsq " << sae_lsq->rms;
 }
 
+// At 256² the quadrature has about 400k points, shot in several sets of blocks (one set added
+// into the normal equations beside the next one's shots; four blocks per set on one thread, eight on
+// two or three), and the solver sums more than one block of 4,096 unknowns: the same texels on one,
+// two and three threads.
+TEST(LsqTexels, ManyBlocksGiveTheSameTexelsOnAnyThreads) {
+  Mesh m;
+  Eigen::Matrix2d A;
+  A << 0.7, 0.1, -0.1, 0.75;
+  addGridChart(m, 0, Eigen::Vector2d(0.1, 0.12), A, 8);
+  AnalyticSignal s(m, 1, [](Eigen::Vector3d const& p, double* out) {
+    out[0] = 0.5 + 0.4 * std::sin(7 * p.x()) * std::cos(5 * p.y());
+  });
+  TextureBakeOptions bo;
+  bo.width = bo.height = 256;
+  auto point = bakeTexture(m, s, s.encoding(), bo);
+  ASSERT_TRUE(point.isOk());
+  Image one = *point;
+  LsqTexelOptions o;
+  o.threads = 1;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), one, o).isOk());
+  EXPECT_NE(one.data, point->data);
+  for (int threads : {2, 3}) {
+    Image other = *point;
+    o.threads = threads;
+    ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), other, o).isOk());
+    EXPECT_EQ(other.data, one.data) << threads << " threads";
+  }
+}
+
 // Quantization-aware rounding (LsqTexelOptions::quantize_bits = 8): every solved texel is an exact
 // 8-bit level; starting from nearest rounding it only takes moves that lower the objective, so the
 // SAE of the quantized texture is at most nearest rounding's (here measurably lower: a smooth
