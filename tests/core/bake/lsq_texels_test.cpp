@@ -112,60 +112,64 @@ TEST(LsqTexels, ReproduceALinearSignalOnBothSidesOfAChartBorder) {
   EXPECT_LE(largestReconstructionError(m, *img, s), 1e-9);
 }
 
+// A curved signal on a sheared chart, and its point samples at size².
+struct ShearedChart {
+  static Mesh make() {
+    Mesh m;
+    Eigen::Matrix2d A;
+    A << 0.7, 0.1, -0.1, 0.75;
+    addGridChart(m, 0, Eigen::Vector2d(0.1, 0.12), A, 8);
+    return m;
+  }
+  Result<Image> pointSamples(int size) const {
+    TextureBakeOptions bo;
+    bo.width = bo.height = size;
+    return bakeTexture(m, s, s.encoding(), bo);
+  }
+  Mesh m = make();
+  AnalyticSignal s{m, 1, [](Eigen::Vector3d const& p, double* out) {
+                     out[0] = 0.5 + 0.4 * std::sin(7 * p.x()) * std::cos(5 * p.y());
+                   }};
+};
+
 TEST(LsqTexels, LowerTheSaeOfPointSamplesAndDoNotDependOnThreads) {
-  // A curved signal on a sheared chart at a coarse size: least squares beats point samples on the
-  // SAE (measured at independent random points), and two thread counts give the same texels.
-  Mesh m;
-  Eigen::Matrix2d A;
-  A << 0.7, 0.1, -0.1, 0.75;
-  addGridChart(m, 0, Eigen::Vector2d(0.1, 0.12), A, 8);
-  AnalyticSignal s(m, 1, [](Eigen::Vector3d const& p, double* out) {
-    out[0] = 0.5 + 0.4 * std::sin(7 * p.x()) * std::cos(5 * p.y());
-  });
-  TextureBakeOptions bo;
-  bo.width = bo.height = 16;
-  auto point = bakeTexture(m, s, s.encoding(), bo);
+  // At a coarse size: least squares beats point samples on the SAE (measured at independent random
+  // points), and two thread counts give the same texels.
+  ShearedChart const c;
+  auto point = c.pointSamples(16);
   ASSERT_TRUE(point.isOk());
   Image one = *point, two = *point;
   LsqTexelOptions o;
   o.threads = 1;
-  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), one, o).isOk());
+  ASSERT_TRUE(solveLeastSquaresTexels(c.m, c.s, c.s.encoding(), one, o).isOk());
   o.threads = 2;
-  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), two, o).isOk());
+  ASSERT_TRUE(solveLeastSquaresTexels(c.m, c.s, c.s.encoding(), two, o).isOk());
   EXPECT_EQ(one.data, two.data);
   SaeOptions so;
   so.samples = 100000;
-  auto sae_point = measureSae(m, *point, s.encoding(), s, so);
-  auto sae_lsq = measureSae(m, one, s.encoding(), s, so);
+  auto sae_point = measureSae(c.m, *point, c.s.encoding(), c.s, so);
+  auto sae_lsq = measureSae(c.m, one, c.s.encoding(), c.s, so);
   ASSERT_TRUE(sae_point.isOk() && sae_lsq.isOk());
   EXPECT_LT(sae_lsq->rms, 0.8 * sae_point->rms) << "point " << sae_point->rms << ", lsq " << sae_lsq->rms;
 }
 
-// At 256² the quadrature has about 400k points, shot in several sets of blocks (one set added
+// At 256² the quadrature has about 550k points, shot in several sets of blocks (one set added
 // into the normal equations beside the next one's shots; four blocks per set on one thread, eight on
 // two or three), and the solver sums more than one block of 4,096 unknowns: the same texels on one,
 // two and three threads.
 TEST(LsqTexels, ManyBlocksGiveTheSameTexelsOnAnyThreads) {
-  Mesh m;
-  Eigen::Matrix2d A;
-  A << 0.7, 0.1, -0.1, 0.75;
-  addGridChart(m, 0, Eigen::Vector2d(0.1, 0.12), A, 8);
-  AnalyticSignal s(m, 1, [](Eigen::Vector3d const& p, double* out) {
-    out[0] = 0.5 + 0.4 * std::sin(7 * p.x()) * std::cos(5 * p.y());
-  });
-  TextureBakeOptions bo;
-  bo.width = bo.height = 256;
-  auto point = bakeTexture(m, s, s.encoding(), bo);
+  ShearedChart const c;
+  auto point = c.pointSamples(256);
   ASSERT_TRUE(point.isOk());
   Image one = *point;
   LsqTexelOptions o;
   o.threads = 1;
-  ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), one, o).isOk());
+  ASSERT_TRUE(solveLeastSquaresTexels(c.m, c.s, c.s.encoding(), one, o).isOk());
   EXPECT_NE(one.data, point->data);
   for (int threads : {2, 3}) {
     Image other = *point;
     o.threads = threads;
-    ASSERT_TRUE(solveLeastSquaresTexels(m, s, s.encoding(), other, o).isOk());
+    ASSERT_TRUE(solveLeastSquaresTexels(c.m, c.s, c.s.encoding(), other, o).isOk());
     EXPECT_EQ(other.data, one.data) << threads << " threads";
   }
 }
