@@ -213,13 +213,7 @@ Result<SaeResult> measureSae(Mesh const& result, std::vector<Image const*> const
     block_begin = size_t(c0 * kChunk);
     size_t const block_end = std::min(pts.size(), size_t(c1 * kChunk));
     size_t const block_n = block_end - block_begin;
-    std::vector<int> order(block_n);  // the block's points by face (a stable counting sort)
-    {
-      std::vector<int> start(size_t(result.numFaces()) + 1, 0);
-      for (size_t i = block_begin; i < block_end; ++i) ++start[size_t(pts[i].face) + 1];
-      for (size_t f = 1; f < start.size(); ++f) start[f] += start[f - 1];
-      for (size_t i = block_begin; i < block_end; ++i) order[size_t(start[size_t(pts[i].face)]++)] = int(i - block_begin);
-    }
+    std::vector<int> const order = orderByFace(pts, block_begin, block_end, result.numFaces());
     block_vals.resize(Eigen::Index(block_n), nc);
     std::atomic<bool> bad_shape{false};
     auto const evaluated = [&](double f) {

@@ -79,17 +79,9 @@ class ShotSignal final : public Signal {
   }
   double maxDistance() const { return max_distance_; }
 
-  // The indices of `points` in order of face, stable (a counting sort).
+  // The indices of `points` in order of the target's faces (orderByFace).
   std::vector<int> faceOrder(std::vector<SurfacePoint> const& points) const {
-    std::vector<int> order(points.size());
-    std::vector<int> start(static_cast<size_t>(F_.rows()) + 1, 0);
-    for (auto const& p : points) {
-      assert(p.face >= 0 && p.face < F_.rows());
-      ++start[static_cast<size_t>(p.face) + 1];
-    }
-    for (size_t f = 1; f < start.size(); ++f) start[f] += start[f - 1];
-    for (size_t i = 0; i < points.size(); ++i) order[start[points[i].face]++] = static_cast<int>(i);
-    return order;
+    return orderByFace(points, 0, points.size(), static_cast<int>(F_.rows()));
   }
 
   // Evaluates the points in order of face (a counting sort, stable), so consecutive queries touch

@@ -117,16 +117,24 @@ TEST(Sae, PerfectTextureOfLinearSignalIsAtQuantizationLevel) {
   }
 }
 
-TEST(Sae, ThreadCountDoesNotChangeTheResult) {
+// A curved scalar on the uneven square, baked at 32² with point samples.
+struct SineOnSquare {
   Mesh m = square(true);
-  AnalyticSignal const sig = fnSignal(m, 1, [](Vector3d const& x, double* o) { o[0] = std::sin(7 * x.x()) * x.y(); });
+  AnalyticSignal sig = fnSignal(m, 1, [](Vector3d const& x, double* o) { o[0] = std::sin(7 * x.x()) * x.y(); });
   SignalEncoding enc{"attribute:_T", {-1}, {1}};
-  TextureBakeOptions opt;
-  opt.width = opt.height = 32;
-  Image img = *bakeTexture(m, sig, enc, opt);
+  Image img = bake();
+  Image bake() const {
+    TextureBakeOptions opt;
+    opt.width = opt.height = 32;
+    return *bakeTexture(m, sig, enc, opt);
+  }
+};
+
+TEST(Sae, ThreadCountDoesNotChangeTheResult) {
+  SineOnSquare const c;
   SaeOptions a, b;
   b.threads = 2;
-  Result<SaeResult> ra = measureSae(m, img, enc, sig, a), rb = measureSae(m, img, enc, sig, b);
+  Result<SaeResult> ra = measureSae(c.m, c.img, c.enc, c.sig, a), rb = measureSae(c.m, c.img, c.enc, c.sig, b);
   EXPECT_EQ(ra->rms, rb->rms);
   EXPECT_EQ(ra->max, rb->max);
   EXPECT_GT(ra->rms, 1e-4);
@@ -136,38 +144,33 @@ TEST(Sae, ThreadCountDoesNotChangeTheResult) {
 // own samples (a wrong offset would pair a sample with another's truth and multiply the error), and
 // the result is the same on one, two and three threads.
 TEST(Sae, SeveralBlocksOfSamplesMeasureAsOneAndDoNotDependOnThreads) {
-  Mesh m = square(true);
-  AnalyticSignal const sig = fnSignal(m, 1, [](Vector3d const& x, double* o) { o[0] = std::sin(7 * x.x()) * x.y(); });
-  SignalEncoding enc{"attribute:_T", {-1}, {1}};
-  TextureBakeOptions opt;
-  opt.width = opt.height = 32;
-  Image img = *bakeTexture(m, sig, enc, opt);
+  SineOnSquare const c;
   SaeOptions one;
   one.samples = 600000;
   one.breakdown = true;
   one.per_face = true;
-  Result<SaeResult> r1 = measureSae(m, img, enc, sig, one);
+  Result<SaeResult> r1 = measureSae(c.m, c.img, c.enc, c.sig, one);
   ASSERT_TRUE(r1.isOk()) << r1.status().toString();
   // The same samples measured one by one, independently of the blocks.
-  std::vector<SurfacePoint> const pts = samplePointsByArea(m, one.samples, one.seed);
+  std::vector<SurfacePoint> const pts = samplePointsByArea(c.m, one.samples, one.seed);
   double sum = 0;
   for (SurfacePoint const& p : pts) {
     double truth = 0, rec = 0;
-    sig.evaluate(p, &truth);
+    c.sig.evaluate(p, &truth);
     double u = 0, v = 0;
     for (int k = 0; k < 3; ++k) {
-      u += p.bary[k] * m.UV(m.F(p.face, k), 0);
-      v += p.bary[k] * m.UV(m.F(p.face, k), 1);
+      u += p.bary[k] * c.m.UV(c.m.F(p.face, k), 0);
+      v += p.bary[k] * c.m.UV(c.m.F(p.face, k), 1);
     }
-    bilinear(img, u, v, &rec);
-    double const d = decodeChannel(rec, enc, 0) - truth;
+    bilinear(c.img, u, v, &rec);
+    double const d = decodeChannel(rec, c.enc, 0) - truth;
     sum += d * d;
   }
   EXPECT_NEAR(r1->rms, std::sqrt(sum / double(pts.size())), 1e-9 * r1->rms);
   for (int threads : {2, 3}) {
     SaeOptions o = one;
     o.threads = threads;
-    Result<SaeResult> r = measureSae(m, img, enc, sig, o);
+    Result<SaeResult> r = measureSae(c.m, c.img, c.enc, c.sig, o);
     ASSERT_TRUE(r.isOk());
     EXPECT_EQ(r->rms, r1->rms) << threads;
     EXPECT_EQ(r->max, r1->max) << threads;

@@ -91,3 +91,19 @@ TEST(VertexAttributeSignal, NormalIsRenormalized) {
 
 }  // namespace
 }  // namespace sigparam
+
+namespace sigparam {
+namespace {
+
+// orderByFace: the points of a range by face, equal faces in their order, indices from the range's
+// start.
+TEST(OrderByFace, SortsARangeByFaceStably) {
+  std::vector<SurfacePoint> pts;
+  for (int f : {9, 3, 7, 3, 0, 7, 3, 5}) pts.push_back({f, Eigen::Vector3d(1, 0, 0)});
+  EXPECT_EQ(orderByFace(pts, 0, pts.size(), 10), (std::vector<int>{4, 1, 3, 6, 7, 2, 5, 0}));
+  EXPECT_EQ(orderByFace(pts, 2, 7, 10), (std::vector<int>{2, 1, 4, 0, 3}));  // faces 7 3 0 7 3
+  EXPECT_TRUE(orderByFace(pts, 3, 3, 10).empty());
+}
+
+}  // namespace
+}  // namespace sigparam

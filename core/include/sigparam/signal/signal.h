@@ -15,6 +15,11 @@ struct SurfacePoint {
   Eigen::Vector3d bary = Eigen::Vector3d(1.0 / 3, 1.0 / 3, 1.0 / 3);
 };
 
+// The indices i − first of points[first, end) in order of face, stable (a counting sort over
+// num_faces faces; every face in [0, num_faces)): queries in this order meet the same parts of a
+// signal's structures together (a shot signal's hierarchy).
+std::vector<int> orderByFace(std::vector<SurfacePoint> const& points, size_t first, size_t end, int num_faces);
+
 // How a signal is encoded into texture channels (docs/FORMAT.md §4).
 struct SignalEncoding {
   std::string kind;       // "normal", "color" or "attribute:NAME"
