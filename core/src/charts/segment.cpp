@@ -43,12 +43,35 @@ Graph faceGraph(FaceAdjacency const& adj) {
   return g;
 }
 
+// The nodes' features and areas in one block, a row per node (the flood reads a node's row for
+// every item it pushes: one cache line instead of a vector's pointer, its storage and the area).
+// Rows start 16-byte aligned, as a Feature's own storage does, so that a cost (Eigen's vectorized
+// sum) adds in the same order and gives the same bits as cost() on the Features.
+class FeatureRows {
+ public:
+  FeatureRows(std::vector<Feature> const& feat, std::vector<double> const& area)
+      : dim_(feat.empty() ? 0 : static_cast<int>(feat[0].size())), stride_((dim_ + 2) & ~1) {
+    data_.assign(feat.size() * static_cast<size_t>(stride_), 0.0);
+    for (size_t i = 0; i < feat.size(); ++i) {
+      std::copy(feat[i].data(), feat[i].data() + dim_, &data_[i * stride_]);
+      data_[i * stride_ + dim_] = area[i];
+    }
+  }
+  int size() const { return static_cast<int>(data_.size() / stride_); }
+  Eigen::Map<Feature const, Eigen::Aligned16> feature(int i) const {
+    return Eigen::Map<Feature const, Eigen::Aligned16>(&data_[static_cast<size_t>(i) * stride_], dim_);
+  }
+  double area(int i) const { return data_[static_cast<size_t>(i) * stride_ + dim_]; }
+
+ private:
+  int dim_, stride_;
+  std::vector<double, Eigen::aligned_allocator<double>> data_;
+};
+
 // Partition by priority flooding from each proxy's seed node (VSA "geometry partitioning").
-std::vector<int> flood(Graph const& graph, std::vector<Feature> const& feat,
-                       std::vector<double> const& area, std::vector<Proxy> const& proxies,
+std::vector<int> flood(Graph const& graph, FeatureRows const& rows, std::vector<Proxy> const& proxies,
                        std::vector<int> const& component, std::vector<int> const& fixed_label) {
-  int const nf = static_cast<int>(feat.size());
-  std::vector<int> label(nf, -1);
+  int const nf = rows.size();
   struct Item {
     double c;
     int face, proxy;
@@ -58,34 +81,41 @@ std::vector<int> flood(Graph const& graph, std::vector<Feature> const& feat,
   };
   QuaternaryHeap<Item> pq;
   pq.reserve(static_cast<size_t>(nf) + 64);
-  // The proxy whose item a node was pushed with last: a node's item for a proxy is the same
-  // whichever neighbour pushes it (its cost depends on the node and the proxy only), so a second
-  // one is a copy that would pop right after the first and be skipped. Items are ordered totally
-  // (cost, node, proxy), so leaving the copies out pops the same sequence.
-  std::vector<int> pushed(nf, -1);
+  // Per node its label (-1: none yet) and the proxy whose item it was pushed with last: a node's
+  // item for a proxy is the same whichever neighbour pushes it (its cost depends on the node and the
+  // proxy only), so a second one is a copy that would pop right after the first and be skipped.
+  // Items are ordered totally (cost, node, proxy), so leaving the copies out pops the same sequence.
+  struct State {
+    int label = -1, pushed = -1;
+  };
+  std::vector<State> state(static_cast<size_t>(nf));
   auto grow = [&](int from, int p) {
     for (int e = graph.offset[from]; e < graph.offset[from + 1]; ++e) {
       int const g = graph.nbr[e];
-      if (label[g] >= 0 || pushed[g] == p) continue;
-      pushed[g] = p;
-      pq.push({cost(feat[g], proxies[p].mean, area[g]), g, p});
+      State& sg = state[static_cast<size_t>(g)];
+      if (sg.label >= 0 || sg.pushed == p) continue;
+      sg.pushed = p;
+      pq.push({rows.area(g) * (rows.feature(g) - proxies[p].mean).squaredNorm(), g, p});  // cost()
     }
   };
   for (int p = 0; p < static_cast<int>(proxies.size()); ++p) {
     int s = proxies[p].seed;
-    if (label[s] >= 0) continue;
-    label[s] = p;
+    if (state[static_cast<size_t>(s)].label >= 0) continue;
+    state[static_cast<size_t>(s)].label = p;
     grow(s, p);
   }
   while (!pq.empty()) {
     Item const it = pq.popMin();
-    if (label[it.face] >= 0) continue;
-    label[it.face] = it.proxy;
+    State& si = state[static_cast<size_t>(it.face)];
+    if (si.label >= 0) continue;
+    si.label = it.proxy;
     grow(it.face, it.proxy);
   }
   // Nodes not reached (components without a seed) keep a label per component.
+  std::vector<int> label(static_cast<size_t>(nf));
   for (int f = 0; f < nf; ++f) {
-    if (label[f] < 0) label[f] = fixed_label[component[f]];
+    int const l = state[static_cast<size_t>(f)].label;
+    label[static_cast<size_t>(f)] = l >= 0 ? l : fixed_label[component[f]];
   }
   return label;
 }
@@ -93,12 +123,12 @@ std::vector<int> flood(Graph const& graph, std::vector<Feature> const& feat,
 // Lloyd iterations of VSA on `graph` (lloyd_iterations of flood, proxy fitting and re-seeding at
 // each region's best-fitting node, then a last flood); proxies are updated, the labels returned.
 // False when tick asked to stop.
-bool lloyd(Graph const& graph, std::vector<Feature> const& feat, std::vector<double> const& area,
-           std::vector<int> const& component, std::vector<int> const& comp_label, int nc, int iterations,
-           std::vector<Proxy>& proxies, std::vector<int>& label, ProgressTicker& tick) {
+bool lloyd(Graph const& graph, std::vector<Feature> const& feat, FeatureRows const& rows,
+           std::vector<double> const& area, std::vector<int> const& component, std::vector<int> const& comp_label,
+           int nc, int iterations, std::vector<Proxy>& proxies, std::vector<int>& label, ProgressTicker& tick) {
   int const n = graph.size();
   for (int it = 0; it < iterations; ++it) {
-    label = flood(graph, feat, area, proxies, component, comp_label);
+    label = flood(graph, rows, proxies, component, comp_label);
     if (!tick(0)) return false;
     // Proxy fitting.
     std::vector<Feature> sum(proxies.size(), Feature::Zero(3 + nc));
@@ -125,7 +155,7 @@ bool lloyd(Graph const& graph, std::vector<Feature> const& feat, std::vector<dou
       }
     }
   }
-  label = flood(graph, feat, area, proxies, component, comp_label);
+  label = flood(graph, rows, proxies, component, comp_label);
   return tick(0);
 }
 
@@ -391,6 +421,7 @@ Result<ChartSet> segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOp
   std::vector<Feature> const& gfeat = clustered ? node_feat : feat;
   std::vector<double> const& garea = clustered ? node_area : area;
   std::vector<int> const& gcomp = clustered ? node_component : component;
+  FeatureRows const grows(gfeat, garea);
 
   // One proxy per component to start, seeded at the component's first face.
   std::vector<Proxy> proxies;
@@ -406,7 +437,7 @@ Result<ChartSet> segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOp
   // VSA takes 0.05–0.85 of the stage, advancing with the proxies inserted.
   {
     ProgressTicker t = tick.part(0.05, 0.85);
-    if (!lloyd(graph, gfeat, garea, gcomp, comp_label, nc, o.lloyd_iterations, proxies, label, t)) {
+    if (!lloyd(graph, gfeat, grows, garea, gcomp, comp_label, nc, o.lloyd_iterations, proxies, label, t)) {
       return stopped();
     }
   }
@@ -429,7 +460,7 @@ Result<ChartSet> segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOp
     proxies.push_back({feat[worst], node_of[worst]});
     double const done = static_cast<double>(proxies.size()) / o.max_charts;
     ProgressTicker t = tick.part(0.05 + 0.8 * done, 0.05 + 0.8 * done);
-    if (!lloyd(graph, gfeat, garea, gcomp, comp_label, nc, o.lloyd_iterations, proxies, label, t) ||
+    if (!lloyd(graph, gfeat, grows, garea, gcomp, comp_label, nc, o.lloyd_iterations, proxies, label, t) ||
         !tick(0.05 + 0.8 * done, std::to_string(proxies.size()) + " charts")) {
       return stopped();
     }
@@ -446,7 +477,7 @@ Result<ChartSet> segmentCharts(Mesh const& mesh, Signal const* signal, SegmentOp
       }
     }
     ProgressTicker t = tick.part(0.85, 0.88);
-    if (!lloyd(face_graph, feat, area, component, comp_label, nc, kRefineIterations, proxies, label, t)) {
+    if (!lloyd(face_graph, feat, FeatureRows(feat, area), area, component, comp_label, nc, kRefineIterations, proxies, label, t)) {
       return stopped();
     }
   }
