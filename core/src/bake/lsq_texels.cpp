@@ -358,13 +358,16 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     for (auto const& pb : partial) s += pb[which];
     return s;
   };
+  // Tap s of texel t is texel t + offset[s] (a nonzero coefficient never lies beyond the image).
+  std::array<int, kTaps> offset;
+  for (int s = 0; s < kTaps; ++s) offset[s] = kDj[s] * W + kDi[s];
   auto rowTimes = [&](int64_t u, std::vector<double> const& x) {
-    int const t = texel[u], i = t % W, j = t / W;
+    int const t = texel[u];
+    double const* a = &A[static_cast<size_t>(u) * kTaps];
     double sum = 0;
     for (int s = 0; s < kTaps; ++s) {
-      double const a = A[static_cast<size_t>(u) * kTaps + s];
-      if (a == 0) continue;  // also every tap beyond the image's edge or on a texel not solved for
-      sum += a * x[index[(j + kDj[s]) * W + i + kDi[s]]];
+      if (a[s] == 0) continue;  // also every tap beyond the image's edge or on a texel not solved for
+      sum += a[s] * x[index[t + offset[s]]];
     }
     return sum;
   };
@@ -460,11 +463,11 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
           if (step == 0) continue;
           x[u] = std::round((x[u] + step) * levels) / levels;
           ++moved;
-          int const t = texel[u], i = t % W, j = t / W;
+          int const t = texel[u];
           for (int s = 0; s < kTaps; ++s) {
             double const a = A[static_cast<size_t>(u) * kTaps + s];
             if (a == 0) continue;
-            r[index[(j + kDj[s]) * W + i + kDi[s]]] += a * step;  // A symmetric: A_vu = A_uv
+            r[index[t + offset[s]]] += a * step;  // A symmetric: A_vu = A_uv
           }
         }
         if (moved == 0) break;
