@@ -66,6 +66,7 @@ void BM_TensorSamplingAndStencils(benchmark::State& state) {
   if (!f.ok) return state.SkipWithError("fandisk not loaded");
   sigparam::TensorOptions o;
   o.fit_points = static_cast<int>(state.range(0));  // 15: the library's default; 40: the bake's
+  o.fit_levels = static_cast<int>(state.range(1));  // 0: a fit per subface; 1: the bake's for a shot signal on 8k+ faces
   for (auto _ : state) {
     auto s = sigparam::TensorSampling::build(f.low, o);
     sigparam::TensorSampling::Stencil st;
@@ -79,7 +80,7 @@ void BM_TensorSamplingAndStencils(benchmark::State& state) {
   }
   state.counters["faces"] = f.low.numFaces();
 }
-BENCHMARK(BM_TensorSamplingAndStencils)->Arg(15)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TensorSamplingAndStencils)->Args({15, 0})->Args({40, 0})->Args({40, 1})->Unit(benchmark::kMillisecond);
 
 void BM_FaceTensorsAnalytic(benchmark::State& state) {
   Fandisk const& f = fandisk();

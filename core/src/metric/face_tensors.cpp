@@ -242,6 +242,9 @@ struct TensorSampling::Impl {
   // Per subface: bit k set when one of its sides lies on the face's edge k (opposite corner k),
   // i.e. two of its corners have barycentric coordinate k zero: exact, from the lattice.
   std::vector<uint8_t> subface_sides;
+  // A neighbour's subvertices off the shared edge by lattice row t = 1..N (t steps from the edge):
+  // row t holds N − t + 1 of them, at [row_start[t], row_start[t + 1]) of the block's N(N + 1)/2.
+  std::vector<int> row_start;
 };
 
 TensorSampling::TensorSampling(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -275,6 +278,9 @@ Result<TensorSampling> TensorSampling::build(Mesh const& mesh, TensorOptions con
   m.F = mesh.F;
   m.weld = weldByPosition(mesh);
   m.adj = faceAdjacency(mesh, m.weld);
+
+  m.row_start.assign(static_cast<size_t>(N) + 2, 0);
+  for (int t = 1; t <= N; ++t) m.row_start[static_cast<size_t>(t) + 1] = m.row_start[static_cast<size_t>(t)] + N - t + 1;
 
   // Subfaces of the lattice: "up" (a,b),(a+1,b),(a,b+1) and "down" (a+1,b),(a+1,b+1),(a,b+1).
   for (int b = 0; b < N; ++b) {
@@ -415,7 +421,11 @@ void TensorSampling::stencil(int f, Stencil& out) const {
   // (a, dir) from f, so no point of it is nearer to a point of f than that line.
   int block_begin[3] = {0, 0, 0}, block_end[3] = {0, 0, 0};
   Eigen::Vector2d line_a[3], line_dir[3];
-  std::vector<std::vector<int>> rows[3];  // per block, per lattice row t: its candidates
+  // Per block i, its candidates row by row (Impl::row_start): rows[i * per_block + row_start[t] ..).
+  // Scratch kept per thread (faces are stencilled by the thousand, one after the other).
+  int const per_block = m.row_start[static_cast<size_t>(N) + 1];
+  thread_local std::vector<int> rows, cursor;
+  rows.resize(3 * static_cast<size_t>(per_block));
   double row_step[3] = {0, 0, 0};
   for (int i = 0; i < 3; ++i) {
     block_begin[i] = block_end[i] = static_cast<int>(out.position.size());
@@ -441,12 +451,12 @@ void TensorSampling::stencil(int f, Stencil& out) const {
     if (!corner[j].allFinite()) continue;
     int const* ns = &m.lattice_sample[static_cast<size_t>(n) * S];
     Eigen::Vector2d const d1 = (corner[1] - corner[0]) * invN, d2 = (corner[2] - corner[0]) * invN;
-    rows[i].assign(static_cast<size_t>(N) + 1, {});
+    cursor = m.row_start;
     for (int b = 0; b <= N; ++b) {
       for (int a = 0; a + b <= N; ++a) {
         int const w[3] = {N - a - b, a, b};
         if (w[j] == 0) continue;  // on the shared edge: already one of f's own subvertices
-        rows[i][static_cast<size_t>(w[j])].push_back(static_cast<int>(out.position.size()));
+        rows[static_cast<size_t>(i * per_block + cursor[static_cast<size_t>(w[j])]++)] = static_cast<int>(out.position.size());
         out.position.push_back(corner[0] + a * d1 + b * d2);
         out.sample.push_back(ns[latticeIndex(N, a, b)]);
       }
@@ -504,7 +514,8 @@ void TensorSampling::stencil(int f, Stencil& out) const {
       for (int t = 1; t <= N; ++t) {
         double const bound = std::abs(dl) + t * row_step[i];
         if (filled == k && bound * bound > best_d[k - 1] * (1 + 1e-9)) break;
-        for (int cand : rows[i][static_cast<size_t>(t)]) offer(cand);
+        for (int q = m.row_start[static_cast<size_t>(t)]; q < m.row_start[static_cast<size_t>(t) + 1]; ++q)
+          offer(rows[static_cast<size_t>(i * per_block + q)]);
       }
     }
     int used = k;
