@@ -22,7 +22,7 @@ constexpr int kMaxFitPoints = 64;
 
 // Lattice point (a, b) of a face subdivided into N segments per edge: barycentric weights
 // ((N-a-b)/N, a/N, b/N) of corners 0, 1, 2. Row-major index over b.
-inline int latticeIndex(int N, int a, int b) { return b * (N + 1) - b * (b - 1) / 2 + a; }
+inline int latticeIndex(int N, int a, int b) { return LatticeSamples::latticeIndex(N, a, b); }
 
 // ----------------------------------------------------------------------------- quadratic fit
 //
@@ -257,6 +257,7 @@ int TensorSampling::numSubfaces() const { return impl_->N * impl_->N; }
 int TensorSampling::numSubvertices() const { return impl_->S; }
 int TensorSampling::numFitSubfaces() const { return static_cast<int>(impl_->fit_centroid.size()); }
 std::vector<uint8_t> const& TensorSampling::subfaceSides() const { return impl_->subface_sides; }
+std::vector<int> const& TensorSampling::latticeSamples() const { return impl_->lattice_sample; }
 
 Result<TensorSampling> TensorSampling::build(Mesh const& mesh, TensorOptions const& options) {
   if (Status st = validateOptions(options); !st) return st;
@@ -693,6 +694,14 @@ Result<FaceTensors> computeFaceTensors(Mesh const& mesh, Signal const& signal,
     return report(progress, {"tensors", 0.8 + 0.2 * done, 0, 0, "fitting"});
   });
   if (!fitted) return cancelled("tensors: cancelled");
+  if (options.keep_samples) {
+    auto kept = std::make_shared<LatticeSamples>();
+    kept->N = 1 << options.subdivision_levels;
+    kept->channels = n;
+    kept->sample = sampling.latticeSamples();
+    kept->values = std::move(values);
+    t.samples = std::move(kept);
+  }
   return t;
 }
 

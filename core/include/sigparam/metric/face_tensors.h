@@ -47,6 +47,25 @@ struct TensorOptions {
   // default 32768: sample points per Signal::evaluateMany call, also the grain at which a cancel
   // is seen while the signal is sampled (262,144 took over a second per batch on a loaded machine)
   int batch_size = 1 << 15;
+  // default false: true keeps the sampled values in FaceTensors::samples (a later quadrature on the
+  // same lattice then needs no evaluation of its own: bake/lsq_texels.h LsqTexelOptions::lattice)
+  bool keep_samples = false;
+};
+
+// The signal's values at the subvertices of every face's lattice (TensorOptions::keep_samples):
+// N = 2^subdivision_levels segments per edge, subvertex (a, b) of face f at barycentric coordinates
+// ((N − a − b) / N, a / N, b / N); a subvertex on a shared edge or vertex is one sample.
+struct LatticeSamples {
+  int N = 0;
+  int channels = 0;
+  std::vector<int> sample;     // #F · (N + 1)(N + 2) / 2: per face, per lattice index, its row of values
+  std::vector<double> values;  // row-major, #samples by channels
+  static int latticeIndex(int N, int a, int b) { return b * (N + 1) - b * (b - 1) / 2 + a; }
+  int perFace() const { return (N + 1) * (N + 2) / 2; }
+  int numFaces() const { return N > 0 ? static_cast<int>(sample.size()) / perFace() : 0; }
+  double const* at(int f, int a, int b) const {
+    return &values[static_cast<size_t>(sample[static_cast<size_t>(f) * perFace() + latticeIndex(N, a, b)]) * channels];
+  }
 };
 
 // Tensors of every face of a mesh (all vectors have #F entries), in the face's canonical frame
@@ -64,6 +83,7 @@ struct FaceTensors {
   // Stored flat: rows (3f + k)·channels .. + channels of edge_gradient (3·#F·channels by 2).
   Eigen::MatrixX2d edge_gradient;
   int channels = 0;
+  std::shared_ptr<LatticeSamples const> samples;  // with TensorOptions::keep_samples
   Eigen::MatrixX2d edgeGradient(int f, int k) const {
     return edge_gradient.middleRows((3 * static_cast<Eigen::Index>(f) + k) * channels, channels);
   }
@@ -119,6 +139,9 @@ class TensorSampling {
   // Per subface (the order of Stencil::corners): bit k set when one of its sides lies on the
   // face's edge k, the edge opposite corner k.
   std::vector<uint8_t> const& subfaceSides() const;
+  // #F · numSubvertices(): face f's subvertex latticeIndex(N, a, b) is sample (index into points())
+  // latticeSamples()[f · numSubvertices() + latticeIndex(N, a, b)] (LatticeSamples).
+  std::vector<int> const& latticeSamples() const;
 
   struct Stencil {
     bool valid = false;                     // false for a degenerate face (nothing else filled)
