@@ -68,6 +68,22 @@ void forEachQuadraturePoint(int L, int b0, int b1, Fn&& fn) {
     }
 }
 
+// Rows b0 ≤ b < b1 of the subvertices of face's N × N lattice: in row b the points (a, b),
+// a + b ≤ N, at barycentric coordinates ((N − a − b) / N, a / N, b / N), each weighing
+// mult(a, b) / (3N²) of the face: the number of the lattice's subtriangles it is a corner of
+// (1 at a corner of the face, 3 on an edge, 6 inside).
+template <typename Fn>
+void forEachLatticePoint(int N, int b0, int b1, Fn&& fn) {
+  for (int b = b0; b < b1; ++b)
+    for (int a = 0; a + b <= N; ++a) {
+      int const zeros = (a == 0) + (b == 0) + (a + b == N);
+      fn(static_cast<double>(a) / N, static_cast<double>(b) / N, zeros == 2 ? 1 : zeros == 1 ? 3 : 6);
+    }
+}
+
+// The points of face f's quadrature row b: 2(L − b) − 1 centroids, or N − b + 1 lattice points.
+int64_t rowPoints(int L, bool lattice, int b) { return lattice ? L - b + 1 : 2 * (L - b) - 1; }
+
 // A piece of the quadrature evaluated at once: rows [b0, b1) of face f.
 struct Piece {
   int f, b0, b1;
@@ -76,6 +92,7 @@ struct Piece {
 struct Footprint {
   int t[4];
   double w[4];
+  int di, dj;  // texel t[1] is di to the right of t[0], t[2] dj below (0 where clamped at the edge)
 };
 
 // docs/FORMAT.md §3: the four texels of the bilinear reconstruction at (u, v) and their weights.
@@ -95,6 +112,8 @@ Footprint footprint(double u, double v, int width, int height) {
   p.w[1] = (1 - fy) * fx;
   p.w[2] = fy * (1 - fx);
   p.w[3] = fy * fx;
+  p.di = i1 - i0;
+  p.dj = j1 - j0;
   return p;
 }
 
@@ -124,6 +143,8 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
         "smoothness >= 0, tolerance > 0");
   if (o.quantize_bits != 0 && o.quantize_bits != 8 && o.quantize_bits != 16)
     return invalidArgument("least-squares texels: quantize_bits is 0, 8 or 16");
+  if (o.lattice < 0 || o.lattice > 4096 || (o.lattice & (o.lattice - 1)) != 0)
+    return invalidArgument("least-squares texels: lattice is 0 or a power of two up to 4096");
   if (Status s = validateEncoding(encoding, C); !s) return s;
   int const W = image.width, H = image.height, nf = mesh.numFaces();
   ProgressTicker tick(progress, "bake");
@@ -136,10 +157,20 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   //    by the smoothness term and the warm start.
   std::vector<int> const chart = chartOfFace(mesh);
   std::vector<int> owner(static_cast<size_t>(W) * H, -1);
+  // Per face its L, or its lattice's N (on_lattice).
   std::vector<int> levels(nf);
+  std::vector<char> on_lattice(nf, 0);
   double const density = quadratureDensity(mesh, W, H, o);
   for (int f = 0; f < nf; ++f) {
     levels[f] = subdivisionOf(texelArea(mesh, f, W, H), density);
+    if (o.lattice > 0 && levels[f] <= o.lattice) {
+      // The coarsest of the lattice's power-of-two coarsenings (their subvertices are the lattice's)
+      // at least as fine as L.
+      int n = 1;
+      while (n < levels[f]) n *= 2;
+      levels[f] = n;
+      on_lattice[f] = 1;
+    }
     Eigen::Vector2d q[3];
     for (int c = 0; c < 3; ++c) q[c] = Eigen::Vector2d(mesh.UV(mesh.F(f, c), 0) * W - 0.5, mesh.UV(mesh.F(f, c), 1) * H - 0.5);
     double const x0 = std::min({q[0].x(), q[1].x(), q[2].x()}), x1 = std::max({q[0].x(), q[1].x(), q[2].x()});
@@ -193,10 +224,12 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   int64_t in_block = 0;
   for (int f = 0; f < nf; ++f) {
     int const L = levels[f];
-    for (int b = 0; b < L;) {
+    bool const lat = on_lattice[f];
+    int const rows = lat ? L + 1 : L;
+    for (int b = 0; b < rows;) {
       int e = b;
       int64_t count = 0;
-      while (e < L && (count == 0 || in_block + count + (2 * (L - e) - 1) <= kPointsPerBlock)) count += 2 * (L - e++) - 1;
+      while (e < rows && (count == 0 || in_block + count + rowPoints(L, lat, e) <= kPointsPerBlock)) count += rowPoints(L, lat, e++);
       block_pieces.back().push_back({f, b, e});
       in_block += count;
       b = e;
@@ -226,6 +259,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   // order), the calling thread and the others evaluate the next set.
   int const slots = 2 * group;
   std::vector<std::vector<SurfacePoint>> pts(slots);
+  std::vector<std::vector<int8_t>> multiplicity(slots);  // per point: a lattice point's multiplicity
   std::vector<Eigen::MatrixXd> vals(slots);
   std::vector<std::vector<Contribution>> contrib(slots);
   std::vector<std::vector<double>> encoded(slots);
@@ -242,13 +276,29 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
       size_t const slot = static_cast<size_t>(firstSlot(g) + bi);
       auto& ps = pts[slot];
       ps.clear();
-      for (Piece const& pc : block_pieces[static_cast<size_t>(g * group + bi)])
-        forEachQuadraturePoint(levels[pc.f], pc.b0, pc.b1, [&](double s1, double s2) {
-          SurfacePoint sp;
-          sp.face = pc.f;
-          sp.bary = Eigen::Vector3d(1 - s1 - s2, s1, s2);
-          ps.push_back(sp);
-        });
+      auto& mult = multiplicity[slot];
+      mult.clear();
+      for (Piece const& pc : block_pieces[static_cast<size_t>(g * group + bi)]) {
+        if (on_lattice[pc.f]) {
+          int const N = levels[pc.f];
+          forEachLatticePoint(N, pc.b0, pc.b1, [&](double s1, double s2, int m) {
+            SurfacePoint sp;
+            sp.face = pc.f;
+            // Exactly (N − a − b) / N: what a lattice signal recognizes.
+            sp.bary = Eigen::Vector3d((N - s1 * N - s2 * N) / N, s1, s2);
+            ps.push_back(sp);
+            mult.push_back(static_cast<int8_t>(m));
+          });
+        } else {
+          forEachQuadraturePoint(levels[pc.f], pc.b0, pc.b1, [&](double s1, double s2) {
+            SurfacePoint sp;
+            sp.face = pc.f;
+            sp.bary = Eigen::Vector3d(1 - s1 - s2, s1, s2);
+            ps.push_back(sp);
+            mult.push_back(0);
+          });
+        }
+      }
       signal.evaluateMany(ps, vals[slot]);
       block_bad[slot] = vals[slot].rows() != static_cast<Eigen::Index>(ps.size()) || vals[slot].cols() != C;
       if (block_bad[slot]) return;
@@ -260,20 +310,22 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
       while (at < ps.size()) {
         int const f = ps[at].face;
         Eigen::Vector3d const p0 = mesh.V.row(mesh.F(f, 0)), p1 = mesh.V.row(mesh.F(f, 1)), p2 = mesh.V.row(mesh.F(f, 2));
-        double const w = 0.5 * (p1 - p0).cross(p2 - p0).norm() / (static_cast<double>(levels[f]) * levels[f]);
+        double const face_area = 0.5 * (p1 - p0).cross(p2 - p0).norm();
+        // Centroids: 1/L² of the face each; lattice points: their multiplicity / (3N²).
+        double const w = on_lattice[f] ? face_area / (3.0 * levels[f] * levels[f])
+                                       : face_area / (static_cast<double>(levels[f]) * levels[f]);
         Eigen::Vector2d const a = mesh.UV.row(mesh.F(f, 0)), b = mesh.UV.row(mesh.F(f, 1)), c = mesh.UV.row(mesh.F(f, 2));
         for (; at < ps.size() && ps[at].face == f; ++at) {
           Eigen::Vector2d const uv = a + ps[at].bary[1] * (b - a) + ps[at].bary[2] * (c - a);
           Footprint const fp = footprint(uv.x(), uv.y(), W, H);
           Contribution& ct = out[at];
-          ct.weight = w;
-          int const i0 = fp.t[0] % W, j0 = fp.t[0] / W;
+          ct.weight = on_lattice[f] ? w * mult[at] : w;
           for (int q = 0; q < 4; ++q) {
             // Every footprint texel of a face's point is an unknown (step 1); a zero weight adds nothing.
             ct.r[q] = fp.w[q] == 0 ? -1 : index[fp.t[q]];
             ct.fw[q] = fp.w[q];
-            ct.di[q] = static_cast<int8_t>(fp.t[q] % W - i0);
-            ct.dj[q] = static_cast<int8_t>(fp.t[q] / W - j0);
+            ct.di[q] = static_cast<int8_t>(q & 1 ? fp.di : 0);
+            ct.dj[q] = static_cast<int8_t>(q & 2 ? fp.dj : 0);
           }
           for (int k = 0; k < C; ++k) {
             double const v = vals[slot](static_cast<Eigen::Index>(at), k);

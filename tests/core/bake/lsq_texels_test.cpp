@@ -8,6 +8,8 @@
 
 #include "sigparam/bake/bake.h"
 #include "sigparam/eval/sae.h"
+#include "sigparam/metric/face_tensors.h"
+#include "sigparam/metric/lattice_signal.h"
 #include "sigparam/signal/analytic_signal.h"
 
 namespace sigparam {
@@ -88,6 +90,46 @@ TEST(LsqTexels, ReproduceASignalBilinearInTextureSpaceExactly) {
   // The point samples are exact inside but not at the border, where the gutter continues the
   // signal from inside a triangle: the test can tell the two apart.
   EXPECT_GT(point_error, 1e-6);
+}
+
+// LsqTexelOptions::lattice: faces small enough take their lattice's subvertices, which a lattice
+// signal answers from the tensors' samples. The signal it wraps here is wrong everywhere, so an
+// exact reproduction shows that every quadrature point came from the samples.
+TEST(LsqTexels, OnTheLatticeReproduceABilinearSignalExactlyFromTheTensorsSamples) {
+  Mesh m;
+  Eigen::Matrix2d A;
+  A << 0.55, 0.05, -0.04, 0.6;
+  addGridChart(m, 0, Eigen::Vector2d(0.2, 0.17), A, 16);  // faces of about 1.4 texels: L = 5
+  AnalyticSignal s(m, 2, [&](Eigen::Vector3d const& p, double* out) {
+    Eigen::Vector2d const uv = Eigen::Vector2d(0.2, 0.17) + A * Eigen::Vector2d(p.x(), p.y());
+    double const X = uv.x() * kSize - 0.5, Y = uv.y() * kSize - 0.5;
+    out[0] = 0.2 + 0.008 * X + 0.006 * Y + 0.0001 * X * Y;
+    out[1] = 0.9 - 0.01 * X + 0.0002 * X * Y;
+  });
+  AnalyticSignal const wrong(m, 2, [](Eigen::Vector3d const&, double* out) { out[0] = out[1] = 0.5; });
+  TensorOptions to;
+  to.keep_samples = true;
+  auto tensors = computeFaceTensors(m, s, to);
+  ASSERT_TRUE(tensors.isOk()) << tensors.status().toString();
+  auto const cached = makeLatticeSignal(wrong, *tensors->samples);
+  TextureBakeOptions bo;
+  bo.width = bo.height = kSize;
+  auto img = bakeTexture(m, s, s.encoding(), bo);
+  ASSERT_TRUE(img.isOk()) << img.status().toString();
+  Image const warm = *img;
+  LsqTexelOptions o = precise();
+  o.lattice = tensors->samples->N;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), *img, o).isOk());
+  EXPECT_LE(largestReconstructionError(m, *img, s), 1e-9);
+  // Without the lattice the same faces take centroids, which only the wrong signal answers.
+  Image off = warm;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), off, precise()).isOk());
+  EXPECT_GT(largestReconstructionError(m, off, s), 0.01);
+  // The same on more threads, bit for bit.
+  Image two = warm;
+  o.threads = 3;
+  ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), two, o).isOk());
+  EXPECT_EQ(two.data, img->data);
 }
 
 TEST(LsqTexels, ReproduceALinearSignalOnBothSidesOfAChartBorder) {
@@ -267,6 +309,11 @@ TEST(LsqTexels, RefusesBadInputAndHonoursCancel) {
   bad = {};
   bad.quadrature_points = -1;
   EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), img, bad).code(), StatusCode::kInvalidArgument);
+  for (int lattice : {-8, 3, 12, 8192}) {  // not a power of two up to 4096
+    bad = {};
+    bad.lattice = lattice;
+    EXPECT_EQ(solveLeastSquaresTexels(m, s, s.encoding(), img, bad).code(), StatusCode::kInvalidArgument) << lattice;
+  }
   Mesh no_uv = m;
   no_uv.UV.resize(0, 2);
   EXPECT_EQ(solveLeastSquaresTexels(no_uv, s, s.encoding(), img, {}).code(), StatusCode::kInvalidArgument);

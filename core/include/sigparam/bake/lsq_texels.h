@@ -11,7 +11,8 @@
 //
 // p the quadrature points: the centroids of an L×L subdivision of every face (L chosen so that each
 // subtriangle covers at most 1/density of a texel in UV, quadratureDensity), w_p = (the face's 3-D area) / L², so the sum is
-// the surface integral of the squared error the SAE (docs/FORMAT.md §6) samples at other points.
+// the surface integral of the squared error the SAE (docs/FORMAT.md §6) samples at other points
+// (or, with LsqTexelOptions::lattice, the subvertices of a face's lattice).
 // The second term is a small smoothness term (μ = smoothness, ā = the mean data weight per texel)
 // on second differences along rows and columns, taken only over three texels that one chart alone
 // touches (with smooth_shared, also over three that several charts all touch: stacked islands of
@@ -65,6 +66,13 @@ struct LsqTexelOptions {
   // (stacked islands share texels, --uv keep / repack); false (default): only texels of one chart,
   // so that neighbouring charts with different signals are never smoothed together.
   bool smooth_shared = false;
+  // 0 (default): every face takes the centroids above. N > 0 (a power of two): a face whose L is at
+  // most N takes instead the (N + 1)(N + 2)/2 subvertices of its N × N lattice, each weighted by
+  // the 3-D area of the lattice's subtriangles it is a corner of over 3 (exact for a signal linear
+  // on each subtriangle, as the centroids are; at least as dense as the L × L centroids). These are
+  // the points where the tensors sampled the signal (metric/face_tensors.h LatticeSamples), so a
+  // signal that keeps those samples (metric/lattice_signal.h) answers them without evaluating.
+  int lattice = 0;
 };
 inline constexpr int kQuantizationSweeps = 8;
 
