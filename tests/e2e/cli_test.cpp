@@ -315,8 +315,9 @@ TEST(CliBake, TangentSpaceNormalMapEmbeddedAsTheNormalTextureByDefault) {
 }
 
 // --normal-space object keeps the object-space texture of the bakes before tangent-space maps
-// (its bytes fixed here; last changed 2026-12-25 by zlib level 5 instead of 6, the pixels unchanged;
-// before on 2026-12-24 (late) by the PNG encoder's own zlib stream, the pixels unchanged, and before
+// (its bytes fixed here; last changed 2026-12-25 (later) by the least-squares texels' lattice
+// quadrature, LsqTexelOptions::lattice: SAE 0.0051266 -> 0.0051338; before on 2026-12-25 by zlib
+// level 5 instead of 6, the pixels unchanged; before on 2026-12-24 (late) by the PNG encoder's own zlib stream, the pixels unchanged, and before
 // on 2026-12-24 by the bilinear gutter rule's packing, the gutter fill's preference for the
 // triangle whose lookups read a texel and least-squares texels by default at 64²), with no material
 // (glTF's normalTexture is tangent space) and "normal_space": "object"; --external-textures names
@@ -329,7 +330,7 @@ TEST(CliBake, ObjectSpaceKeepsTheOldTextureAndExternalTexturesUseAUri) {
   ASSERT_EQ(run(args + "-o " + (dir / "tangent").string()).code, 0);
   ASSERT_EQ(run(args + "--external-textures -o " + (dir / "external").string()).code, 0);
   std::string const object_png = readAll(dir / "object" / "texture.png");
-  EXPECT_EQ(fnv1a(object_png), 0xbff59e163b56fbedull) << std::hex << fnv1a(object_png);
+  EXPECT_EQ(fnv1a(object_png), 0xb39b193b404cb184ull) << std::hex << fnv1a(object_png);
   EXPECT_NE(object_png, readAll(dir / "tangent" / "texture.png"));
   nlohmann::json const object = glbJson(dir / "object" / "result.glb");
   EXPECT_FALSE(object.contains("materials"));

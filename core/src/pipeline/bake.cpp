@@ -32,6 +32,7 @@
 #include "sigparam/metric/affine_rule.h"
 #include "sigparam/metric/energy.h"
 #include "sigparam/metric/face_tensors.h"
+#include "sigparam/metric/lattice_signal.h"
 #include "sigparam/param/parameterize_chart.h"
 #include "sigparam/preview/preview.h"
 #include "sigparam/signal/normal_shooting.h"
@@ -679,6 +680,14 @@ Result<FaceTensors> tensorStage(Mesh const& mesh, Signal const& signal, bool sho
   // bundled models: docs/RESULTS.md, "Fit size".
   to.fit_points = kBakeFitPoints;
   if (shot && mesh.numFaces() >= kBakeShotFitLevelsMinFaces) to.fit_levels = kBakeShotFitLevels;
+  // A bake that may solve least-squares texels (whatever size it settles on) keeps the samples when
+  // they are small (memory_estimate.h kBakeMaxLatticeSampleBytes, counting each face's own
+  // subvertices: every bundled model's fit): the solve's quadrature then reads them where a face
+  // needs no finer one (LsqTexelOptions::lattice, bakePng) instead of evaluating its own points.
+  int64_t const per_face = int64_t(1 << to.subdivision_levels) + 1;
+  int64_t const kept_bytes = int64_t(mesh.numFaces()) * (per_face * (per_face + 1) / 2) *
+                             int64_t(sizeof(int) + sizeof(double) * size_t(signal.channels()));
+  to.keep_samples = mayUseLeastSquaresTexels(o) && kept_bytes * mapCount(o) <= kBakeMaxLatticeSampleBytes;
   return computeFaceTensors(mesh, signal, to, stageProgress(progress, "tensors"));
 }
 
@@ -1058,8 +1067,11 @@ struct BakedAtlas {
   Image stored;  // png decoded (by the measurement)
 };
 
+// lattice: the signal's samples at the tensors' lattice (FaceTensors::samples), or null; the
+// least-squares texels' quadrature takes them where it may (LsqTexelOptions::lattice).
 Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEncoding const& encoding,
-                            BakeOptions const& o, ProgressCallback const& progress, int supersample = 1) {
+                            BakeOptions const& o, ProgressCallback const& progress, int supersample,
+                            LatticeSamples const* lattice) {
   // The texture's share of the stage: 90 % (least-squares texels: half of it), its PNG encoding the rest.
   bool const lsq = leastSquaresTexels(o, a.size);
   auto part = [&progress](double lo, double hi) -> ProgressCallback {
@@ -1078,13 +1090,20 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
   Result<Image> image = bakeTexture(a.atlas.mesh, stored, encoding, to, part(0, lsq ? 0.45 : 0.9));
   if (!image) return image.status();
   if (lsq) {
+    // The solve reads the samples at the lattice's points; the point samples above and every other
+    // point are the signal's own.
+    std::unique_ptr<Signal> const cached = lattice ? makeLatticeSignal(signal, *lattice) : nullptr;
+    std::unique_ptr<Signal> cached_tangent;
+    if (cached && tangent) cached_tangent = makeTangentSpaceSignal(*cached, a.atlas.mesh, o.threads);
+    Signal const& solved = cached_tangent ? *cached_tangent : cached ? *cached : stored;
     LsqTexelOptions lo;
     lo.threads = o.threads;
+    lo.lattice = cached ? lattice->N : 0;
     // Supersampling: as many quadrature points per texel as the box filter has.
     lo.points_per_texel = std::max(lo.points_per_texel, double(supersample * supersample));
     lo.quantize_bits = quantizeAware(o) ? o.bits : 0;
     lo.smooth_shared = o.uv != "optimize";  // an artist's layout may stack islands
-    if (Status s = solveLeastSquaresTexels(a.atlas.mesh, stored, encoding, *image, lo, part(0.45, 0.9)); !s) return s;
+    if (Status s = solveLeastSquaresTexels(a.atlas.mesh, solved, encoding, *image, lo, part(0.45, 0.9)); !s) return s;
   }
   ProgressTicker tick(progress, "bake");
   return encodePng(*image, o.bits, [&](double f) { return tick(0.9 + 0.1 * f, "encoding the PNG"); }, o.threads);
@@ -1095,7 +1114,7 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
 // baked and measured on kTuneSamples points of another seed; the lowest wins. *param and *sized
 // become the winner's; returns the winner's PNG ("" when no try could be baked).
 Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param, SizedAtlas& sized,
-                              Signal const& signal, SignalEncoding const& encoding,
+                              Signal const& signal, LatticeSamples const* lattice, SignalEncoding const& encoding,
                               BakeOptions const& o, ProgressCallback const& progress,
                               BakeReport& rep) {
   SaeOptions so;
@@ -1155,7 +1174,8 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
       continue;
     }
     Result<std::string> encoded =
-        bakePng(*a, signal, encoding, o, slice(0.7, 0.9), supersampleFactor(o, p.values, a->texels_per_area, a->size));
+        bakePng(*a, signal, encoding, o, slice(0.7, 0.9), supersampleFactor(o, p.values, a->texels_per_area, a->size),
+                lattice);
     if (!encoded) {
       if (encoded.status().code() == StatusCode::kCancelled) return encoded.status();
       skip(encoded.status());
@@ -1191,7 +1211,8 @@ Result<std::string> tuneStage(Parameterized const& p, ParameterizedCharts& param
 // doubling pays). The prediction is a fit (metric/energy.h modelledSae), within 30 % on most bakes
 // of the bundled models but further off elsewhere (docs/RESULTS.md, "A prediction to trust").
 Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& param, SizedAtlas sized,
-                             std::string png, Signal const& signal, SignalEncoding const& encoding,
+                             std::string png, Signal const& signal, LatticeSamples const* lattice,
+                             SignalEncoding const& encoding,
                              int64_t source_faces, BakeOptions const& o, ProgressCallback const& progress,
                              StageTimer& timer, BakeReport& rep) {
   bool const by_target = o.target_sae > 0;
@@ -1203,7 +1224,7 @@ Result<BakedAtlas> bakeStage(Parameterized const& p, ParameterizedCharts const& 
     }
     if (png.empty()) {
       Result<std::string> encoded = bakePng(sized, signal, encoding, o, stageProgress(progress, "bake"),
-                                            supersampleFactor(o, p.values, sized.texels_per_area, sized.size));
+                                            supersampleFactor(o, p.values, sized.texels_per_area, sized.size), lattice);
       if (!encoded) return encoded.status();
       png = std::move(encoded).value();
     }
@@ -1650,14 +1671,16 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
 
   std::string png;  // with tuning: the winning try's texture, which bakeStage reuses
   if (o.tune_stretch_fraction) {
-    Result<std::string> tuned = tuneStage(p, *param, *sized, signal, maps[0].encoding, o, progress, rep);
+    Result<std::string> tuned =
+        tuneStage(p, *param, *sized, signal, map_tensors[0].samples.get(), maps[0].encoding, o, progress, rep);
     if (!tuned) return tuned.status();
     png = std::move(tuned).value();
     timer.lap("tune");
   }
 
   Result<BakedAtlas> baked = bakeStage(p, *param, std::move(sized).value(), std::move(png), signal,
-                                       maps[0].encoding, source_faces, o, progress, timer, rep);
+                                       map_tensors[0].samples.get(), maps[0].encoding, source_faces, o, progress,
+                                       timer, rep);
   if (!baked) return baked.status();
   Mesh const& atlas_mesh = baked->atlas.atlas.mesh;
   AtlasOutcome out;
@@ -1668,7 +1691,8 @@ Result<AtlasOutcome> atlasStages(Mesh const& mesh, std::vector<Signal const*> co
     MapState const& m = maps[i];
     Result<std::string> encoded =
         bakePng(baked->atlas, *signals[i], m.encoding, o, stageProgress(progress, "bake"),
-                supersampleFactor(o, m.values.get(), baked->atlas.texels_per_area, baked->atlas.size));
+                supersampleFactor(o, m.values.get(), baked->atlas.texels_per_area, baked->atlas.size),
+                map_tensors[i].samples.get());
     if (!encoded) return encoded.status();
     out.pngs.push_back(std::move(encoded).value());
     timer.lap("bake");

@@ -1,5 +1,6 @@
 #include "sigparam/pipeline/memory_estimate.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -8,7 +9,8 @@ namespace sigparam {
 int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq, int maps, int atlases) {
   int64_t const texels = static_cast<int64_t>(size) * size;
   int64_t const more = maps > 1 ? maps - 1 : 0;
-  return kBakeBaseBytes + (lsq ? kBakeLsqBaseBytes : 0) + kBakeBytesPerFace * faces + kBakeBytesPerSourceFace * source_faces +
+  int64_t const lattice = lsq ? std::min(kBakeMaxLatticeSampleBytes, kBakeLatticeBytesPerFace * faces * maps) : 0;
+  return kBakeBaseBytes + (lsq ? kBakeLsqBaseBytes : 0) + lattice + kBakeBytesPerFace * faces + kBakeBytesPerSourceFace * source_faces +
          (kBakeBytesPerTexel + (tune ? kBakeTuneBytesPerTexel : 0) + (lsq ? kBakeLsqBytesPerTexel : 0)) * texels +
          more * (kBakeBytesPerFacePerMap * faces + kBakeBytesPerTexelPerMap * texels) +
          (atlases > 1 ? atlases - 1 : 0) * kBakeBytesPerTexelPerAtlas * texels;

@@ -21,6 +21,12 @@ TEST(MemoryEstimate, SumsItsMeasuredParts) {
   // Least-squares texels: their system per texel and the quadrature's blocks in flight.
   EXPECT_EQ(estimateBakeBytes(0, 0, 512, false, true) - estimateBakeBytes(0, 0, 512, false),
             kBakeLsqBaseBytes + 512 * 512 * kBakeLsqBytesPerTexel);
+  // ... and the tensors' samples they keep, per face and map up to their cap.
+  EXPECT_EQ(estimateBakeBytes(1000, 0, 512, false, true, 2) - estimateBakeBytes(0, 0, 512, false, true, 2) -
+                (estimateBakeBytes(1000, 0, 512, false, false, 2) - estimateBakeBytes(0, 0, 512, false, false, 2)),
+            2 * 1000 * kBakeLatticeBytesPerFace);
+  EXPECT_EQ(estimateBakeBytes(1'000'000, 0, 512, false, true) - estimateBakeBytes(1'000'000, 0, 512, false),
+            kBakeLsqBaseBytes + kBakeMaxLatticeSampleBytes + 512 * 512 * kBakeLsqBytesPerTexel);
   // One atlas per material: the final measurement holds every atlas's texture decoded.
   EXPECT_EQ(estimateBakeBytes(0, 0, 512, false, false, 1, 3) - estimateBakeBytes(0, 0, 512, false),
             2 * 512 * 512 * kBakeBytesPerTexelPerAtlas);

@@ -25,6 +25,12 @@ inline constexpr int64_t kBakeLsqBytesPerTexel = 160;
 // --texels lsq: the quadrature's blocks in flight (at most 8 of 32,768 points, each with its
 // signal, footprint and encoded values: about 38 MB whatever the thread count).
 inline constexpr int64_t kBakeLsqBaseBytes = 40LL << 20;
+// --texels lsq: the tensors' samples kept for its quadrature (metric/face_tensors.h
+// LatticeSamples), per face and map its 45 subvertices' index and up to 4 channels (a shared
+// subvertex is stored once, so this is a bound), kept only while all of them take at most
+// kBakeMaxLatticeSampleBytes.
+inline constexpr int64_t kBakeLatticeBytesPerFace = 45 * (4 + 4 * 8);
+inline constexpr int64_t kBakeMaxLatticeSampleBytes = 24LL << 20;
 
 // Each map of BakeOptions::maps beyond the first keeps its tensors (H̃, IMT, edge gradients) per
 // face and its PNG per texel while the maps are baked one after another.
