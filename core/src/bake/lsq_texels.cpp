@@ -219,7 +219,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   double total_weight = 0;
   // Blocks of about kPointsPerBlock points (whole rows of a face; a face may span several blocks),
   // a group of them evaluated at once: memory stays bounded whatever the face sizes.
-  constexpr int64_t kPointsPerBlock = 8192;
+  constexpr int64_t kPointsPerBlock = 4096;
   std::vector<std::vector<Piece>> block_pieces(1);
   int64_t in_block = 0;
   for (int f = 0; f < nf; ++f) {
@@ -240,12 +240,14 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
   }
   int const blocks = static_cast<int>(block_pieces.size());
-  // Blocks evaluated at once: four per thread, at most 8 (the signal's own evaluation of a block is
-  // parallel too), in two sets (below), so that the memory in flight (about 1.2 MB per block, 19 MB
-  // at most) does not grow with the thread count: the memory estimate (pipeline/memory_estimate.h)
-  // does not know it. Small blocks share the points out evenly between the threads (lion-head at
-  // 128² has 158k points).
-  int const group = std::min(8, 4 * std::max(1, resolveThreads(o.threads)));
+  // Blocks evaluated at once: four (the signal's own evaluation of a block is parallel too, so more
+  // threads still share them), in two sets (below), so that the memory in flight (about 0.6 MB per
+  // block, 5 MB in all) does not grow with the thread count: the memory estimate
+  // (pipeline/memory_estimate.h) does not know it. Small blocks in few slots share the points out
+  // evenly between the threads (lion-head at 128² has 165k points) and keep reusing the same
+  // memory: against 8 blocks of 8,192 points, lion-head's bake stage at 128² took 0.058–0.064 s
+  // instead of 0.062–0.090 s on two threads.
+  int const group = 4;
   // Per block, in parallel: the points' signal, then per point its weight, its footprint (the
   // unknowns of its four texels and their bilinear weights, the texels' offsets from the first)
   // and its encoded values; the accumulation that follows only adds, in face order.

@@ -22,8 +22,9 @@ inline constexpr int64_t kBakeTuneBytesPerTexel = 24;
 // --texels lsq: the normal equations' 13-tap stencil, the right-hand sides and the solver's vectors
 // per texel a footprint touches (bake/lsq_texels.h), counted for every texel.
 inline constexpr int64_t kBakeLsqBytesPerTexel = 160;
-// --texels lsq: the quadrature's blocks in flight (at most 8 of 32,768 points, each with its
-// signal, footprint and encoded values: about 38 MB whatever the thread count).
+// --texels lsq: the quadrature's blocks in flight (two sets of 4 blocks of 4,096 points, each with
+// its signal, footprint and encoded values: about 5 MB whatever the thread count) and the
+// signal's own scratch while it evaluates them, counted as before the blocks shrank (38 MB).
 inline constexpr int64_t kBakeLsqBaseBytes = 40LL << 20;
 // --texels lsq: the tensors' samples kept for its quadrature (metric/face_tensors.h
 // LatticeSamples), per face and map its 45 subvertices' index and up to 4 channels (a shared
