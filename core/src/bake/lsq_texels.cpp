@@ -240,14 +240,14 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
   }
   int const blocks = static_cast<int>(block_pieces.size());
-  // Blocks evaluated at once: four (the signal's own evaluation of a block is parallel too, so more
-  // threads still share them), in two sets (below), so that the memory in flight (about 0.6 MB per
-  // block, 5 MB in all) does not grow with the thread count: the memory estimate
+  // Blocks evaluated at once: two per thread, at least 4 and at most 8 (the signal's own evaluation
+  // of a block is parallel too), in two sets (below), so that the memory in flight (about 0.6 MB
+  // per block, 10 MB at most) does not grow with the thread count: the memory estimate
   // (pipeline/memory_estimate.h) does not know it. Small blocks in few slots share the points out
   // evenly between the threads (lion-head at 128² has 165k points) and keep reusing the same
   // memory: against 8 blocks of 8,192 points, lion-head's bake stage at 128² took 0.058–0.064 s
   // instead of 0.062–0.090 s on two threads.
-  int const group = 4;
+  int const group = std::clamp(2 * resolveThreads(o.threads), 4, 8);
   // Per block, in parallel: the points' signal, then per point its weight, its footprint (the
   // unknowns of its four texels and their bilinear weights, the texels' offsets from the first)
   // and its encoded values; the accumulation that follows only adds, in face order.

@@ -45,12 +45,14 @@ Graph faceGraph(FaceAdjacency const& adj) {
 
 // The nodes' features and areas in one block, a row per node (the flood reads a node's row for
 // every item it pushes: one cache line instead of a vector's pointer, its storage and the area).
-// Rows start 16-byte aligned, as a Feature's own storage does, so that a cost (Eigen's vectorized
-// sum) adds in the same order and gives the same bits as cost() on the Features.
+// Rows start aligned as a Feature's own storage is (EIGEN_MAX_ALIGN_BYTES), so that a cost (Eigen's
+// vectorized sum) adds in the same order and gives the same bits as cost() on the Features.
 class FeatureRows {
+  static constexpr int kAlign = EIGEN_MAX_ALIGN_BYTES > 8 ? EIGEN_MAX_ALIGN_BYTES / 8 : 1;  // doubles
+
  public:
   FeatureRows(std::vector<Feature> const& feat, std::vector<double> const& area)
-      : dim_(feat.empty() ? 0 : static_cast<int>(feat[0].size())), stride_((dim_ + 2) & ~1) {
+      : dim_(feat.empty() ? 0 : static_cast<int>(feat[0].size())), stride_((dim_ + kAlign) / kAlign * kAlign) {
     data_.assign(feat.size() * static_cast<size_t>(stride_), 0.0);
     for (size_t i = 0; i < feat.size(); ++i) {
       std::copy(feat[i].data(), feat[i].data() + dim_, &data_[i * stride_]);
@@ -58,8 +60,8 @@ class FeatureRows {
     }
   }
   int size() const { return static_cast<int>(data_.size() / stride_); }
-  Eigen::Map<Feature const, Eigen::Aligned16> feature(int i) const {
-    return Eigen::Map<Feature const, Eigen::Aligned16>(&data_[static_cast<size_t>(i) * stride_], dim_);
+  Eigen::Map<Feature const, Eigen::AlignedMax> feature(int i) const {
+    return Eigen::Map<Feature const, Eigen::AlignedMax>(&data_[static_cast<size_t>(i) * stride_], dim_);
   }
   double area(int i) const { return data_[static_cast<size_t>(i) * stride_ + dim_]; }
 

@@ -1,5 +1,6 @@
 #include "sigparam/metric/lattice_signal.h"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 

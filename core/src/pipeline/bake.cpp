@@ -680,14 +680,9 @@ Result<FaceTensors> tensorStage(Mesh const& mesh, Signal const& signal, bool sho
   // bundled models: docs/RESULTS.md, "Fit size".
   to.fit_points = kBakeFitPoints;
   if (shot && mesh.numFaces() >= kBakeShotFitLevelsMinFaces) to.fit_levels = kBakeShotFitLevels;
-  // A bake that may solve least-squares texels (whatever size it settles on) keeps the samples when
-  // they are small (memory_estimate.h kBakeMaxLatticeSampleBytes, counting each face's own
-  // subvertices: every bundled model's fit): the solve's quadrature then reads them where a face
-  // needs no finer one (LsqTexelOptions::lattice, bakePng) instead of evaluating its own points.
-  int64_t const per_face = int64_t(1 << to.subdivision_levels) + 1;
-  int64_t const kept_bytes = int64_t(mesh.numFaces()) * (per_face * (per_face + 1) / 2) *
-                             int64_t(sizeof(int) + sizeof(double) * size_t(signal.channels()));
-  to.keep_samples = mayUseLeastSquaresTexels(o) && kept_bytes * mapCount(o) <= kBakeMaxLatticeSampleBytes;
+  // The least-squares texels' quadrature then reads the samples where a face needs no finer one
+  // (LsqTexelOptions::lattice, bakePng) instead of evaluating its own points.
+  to.keep_samples = keepsLatticeSamples(o, mesh.numFaces(), signal.channels(), shot);
   return computeFaceTensors(mesh, signal, to, stageProgress(progress, "tensors"));
 }
 
@@ -1092,7 +1087,8 @@ Result<std::string> bakePng(SizedAtlas const& a, Signal const& signal, SignalEnc
   if (lsq) {
     // The solve reads the samples at the lattice's points; the point samples above and every other
     // point are the signal's own.
-    std::unique_ptr<Signal> const cached = lattice ? makeLatticeSignal(signal, *lattice) : nullptr;
+    // (Not when supersampled: a lattice face then has fewer points per texel than the box filter.)
+    std::unique_ptr<Signal> const cached = lattice && supersample == 1 ? makeLatticeSignal(signal, *lattice) : nullptr;
     std::unique_ptr<Signal> cached_tangent;
     if (cached && tangent) cached_tangent = makeTangentSpaceSignal(*cached, a.atlas.mesh, o.threads);
     Signal const& solved = cached_tangent ? *cached_tangent : cached ? *cached : stored;

@@ -9,11 +9,21 @@ namespace sigparam {
 int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq, int maps, int atlases) {
   int64_t const texels = static_cast<int64_t>(size) * size;
   int64_t const more = maps > 1 ? maps - 1 : 0;
-  int64_t const lattice = lsq ? std::min(kBakeMaxLatticeSampleBytes, kBakeLatticeBytesPerFace * faces * maps) : 0;
+  // The kept samples of each map (at most 4 channels), whether or not the bake keeps them.
+  int64_t const lattice = lsq ? std::min(kBakeMaxLatticeSampleBytes, latticeSampleBytes(faces, 4)) * maps : 0;
   return kBakeBaseBytes + (lsq ? kBakeLsqBaseBytes : 0) + lattice + kBakeBytesPerFace * faces + kBakeBytesPerSourceFace * source_faces +
          (kBakeBytesPerTexel + (tune ? kBakeTuneBytesPerTexel : 0) + (lsq ? kBakeLsqBytesPerTexel : 0)) * texels +
          more * (kBakeBytesPerFacePerMap * faces + kBakeBytesPerTexelPerMap * texels) +
          (atlases > 1 ? atlases - 1 : 0) * kBakeBytesPerTexelPerAtlas * texels;
+}
+
+int64_t latticeSampleBytes(int64_t faces, int channels) {
+  return faces * 45 * int64_t(sizeof(int) + sizeof(double) * size_t(channels));
+}
+
+bool keepsLatticeSamples(BakeOptions const& o, int64_t faces, int channels, bool shot) {
+  return shot && o.target_sae <= 0 && leastSquaresTexels(o, o.size > 0 ? o.size : 512) &&
+         latticeSampleBytes(faces, channels) <= kBakeMaxLatticeSampleBytes;
 }
 
 int mapCount(BakeOptions const& o) {

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "sigparam/bake/bake.h"
 #include "sigparam/eval/sae.h"
@@ -92,44 +94,50 @@ TEST(LsqTexels, ReproduceASignalBilinearInTextureSpaceExactly) {
   EXPECT_GT(point_error, 1e-6);
 }
 
-// LsqTexelOptions::lattice: faces small enough take their lattice's subvertices, which a lattice
-// signal answers from the tensors' samples. The signal it wraps here is wrong everywhere, so an
-// exact reproduction shows that every quadrature point came from the samples.
+// LsqTexelOptions::lattice: faces small enough take their lattice's subvertices (the 8-fold one
+// here, or for smaller faces the 4-, 2- and 1-fold ones), which a lattice signal answers from the
+// tensors' samples. The signal it wraps here is wrong everywhere, so an exact reproduction shows
+// that every quadrature point came from the samples.
 TEST(LsqTexels, OnTheLatticeReproduceABilinearSignalExactlyFromTheTensorsSamples) {
-  Mesh m;
-  Eigen::Matrix2d A;
-  A << 0.55, 0.05, -0.04, 0.6;
-  addGridChart(m, 0, Eigen::Vector2d(0.2, 0.17), A, 16);  // faces of about 1.4 texels: L = 5
-  AnalyticSignal s(m, 2, [&](Eigen::Vector3d const& p, double* out) {
-    Eigen::Vector2d const uv = Eigen::Vector2d(0.2, 0.17) + A * Eigen::Vector2d(p.x(), p.y());
-    double const X = uv.x() * kSize - 0.5, Y = uv.y() * kSize - 0.5;
-    out[0] = 0.2 + 0.008 * X + 0.006 * Y + 0.0001 * X * Y;
-    out[1] = 0.9 - 0.01 * X + 0.0002 * X * Y;
-  });
-  AnalyticSignal const wrong(m, 2, [](Eigen::Vector3d const&, double* out) { out[0] = out[1] = 0.5; });
-  TensorOptions to;
-  to.keep_samples = true;
-  auto tensors = computeFaceTensors(m, s, to);
-  ASSERT_TRUE(tensors.isOk()) << tensors.status().toString();
-  auto const cached = makeLatticeSignal(wrong, *tensors->samples);
-  TextureBakeOptions bo;
-  bo.width = bo.height = kSize;
-  auto img = bakeTexture(m, s, s.encoding(), bo);
-  ASSERT_TRUE(img.isOk()) << img.status().toString();
-  Image const warm = *img;
-  LsqTexelOptions o = precise();
-  o.lattice = tensors->samples->N;
-  ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), *img, o).isOk());
-  EXPECT_LE(largestReconstructionError(m, *img, s), 1e-9);
-  // Without the lattice the same faces take centroids, which only the wrong signal answers.
-  Image off = warm;
-  ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), off, precise()).isOk());
-  EXPECT_GT(largestReconstructionError(m, off, s), 0.01);
-  // The same on more threads, bit for bit.
-  Image two = warm;
-  o.threads = 3;
-  ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), two, o).isOk());
-  EXPECT_EQ(two.data, img->data);
+  // (grid cells, texture size): faces of about 1.4, 0.34, 0.085 and 0.021 texels, L = 5, 3, 2, 1.
+  for (auto [cells, size] : {std::pair{16, kSize}, {32, kSize}, {32, kSize / 2}, {64, kSize / 2}}) {
+    SCOPED_TRACE(std::to_string(cells) + " cells at " + std::to_string(size));
+    Mesh m;
+    Eigen::Matrix2d A;
+    A << 0.55, 0.05, -0.04, 0.6;
+    addGridChart(m, 0, Eigen::Vector2d(0.2, 0.17), A, cells);
+    int const W = size;
+    AnalyticSignal s(m, 2, [&](Eigen::Vector3d const& p, double* out) {
+      Eigen::Vector2d const uv = Eigen::Vector2d(0.2, 0.17) + A * Eigen::Vector2d(p.x(), p.y());
+      double const X = uv.x() * W - 0.5, Y = uv.y() * W - 0.5;
+      out[0] = 0.2 + 0.008 * X + 0.006 * Y + 0.0001 * X * Y;
+      out[1] = 0.9 - 0.01 * X + 0.0002 * X * Y;
+    });
+    AnalyticSignal const wrong(m, 2, [](Eigen::Vector3d const&, double* out) { out[0] = out[1] = 0.5; });
+    TensorOptions to;
+    to.keep_samples = true;
+    auto tensors = computeFaceTensors(m, s, to);
+    ASSERT_TRUE(tensors.isOk()) << tensors.status().toString();
+    auto const cached = makeLatticeSignal(wrong, *tensors->samples);
+    TextureBakeOptions bo;
+    bo.width = bo.height = size;
+    auto img = bakeTexture(m, s, s.encoding(), bo);
+    ASSERT_TRUE(img.isOk()) << img.status().toString();
+    Image const warm = *img;
+    LsqTexelOptions o = precise();
+    o.lattice = tensors->samples->N;
+    ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), *img, o).isOk());
+    EXPECT_LE(largestReconstructionError(m, *img, s), 1e-9);
+    // Without the lattice the same faces take centroids, which only the wrong signal answers.
+    Image off = warm;
+    ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), off, precise()).isOk());
+    EXPECT_GT(largestReconstructionError(m, off, s), 0.01);
+    // The same on more threads, bit for bit.
+    Image two = warm;
+    o.threads = 3;
+    ASSERT_TRUE(solveLeastSquaresTexels(m, *cached, s.encoding(), two, o).isOk());
+    EXPECT_EQ(two.data, img->data);
+  }
 }
 
 TEST(LsqTexels, ReproduceALinearSignalOnBothSidesOfAChartBorder) {

@@ -24,7 +24,7 @@ TEST(MemoryEstimate, SumsItsMeasuredParts) {
   // ... and the tensors' samples they keep, per face and map up to their cap.
   EXPECT_EQ(estimateBakeBytes(1000, 0, 512, false, true, 2) - estimateBakeBytes(0, 0, 512, false, true, 2) -
                 (estimateBakeBytes(1000, 0, 512, false, false, 2) - estimateBakeBytes(0, 0, 512, false, false, 2)),
-            2 * 1000 * kBakeLatticeBytesPerFace);
+            2 * latticeSampleBytes(1000, 4));
   EXPECT_EQ(estimateBakeBytes(1'000'000, 0, 512, false, true) - estimateBakeBytes(1'000'000, 0, 512, false),
             kBakeLsqBaseBytes + kBakeMaxLatticeSampleBytes + 512 * 512 * kBakeLsqBytesPerTexel);
   // One atlas per material: the final measurement holds every atlas's texture decoded.
@@ -34,6 +34,26 @@ TEST(MemoryEstimate, SumsItsMeasuredParts) {
   int64_t const big = estimateBakeBytes(2'000'000, 4'000'000, 8192, true);
   EXPECT_GT(big, int64_t(7) << 30);
   EXPECT_LT(big, int64_t(12) << 30);
+}
+
+// The tensors keep their samples for the least-squares texels only where the lattice quadrature
+// can read them: a fixed size with least-squares texels, a shot signal, within the cap.
+TEST(MemoryEstimate, TheTensorsKeepTheirSamplesOnlyForAFixedLeastSquaresBakeOfAShotSignal) {
+  BakeOptions o;
+  o.size = 128;  // texels "auto": least squares
+  EXPECT_TRUE(keepsLatticeSamples(o, 10000, 3, true));
+  EXPECT_FALSE(keepsLatticeSamples(o, 10000, 3, false)) << "a vertex attribute may jump at a shared position";
+  int64_t const most = kBakeMaxLatticeSampleBytes / latticeSampleBytes(1, 3);
+  EXPECT_TRUE(keepsLatticeSamples(o, most, 3, true));
+  EXPECT_FALSE(keepsLatticeSamples(o, most + 1, 3, true));
+  EXPECT_FALSE(keepsLatticeSamples(o, most, 4, true));
+  o.size = 1024;  // point texels
+  EXPECT_FALSE(keepsLatticeSamples(o, 10000, 3, true));
+  o.texels = "lsq";
+  EXPECT_TRUE(keepsLatticeSamples(o, 10000, 3, true));
+  o.size = 0;
+  o.target_sae = 0.01;  // a search: sizes of either kind
+  EXPECT_FALSE(keepsLatticeSamples(o, 10000, 3, true));
 }
 
 TEST(MemoryEstimate, CheckNamesTheEstimateAndTheLimit) {

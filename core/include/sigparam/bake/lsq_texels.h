@@ -67,11 +67,13 @@ struct LsqTexelOptions {
   // so that neighbouring charts with different signals are never smoothed together.
   bool smooth_shared = false;
   // 0 (default): every face takes the centroids above. N > 0 (a power of two): a face whose L is at
-  // most N takes instead the (N + 1)(N + 2)/2 subvertices of its N × N lattice, each weighted by
-  // the 3-D area of the lattice's subtriangles it is a corner of over 3 (exact for a signal linear
-  // on each subtriangle, as the centroids are; at least as dense as the L × L centroids). These are
-  // the points where the tensors sampled the signal (metric/face_tensors.h LatticeSamples), so a
-  // signal that keeps those samples (metric/lattice_signal.h) answers them without evaluating.
+  // most N takes instead the (n + 1)(n + 2)/2 subvertices of its n-fold subdivision, n the first
+  // power of two ≥ L (so n divides N), each weighted by a third of the 3-D area of the
+  // subtriangles it is a corner of (exact for a signal linear on each subtriangle, as the
+  // centroids are; subtriangles no larger than the L × L centroids', though fewer points, as a
+  // face's boundary points are shared with its neighbours). These are points of the lattice where
+  // the tensors sampled the signal (metric/face_tensors.h LatticeSamples), so a signal that keeps
+  // those samples (metric/lattice_signal.h) answers them without evaluating.
   int lattice = 0;
 };
 inline constexpr int kQuantizationSweeps = 8;

@@ -155,11 +155,6 @@ inline bool bilinearGutters(BakeOptions const& o, int size) {
 inline bool leastSquaresTexels(BakeOptions const& o, int size) {
   return o.texels == "lsq" || (o.texels == "auto" && (o.uv != "optimize" || size <= kLsqAutoMaxSize));
 }
-// Whether leastSquaresTexels holds at some size the bake may settle on (a --target-sae search
-// tries several; without --size or a target the size is 512).
-inline bool mayUseLeastSquaresTexels(BakeOptions const& o) {
-  return leastSquaresTexels(o, o.target_sae > 0 ? 64 : o.size > 0 ? o.size : 512);
-}
 
 // The most maps BakeOptions::maps may list.
 inline constexpr size_t kMaxMaps = 8;

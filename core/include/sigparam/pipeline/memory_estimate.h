@@ -27,11 +27,21 @@ inline constexpr int64_t kBakeLsqBytesPerTexel = 160;
 // signal's own scratch while it evaluates them, counted as before the blocks shrank (38 MB).
 inline constexpr int64_t kBakeLsqBaseBytes = 40LL << 20;
 // --texels lsq: the tensors' samples kept for its quadrature (metric/face_tensors.h
-// LatticeSamples), per face and map its 45 subvertices' index and up to 4 channels (a shared
-// subvertex is stored once, so this is a bound), kept only while all of them take at most
-// kBakeMaxLatticeSampleBytes.
-inline constexpr int64_t kBakeLatticeBytesPerFace = 45 * (4 + 4 * 8);
+// LatticeSamples, keepsLatticeSamples below), per map at most kBakeMaxLatticeSampleBytes.
 inline constexpr int64_t kBakeMaxLatticeSampleBytes = 24LL << 20;
+
+// The bytes of the samples the tensors keep (TensorOptions::keep_samples) for a target of `faces`
+// faces and a signal of `channels`: each face's 45 subvertices (subdivision_levels 3) with their
+// index and values, counted per face (a shared subvertex is stored once, so this is a bound).
+int64_t latticeSampleBytes(int64_t faces, int channels);
+
+// Whether a bake keeps the tensors' samples for its least-squares texels (pipeline/bake.cpp
+// bakePng, LsqTexelOptions::lattice): its size is fixed (no --target-sae search) and takes
+// least-squares texels, the signal is shot from a signal mesh (`shot`: continuous across the
+// target's faces that share a position, as metric/lattice_signal.h requires, which a vertex
+// attribute split at hard edges or a texture across its seams is not), and the samples take at
+// most kBakeMaxLatticeSampleBytes. Each map and each atlas of a bake decides for itself.
+bool keepsLatticeSamples(BakeOptions const& o, int64_t faces, int channels, bool shot);
 
 // Each map of BakeOptions::maps beyond the first keeps its tensors (H̃, IMT, edge gradients) per
 // face and its PNG per texel while the maps are baked one after another.
