@@ -69,16 +69,20 @@ void forEachQuadraturePoint(int L, int b0, int b1, Fn&& fn) {
 }
 
 // Rows b0 ≤ b < b1 of the subvertices of face's N × N lattice: in row b the points (a, b),
-// a + b ≤ N, at barycentric coordinates ((N − a − b) / N, a / N, b / N), each weighing
-// mult(a, b) / (3N²) of the face: the number of the lattice's subtriangles it is a corner of
-// (1 at a corner of the face, 3 on an edge, 6 inside).
+// a + b ≤ N, at barycentric coordinates ((N − a − b) / N, a / N, b / N) (exact: N is a power of
+// two, and what a lattice signal recognizes).
 template <typename Fn>
 void forEachLatticePoint(int N, int b0, int b1, Fn&& fn) {
   for (int b = b0; b < b1; ++b)
-    for (int a = 0; a + b <= N; ++a) {
-      int const zeros = (a == 0) + (b == 0) + (a + b == N);
-      fn(static_cast<double>(a) / N, static_cast<double>(b) / N, zeros == 2 ? 1 : zeros == 1 ? 3 : 6);
-    }
+    for (int a = 0; a + b <= N; ++a) fn(Eigen::Vector3d(N - a - b, a, b) / N);
+}
+
+// The share of its face that lattice point `bary` (of forEachLatticePoint) weighs, times 3N²: the
+// number of the lattice's subtriangles it is a corner of (1 at a corner of the face, 3 on an
+// edge, 6 inside).
+int latticeMultiplicity(Eigen::Vector3d const& bary) {
+  int const zeros = (bary[0] == 0) + (bary[1] == 0) + (bary[2] == 0);
+  return zeros == 2 ? 1 : zeros == 1 ? 3 : 6;
 }
 
 // The points of face f's quadrature row b: 2(L − b) − 1 centroids, or N − b + 1 lattice points.
@@ -261,7 +265,6 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   // order), the calling thread and the others evaluate the next set.
   int const slots = 2 * group;
   std::vector<std::vector<SurfacePoint>> pts(slots);
-  std::vector<std::vector<int8_t>> multiplicity(slots);  // per point: a lattice point's multiplicity
   std::vector<Eigen::MatrixXd> vals(slots);
   std::vector<std::vector<Contribution>> contrib(slots);
   std::vector<std::vector<double>> encoded(slots);
@@ -278,26 +281,15 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
       size_t const slot = static_cast<size_t>(firstSlot(g) + bi);
       auto& ps = pts[slot];
       ps.clear();
-      auto& mult = multiplicity[slot];
-      mult.clear();
       for (Piece const& pc : block_pieces[static_cast<size_t>(g * group + bi)]) {
         if (on_lattice[pc.f]) {
-          int const N = levels[pc.f];
-          forEachLatticePoint(N, pc.b0, pc.b1, [&](double s1, double s2, int m) {
-            SurfacePoint sp;
-            sp.face = pc.f;
-            // Exactly (N − a − b) / N: what a lattice signal recognizes.
-            sp.bary = Eigen::Vector3d((N - s1 * N - s2 * N) / N, s1, s2);
-            ps.push_back(sp);
-            mult.push_back(static_cast<int8_t>(m));
-          });
+          forEachLatticePoint(levels[pc.f], pc.b0, pc.b1, [&](Eigen::Vector3d const& b) { ps.push_back({pc.f, b}); });
         } else {
           forEachQuadraturePoint(levels[pc.f], pc.b0, pc.b1, [&](double s1, double s2) {
             SurfacePoint sp;
             sp.face = pc.f;
             sp.bary = Eigen::Vector3d(1 - s1 - s2, s1, s2);
             ps.push_back(sp);
-            mult.push_back(0);
           });
         }
       }
@@ -321,7 +313,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
           Eigen::Vector2d const uv = a + ps[at].bary[1] * (b - a) + ps[at].bary[2] * (c - a);
           Footprint const fp = footprint(uv.x(), uv.y(), W, H);
           Contribution& ct = out[at];
-          ct.weight = on_lattice[f] ? w * mult[at] : w;
+          ct.weight = on_lattice[f] ? w * latticeMultiplicity(ps[at].bary) : w;
           for (int q = 0; q < 4; ++q) {
             // Every footprint texel of a face's point is an unknown (step 1); a zero weight adds nothing.
             ct.r[q] = fp.w[q] == 0 ? -1 : index[fp.t[q]];

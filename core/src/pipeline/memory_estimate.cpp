@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <string>
 
+#include "sigparam/metric/face_tensors.h"
+
 namespace sigparam {
 
 int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tune, bool lsq, int maps, int atlases) {
@@ -18,7 +20,8 @@ int64_t estimateBakeBytes(int64_t faces, int64_t source_faces, int size, bool tu
 }
 
 int64_t latticeSampleBytes(int64_t faces, int channels) {
-  return faces * 45 * int64_t(sizeof(int) + sizeof(double) * size_t(channels));
+  int64_t const n = int64_t(1) << TensorOptions{}.subdivision_levels;  // the bake's lattice
+  return faces * ((n + 1) * (n + 2) / 2) * int64_t(sizeof(int) + sizeof(double) * size_t(channels));
 }
 
 bool keepsLatticeSamples(BakeOptions const& o, int64_t faces, int channels, bool shot) {

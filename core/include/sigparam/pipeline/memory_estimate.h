@@ -31,7 +31,8 @@ inline constexpr int64_t kBakeLsqBaseBytes = 40LL << 20;
 inline constexpr int64_t kBakeMaxLatticeSampleBytes = 24LL << 20;
 
 // The bytes of the samples the tensors keep (TensorOptions::keep_samples) for a target of `faces`
-// faces and a signal of `channels`: each face's 45 subvertices (subdivision_levels 3) with their
+// faces and a signal of `channels`: each face's subvertices (45 at the default subdivision_levels 3,
+// which the bake keeps) with their
 // index and values, counted per face (a shared subvertex is stored once, so this is a bound).
 int64_t latticeSampleBytes(int64_t faces, int channels);
 
