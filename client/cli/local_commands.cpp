@@ -28,6 +28,7 @@
 #include "sigparam/signal/signal_spec.h"
 #include "sigparam/signal/texture_signal.h"
 #include "sigparam/signal/vertex_attribute_signal.h"
+#include "sigparam/util/allocator.h"
 #include "sigparam/util/parallel.h"
 
 #include <unistd.h>
@@ -233,6 +234,15 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
 }
 
 int runLocalBake(BakeCliArgs const& a) {
+  // The idle core faults in the heap while this one reads and parses the inputs and starts the
+  // signal (util/allocator.h); it stops where the parallel stages begin.
+  uint64_t input_bytes = 0;
+  for (std::string const& path : {a.mesh_path, a.signal_path}) {
+    std::error_code size_error;
+    uintmax_t const size = path.empty() ? 0 : std::filesystem::file_size(path, size_error);
+    if (!size_error) input_bytes += size;
+  }
+  HeapPrefault prefault(prefaultBytesFor(input_bytes));
   BakeInputs in;
   std::string err;
   if (!readFile(a.mesh_path, in.mesh_bytes, err)) fail(err);
@@ -245,7 +255,8 @@ int runLocalBake(BakeCliArgs const& a) {
   }
   Result<BakeOutputs> out = [&] {
     ProgressBar bar(a.quiet);
-    return bake(in, a.options, [&bar](Progress const& p) {
+    return bake(in, a.options, [&bar, &prefault](Progress const& p) {
+      if (p.stage != "load" && (p.stage != "signal" || !p.message.empty())) prefault.stop();  // past the serial start
       bar.update(p.stage, p);
       return true;
     });

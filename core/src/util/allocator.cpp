@@ -1,9 +1,12 @@
 #include "sigparam/util/allocator.h"
 
+#include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <string>
 
 #if defined(__GLIBC__)
@@ -64,6 +67,52 @@ bool configureProcessMemory(char** argv) {
   (void)argv;
   return false;
 #endif
+}
+
+size_t prefaultBytesFor(uint64_t input_bytes) {
+  uint64_t const want = std::min<uint64_t>(input_bytes, kMaxPrefaultBytes / 24) * 24;
+  return want < kMinPrefaultBytes ? 0 : static_cast<size_t>(want);
+}
+
+HeapPrefault::HeapPrefault(size_t bytes) {
+#if defined(__GLIBC__) && defined(__linux__) && defined(MADV_POPULATE_WRITE)
+  if (bytes == 0 || bytes > static_cast<size_t>(std::numeric_limits<int>::max())) return;
+  if (mallopt(M_TOP_PAD, static_cast<int>(bytes)) != 1) return;
+  // A block larger than the top's free space (keepcost, the top chunk) makes the heap grow by it
+  // plus the pad; below the mmap threshold, or it would be mapped instead. `volatile`, or the
+  // compiler drops the malloc/free pair.
+  size_t const top = mallinfo2().keepcost;
+  if (top + (size_t{1} << 20) >= kMmapThreshold) return;
+  char* const before = static_cast<char*>(sbrk(0));
+  void* volatile probe = malloc(top + (size_t{1} << 20));
+  free(probe);
+  char* const after = static_cast<char*>(sbrk(0));
+  if (before == reinterpret_cast<char*>(-1) || after <= before) return;  // not grown in place
+  uintptr_t const page = static_cast<uintptr_t>(sysconf(_SC_PAGESIZE));
+  begin_ = (reinterpret_cast<uintptr_t>(before) + page - 1) / page * page;
+  uintptr_t const end = reinterpret_cast<uintptr_t>(after) / page * page;
+  if (end <= begin_) return;
+  range_ = end - begin_;
+  thread_ = std::thread([this] {
+    constexpr size_t kStep = size_t{2} << 20;  // short steps: others' mmap calls wait at most one
+    for (size_t at = 0; at < range_ && !stop_.load(std::memory_order_relaxed); at += kStep) {
+      size_t const n = std::min(kStep, range_ - at);
+      if (madvise(reinterpret_cast<void*>(begin_ + at), n, MADV_POPULATE_WRITE) != 0) return;  // e.g. kernel < 5.14
+      populated_.fetch_add(n, std::memory_order_relaxed);
+    }
+  });
+#else
+  (void)bytes;
+#endif
+}
+
+void HeapPrefault::wait() {
+  if (thread_.joinable()) thread_.join();
+}
+
+HeapPrefault::~HeapPrefault() {
+  stop();
+  wait();
 }
 
 }  // namespace sigparam

@@ -1,10 +1,13 @@
 #include "sigparam/util/allocator.h"
 
 #include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace sigparam {
 namespace {
@@ -50,6 +53,52 @@ TEST(Allocator, WithoutArgvTheThresholdsAreSetInPlace) {
 #endif
   EXPECT_EQ(std::getenv("GLIBC_TUNABLES"), nullptr);
 }
+
+TEST(Allocator, PrefaultBytesAre24PerInputByteBetweenTheBounds) {
+  EXPECT_EQ(prefaultBytesFor(0), 0u);
+  EXPECT_EQ(prefaultBytesFor(kMinPrefaultBytes / 24 - 1), 0u);  // a small bake: nothing
+  EXPECT_EQ(prefaultBytesFor(1'000'000), 24'000'000u);
+  EXPECT_EQ(prefaultBytesFor(5'283'716), 24u * 5'283'716u);  // fandisk-low + fandisk-high
+  EXPECT_LE(prefaultBytesFor(uint64_t{1} << 40), kMaxPrefaultBytes);
+  EXPECT_GT(prefaultBytesFor(uint64_t{1} << 40), kMaxPrefaultBytes - 24);
+}
+
+#if defined(__GLIBC__) && defined(__linux__) && defined(MADV_POPULATE_WRITE)
+// The pages of [begin, begin + bytes) that are resident (mincore).
+size_t residentBytes(uintptr_t begin, size_t bytes) {
+  size_t const page = static_cast<size_t>(sysconf(_SC_PAGESIZE));
+  std::vector<unsigned char> in((bytes + page - 1) / page);
+  if (mincore(reinterpret_cast<void*>(begin), bytes, in.data()) != 0) return 0;
+  size_t n = 0;
+  for (unsigned char c : in) n += (c & 1) ? page : 0;
+  return n;
+}
+
+// The heap grows by at least the bytes asked for, and the thread makes all of it resident; a
+// prefault stopped at once does not go on. (glibc on Linux: the tests' machine.)
+TEST(Allocator, HeapPrefaultMakesTheGrownHeapResidentAndStopsWhenAsked) {
+  ASSERT_TRUE(configureProcessMemory(nullptr));  // the mmap threshold the probe needs
+  size_t const want = size_t{16} << 20;
+  {
+    HeapPrefault p(want);
+    ASSERT_GE(p.rangeBytes(), want - (size_t{1} << 20));  // about the pad (less the top's old free space)
+    p.wait();
+    EXPECT_EQ(p.populated(), p.rangeBytes());
+    // Resident now, though nothing but the thread's madvise asked for it (malloc writes only the
+    // top chunk's header at its start).
+    EXPECT_EQ(residentBytes(p.rangeBegin(), p.rangeBytes()), p.rangeBytes());
+  }
+  {
+    // 1 GiB takes far longer than a stop issued at once (tens of ms even where a 2 MiB page is
+    // faulted in 0.1 ms; about 0.7 s here).
+    HeapPrefault big(size_t{1} << 30);
+    big.stop();
+    big.wait();
+    ASSERT_GT(big.rangeBytes(), size_t{512} << 20);  // the pad less the free top the first one left
+    EXPECT_LT(big.populated(), big.rangeBytes() / 2);
+  }
+}
+#endif
 
 }  // namespace
 }  // namespace sigparam

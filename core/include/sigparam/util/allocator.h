@@ -21,7 +21,10 @@
 //   again; at most kTrimThreshold of free memory at the top of each arena stays mapped.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
+#include <cstdint>
+#include <thread>
 
 namespace sigparam {
 
@@ -36,5 +39,52 @@ bool configureProcessMemory(char** argv);
 // Whether this process's heap is on transparent huge pages: GLIBC_TUNABLES names
 // glibc.malloc.hugetlb with a value other than 0 and the kernel allows them.
 bool heapOnHugePages();
+
+// Faults in fresh heap on a thread of its own while the caller goes on: for a process that is
+// about to run a bake, whose first stages (reading and parsing the inputs, the top of the signal
+// mesh's hierarchy) run on one core and fill fresh memory. On this project's VM the first touch of
+// memory that the host has taken back costs about 1.4 ms per 2 MiB page: fandisk-low at 1024 took
+// 1.43–1.47 s a few idle seconds after another run and 1.33–1.38 s right after one, the difference
+// in load, signal and bake (docs/BENCHMARKS.md "Warm pages"), so the idle core takes those faults.
+//
+// It sets glibc's top pad (M_TOP_PAD) to `bytes`, so that the main arena (the heap of the calling
+// thread) grows by about that much at once (less the free space already at its top) and keeps that
+// much when it trims; it grows it, and populates that range (madvise MADV_POPULATE_WRITE: pages
+// made resident and writable, their contents untouched, so the range may be in use meanwhile)
+// 2 MiB at a time until it is done or stop() is called. Only with glibc on Linux 5.14 or later,
+// and where the heap can grow in place (the mmap threshold above the probe's size:
+// configureProcessMemory); elsewhere it does nothing (rangeBytes() is 0). The process's resident
+// memory grows by up to `bytes` at once, as the bake would have made it grow later.
+class HeapPrefault {
+ public:
+  explicit HeapPrefault(size_t bytes);
+  ~HeapPrefault();  // stop(), then waits for the thread
+  HeapPrefault(HeapPrefault const&) = delete;
+  HeapPrefault& operator=(HeapPrefault const&) = delete;
+
+  // Asks the thread to stop after the 2 MiB it is on (thread-safe, returns at once).
+  void stop() { stop_.store(true, std::memory_order_relaxed); }
+  // Waits until the thread has populated the range or stopped.
+  void wait();
+  uintptr_t rangeBegin() const { return begin_; }  // where the heap grew (page-aligned)
+  size_t rangeBytes() const { return range_; }     // by how much (0: nothing to do)
+  size_t populated() const { return populated_.load(std::memory_order_relaxed); }
+
+ private:
+  uintptr_t begin_ = 0;
+  size_t range_ = 0;
+  std::atomic<bool> stop_{false};
+  std::atomic<size_t> populated_{0};
+  std::thread thread_;
+};
+
+// How much a local bake of inputs of input_bytes (the files' sizes) populates with HeapPrefault:
+// 24 bytes per input byte (fandisk-low with fandisk-high, 5.3 MB of GLB, fill about 130 MiB before
+// their charts and tensors start), at most kMaxPrefaultBytes; 0 below kMinPrefaultBytes, not worth
+// a thread. More than the serial start fills costs time: the thread then takes the second core from
+// the parallel stages (lion-head at 512 with 48 MiB instead of its 11: 0.70–0.75 s instead of 0.69).
+inline constexpr size_t kMaxPrefaultBytes = size_t{128} << 20;
+inline constexpr size_t kMinPrefaultBytes = size_t{8} << 20;
+size_t prefaultBytesFor(uint64_t input_bytes);
 
 }  // namespace sigparam
