@@ -122,6 +122,9 @@ Footprint footprint(double u, double v, int width, int height) {
 }
 
 constexpr int64_t kBlock = 4096;  // unknowns per block of the solve's parallel loops and sums
+// Up to this many unknowns the channels are solved at once (step 4): their vectors, 6 per channel,
+// take at most 6 · 8 B · 2^16 = 3 MB each.
+constexpr int64_t kChannelsAtOnceMaxUnknowns = int64_t{1} << 16;
 
 }  // namespace
 
@@ -395,15 +398,10 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   }
 
   // 4. Conjugate gradients per channel with a Jacobi preconditioner, from the image's values. Three
-  //    parallel passes per iteration (the product with pᵀq, the update with rᵀz and rᵀr, the new
-  //    direction); every inner product sums fixed blocks of unknowns in order.
+  //    loops over the unknowns per iteration (the product with pᵀq, the update with rᵀz and rᵀr,
+  //    the new direction); every inner product sums fixed blocks of unknowns in order, so the
+  //    result is the same whether a loop's blocks run in parallel or in turn.
   int64_t const nblocks = (n + kBlock - 1) / kBlock;
-  std::vector<std::array<double, 3>> partial(nblocks);
-  auto total = [&](int which) {
-    double s = 0;
-    for (auto const& pb : partial) s += pb[which];
-    return s;
-  };
   // Tap s of texel t is texel t + offset[s] (a nonzero coefficient never lies beyond the image).
   std::array<int, kTaps> offset;
   for (int s = 0; s < kTaps; ++s) offset[s] = kDj[s] * W + kDi[s];
@@ -417,28 +415,54 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     }
     return sum;
   };
-  // fn(blk, first, end) for every block of unknowns, in parallel.
-  auto forBlocks = [&](auto&& fn) {
-    parallelFor(nblocks, o.threads, [&](int64_t blk) { fn(blk, blk * kBlock, std::min(n, (blk + 1) * kBlock)); });
-  };
-  // y = A·x, and returns xᵀy.
-  auto multiply = [&](std::vector<double> const& x, std::vector<double>& y) {
-    forBlocks([&](int64_t blk, int64_t first, int64_t end) {
-      double s = 0;
-      for (int64_t u = first; u < end; ++u) {
-        y[u] = rowTimes(u, x);
-        s += x[u] * y[u];
-      }
-      partial[blk] = {s, 0.0, 0.0};
-    });
-    return total(0);
-  };
-  std::vector<double> x(n), r(n), z(n), p(n), q(n), b(n), inv_diag(n);
+  std::vector<double> inv_diag(n);
   for (int64_t u = 0; u < n; ++u) {
     double const d = A[static_cast<size_t>(u) * kTaps + kCentre];
     inv_diag[u] = d > 0 ? 1.0 / d : 0.0;
   }
-  for (int k = 0; k < C; ++k) {
+  // One channel's solve: its vectors, its blocks' partial sums.
+  struct Solve {
+    std::vector<double> x, r, z, p, q, b;
+    std::vector<std::array<double, 3>> partial;
+  };
+  // Solves channel k into the image; `parallel`: each loop's blocks on the threads (else in turn
+  // on this one); tick(f, message), f the channel's share done, false to stop. False when stopped.
+  auto solveChannel = [&](int k, Solve& v, bool parallel, auto&& tick_channel) {
+    v.x.resize(n), v.r.resize(n), v.z.resize(n), v.p.resize(n), v.q.resize(n), v.b.resize(n);
+    v.partial.resize(nblocks);
+    auto& x = v.x;
+    auto& r = v.r;
+    auto& z = v.z;
+    auto& p = v.p;
+    auto& q = v.q;
+    auto& b = v.b;
+    auto& partial = v.partial;
+    auto total = [&](int which) {
+      double s = 0;
+      for (auto const& pb : partial) s += pb[which];
+      return s;
+    };
+    // fn(blk, first, end) for every block of unknowns.
+    auto forBlocks = [&](auto&& fn) {
+      auto one = [&](int64_t blk) { fn(blk, blk * kBlock, std::min(n, (blk + 1) * kBlock)); };
+      if (parallel) {
+        parallelFor(nblocks, o.threads, one);
+      } else {
+        for (int64_t blk = 0; blk < nblocks; ++blk) one(blk);
+      }
+    };
+    // y = A·x, and returns xᵀy.
+    auto multiply = [&](std::vector<double> const& in, std::vector<double>& y) {
+      forBlocks([&](int64_t blk, int64_t first, int64_t end) {
+        double s = 0;
+        for (int64_t u = first; u < end; ++u) {
+          y[u] = rowTimes(u, in);
+          s += in[u] * y[u];
+        }
+        partial[blk] = {s, 0.0, 0.0};
+      });
+      return total(0);
+    };
     // r = b − A·x, z = p = D⁻¹r; rᵀz, rᵀr and bᵀb.
     for (int64_t u = 0; u < n; ++u) {
       x[u] = image.data[static_cast<size_t>(texel[u]) * C + k];
@@ -481,9 +505,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
       forBlocks([&](int64_t, int64_t first, int64_t end) {
         for (int64_t u = first; u < end; ++u) p[u] = z[u] + beta * p[u];
       });
-      if ((it & 7) == 0 &&
-          !tick(0.5 + 0.5 * (k + double(it) / std::max(1, o.max_iterations)) / C, "least-squares texels"))
-        return cancelled("bake: cancelled");
+      if ((it & 7) == 0 && !tick_channel(0.5 * it / std::max(1, o.max_iterations), "least-squares texels")) return false;
     }
     for (int64_t u = 0; u < n; ++u) x[u] = std::isfinite(x[u]) ? std::clamp(x[u], 0.0, 1.0) : 0.0;
     if (o.quantize_bits != 0) {
@@ -517,10 +539,35 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
           }
         }
         if (moved == 0) break;
-        if (!tick(0.5 + 0.5 * (k + 1.0) / C, "least-squares texels: rounding")) return cancelled("bake: cancelled");
+        if (!tick_channel(0.5 + 0.5 * (sweep + 1) / kQuantizationSweeps, "least-squares texels: rounding")) return false;
       }
     }
     for (int64_t u = 0; u < n; ++u) image.data[static_cast<size_t>(texel[u]) * C + k] = x[u];
+    return true;
+  };
+  // A small system's channels at once, one per thread, each with its loops in turn (a loop over a
+  // few blocks is too short to share out: lion-head at 128² has 15k unknowns, four blocks, and
+  // its three channels' solves and rounding took 8.3–8.4 ms this way against 10.0–10.2 ms with
+  // each loop on both threads);
+  // a larger one's channels one after another, each loop's blocks on the threads, so that one
+  // channel's vectors are in memory at a time.
+  int const threads = resolveThreads(o.threads);
+  if (C > 1 && threads > 1 && n <= kChannelsAtOnceMaxUnknowns) {
+    std::vector<Solve> solves(static_cast<size_t>(C));
+    bool const done = parallelForTicked(
+        C, o.threads, {},
+        [&](int64_t k, std::function<bool(double)> const& tick_k) {
+          (void)solveChannel(static_cast<int>(k), solves[static_cast<size_t>(k)], false,
+                             [&](double f, char const*) { return tick_k(f); });
+        },
+        [&](double f) { return tick(0.5 + 0.5 * f, "least-squares texels"); });
+    if (!done) return cancelled("bake: cancelled");
+  } else {
+    Solve v;
+    for (int k = 0; k < C; ++k) {
+      auto tick_channel = [&](double f, char const* message) { return tick(0.5 + 0.5 * (k + f) / C, message); };
+      if (!solveChannel(k, v, true, tick_channel)) return cancelled("bake: cancelled");
+    }
   }
   if (!tick(1.0, "least-squares texels")) return cancelled("bake: cancelled");
   return Status::ok();

@@ -177,8 +177,11 @@ struct ShearedChart {
     return bakeTexture(m, s, s.encoding(), bo);
   }
   Mesh m = make();
-  AnalyticSignal s{m, 1, [](Eigen::Vector3d const& p, double* out) {
+  // Three channels, so that the solve runs each of them (at once on several threads when small).
+  AnalyticSignal s{m, 3, [](Eigen::Vector3d const& p, double* out) {
                      out[0] = 0.5 + 0.4 * std::sin(7 * p.x()) * std::cos(5 * p.y());
+                     out[1] = 0.5 + 0.3 * std::cos(6 * p.x() + 2 * p.y());
+                     out[2] = 0.4 + 0.5 * p.x() * p.y() * p.y();
                    }};
 };
 
@@ -206,21 +209,25 @@ TEST(LsqTexels, LowerTheSaeOfPointSamplesAndDoNotDependOnThreads) {
 // At 256² the quadrature has about 550k points, shot in several sets of blocks (one set added
 // into the normal equations beside the next one's shots; four blocks per set on one thread, eight on
 // two or three), and the solver sums more than one block of 4,096 unknowns: the same texels on one,
-// two and three threads.
+// two and three threads. At 256² the 35k unknowns are few enough for the three channels to be
+// solved at once on two or three threads (each one's loops in turn), at 512² the 140k are not (the
+// channels in turn, each loop's blocks on the threads); one thread takes the second way at both.
 TEST(LsqTexels, ManyBlocksGiveTheSameTexelsOnAnyThreads) {
   ShearedChart const c;
-  auto point = c.pointSamples(256);
-  ASSERT_TRUE(point.isOk());
-  Image one = *point;
-  LsqTexelOptions o;
-  o.threads = 1;
-  ASSERT_TRUE(solveLeastSquaresTexels(c.m, c.s, c.s.encoding(), one, o).isOk());
-  EXPECT_NE(one.data, point->data);
-  for (int threads : {2, 3}) {
-    Image other = *point;
-    o.threads = threads;
-    ASSERT_TRUE(solveLeastSquaresTexels(c.m, c.s, c.s.encoding(), other, o).isOk());
-    EXPECT_EQ(other.data, one.data) << threads << " threads";
+  for (int size : {256, 512}) {
+    auto point = c.pointSamples(size);
+    ASSERT_TRUE(point.isOk());
+    Image one = *point;
+    LsqTexelOptions o;
+    o.threads = 1;
+    ASSERT_TRUE(solveLeastSquaresTexels(c.m, c.s, c.s.encoding(), one, o).isOk());
+    EXPECT_NE(one.data, point->data);
+    for (int threads : {2, 3}) {
+      Image other = *point;
+      o.threads = threads;
+      ASSERT_TRUE(solveLeastSquaresTexels(c.m, c.s, c.s.encoding(), other, o).isOk());
+      EXPECT_EQ(other.data, one.data) << size << "², " << threads << " threads";
+    }
   }
 }
 
