@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <system_error>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -75,7 +76,8 @@ size_t prefaultBytesFor(uint64_t input_bytes) {
 }
 
 HeapPrefault::HeapPrefault(size_t bytes) {
-#if defined(__GLIBC__) && defined(__linux__) && defined(MADV_POPULATE_WRITE)
+#if defined(__GLIBC__) && defined(__linux__) && defined(MADV_POPULATE_WRITE) && \
+    (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))  // mallinfo2
   if (bytes == 0 || bytes > static_cast<size_t>(std::numeric_limits<int>::max())) return;
   if (mallopt(M_TOP_PAD, static_cast<int>(bytes)) != 1) return;
   // A block larger than the top's free space (keepcost, the top chunk) makes the heap grow by it
@@ -93,14 +95,18 @@ HeapPrefault::HeapPrefault(size_t bytes) {
   uintptr_t const end = reinterpret_cast<uintptr_t>(after) / page * page;
   if (end <= begin_) return;
   range_ = end - begin_;
-  thread_ = std::thread([this] {
-    constexpr size_t kStep = size_t{2} << 20;  // short steps: others' mmap calls wait at most one
-    for (size_t at = 0; at < range_ && !stop_.load(std::memory_order_relaxed); at += kStep) {
-      size_t const n = std::min(kStep, range_ - at);
-      if (madvise(reinterpret_cast<void*>(begin_ + at), n, MADV_POPULATE_WRITE) != 0) return;  // e.g. kernel < 5.14
-      populated_.fetch_add(n, std::memory_order_relaxed);
-    }
-  });
+  try {
+    thread_ = std::thread([this] {
+      constexpr size_t kStep = size_t{2} << 20;  // short steps: others' mmap calls wait at most one
+      for (size_t at = 0; at < range_ && !stop_.load(std::memory_order_relaxed); at += kStep) {
+        size_t const n = std::min(kStep, range_ - at);
+        if (madvise(reinterpret_cast<void*>(begin_ + at), n, MADV_POPULATE_WRITE) != 0) return;  // kernel < 5.14
+        populated_.fetch_add(n, std::memory_order_relaxed);
+      }
+    });
+  } catch (std::system_error const&) {  // no thread to be had: the bake faults its pages itself
+    range_ = 0;
+  }
 #else
   (void)bytes;
 #endif

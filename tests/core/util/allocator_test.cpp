@@ -63,7 +63,8 @@ TEST(Allocator, PrefaultBytesAre24PerInputByteBetweenTheBounds) {
   EXPECT_GT(prefaultBytesFor(uint64_t{1} << 40), kMaxPrefaultBytes - 24);
 }
 
-#if defined(__GLIBC__) && defined(__linux__) && defined(MADV_POPULATE_WRITE)
+#if defined(__GLIBC__) && defined(__linux__) && defined(MADV_POPULATE_WRITE) && \
+    (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
 // The pages of [begin, begin + bytes) that are resident (mincore).
 size_t residentBytes(uintptr_t begin, size_t bytes) {
   size_t const page = static_cast<size_t>(sysconf(_SC_PAGESIZE));
