@@ -234,8 +234,8 @@ CLI::App* addBakeCommand(CLI::App& app, BakeCliArgs& a) {
 }
 
 int runLocalBake(BakeCliArgs const& a) {
-  // The idle core faults in the heap while this one reads and parses the inputs and starts the
-  // signal (util/allocator.h); it stops where the parallel stages begin.
+  // The idle core faults in the heap while this one reads and parses the inputs
+  // (util/allocator.h); it stops when the load stage ends.
   uint64_t input_bytes = 0;
   for (std::string const& path : {a.mesh_path, a.signal_path}) {
     std::error_code size_error;
@@ -256,7 +256,7 @@ int runLocalBake(BakeCliArgs const& a) {
   Result<BakeOutputs> out = [&] {
     ProgressBar bar(a.quiet);
     return bake(in, a.options, [&bar, &prefault](Progress const& p) {
-      if (p.stage != "load" && (p.stage != "signal" || !p.message.empty())) prefault.stop();  // past the serial start
+      if (p.stage != "load") prefault.stop();  // the signal's hierarchy builds its subtrees in parallel
       bar.update(p.stage, p);
       return true;
     });

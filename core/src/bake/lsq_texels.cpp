@@ -123,7 +123,7 @@ Footprint footprint(double u, double v, int width, int height) {
 
 constexpr int64_t kBlock = 4096;  // unknowns per block of the solve's parallel loops and sums
 // Up to this many unknowns the channels are solved at once (step 4): their vectors, 6 per channel,
-// take at most 6 · 8 B · 2^16 = 3 MB each.
+// take at most 6 · 8 B · 2^16 = 3 MiB each.
 constexpr int64_t kChannelsAtOnceMaxUnknowns = int64_t{1} << 16;
 
 }  // namespace
@@ -551,8 +551,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
   // each loop on both threads);
   // a larger one's channels one after another, each loop's blocks on the threads, so that one
   // channel's vectors are in memory at a time.
-  int const threads = resolveThreads(o.threads);
-  if (C > 1 && threads > 1 && n <= kChannelsAtOnceMaxUnknowns) {
+  if (C > 1 && availableThreads(o.threads) > 1 && n <= kChannelsAtOnceMaxUnknowns) {
     std::vector<Solve> solves(static_cast<size_t>(C));
     bool const done = parallelForTicked(
         C, o.threads, {},

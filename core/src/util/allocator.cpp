@@ -79,36 +79,50 @@ HeapPrefault::HeapPrefault(size_t bytes) {
 #if defined(__GLIBC__) && defined(__linux__) && defined(MADV_POPULATE_WRITE) && \
     (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))  // mallinfo2
   if (bytes == 0 || bytes > static_cast<size_t>(std::numeric_limits<int>::max())) return;
-  if (mallopt(M_TOP_PAD, static_cast<int>(bytes)) != 1) return;
-  // A block larger than the top's free space (keepcost, the top chunk) makes the heap grow by it
-  // plus the pad; below the mmap threshold, or it would be mapped instead. `volatile`, or the
-  // compiler drops the malloc/free pair.
+  // A block larger than the top's free space (keepcost: the main arena's top chunk) makes the heap
+  // grow by it plus the pad; below the mmap threshold, or it would be mapped instead.
   size_t const top = mallinfo2().keepcost;
   if (top + (size_t{1} << 20) >= kMmapThreshold) return;
-  char* const before = static_cast<char*>(sbrk(0));
-  void* volatile probe = malloc(top + (size_t{1} << 20));
+  if (mallopt(M_TOP_PAD, static_cast<int>(bytes)) != 1) return;
+  uintptr_t const before = reinterpret_cast<uintptr_t>(sbrk(0));
+  void* volatile probe = malloc(top + (size_t{1} << 20));  // volatile: or the pair is dropped
   free(probe);
-  char* const after = static_cast<char*>(sbrk(0));
-  if (before == reinterpret_cast<char*>(-1) || after <= before) return;  // not grown in place
+  uintptr_t const after = reinterpret_cast<uintptr_t>(sbrk(0));
   uintptr_t const page = static_cast<uintptr_t>(sysconf(_SC_PAGESIZE));
-  begin_ = (reinterpret_cast<uintptr_t>(before) + page - 1) / page * page;
-  uintptr_t const end = reinterpret_cast<uintptr_t>(after) / page * page;
-  if (end <= begin_) return;
-  range_ = end - begin_;
+  uintptr_t const begin = (before + page - 1) / page * page, end = after / page * page;
+  // Populating one page here tells whether the kernel can (5.14+; not under a seccomp filter
+  // that refuses it); the pad goes back to glibc's default when there is nothing to do.
+  if (before == static_cast<uintptr_t>(-1) || end <= begin ||
+      madvise(reinterpret_cast<void*>(begin), page, MADV_POPULATE_WRITE) != 0) {
+    mallopt(M_TOP_PAD, kDefaultTopPad);
+    return;
+  }
+  begin_ = begin;
+  range_ = end - begin;
   try {
     thread_ = std::thread([this] {
       constexpr size_t kStep = size_t{2} << 20;  // short steps: others' mmap calls wait at most one
       for (size_t at = 0; at < range_ && !stop_.load(std::memory_order_relaxed); at += kStep) {
         size_t const n = std::min(kStep, range_ - at);
-        if (madvise(reinterpret_cast<void*>(begin_ + at), n, MADV_POPULATE_WRITE) != 0) return;  // kernel < 5.14
+        if (madvise(reinterpret_cast<void*>(begin_ + at), n, MADV_POPULATE_WRITE) != 0) break;
         populated_.fetch_add(n, std::memory_order_relaxed);
       }
     });
   } catch (std::system_error const&) {  // no thread to be had: the bake faults its pages itself
     range_ = 0;
+    mallopt(M_TOP_PAD, kDefaultTopPad);
   }
 #else
   (void)bytes;
+#endif
+}
+
+void HeapPrefault::stop() {
+  stop_.store(true, std::memory_order_relaxed);
+#if defined(__GLIBC__)
+  // From here on the arenas trim as before: a pad this large would keep up to `bytes` free in each
+  // of them (the pool threads' too) for the rest of the process.
+  if (range_ > 0 && !pad_restored_.exchange(true)) mallopt(M_TOP_PAD, kDefaultTopPad);
 #endif
 }
 

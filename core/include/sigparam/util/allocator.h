@@ -29,6 +29,7 @@
 namespace sigparam {
 
 inline constexpr size_t kMmapThreshold = size_t{32} << 20;
+inline constexpr int kDefaultTopPad = 128 << 10;  // glibc's M_TOP_PAD default (DEFAULT_TOP_PAD)
 inline constexpr size_t kTrimThreshold = size_t{16} << 20;
 
 // argv: main's, null-terminated (argv[argc] == nullptr). Returns (when it does not execute the
@@ -41,20 +42,22 @@ bool configureProcessMemory(char** argv);
 bool heapOnHugePages();
 
 // Faults in fresh heap on a thread of its own while the caller goes on: for a process that is
-// about to run a bake, whose first stages (reading and parsing the inputs, the top of the signal
-// mesh's hierarchy) run on one core and fill fresh memory. On this project's VM the first touch of
-// memory that the host has taken back costs about 1.4 ms per 2 MiB page: fandisk-low at 1024 took
-// 1.43–1.47 s a few idle seconds after another run and 1.33–1.38 s right after one, the difference
-// in load, signal and bake (docs/BENCHMARKS.md "Warm pages"), so the idle core takes those faults.
+// about to run a bake, whose load stage (reading and parsing the inputs) runs on one core and fills
+// fresh memory. On this project's VM the first touch of memory that the host has taken back costs
+// about 2.7 ms per 2 MiB page instead of 0.2 ms: fandisk-low at 1024 took 1.42–1.48 s a few idle
+// seconds after another run and 1.33–1.38 s right after one, the difference in load, signal and
+// bake (docs/BENCHMARKS.md "Warm pages"), so the idle core takes those faults.
 //
-// It sets glibc's top pad (M_TOP_PAD) to `bytes`, so that the main arena (the heap of the calling
-// thread) grows by about that much at once (less the free space already at its top) and keeps that
-// much when it trims; it grows it, and populates that range (madvise MADV_POPULATE_WRITE: pages
-// made resident and writable, their contents untouched, so the range may be in use meanwhile)
-// 2 MiB at a time until it is done or stop() is called. Only with glibc on Linux 5.14 or later,
-// and where the heap can grow in place (the mmap threshold above the probe's size:
-// configureProcessMemory); elsewhere it does nothing (rangeBytes() is 0). The process's resident
-// memory grows by up to `bytes` at once, as the bake would have made it grow later.
+// It sets glibc's top pad (M_TOP_PAD) to `bytes`, so that the main arena (the heap of the thread
+// that constructs it: the program's main thread) grows by about that much at once (less the free
+// space already at its top); it grows it, and populates that range (madvise MADV_POPULATE_WRITE:
+// pages made resident and writable, their contents untouched, so the range may be in use
+// meanwhile) 2 MiB at a time until it is done or stop() is called. stop() sets the pad back to
+// glibc's default (kDefaultTopPad), so that the arenas trim as before: what is still free at the
+// top may be given back. Only with glibc 2.33 or later on Linux 5.14 or later, and where the heap can grow in
+// place (the mmap threshold above the probe's size: configureProcessMemory); elsewhere it does
+// nothing (rangeBytes() is 0). It starts its thread whatever the bake's thread count. The
+// process's resident memory grows by up to `bytes` at once, as the bake would have made it grow.
 class HeapPrefault {
  public:
   explicit HeapPrefault(size_t bytes);
@@ -62,8 +65,9 @@ class HeapPrefault {
   HeapPrefault(HeapPrefault const&) = delete;
   HeapPrefault& operator=(HeapPrefault const&) = delete;
 
-  // Asks the thread to stop after the 2 MiB it is on (thread-safe, returns at once).
-  void stop() { stop_.store(true, std::memory_order_relaxed); }
+  // Asks the thread to stop after the 2 MiB it is on, and sets the pad back (returns at once; call
+  // it where the bake has no other thread allocating, as the CLI does between stages).
+  void stop();
   // Waits until the thread has populated the range or stopped.
   void wait();
   uintptr_t rangeBegin() const { return begin_; }  // where the heap grew (page-aligned)
@@ -73,16 +77,15 @@ class HeapPrefault {
  private:
   uintptr_t begin_ = 0;
   size_t range_ = 0;
-  std::atomic<bool> stop_{false};
+  std::atomic<bool> stop_{false}, pad_restored_{false};
   std::atomic<size_t> populated_{0};
   std::thread thread_;
 };
 
 // How much a local bake of inputs of input_bytes (the files' sizes) populates with HeapPrefault:
-// 24 bytes per input byte (fandisk-low with fandisk-high, 5.3 MB of GLB, fill about 130 MiB before
-// their charts and tensors start), at most kMaxPrefaultBytes; 0 below kMinPrefaultBytes, not worth
-// a thread. More than the serial start fills costs time: the thread then takes the second core from
-// the parallel stages (lion-head at 512 with 48 MiB instead of its 11: 0.70–0.75 s instead of 0.69).
+// 24 bytes per input byte (fandisk-low with fandisk-high, 5.3 MB of GLB: 121 MiB, about what their
+// load and the signal mesh's hierarchy fill), at most kMaxPrefaultBytes; 0 below
+// kMinPrefaultBytes, not worth a thread.
 inline constexpr size_t kMaxPrefaultBytes = size_t{128} << 20;
 inline constexpr size_t kMinPrefaultBytes = size_t{8} << 20;
 size_t prefaultBytesFor(uint64_t input_bytes);
