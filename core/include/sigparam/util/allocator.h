@@ -54,9 +54,9 @@ bool heapOnHugePages();
 // pages made resident and writable, their contents untouched, so the range may be in use
 // meanwhile) 2 MiB at a time until it is done or stop() is called. stop() sets the pad back to
 // glibc's default (kDefaultTopPad), so that the arenas trim as before: what is still free at the
-// top may be given back. Only with glibc 2.33 or later on Linux 5.14 or later, and where the heap can grow in
-// place (the mmap threshold above the probe's size: configureProcessMemory); elsewhere it does
-// nothing (rangeBytes() is 0). It starts its thread whatever the bake's thread count. The
+// top may be given back. Only with glibc 2.33 or later on Linux 5.14 or later, and where the heap
+// can grow in place (the mmap threshold above the probe's size: configureProcessMemory); elsewhere
+// it does nothing (rangeBytes() is 0). It starts its thread whatever the bake's thread count. The
 // process's resident memory grows by up to `bytes` at once, as the bake would have made it grow.
 class HeapPrefault {
  public:
