@@ -556,6 +556,7 @@ Status solveLeastSquaresTexels(Mesh const& mesh, Signal const& signal, SignalEnc
     bool const done = parallelForTicked(
         C, o.threads, {},
         [&](int64_t k, std::function<bool(double)> const& tick_k) {
+          // A stopped channel returns early; parallelForTicked then returns false (its ticks do).
           (void)solveChannel(static_cast<int>(k), solves[static_cast<size_t>(k)], false,
                              [&](double f, char const*) { return tick_k(f); });
         },
