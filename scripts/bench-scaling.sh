@@ -10,7 +10,9 @@
 #   CASES    which inputs (default "fandisk-l1 mushroom-l2"; add fandisk-high for the bundled
 #            207k-face model as the target, shot from its own Loop subdivision (829k faces) at
 #            4096², and mushroom-l3 for 295k target faces shot from a 1.18M-face source, several
-#            minutes per run)
+#            minutes per run; nefertiti-l1 and nefertiti-l2 bake nefertiti-high subdivided once
+#            (35,968 faces) and twice (143,872) as one chart (--charts components), shot from the
+#            next subdivision, at 1024² and 2048²: the multiresolution hierarchy's cases)
 #   THREADS  thread counts (default "1 2")
 #   WORK     scratch directory for the models and outputs (default a fresh temporary directory)
 set -euo pipefail
@@ -35,16 +37,19 @@ model() {
 }
 
 # A case: target, signal source and texture size.
-declare -A target source size
+declare -A target source size flags
 target[fandisk-l1]=fandisk-low-l1;  source[fandisk-l1]=tests/data/fandisk-high.glb; size[fandisk-l1]=2048
 target[mushroom-l2]=mushroom-high-l2; source[mushroom-l2]=mushroom-high-l3;      size[mushroom-l2]=2048
 target[mushroom-l3]=mushroom-high-l3; source[mushroom-l3]=mushroom-high-l4;      size[mushroom-l3]=4096
 target[fandisk-high]=tests/data/fandisk-high.glb; source[fandisk-high]=fandisk-high-l1; size[fandisk-high]=4096
+target[nefertiti-l1]=nefertiti-high-l1; source[nefertiti-l1]=nefertiti-high-l2; size[nefertiti-l1]=1024
+target[nefertiti-l2]=nefertiti-high-l2; source[nefertiti-l2]=nefertiti-high-l3; size[nefertiti-l2]=2048
+flags[nefertiti-l1]="--charts components"; flags[nefertiti-l2]="--charts components"
 
 printf '%-12s %8s %6s %3s %8s %8s %7s %7s %7s %7s %7s %7s %7s %9s %8s\n' \
   case faces size thr wall_s load signal charts tensors param pack bake eval peak_MB KB/face
 for c in $cases; do
-  [[ -n ${target[$c]:-} ]] || { echo "bench-scaling: unknown case '$c' (fandisk-l1, mushroom-l2, mushroom-l3, fandisk-high)" >&2; exit 1; }
+  [[ -n ${target[$c]:-} ]] || { echo "bench-scaling: unknown case '$c' (fandisk-l1, mushroom-l2, mushroom-l3, fandisk-high, nefertiti-l1, nefertiti-l2)" >&2; exit 1; }
   low=${target[$c]}
   [[ $low == */* ]] || low=$(model "$low")
   src=${source[$c]}
@@ -53,7 +58,7 @@ for c in $cases; do
     out=$work/out-$c-t$t
     rm -rf "$out"
     /usr/bin/time -f '%e %M' -o "$work/time.txt" \
-      "$cli" bake "$low" --signal "$src" --size "${size[$c]}" --threads "$t" -q -o "$out"
+      "$cli" bake "$low" --signal "$src" --size "${size[$c]}" --threads "$t" ${flags[$c]:-} -q -o "$out"
     read -r wall rss_kb <"$work/time.txt"
     python3 - "$c" "${size[$c]}" "$t" "$wall" "$rss_kb" "$out/report.json" <<'EOF'
 import json, sys

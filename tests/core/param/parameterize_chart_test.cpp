@@ -58,24 +58,38 @@ std::pair<double, double> sideLengths(ChartProblem const& p, MatrixX2d const& uv
   return {ex.norm(), ey.norm()};
 }
 
-TEST(ParameterizeChart, LinearMetricReproducesNadlerAspectRatioOnSquare) {
-  // g = A·x² + B·y², A = 1, B = 0.25: Hessian diag(2A, 2B), H̃_f = area_f·h·hᵀ with h = [2A, 0, 2B].
-  // Paper §4.2 / docs/ARCHITECTURE.md "The metric": the optimum maps the square to a rectangle with width/height = w² =
-  // |A/B|^(1/2) = 2. Nothing is fixed; the boundary is free.
-  ChartProblem p = squareGrid(16);
+// g = A·x² + B·y², A = 1, B = 0.25 on an n×n grid: Hessian diag(2A, 2B), H̃_f = area_f·h·hᵀ with
+// h = [2A, 0, 2B]. Paper §4.2 / docs/ARCHITECTURE.md "The metric": the optimum maps the square to a
+// rectangle with width/height = w² = |A/B|^(1/2) = 2. Nothing is fixed; the boundary is free.
+// Returns width/height of the linear metric's result under `o`.
+double nadlerAspectRatio(int n, ParamOptions o, char const* label) {
+  ChartProblem p = squareGrid(n);
   Eigen::Vector3d const h(2.0, 0.0, 0.5);
   for (double a : p.area) p.htilde.push_back(a * h * h.transpose());
-  ParamOptions o;
   o.metric = ParamMetric::kLinear;
   o.stretch_fraction = 1e-3;  // shifts the optimum by ~λ relative (computed in closed form): 0.1%
   auto r = parameterizeChart(p, o);
-  ASSERT_TRUE(r.isOk()) << r.status().toString();
+  EXPECT_TRUE(r.isOk()) << r.status().toString();
+  if (!r) return 0;
   auto [wx, wy] = sideLengths(p, r->uv);
-  std::printf("  linear metric on the square: width/height = %.5f (expected 2)\n", wx / wy);
-  EXPECT_NEAR(wx / wy, 2.0, 0.04) << "width " << wx << " height " << wy;
+  std::printf("  linear metric on the square%s: width/height = %.5f (expected 2)\n", label, wx / wy);
   // The map is (close to) affine: the fit explains the UVs.
   EXPECT_LT(r->energy, r->stretch_optimum_energy);
   EXPECT_TRUE(checkEmbedding(p.F, r->uv, checkDiskTopology(p.F, p.V.rows()).value()).valid);
+  return wx / wy;
+}
+
+TEST(ParameterizeChart, LinearMetricReproducesNadlerAspectRatioOnSquare) {
+  EXPECT_NEAR(nadlerAspectRatio(16, ParamOptions{}, ""), 2.0, 0.04);
+}
+
+// The same on the multiresolution hierarchy (chart_hierarchy.h): its coarse levels carry the same
+// constant Hessian, so the optimum is the same rectangle.
+TEST(ParameterizeChart, HierarchyReproducesNadlerAspectRatioOnSquare) {
+  ParamOptions o;
+  o.hierarchy_min_faces = 1;
+  o.hierarchy.coarsest_vertices = 30;
+  EXPECT_NEAR(nadlerAspectRatio(24, o, ", hierarchy"), 2.0, 0.04);
 }
 
 TEST(ParameterizeChart, ConstantAndStretchMetricsGiveSquareForIsotropicData) {
@@ -289,6 +303,65 @@ TEST(ParameterizeChart, StretchFractionKeepsFlatSignalRegionsFromDegenerating) {
   EXPECT_GT(d_with, 0.1);
   EXPECT_LT(d_without, 1e-3);
   EXPECT_LT(with->energy, with->stretch_optimum_energy);  // the signal still drives the result
+}
+
+}  // namespace
+}  // namespace sigparam
+
+namespace sigparam {
+namespace {
+
+// On a chart large enough for the hierarchy (nefertiti-high, 8,992 faces), coarse to fine ends at an
+// objective within 2 % of the flat descent's (the same normalization), for both signal metrics.
+TEST(ParameterizeChart, HierarchyReachesTheFlatObjectiveOnALargeChart) {
+  ChartProblem const p = loadChartProblem("nefertiti-high.glb");
+  for (ParamMetric m : {ParamMetric::kLinear, ParamMetric::kConstant}) {
+    ParamOptions o;
+    o.metric = m;
+    o.hierarchy_min_faces = 0;
+    auto flat = parameterizeChart(p, o);
+    o.hierarchy_min_faces = 4000;
+    auto multi = parameterizeChart(p, o);
+    ASSERT_TRUE(flat.isOk() && multi.isOk());
+    std::printf("  %s: flat objective %.6f in %d iterations, hierarchy %.6f in %d (all levels)\n",
+                paramMetricName(m), flat->objective, flat->iterations, multi->objective,
+                multi->iterations);
+    EXPECT_LE(multi->objective, flat->objective * 1.02) << paramMetricName(m);
+    EXPECT_NE(multi->objective, flat->objective) << "the hierarchy did not run";
+    EXPECT_TRUE(checkEmbedding(p.F, multi->uv, checkDiskTopology(p.F, p.V.rows()).value()).valid);
+  }
+}
+
+TEST(ParameterizeChart, HierarchyReportsMonotoneProgressCancelsAndIsDeterministic) {
+  ChartProblem const p = loadChartProblem("nefertiti-high.glb");
+  ParamOptions o;
+  o.hierarchy_min_faces = 4000;
+  double last = 0;
+  int calls = 0;
+  std::vector<double> fractions;
+  auto a = parameterizeChart(p, o, [&](Progress const& pr) {
+    EXPECT_GE(pr.fraction, last);
+    EXPECT_LT(pr.fraction, 1);
+    if (pr.fraction != last || fractions.empty()) fractions.push_back(pr.fraction);
+    last = pr.fraction;
+    ++calls;
+    return true;
+  });
+  ASSERT_TRUE(a.isOk());
+  // One share per descent: stretch, the coarsest level's three λ, each finer level.
+  EXPECT_GE(fractions.size(), 5u);
+  EXPECT_GE(last, 0.75);
+  auto b = parameterizeChart(p, o);
+  ASSERT_TRUE(b.isOk());
+  EXPECT_EQ(std::memcmp(a->uv.data(), b->uv.data(), sizeof(double) * a->uv.size()), 0);
+  // A cancel at any point of the run: on a level, between levels, in the hierarchy's build.
+  for (int stop_at : {calls / 10, calls / 3, calls / 2, calls - 2}) {
+    int n = 0;
+    auto r = parameterizeChart(p, o, [&](Progress const&) { return ++n < stop_at; });
+    ASSERT_FALSE(r.isOk());
+    EXPECT_EQ(r.status().code(), StatusCode::kCancelled);
+    EXPECT_EQ(n, stop_at);
+  }
 }
 
 }  // namespace

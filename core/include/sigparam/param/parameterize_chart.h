@@ -13,11 +13,13 @@
 // Multilevel (ParamOptions::multilevel): a continuation in λ. The signal stage is run first with a large
 // stretch fraction (λ·f^k, k = levels−1 … 0, f = level_factor), each level starting from the previous optimum, so the
 // chart moves from the stretch optimum to the signal optimum through a sequence of nearby minima instead
-// of jumping there in one descent (the paper's progressive-mesh hierarchy serves the same purpose;
-// docs/ARCHITECTURE.md "Optimization" allows any scheme that reaches an equal or lower energy — tests/core/param compare both).
+// of jumping there in one descent. Charts of hierarchy_min_faces faces and more run it on the
+// coarsest level of the paper's multiresolution hierarchy instead, and the finer levels coarse to
+// fine (chart_hierarchy.h); tests/core/param compare both with the flat descent.
 #pragma once
 
 #include "sigparam/param/chart_energy.h"
+#include "sigparam/param/chart_hierarchy.h"
 #include "sigparam/param/chart_problem.h"
 #include "sigparam/param/injective_descent.h"
 #include "sigparam/util/progress.h"
@@ -50,6 +52,23 @@ struct ParamOptions {
   // the Laplacian. Default false: on lion-head-low it needed as many iterations as the Laplacian-
   // preconditioned L-BFGS (~900, the inversion bound limits the steps) at ~10× the cost per iteration.
   bool use_hessian = false;
+  // Charts of at least this many faces run the signal stage on a multiresolution hierarchy
+  // (chart_hierarchy.h, paper §5) built at the stretch optimum: the λ continuation on the coarsest
+  // level, then every finer level at λ (up to signal_iterations each) from the coarser one's
+  // solution, the chart itself last. 0 disables. Default 4000: the bundled models' charts are smaller
+  // and keep the results they were measured with; at 2000, fandisk's 3,020-face chart made its SAE at
+  // 256² 3.2 % higher (docs/BENCHMARKS.md "Multiresolution").
+  int hierarchy_min_faces = 4000;
+  HierarchyOptions hierarchy;
+  // Where a finer level starts, from its UVs at the stretch optimum (0) to the coarser level's
+  // solution prolonged (1); then the prolongation's hot spots are relaxed, and the start moves back
+  // toward the stretch optimum as far as it must to be an embedding. Default 1. A finer level started
+  // at the coarser solution often stops within a few iterations, where the boundary clearance
+  // (DescentOptions::min_boundary_clearance) already holds the coarser one, and ends at a higher
+  // objective than the flat descent (+19 % and +25 % on 144k- and 36k-face charts), but the measured
+  // SAE was within 0.3 % of the flat descent's on every chart measured, and 0.5 gave no better SAE
+  // at three times the cost.
+  double hierarchy_step = 1;
   DescentOptions descent;          // optimizer settings (max_iterations is overridden per stage)
   // Optional start (#V by 2). If it is not a valid embedding (flipped, degenerate or overlapping) the
   // Tutte embedding is used instead and ChartParamResult::used_fallback is set. Default: empty.
