@@ -7,7 +7,11 @@
 # reproducible, offline), bakes each at its size with --threads 1 and 2, and prints one table row per
 # run, measured here and now: wall seconds and peak RSS (GNU time), report.json's per-stage seconds,
 # and the peak RSS per target face. Environment:
-#   CASES    which inputs (default "fandisk-l1 mushroom-l2"; add fandisk-high for the bundled
+#   CASES    which inputs (default "fandisk-l1 mushroom-l2"; fandisk-low is the bundled pair at
+#            1024² (12,946 faces), mushroom-l1 mushroom-high subdivided once (18,432 faces) at
+#            2048², fandisk-high-l1 fandisk-high subdivided once (828,544 faces) shot from its
+#            next subdivision (3,314,176 faces, with --max-faces 4000000) at 4096², a minute
+#            or two per run; add fandisk-high for the bundled
 #            207k-face model as the target, shot from its own Loop subdivision (829k faces) at
 #            4096², and mushroom-l3 for 295k target faces shot from a 1.18M-face source, several
 #            minutes per run; nefertiti-l1 and nefertiti-l2 bake nefertiti-high subdivided once
@@ -38,18 +42,22 @@ model() {
 
 # A case: target, signal source and texture size.
 declare -A target source size flags
+target[fandisk-low]=tests/data/fandisk-low.glb; source[fandisk-low]=tests/data/fandisk-high.glb; size[fandisk-low]=1024
+target[mushroom-l1]=mushroom-high-l1; source[mushroom-l1]=mushroom-high-l2;      size[mushroom-l1]=2048
 target[fandisk-l1]=fandisk-low-l1;  source[fandisk-l1]=tests/data/fandisk-high.glb; size[fandisk-l1]=2048
 target[mushroom-l2]=mushroom-high-l2; source[mushroom-l2]=mushroom-high-l3;      size[mushroom-l2]=2048
 target[mushroom-l3]=mushroom-high-l3; source[mushroom-l3]=mushroom-high-l4;      size[mushroom-l3]=4096
 target[fandisk-high]=tests/data/fandisk-high.glb; source[fandisk-high]=fandisk-high-l1; size[fandisk-high]=4096
+target[fandisk-high-l1]=fandisk-high-l1; source[fandisk-high-l1]=fandisk-high-l2; size[fandisk-high-l1]=4096
 target[nefertiti-l1]=nefertiti-high-l1; source[nefertiti-l1]=nefertiti-high-l2; size[nefertiti-l1]=1024
 target[nefertiti-l2]=nefertiti-high-l2; source[nefertiti-l2]=nefertiti-high-l3; size[nefertiti-l2]=2048
 flags[nefertiti-l1]="--charts components"; flags[nefertiti-l2]="--charts components"
+flags[fandisk-high-l1]="--max-faces 4000000"
 
 printf '%-12s %8s %6s %3s %8s %8s %7s %7s %7s %7s %7s %7s %7s %9s %8s\n' \
   case faces size thr wall_s load signal charts tensors param pack bake eval peak_MB KB/face
 for c in $cases; do
-  [[ -n ${target[$c]:-} ]] || { echo "bench-scaling: unknown case '$c' (fandisk-l1, mushroom-l2, mushroom-l3, fandisk-high, nefertiti-l1, nefertiti-l2)" >&2; exit 1; }
+  [[ -n ${target[$c]:-} ]] || { echo "bench-scaling: unknown case '$c' (fandisk-low, mushroom-l1, fandisk-l1, mushroom-l2, mushroom-l3, fandisk-high, fandisk-high-l1, nefertiti-l1, nefertiti-l2)" >&2; exit 1; }
   low=${target[$c]}
   [[ $low == */* ]] || low=$(model "$low")
   src=${source[$c]}

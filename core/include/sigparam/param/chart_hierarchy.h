@@ -56,8 +56,8 @@ struct ChartHierarchy {
 };
 
 // Only the chart itself when it cannot be coarsened by at least √ratio. uv must be a valid embedding
-// of F (#V by 2) and F a disk. O(#F log #F). keep_going (may be empty) is asked before the first
-// collapse of each level and every 4096 after; kCancelled when it returns false.
+// of F (#V by 2) and F a disk. O(#F log #F). keep_going (may be empty) is asked before each level's
+// first candidate collapse and after every 4096 candidates; kCancelled when it returns false.
 Result<ChartHierarchy> buildChartHierarchy(MatrixX3i const& F, MatrixX2d const& uv,
                                            HierarchyOptions const& options = {},
                                            std::function<bool()> const& keep_going = {});
