@@ -5,6 +5,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -41,7 +42,8 @@ class Collapser {
         vertex_alive_(nv_, 1),
         vf_(nv_),
         rejected_(nv_),
-        boundary_(nv_, 0) {
+        boundary_(nv_, 0),
+        bn_(nv_, {-1, -1}) {
     for (int f = 0; f < F_.rows(); ++f)
       for (int k = 0; k < 3; ++k) vf_[F_(f, k)].push_back(f);
     // Boundary edges have one face; their vertices are the boundary.
@@ -59,12 +61,18 @@ class Collapser {
              std::get<1>(edges[j]) == std::get<1>(edges[i]))
         ++j;
       if (j - i == 1) {
-        boundary_[std::get<0>(edges[i])] = 1;
-        boundary_[std::get<1>(edges[i])] = 1;
+        int const a = std::get<0>(edges[i]), b = std::get<1>(edges[i]);
+        boundary_[a] = boundary_[b] = 1;
+        (bn_[a][0] < 0 ? bn_[a][0] : bn_[a][1]) = b;
+        (bn_[b][0] < 0 ? bn_[b][0] : bn_[b][1]) = a;
       }
       i = j;
     }
-    for (int v = 0; v < nv_; ++v) boundary_count_ += boundary_[v];
+    for (int v = 0; v < nv_; ++v)
+      if (boundary_[v]) {
+        ++boundary_count_;
+        boundary_vertices_.push_back(v);
+      }
     alive_ = nv_;
     for (int f = 0; f < F_.rows(); ++f)
       for (int k = 0; k < 3; ++k) {
@@ -130,16 +138,30 @@ class Collapser {
 
   // The other end of u's boundary edge that is not w (-1 if none).
   int otherBoundaryNeighbour(int u, int w) const {
-    std::vector<int> n;
-    neighbours(u, &n);
-    for (int x : n) {
-      if (x == w || !boundary_[x]) continue;
-      int shared = 0;
-      for (int f : vf_[u])
-        for (int k = 0; k < 3; ++k) shared += F_(f, k) == x;
-      if (shared == 1) return x;
-    }
+    if (bn_[u][0] == w) return bn_[u][1];
+    if (bn_[u][1] == w) return bn_[u][0];
     return -1;
+  }
+
+  // Whether the segment a–b crosses or touches a boundary edge that has neither a, b nor skip as an
+  // end: the new boundary edge of a collapse on the outline must not make the boundary overlap.
+  bool crossesBoundary(int a, int b, int skip) const {
+    Vec2 const pa = uvOf(uv_, a), pb = uvOf(uv_, b);
+    Vec2 const lo = pa.cwiseMin(pb), hi = pa.cwiseMax(pb);
+    for (int v : boundary_vertices_) {
+      if (!vertex_alive_[v] || v == a || v == b || v == skip) continue;
+      for (int n : bn_[v]) {
+        if (n < v || n == a || n == b || n == skip) continue;
+        Vec2 const pc = uvOf(uv_, v), pd = uvOf(uv_, n);
+        if (std::max(pc.x(), pd.x()) < lo.x() || std::min(pc.x(), pd.x()) > hi.x() ||
+            std::max(pc.y(), pd.y()) < lo.y() || std::min(pc.y(), pd.y()) > hi.y())
+          continue;
+        double const o1 = cross(pb - pa, pc - pa), o2 = cross(pb - pa, pd - pa);
+        double const o3 = cross(pd - pc, pa - pc), o4 = cross(pd - pc, pb - pc);
+        if (o1 * o2 <= 0 && o3 * o4 <= 0) return true;
+      }
+    }
+    return false;
   }
 
   bool valid(int u, int w) const {
@@ -162,6 +184,7 @@ class Collapser {
       if (!(len > 0)) return false;
       double const t = std::clamp((p - a).dot(b - a) / (len * len), 0.0, 1.0);
       if ((p - (a + t * (b - a))).norm() > o_.boundary_flatness * len) return false;
+      if (crossesBoundary(x, w, u)) return false;
     } else if (shared != 2) {
       return false;
     }
@@ -210,7 +233,14 @@ class Collapser {
     vf_[u].clear();
     vertex_alive_[u] = 0;
     --alive_;
-    if (boundary_[u]) --boundary_count_;
+    if (boundary_[u]) {  // the outline x–u–w becomes x–w
+      --boundary_count_;
+      int const x = otherBoundaryNeighbour(u, w);
+      for (int& n : bn_[x])
+        if (n == u) n = w;
+      for (int& n : bn_[w])
+        if (n == u) n = x;
+    }
     // u's former neighbours are now w's, and the half-edges from w and its neighbours that were
     // rejected get another chance: their faces changed.
     std::vector<int> n;
@@ -235,6 +265,8 @@ class Collapser {
   std::vector<char> face_alive_, vertex_alive_;
   std::vector<std::vector<int>> vf_, rejected_;
   std::vector<char> boundary_;
+  std::vector<std::array<int, 2>> bn_;  // a boundary vertex's two boundary neighbours
+  std::vector<int> boundary_vertices_;  // every vertex that was on the boundary
   int boundary_count_ = 0;
   int alive_ = 0;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue_;
@@ -313,11 +345,10 @@ class Locator {
   }
 
  private:
-  int cellX(double x) const {
-    return std::clamp(static_cast<int>((x - lo_.x()) * cx_), 0, nx_ - 1);
-  }
-  int cellY(double y) const {
-    return std::clamp(static_cast<int>((y - lo_.y()) * cy_), 0, ny_ - 1);
+  int cellX(double x) const { return cell((x - lo_.x()) * cx_, nx_); }
+  int cellY(double y) const { return cell((y - lo_.y()) * cy_, ny_); }
+  static int cell(double c, int n) {  // clamped before the conversion (NaN: cell 0)
+    return c > 0 ? static_cast<int>(std::min(c, static_cast<double>(n - 1))) : 0;
   }
 
   // Distance from q to face f (0 inside) and the barycentric coordinates of its nearest point.
@@ -429,6 +460,10 @@ bool kernelCentre(std::vector<int> const& ring, bool closed, MatrixX2d const& x,
     lo = lo.cwiseMin(uvOf(x, v));
     hi = hi.cwiseMax(uvOf(x, v));
   }
+  // Padded by half its diagonal: a ring on one axis-parallel line has a box of no area.
+  Vec2 const pad = Vec2::Constant(0.5 * (hi - lo).norm());
+  lo -= pad;
+  hi += pad;
   std::vector<Vec2> poly = {lo, Vec2(hi.x(), lo.y()), hi, Vec2(lo.x(), hi.y())}, next;
   int const edges = closed ? m : m - 1;
   for (int i = 0; i < edges && !poly.empty(); ++i) {
@@ -532,7 +567,8 @@ ChartProblem restrictProblem(ChartProblem const& fine, MatrixX2d const& uv,
     hit[cf] = 1;
   }
   // A coarse face that holds no fine centroid (a thin one) takes half the stretch tensor of its
-  // neighbour with the most, so that every face has one and the total stays the same.
+  // neighbour with the most, so that every face has one and the total stays the same; one with no
+  // such neighbour gets the chart's mean density below, which adds to the total.
   if (std::find(hit.begin(), hit.end(), 0) != hit.end()) {
     std::vector<std::tuple<int, int, int>> edges;
     edges.reserve(static_cast<size_t>(ncf) * 3);

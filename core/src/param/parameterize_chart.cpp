@@ -30,6 +30,13 @@ MatrixX2d normalized(MatrixX2d const& uv, MatrixX3i const& F, double target_area
   return out;
 }
 
+// The rows of uv (the chart's) at a level's vertices.
+MatrixX2d levelUv(MatrixX2d const& uv, ChartLevel const& level) {
+  MatrixX2d out(static_cast<int>(level.vertex.size()), 2);
+  for (int i = 0; i < out.rows(); ++i) out.row(i) = uv.row(level.vertex[i]);
+  return out;
+}
+
 // One face's share of a normalized objective: c_sig·signal + c_s·stretch at the texture triangle
 // (a, b, c); +infinity when it is not counter-clockwise.
 double faceObjective(ChartProblem const& p, int f, ParamMetric metric, double c_sig, double c_s,
@@ -50,8 +57,10 @@ double faceObjective(ChartProblem const& p, int f, ParamMetric metric, double c_
 // back. Each vertex of a triangle whose share is over 100 times the median moves, in index order, by
 // up to 20 steps of a descent of its own triangles' shares (central-difference gradient, backtracking,
 // never flipping one of them): Sander et al. 2001's vertex-by-vertex optimization, for those
-// vertices only.
-void relaxHotSpots(ChartProblem const& p, MatrixX2d& x, ParamMetric metric, EnergyOptions const& eo) {
+// vertices only. Boundary vertices stay: with the chart's UV area held, moving one outward always
+// lowers its triangles' shares.
+void relaxHotSpots(ChartProblem const& p, std::vector<int> const& boundary, MatrixX2d& x,
+                   ParamMetric metric, EnergyOptions const& eo) {
   int const nf = static_cast<int>(p.F.rows());
   int const nv = static_cast<int>(x.rows());
   EnergyTerms t;
@@ -77,6 +86,10 @@ void relaxHotSpots(ChartProblem const& p, MatrixX2d& x, ParamMetric metric, Ener
   if (hot.empty()) return;
   std::sort(hot.begin(), hot.end());
   hot.erase(std::unique(hot.begin(), hot.end()), hot.end());
+  std::vector<char> on_boundary(nv, 0);
+  for (int v : boundary) on_boundary[v] = 1;
+  hot.erase(std::remove_if(hot.begin(), hot.end(), [&](int v) { return on_boundary[v] != 0; }),
+            hot.end());
   std::vector<std::vector<int>> faces(nv);
   for (int f = 0; f < nf; ++f)
     for (int c = 0; c < 3; ++c) faces[p.F(f, c)].push_back(f);
@@ -165,6 +178,10 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
   if (!(options.level_factor >= 1)) return invalidArgument("param: level_factor must be >= 1");
   if (!(options.hierarchy_step >= 0 && options.hierarchy_step <= 1))
     return invalidArgument("param: hierarchy_step must be in [0, 1]");
+  if (options.hierarchy_min_faces > 0 &&
+      !(options.hierarchy.ratio > 1 && std::isfinite(options.hierarchy.ratio) &&
+        options.hierarchy.coarsest_vertices >= 3))
+    return invalidArgument("param: the hierarchy needs ratio > 1 and coarsest_vertices >= 3");
   int const nv = static_cast<int>(problem.V.rows());
   auto loop = checkDiskTopology(problem.F, nv);
   if (!loop) return loop.status();
@@ -201,8 +218,9 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
   // Progress: one share per descent. The hierarchy's levels are planned from the vertex count (a chart
   // that coarsens less skips the shares of the levels it lacks, so the fraction never goes back).
   int planned_levels = 0;
-  if (hierarchical && options.hierarchy.ratio > 1)
-    for (double n = nv; std::ceil(n / options.hierarchy.ratio) >= options.hierarchy.coarsest_vertices;
+  if (hierarchical)  // ratio > 1 and coarsest_vertices >= 3 (checked above), so n falls each time
+    for (double n = nv; std::ceil(n / options.hierarchy.ratio) >= options.hierarchy.coarsest_vertices &&
+                        std::ceil(n / options.hierarchy.ratio) < n;
          n = std::ceil(n / options.hierarchy.ratio))
       ++planned_levels;
   int const stages = 1 + signal_levels + planned_levels;
@@ -272,41 +290,49 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
       hierarchy = std::move(*built);
     }
     std::vector<ChartLevel> const& levels = hierarchy.levels;
-    if (levels.size() >= 2) {
+    // The coarse levels' problems, boundaries and starts (the UVs the hierarchy is built at). A
+    // level that is not a disk or not an embedding there (none was seen; the build is meant to rule
+    // both out) sends the chart to the flat continuation instead.
+    int const top = static_cast<int>(levels.size()) - 1;
+    std::vector<ChartProblem> coarse(levels.size());
+    std::vector<std::vector<int>> bnd(levels.size());
+    bool usable = top >= 1;
+    for (int k = 1; k <= top && usable; ++k) {
+      // A cancel is heard between the levels' O(#F) steps too (restriction, prolongation).
+      if (progress && !progress(Progress{"param", static_cast<double>(stage) / stages,
+                                         result.iterations, 0, {}, 0}))
+        return cancelled("parameterization cancelled");
+      coarse[k] = restrictProblem(problem, uv, levels[k]);
+      auto b = checkDiskTopology(coarse[k].F, static_cast<int>(coarse[k].V.rows()));
+      usable = b.isOk() && checkEmbedding(coarse[k].F, levelUv(uv, levels[k]), *b).valid;
+      if (usable) bnd[k] = std::move(*b);
+    }
+    if (usable) {
       // Coarse to fine (paper §5): the λ continuation on the coarsest level, then each finer level
       // at λ from the coarser one's solution, the chart itself last.
-      int const top = static_cast<int>(levels.size()) - 1;
       stage = std::max(stage, stages - signal_levels - top);
+      bnd[0] = boundary;
       MatrixX2d const ref = uv;  // the UVs the hierarchy and its tensors are built at
       MatrixX2d x;
       for (int k = top; k >= 0; --k) {
-        ChartProblem coarse;
-        if (k > 0) coarse = restrictProblem(problem, ref, levels[k]);
-        ChartProblem const& p = k > 0 ? coarse : problem;
-        std::vector<int> bnd;
-        if (k > 0) {
-          auto b = checkDiskTopology(p.F, static_cast<int>(p.V.rows()));
-          if (!b)
-            return internalError("param: a level of the chart hierarchy is not a disk: " +
-                                 b.status().message());
-          bnd = std::move(*b);
-        } else {
-          bnd = boundary;
-        }
-        MatrixX2d start(static_cast<int>(levels[k].vertex.size()), 2);
-        for (int i = 0; i < start.rows(); ++i) start.row(i) = ref.row(levels[k].vertex[i]);
-        EnergyOptions const level_eo = k > 0 ? normalizedEnergyOptions(p, start, metric, lambda) : eo;
+        ChartProblem const& p = k > 0 ? coarse[k] : problem;
+        MatrixX2d const start = levelUv(ref, levels[k]);
+        EnergyOptions const level_eo =
+            k > 0 ? normalizedEnergyOptions(p, start, metric, lambda) : eo;
         if (k == top) {
           x = start;
         } else {
-          // The coarser solution, prolonged (by default the level's start; ParamOptions::hierarchy_step).
+          if (progress && !progress(Progress{"param", static_cast<double>(stage) / stages,
+                                             result.iterations, 0, {}, 0}))
+            return cancelled("parameterization cancelled");
+          // The coarser solution, prolonged (by default the level's start; hierarchy_step).
           MatrixX2d const target = prolongate(hierarchy, k + 1, x);
           MatrixX2d begin = start + options.hierarchy_step * (target - start);
-          relaxHotSpots(p, begin, metric, level_eo);
-          x = injectiveBlend(p.F, bnd, start, begin);
+          relaxHotSpots(p, bnd[k], begin, metric, level_eo);
+          x = injectiveBlend(p.F, bnd[k], start, begin);
         }
-        Status s = k == top ? continuation(p, bnd, x, level_eo)
-                            : descend(p, bnd, x, level_eo, metric, options.signal_iterations);
+        Status s = k == top ? continuation(p, bnd[k], x, level_eo)
+                            : descend(p, bnd[k], x, level_eo, metric, options.signal_iterations);
         if (!s) return s;
       }
       if (checkEmbedding(problem.F, x, boundary).valid) {

@@ -11,17 +11,72 @@
 #include "core/param/param_test_support.h"
 #include "sigparam/param/chart_energy.h"
 #include "sigparam/param/embedding.h"
+#include "sigparam/param/parameterize_chart.h"
 
 namespace sigparam {
 namespace {
 
 using param_test::loadChartProblem;
 
-// nefertiti-high (8,992 faces, a disk) with the analytic quadratic signal's tensors, and its Tutte
-// embedding.
+// nefertiti-high (8,992 faces, a disk) with the analytic quadratic signal's tensors, at its stretch
+// optimum (where parameterizeChart builds the hierarchy; its outline is not convex there).
 struct Chart {
   ChartProblem problem = loadChartProblem("nefertiti-high.glb");
-  MatrixX2d uv = tutteEmbedding(problem.F, problem.V).value();
+  MatrixX2d uv = stretchOptimum(problem);
+  static MatrixX2d stretchOptimum(ChartProblem const& p) {
+    ParamOptions o;
+    o.metric = ParamMetric::kStretch;
+    o.normalize_scale = false;
+    return parameterizeChart(p, o).value().uv;
+  }
+};
+
+// Levels down to at least 100 vertices: two below the chart itself on nefertiti-high.
+HierarchyOptions deep() {
+  HierarchyOptions o;
+  o.coarsest_vertices = 100;
+  return o;
+}
+
+// A planar chart of two W×H grids joined at their right end, with a slit of width `gap` between
+// them whose sides zigzag by ±delta: collapses on one side of the slit must not cross the other.
+struct SlitChart {
+  MatrixX3i F;
+  MatrixX2d uv;
+  SlitChart(int W, int H, double delta, double gap) {
+    int const joined = W - 4;  // the last columns are one grid
+    std::vector<Eigen::Vector2d> P;
+    auto zigzag = [&](int x) { return x > 0 && x < joined ? delta * (x % 2 ? 1 : -1) : 0.0; };
+    std::vector<std::vector<int>> lower(H + 1, std::vector<int>(W + 1)), upper = lower;
+    for (int j = 0; j <= H; ++j)
+      for (int x = 0; x <= W; ++x) {
+        double y = j - H;
+        if (j == H) y = x < joined ? -gap / 2 + zigzag(x) : 0;
+        lower[j][x] = static_cast<int>(P.size());
+        P.emplace_back(x, y);
+      }
+    for (int j = 0; j <= H; ++j)
+      for (int x = 0; x <= W; ++x) {
+        if (j == 0 && x >= joined) {
+          upper[j][x] = lower[H][x];
+          continue;
+        }
+        upper[j][x] = static_cast<int>(P.size());
+        P.emplace_back(x, j == 0 ? gap / 2 + zigzag(x) : j);
+      }
+    std::vector<Eigen::Vector3i> T;
+    for (auto const* g : {&lower, &upper})
+      for (int j = 0; j < H; ++j)
+        for (int x = 0; x < W; ++x) {
+          int const a = (*g)[j][x], b = (*g)[j][x + 1], c = (*g)[j + 1][x + 1], d = (*g)[j + 1][x];
+          T.emplace_back(a, b, c);
+          T.emplace_back(a, c, d);
+        }
+    F.resize(static_cast<int>(T.size()), 3);
+    for (size_t i = 0; i < T.size(); ++i) F.row(static_cast<int>(i)) = T[i].transpose();
+    uv.resize(static_cast<int>(P.size()), 2);
+    for (size_t i = 0; i < P.size(); ++i) uv.row(static_cast<int>(i)) = P[i].transpose();
+  }
 };
 
 Chart const& chart() {
@@ -46,20 +101,19 @@ double faceSum(ChartProblem const& p, MatrixX2d const& uv, ParamMetric m) {
   return t.stretch / t.uv_area;
 }
 
-TEST(ChartHierarchy, LevelsAreNestedDisksEmbeddedAtTheUvs) {
-  Chart const& c = chart();
-  HierarchyOptions o;
-  o.coarsest_vertices = 100;
-  auto levels = buildChartHierarchy(c.problem.F, c.uv, o);
+// Every level: about 1/ratio of the previous one's vertices and never below the floor, a subset of
+// them, a disk, and an embedding at the UVs.
+void expectNestedDisksEmbedded(MatrixX3i const& F, MatrixX2d const& uv, HierarchyOptions const& o,
+                               size_t min_levels, char const* what) {
+  auto levels = buildChartHierarchy(F, uv, o);
   ASSERT_TRUE(levels.isOk()) << levels.status().toString();
-  ASSERT_GE(levels->levels.size(), 3u);
-  EXPECT_EQ(levels->levels[0].F, c.problem.F);
+  ASSERT_GE(levels->levels.size(), min_levels) << what;
+  EXPECT_EQ(levels->levels[0].F, F);
   for (size_t k = 1; k < levels->levels.size(); ++k) {
     ChartLevel const& fine = levels->levels[k - 1];
     ChartLevel const& coarse = levels->levels[k];
-    std::printf("  level %zu: %zu vertices, %ld faces\n", k, coarse.vertex.size(),
+    std::printf("  %s level %zu: %zu vertices, %ld faces\n", what, k, coarse.vertex.size(),
                 static_cast<long>(coarse.F.rows()));
-    // About 1/ratio of the vertices, never below the floor.
     EXPECT_LE(static_cast<double>(coarse.vertex.size()), std::ceil(fine.vertex.size() / o.ratio));
     EXPECT_GE(static_cast<int>(coarse.vertex.size()), o.coarsest_vertices);
     EXPECT_TRUE(std::is_sorted(coarse.vertex.begin(), coarse.vertex.end()));
@@ -67,18 +121,32 @@ TEST(ChartHierarchy, LevelsAreNestedDisksEmbeddedAtTheUvs) {
                               coarse.vertex.end()));
     int const nv = static_cast<int>(coarse.vertex.size());
     auto loop = checkDiskTopology(coarse.F, nv);  // also: every vertex is used
-    ASSERT_TRUE(loop.isOk()) << "level " << k << ": " << loop.status().toString();
-    EmbeddingCheck const e = checkEmbedding(coarse.F, restrictUv(c.uv, coarse), *loop);
-    EXPECT_TRUE(e.valid) << "level " << k << ": " << e.non_positive_faces << " flipped, "
+    ASSERT_TRUE(loop.isOk()) << what << " level " << k << ": " << loop.status().toString();
+    EmbeddingCheck const e = checkEmbedding(coarse.F, restrictUv(uv, coarse), *loop);
+    EXPECT_TRUE(e.valid) << what << " level " << k << ": " << e.non_positive_faces << " flipped, "
                          << e.boundary_intersections << " boundary crossings";
   }
 }
 
+TEST(ChartHierarchy, LevelsAreNestedDisksEmbeddedAtTheUvs) {
+  Chart const& c = chart();
+  expectNestedDisksEmbedded(c.problem.F, c.uv, deep(), 3, "nefertiti-high");
+}
+
+// Collapses along one side of a narrow slit would cut across the other side (the new boundary edge
+// of a reflex corner lies outside the chart) unless the build checks for it.
+TEST(ChartHierarchy, CollapsesOnTheOutlineNeverMakeItCrossItself) {
+  SlitChart const slit(120, 60, 0.08, 0.04);  // 28,800 faces
+  HierarchyOptions o;
+  o.coarsest_vertices = 30;
+  expectNestedDisksEmbedded(slit.F, slit.uv, o, 4, "slit");
+}
+
 TEST(ChartHierarchy, RestrictedTensorsGiveTheChartsEnergiesAtTheUvsAndUnderAffineMaps) {
   Chart const& c = chart();
-  auto levels = buildChartHierarchy(c.problem.F, c.uv, HierarchyOptions{});
+  auto levels = buildChartHierarchy(c.problem.F, c.uv, deep());
   ASSERT_TRUE(levels.isOk());
-  ASSERT_GE(levels->levels.size(), 2u);
+  ASSERT_GE(levels->levels.size(), 3u);
   Eigen::Matrix2d A;  // a shear, a non-uniform scale and a rotation (det > 0)
   A << 1.7, 0.6, -0.4, 0.8;
   for (size_t k = 1; k < levels->levels.size(); ++k) {
@@ -100,11 +168,26 @@ TEST(ChartHierarchy, RestrictedTensorsGiveTheChartsEnergiesAtTheUvsAndUnderAffin
   }
 }
 
+// Whether q is inside the closed polygon loop (vertex rows of p), by the crossing rule.
+bool insidePolygon(MatrixX2d const& p, std::vector<int> const& loop, Eigen::RowVector2d const& q) {
+  bool in = false;
+  for (size_t i = 0, j = loop.size() - 1; i < loop.size(); j = i++) {
+    Eigen::RowVector2d const a = p.row(loop[i]), b = p.row(loop[j]);
+    if ((a.y() > q.y()) != (b.y() > q.y()) &&
+        q.x() < a.x() + (q.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y()))
+      in = !in;
+  }
+  return in;
+}
+
+// Every vertex a level adds inside the coarser level's outline gets back its place exactly, under
+// an affine map too; the others (outside, where the outline was collapsed) are clamped onto it. The
+// result is an embedding again.
 TEST(ChartHierarchy, ProlongationReproducesTheUvsAndAffineMapsOfThem) {
   Chart const& c = chart();
-  auto h = buildChartHierarchy(c.problem.F, c.uv, HierarchyOptions{});
+  auto h = buildChartHierarchy(c.problem.F, c.uv, deep());
   ASSERT_TRUE(h.isOk());
-  ASSERT_GE(h->levels.size(), 2u);
+  ASSERT_GE(h->levels.size(), 3u);
   Eigen::Matrix2d A;
   A << 0.3, -1.1, 0.9, 0.5;
   Eigen::RowVector2d const t(2.5, -1);
@@ -112,36 +195,37 @@ TEST(ChartHierarchy, ProlongationReproducesTheUvsAndAffineMapsOfThem) {
   for (size_t k = 1; k < h->levels.size(); ++k) {
     ChartLevel const& fine = h->levels[k - 1];
     ChartLevel const& coarse = h->levels[k];
+    MatrixX2d const coarse_uv = restrictUv(c.uv, coarse), fine_uv = restrictUv(c.uv, fine);
+    auto coarse_loop = checkDiskTopology(coarse.F, static_cast<int>(coarse.vertex.size()));
+    auto fine_loop = checkDiskTopology(fine.F, static_cast<int>(fine.vertex.size()));
+    ASSERT_TRUE(coarse_loop.isOk() && fine_loop.isOk());
     for (bool mapped : {false, true}) {
-      MatrixX2d in = restrictUv(c.uv, coarse), expected = restrictUv(c.uv, fine);
+      MatrixX2d in = coarse_uv, expected = fine_uv;
       if (mapped) {
         in = (in * A.transpose()).rowwise() + t;
         expected = (expected * A.transpose()).rowwise() + t;
       }
       MatrixX2d const out = prolongate(*h, static_cast<int>(k), in);
-      int kept = 0, added = 0, exact = 0;
-      double worst = 0;
+      int kept = 0, inside = 0, outside = 0;
       for (int i = 0; i < out.rows(); ++i) {
         double const d = (out.row(i) - expected.row(i)).norm();
         if (fine.coarse_vertex[i] >= 0) {
           ++kept;
           EXPECT_EQ(d, 0) << "a kept vertex moved";
-          continue;
+        } else if (insidePolygon(coarse_uv, *coarse_loop, fine_uv.row(i))) {
+          ++inside;
+          EXPECT_LE(d, 1e-12 * extent) << "level " << k << " vertex " << i;
+        } else {
+          ++outside;
+          EXPECT_LE(d, 0.02 * extent) << "level " << k << " vertex " << i;
         }
-        ++added;
-        exact += d <= 1e-12 * extent;
-        worst = std::max(worst, d);
       }
-      std::printf("  level %zu -> %zu%s: %d kept, %d added, %d of them exact, worst %.3g\n", k,
-                  k - 1, mapped ? " (mapped)" : "", kept, added, exact, worst);
+      std::printf(
+          "  level %zu -> %zu%s: %d kept, %d added inside the coarser outline, %d outside\n", k,
+          k - 1, mapped ? " (mapped)" : "", kept, inside, outside);
       EXPECT_EQ(kept, static_cast<int>(coarse.vertex.size()));
-      // Only the vertices outside the coarser outline (its collapses on the boundary) are clamped
-      // onto it, and the result is an embedding again.
-      EXPECT_GE(exact, 0.98 * added);
-      EXPECT_LT(worst, 0.01 * extent);
-      auto loop = checkDiskTopology(fine.F, static_cast<int>(fine.vertex.size()));
-      ASSERT_TRUE(loop.isOk());
-      EXPECT_TRUE(checkEmbedding(fine.F, out, *loop).valid) << "level " << k;
+      EXPECT_GT(inside, 10 * outside);
+      EXPECT_TRUE(checkEmbedding(fine.F, out, *fine_loop).valid) << "level " << k;
     }
   }
 }
@@ -167,6 +251,8 @@ TEST(ChartHierarchy, BuildStopsWhenAskedAndIsDeterministic) {
   for (size_t k = 0; k + 1 < a->levels.size(); ++k) {
     EXPECT_EQ(a->levels[k].coarse_face, b->levels[k].coarse_face);
     EXPECT_EQ(a->levels[k].coarse_vertex, b->levels[k].coarse_vertex);
+    for (size_t i = 0; i < a->levels[k].coarse_bary.size(); ++i)
+      EXPECT_EQ(a->levels[k].coarse_bary[i], b->levels[k].coarse_bary[i]);
   }
 }
 

@@ -83,6 +83,19 @@ TEST(ParameterizeChart, LinearMetricReproducesNadlerAspectRatioOnSquare) {
   EXPECT_NEAR(nadlerAspectRatio(16, ParamOptions{}, ""), 2.0, 0.04);
 }
 
+// The number of descents a parameterization ran: one progress share each (the stretch stage, the
+// λ continuation's levels, the hierarchy's finer levels).
+int descents(ChartProblem const& p, ParamOptions const& o) {
+  std::vector<double> fractions;
+  auto r = parameterizeChart(p, o, [&](Progress const& pr) {
+    if (pr.energy != 0 && (fractions.empty() || fractions.back() != pr.fraction))
+      fractions.push_back(pr.fraction);
+    return true;
+  });
+  EXPECT_TRUE(r.isOk());
+  return static_cast<int>(fractions.size());
+}
+
 // The same on the multiresolution hierarchy (chart_hierarchy.h): its coarse levels carry the same
 // constant Hessian, so the optimum is the same rectangle.
 TEST(ParameterizeChart, HierarchyReproducesNadlerAspectRatioOnSquare) {
@@ -90,6 +103,13 @@ TEST(ParameterizeChart, HierarchyReproducesNadlerAspectRatioOnSquare) {
   o.hierarchy_min_faces = 1;
   o.hierarchy.coarsest_vertices = 30;
   EXPECT_NEAR(nadlerAspectRatio(24, o, ", hierarchy"), 2.0, 0.04);
+  ChartProblem p = squareGrid(24);
+  Eigen::Vector3d const h(2.0, 0.0, 0.5);
+  for (double a : p.area) p.htilde.push_back(a * h * h.transpose());
+  // Stretch, three λ on the coarsest level, two finer levels (625 → 157 → 40 vertices).
+  EXPECT_EQ(descents(p, o), 6);
+  o.hierarchy_min_faces = 0;
+  EXPECT_EQ(descents(p, o), 4);
 }
 
 TEST(ParameterizeChart, ConstantAndStretchMetricsGiveSquareForIsotropicData) {
@@ -327,7 +347,9 @@ TEST(ParameterizeChart, HierarchyReachesTheFlatObjectiveOnALargeChart) {
                 paramMetricName(m), flat->objective, flat->iterations, multi->objective,
                 multi->iterations);
     EXPECT_LE(multi->objective, flat->objective * 1.02) << paramMetricName(m);
-    EXPECT_NE(multi->objective, flat->objective) << "the hierarchy did not run";
+    ParamOptions flat_options = o;
+    flat_options.hierarchy_min_faces = 0;
+    EXPECT_GT(descents(p, o), descents(p, flat_options)) << "the hierarchy did not run";
     EXPECT_TRUE(checkEmbedding(p.F, multi->uv, checkDiskTopology(p.F, p.V.rows()).value()).valid);
   }
 }
@@ -354,13 +376,30 @@ TEST(ParameterizeChart, HierarchyReportsMonotoneProgressCancelsAndIsDeterministi
   auto b = parameterizeChart(p, o);
   ASSERT_TRUE(b.isOk());
   EXPECT_EQ(std::memcmp(a->uv.data(), b->uv.data(), sizeof(double) * a->uv.size()), 0);
-  // A cancel at any point of the run: on a level, between levels, in the hierarchy's build.
+  // A cancel at any point of the run: in the stretch stage, on the coarsest level, on the chart.
   for (int stop_at : {calls / 10, calls / 3, calls / 2, calls - 2}) {
     int n = 0;
     auto r = parameterizeChart(p, o, [&](Progress const&) { return ++n < stop_at; });
     ASSERT_FALSE(r.isOk());
     EXPECT_EQ(r.status().code(), StatusCode::kCancelled);
     EXPECT_EQ(n, stop_at);
+  }
+  // And where no descent runs (energy 0: the hierarchy's build and the steps between its levels):
+  // the first such call, and the last.
+  std::vector<int> between;
+  int n = 0;
+  ASSERT_TRUE(parameterizeChart(p, o, [&](Progress const& pr) {
+                ++n;
+                if (pr.energy == 0) between.push_back(n);
+                return true;
+              }).isOk());
+  ASSERT_GE(between.size(), 3u);  // the build, the coarse level's restriction, a prolongation
+  for (int stop_at : {between.front(), between.back()}) {
+    int m = 0;
+    auto r = parameterizeChart(p, o, [&](Progress const&) { return ++m < stop_at; });
+    ASSERT_FALSE(r.isOk());
+    EXPECT_EQ(r.status().code(), StatusCode::kCancelled);
+    EXPECT_EQ(m, stop_at);
   }
 }
 

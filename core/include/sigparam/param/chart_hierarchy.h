@@ -2,10 +2,12 @@
 // "Signal-Specialized Parametrization", and Hoppe 1996, "Progressive Meshes"):
 //
 // - buildChartHierarchy: a progressive mesh of the chart made by half-edge collapses in texture space
-//   (shortest UV edge first), each collapse keeping the chart a disk (link condition) and every
-//   texture triangle around it counter-clockwise and not much thinner than before. Snapshots of the
-//   sequence at about 1/ratio of the previous vertex count are the levels; a vertex of a coarse level
-//   keeps its texture position, so every level is an embedding at the UVs it was built from.
+//   (shortest UV edge first), each collapse keeping the chart a disk (link condition), every
+//   texture triangle around it counter-clockwise and not much thinner than before, and, on the
+//   outline, the new boundary edge clear of every other one. Snapshots of the sequence at 1/ratio of
+//   the previous vertex count are the levels; a vertex of a coarse level keeps its texture position,
+//   so every level is an embedding at the UVs it was built from (parameterizeChart checks, and
+//   optimizes the chart flat when one is not).
 // - restrictProblem (fine to coarse): each fine face's tensors (H̃ or the IMT, and the geometric
 //   stretch as an IMT: area·JᵀJ) expressed in texture space at those UVs by the affine rule and added
 //   to the coarse face that holds the fine face's centroid, then expressed in that coarse face's frame
@@ -30,7 +32,8 @@ namespace sigparam {
 
 struct HierarchyOptions {
   double ratio = 4;           // vertices of a level / vertices of the next coarser one; default 4
-  int coarsest_vertices = 300;  // stop coarsening at about this many vertices; default 300
+  // No level has fewer vertices: the coarsest has between this and ratio times as many. Default 300.
+  int coarsest_vertices = 300;
   // A collapse may not leave a texture triangle of quality 4√3·area / Σ edge² below this, unless
   // it was already lower before (then it may not get lower). Default 0.2.
   double min_quality = 0.2;

@@ -65,9 +65,9 @@ struct ParamOptions {
   // toward the stretch optimum as far as it must to be an embedding. Default 1. A finer level started
   // at the coarser solution often stops within a few iterations, where the boundary clearance
   // (DescentOptions::min_boundary_clearance) already holds the coarser one, and ends at a higher
-  // objective than the flat descent (+19 % and +25 % on 144k- and 36k-face charts), but the measured
-  // SAE was within 0.3 % of the flat descent's on every chart measured, and 0.5 gave no better SAE
-  // at three times the cost.
+  // objective than the flat descent (+9.5 % and +22 % on 144k- and 36k-face charts), but the
+  // measured SAE was within 0.3 % of the flat descent's on every chart measured, and 0.5 gave no
+  // better SAE at three times the cost.
   double hierarchy_step = 1;
   DescentOptions descent;          // optimizer settings (max_iterations is overridden per stage)
   // Optional start (#V by 2). If it is not a valid embedding (flipped, degenerate or overlapping) the
