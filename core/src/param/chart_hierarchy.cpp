@@ -8,10 +8,13 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <queue>
 #include <tuple>
 
+#include "sigparam/mesh/topology.h"
 #include "sigparam/metric/affine_rule.h"
+#include "sigparam/param/embedding.h"
 
 namespace sigparam {
 namespace {
@@ -33,7 +36,9 @@ Vec2 uvOf(MatrixX2d const& uv, int v) { return Vec2(uv(v, 0), uv(v, 1)); }
 // The progressive mesh under construction.
 class Collapser {
  public:
-  Collapser(MatrixX3i const& F, MatrixX2d const& uv, HierarchyOptions const& o)
+  // boundary: F's boundary loop (checkDiskTopology).
+  Collapser(MatrixX3i const& F, MatrixX2d const& uv, std::vector<int> const& boundary,
+            HierarchyOptions const& o)
       : F_(F),
         uv_(uv),
         o_(o),
@@ -46,33 +51,16 @@ class Collapser {
         bn_(nv_, {-1, -1}) {
     for (int f = 0; f < F_.rows(); ++f)
       for (int k = 0; k < 3; ++k) vf_[F_(f, k)].push_back(f);
-    // Boundary edges have one face; their vertices are the boundary.
-    std::vector<std::tuple<int, int, int>> edges;
-    edges.reserve(static_cast<size_t>(F_.rows()) * 3);
-    for (int f = 0; f < F_.rows(); ++f)
-      for (int k = 0; k < 3; ++k) {
-        int const a = F_(f, k), b = F_(f, (k + 1) % 3);
-        edges.emplace_back(std::min(a, b), std::max(a, b), f);
-      }
-    std::sort(edges.begin(), edges.end());
-    for (size_t i = 0; i < edges.size();) {
-      size_t j = i;
-      while (j < edges.size() && std::get<0>(edges[j]) == std::get<0>(edges[i]) &&
-             std::get<1>(edges[j]) == std::get<1>(edges[i]))
-        ++j;
-      if (j - i == 1) {
-        int const a = std::get<0>(edges[i]), b = std::get<1>(edges[i]);
-        boundary_[a] = boundary_[b] = 1;
-        (bn_[a][0] < 0 ? bn_[a][0] : bn_[a][1]) = b;
-        (bn_[b][0] < 0 ? bn_[b][0] : bn_[b][1]) = a;
-      }
-      i = j;
+    // The boundary loop (checkDiskTopology's) gives each boundary vertex its two neighbours on it.
+    int const nb = static_cast<int>(boundary.size());
+    for (int i = 0; i < nb; ++i) {
+      int const v = boundary[i];
+      boundary_[v] = 1;
+      bn_[v] = {boundary[(i + nb - 1) % nb], boundary[(i + 1) % nb]};
     }
-    for (int v = 0; v < nv_; ++v)
-      if (boundary_[v]) {
-        ++boundary_count_;
-        boundary_vertices_.push_back(v);
-      }
+    boundary_vertices_ = boundary;
+    std::sort(boundary_vertices_.begin(), boundary_vertices_.end());
+    boundary_count_ = nb;
     alive_ = nv_;
     for (int f = 0; f < F_.rows(); ++f)
       for (int k = 0; k < 3; ++k) {
@@ -275,13 +263,13 @@ class Collapser {
 // Point location among a level's texture triangles (uniform grid of face bounding boxes).
 class Locator {
  public:
-  Locator(MatrixX3i const& F, std::vector<Vec2> const& p) : F_(F), p_(p) {
+  Locator(MatrixX3i const& F, MatrixX2d const& p) : F_(F), p_(p) {
     int const nf = static_cast<int>(F.rows());
     lo_ = Vec2(std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity());
     Vec2 hi = -lo_;
-    for (Vec2 const& q : p) {
-      lo_ = lo_.cwiseMin(q);
-      hi = hi.cwiseMax(q);
+    for (int v = 0; v < p.rows(); ++v) {
+      lo_ = lo_.cwiseMin(uvOf(p, v));
+      hi = hi.cwiseMax(uvOf(p, v));
     }
     Vec2 const ext = (hi - lo_).cwiseMax(1e-300);
     double const cells = std::max(1.0, static_cast<double>(nf));
@@ -294,10 +282,10 @@ class Locator {
     cy_ = ny_ / ext.y();
     start_.assign(static_cast<size_t>(nx_) * ny_ + 1, 0);
     auto forCells = [&](int f, auto&& fn) {
-      Vec2 a = p_[F(f, 0)], b = a;
+      Vec2 a = uvOf(p_, F(f, 0)), b = a;
       for (int k = 1; k < 3; ++k) {
-        a = a.cwiseMin(p_[F(f, k)]);
-        b = b.cwiseMax(p_[F(f, k)]);
+        a = a.cwiseMin(uvOf(p_, F(f, k)));
+        b = b.cwiseMax(uvOf(p_, F(f, k)));
       }
       int const x0 = cellX(a.x()), x1 = cellX(b.x()), y0 = cellY(a.y()), y1 = cellY(b.y());
       for (int y = y0; y <= y1; ++y)
@@ -353,9 +341,7 @@ class Locator {
 
   // Distance from q to face f (0 inside) and the barycentric coordinates of its nearest point.
   double distance(int f, Vec2 const& q, Eigen::Vector3d* bary) const {
-    Vec2 const& a = p_[F_(f, 0)];
-    Vec2 const& b = p_[F_(f, 1)];
-    Vec2 const& c = p_[F_(f, 2)];
+    Vec2 const a = uvOf(p_, F_(f, 0)), b = uvOf(p_, F_(f, 1)), c = uvOf(p_, F_(f, 2));
     double const d = cross(b - a, c - a);
     if (d > 0) {
       double const l1 = cross(q - a, c - a) / d;
@@ -386,18 +372,12 @@ class Locator {
   }
 
   MatrixX3i const& F_;
-  std::vector<Vec2> const& p_;
+  MatrixX2d const& p_;
   Vec2 lo_;
   int nx_ = 1, ny_ = 1;
   double cx_ = 1, cy_ = 1;
   std::vector<int> start_, items_;
 };
-
-std::vector<Vec2> levelPositions(ChartLevel const& level, MatrixX2d const& uv) {
-  std::vector<Vec2> p(level.vertex.size());
-  for (size_t i = 0; i < p.size(); ++i) p[i] = uvOf(uv, level.vertex[i]);
-  return p;
-}
 
 Eigen::Matrix2d edgeMatrix(Vec2 const& a, Vec2 const& b, Vec2 const& c) {
   Eigen::Matrix2d U;
@@ -495,6 +475,12 @@ bool kernelCentre(std::vector<int> const& ring, bool closed, MatrixX2d const& x,
 
 }  // namespace
 
+MatrixX2d levelUv(MatrixX2d const& uv, ChartLevel const& level) {
+  MatrixX2d out(static_cast<int>(level.vertex.size()), 2);
+  for (int i = 0; i < out.rows(); ++i) out.row(i) = uv.row(level.vertex[i]);
+  return out;
+}
+
 Result<ChartHierarchy> buildChartHierarchy(MatrixX3i const& F, MatrixX2d const& uv,
                                            HierarchyOptions const& options,
                                            std::function<bool()> const& keep_going) {
@@ -505,7 +491,9 @@ Result<ChartHierarchy> buildChartHierarchy(MatrixX3i const& F, MatrixX2d const& 
   for (int v = 0; v < uv.rows(); ++v) fine.vertex[v] = v;
   h.levels.push_back(std::move(fine));
   if (!(options.ratio > 1)) return h;
-  Collapser pm(F, uv, options);
+  auto boundary = checkDiskTopology(F, static_cast<int>(uv.rows()));
+  if (!boundary) return boundary.status();
+  Collapser pm(F, uv, *boundary, options);
   int previous = pm.alive();
   while (true) {
     int const target = static_cast<int>(std::ceil(previous / options.ratio));
@@ -521,7 +509,7 @@ Result<ChartHierarchy> buildChartHierarchy(MatrixX3i const& F, MatrixX2d const& 
   for (size_t k = 0; k + 1 < h.levels.size(); ++k) {
     ChartLevel& fine_level = h.levels[k];
     ChartLevel const& coarse = h.levels[k + 1];
-    std::vector<Vec2> const p = levelPositions(coarse, uv);
+    MatrixX2d const p = levelUv(uv, coarse);
     Locator const where(coarse.F, p);
     size_t const n = fine_level.vertex.size();
     fine_level.coarse_vertex.assign(n, -1);
@@ -546,7 +534,7 @@ Result<ChartHierarchy> buildChartHierarchy(MatrixX3i const& F, MatrixX2d const& 
 ChartProblem restrictProblem(ChartProblem const& fine, MatrixX2d const& uv,
                              ChartLevel const& coarse) {
   int const ncf = static_cast<int>(coarse.F.rows());
-  std::vector<Vec2> const p = levelPositions(coarse, uv);
+  MatrixX2d const p = levelUv(uv, coarse);
   Locator const where(coarse.F, p);
   bool const has_h = !fine.htilde.empty(), has_m = !fine.imt.empty();
   std::vector<Eigen::Matrix2d> S(ncf, Eigen::Matrix2d::Zero()), M(ncf, Eigen::Matrix2d::Zero());
@@ -570,26 +558,17 @@ ChartProblem restrictProblem(ChartProblem const& fine, MatrixX2d const& uv,
   // neighbour with the most, so that every face has one and the total stays the same; one with no
   // such neighbour gets the chart's mean density below, which adds to the total.
   if (std::find(hit.begin(), hit.end(), 0) != hit.end()) {
-    std::vector<std::tuple<int, int, int>> edges;
-    edges.reserve(static_cast<size_t>(ncf) * 3);
-    for (int f = 0; f < ncf; ++f)
-      for (int k = 0; k < 3; ++k) {
-        int const a = coarse.F(f, k), b = coarse.F(f, (k + 1) % 3);
-        edges.emplace_back(std::min(a, b), std::max(a, b), f);
-      }
-    std::sort(edges.begin(), edges.end());
-    std::vector<std::vector<int>> adjacent(ncf);
-    for (size_t i = 0; i + 1 < edges.size(); ++i)
-      if (std::get<0>(edges[i]) == std::get<0>(edges[i + 1]) &&
-          std::get<1>(edges[i]) == std::get<1>(edges[i + 1])) {
-        adjacent[std::get<2>(edges[i])].push_back(std::get<2>(edges[i + 1]));
-        adjacent[std::get<2>(edges[i + 1])].push_back(std::get<2>(edges[i]));
-      }
+    Mesh level_mesh;  // the coarse faces on their own vertices, each vertex its own weld class
+    level_mesh.F = coarse.F;
+    level_mesh.V = MatrixX3d::Zero(static_cast<int>(coarse.vertex.size()), 3);
+    std::vector<int> own(coarse.vertex.size());
+    std::iota(own.begin(), own.end(), 0);
+    FaceAdjacency const adjacency = faceAdjacency(level_mesh, own);
     for (int f = 0; f < ncf; ++f) {
       if (hit[f]) continue;
       int from = -1;
-      for (int g : adjacent[f])
-        if (hit[g] && (from < 0 || S[g].trace() > S[from].trace())) from = g;
+      for (int g : adjacency.neighbour[f])
+        if (g >= 0 && hit[g] && (from < 0 || S[g].trace() > S[from].trace())) from = g;
       if (from < 0) continue;  // the chart's mean density below
       S[f] = S[from] = 0.5 * S[from];
       hit[f] = 1;
@@ -605,7 +584,8 @@ ChartProblem restrictProblem(ChartProblem const& fine, MatrixX2d const& uv,
   if (has_h) out.htilde.resize(ncf);
   if (has_m) out.imt.resize(ncf);
   for (int f = 0; f < ncf; ++f) {
-    Eigen::Matrix2d const U = edgeMatrix(p[coarse.F(f, 0)], p[coarse.F(f, 1)], p[coarse.F(f, 2)]);
+    Eigen::Matrix2d const U =
+        edgeMatrix(uvOf(p, coarse.F(f, 0)), uvOf(p, coarse.F(f, 1)), uvOf(p, coarse.F(f, 2)));
     Eigen::Matrix2d St = S[f];
     if (!hit[f])
       St = total_s * (0.5 * U.determinant() / total_uv_area);  // the chart's mean density

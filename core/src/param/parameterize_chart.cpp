@@ -30,13 +30,6 @@ MatrixX2d normalized(MatrixX2d const& uv, MatrixX3i const& F, double target_area
   return out;
 }
 
-// The rows of uv (the chart's) at a level's vertices.
-MatrixX2d levelUv(MatrixX2d const& uv, ChartLevel const& level) {
-  MatrixX2d out(static_cast<int>(level.vertex.size()), 2);
-  for (int i = 0; i < out.rows(); ++i) out.row(i) = uv.row(level.vertex[i]);
-  return out;
-}
-
 // One face's share of a normalized objective: c_sig·signal + c_s·stretch at the texture triangle
 // (a, b, c); +infinity when it is not counter-clockwise.
 double faceObjective(ChartProblem const& p, int f, ParamMetric metric, double c_sig, double c_s,
@@ -296,6 +289,8 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
     int const top = static_cast<int>(levels.size()) - 1;
     std::vector<ChartProblem> coarse(levels.size());
     std::vector<std::vector<int>> bnd(levels.size());
+    std::vector<MatrixX2d> start(levels.size());
+    for (int k = 0; k <= top; ++k) start[k] = levelUv(uv, levels[k]);
     bool usable = top >= 1;
     for (int k = 1; k <= top && usable; ++k) {
       // A cancel is heard between the levels' O(#F) steps too (restriction, prolongation).
@@ -304,7 +299,7 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
         return cancelled("parameterization cancelled");
       coarse[k] = restrictProblem(problem, uv, levels[k]);
       auto b = checkDiskTopology(coarse[k].F, static_cast<int>(coarse[k].V.rows()));
-      usable = b.isOk() && checkEmbedding(coarse[k].F, levelUv(uv, levels[k]), *b).valid;
+      usable = b.isOk() && checkEmbedding(coarse[k].F, start[k], *b).valid;
       if (usable) bnd[k] = std::move(*b);
     }
     if (usable) {
@@ -312,24 +307,22 @@ Result<ChartParamResult> parameterizeChart(ChartProblem const& problem, ParamOpt
       // at λ from the coarser one's solution, the chart itself last.
       stage = std::max(stage, stages - signal_levels - top);
       bnd[0] = boundary;
-      MatrixX2d const ref = uv;  // the UVs the hierarchy and its tensors are built at
       MatrixX2d x;
       for (int k = top; k >= 0; --k) {
         ChartProblem const& p = k > 0 ? coarse[k] : problem;
-        MatrixX2d const start = levelUv(ref, levels[k]);
         EnergyOptions const level_eo =
-            k > 0 ? normalizedEnergyOptions(p, start, metric, lambda) : eo;
+            k > 0 ? normalizedEnergyOptions(p, start[k], metric, lambda) : eo;
         if (k == top) {
-          x = start;
+          x = start[k];
         } else {
           if (progress && !progress(Progress{"param", static_cast<double>(stage) / stages,
                                              result.iterations, 0, {}, 0}))
             return cancelled("parameterization cancelled");
           // The coarser solution, prolonged (by default the level's start; hierarchy_step).
           MatrixX2d const target = prolongate(hierarchy, k + 1, x);
-          MatrixX2d begin = start + options.hierarchy_step * (target - start);
+          MatrixX2d begin = start[k] + options.hierarchy_step * (target - start[k]);
           relaxHotSpots(p, bnd[k], begin, metric, level_eo);
-          x = injectiveBlend(p.F, bnd[k], start, begin);
+          x = injectiveBlend(p.F, bnd[k], start[k], begin);
         }
         Status s = k == top ? continuation(p, bnd[k], x, level_eo)
                             : descend(p, bnd[k], x, level_eo, metric, options.signal_iterations);

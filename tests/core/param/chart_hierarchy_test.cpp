@@ -84,12 +84,6 @@ Chart const& chart() {
   return c;
 }
 
-MatrixX2d restrictUv(MatrixX2d const& uv, ChartLevel const& level) {
-  MatrixX2d out(static_cast<int>(level.vertex.size()), 2);
-  for (int i = 0; i < out.rows(); ++i) out.row(i) = uv.row(level.vertex[i]);
-  return out;
-}
-
 // Σ per-face terms of a metric: the energy divided by the power of the UV area it carries.
 double faceSum(ChartProblem const& p, MatrixX2d const& uv, ParamMetric m) {
   EnergyOptions o;
@@ -122,7 +116,7 @@ void expectNestedDisksEmbedded(MatrixX3i const& F, MatrixX2d const& uv, Hierarch
     int const nv = static_cast<int>(coarse.vertex.size());
     auto loop = checkDiskTopology(coarse.F, nv);  // also: every vertex is used
     ASSERT_TRUE(loop.isOk()) << what << " level " << k << ": " << loop.status().toString();
-    EmbeddingCheck const e = checkEmbedding(coarse.F, restrictUv(uv, coarse), *loop);
+    EmbeddingCheck const e = checkEmbedding(coarse.F, levelUv(uv, coarse), *loop);
     EXPECT_TRUE(e.valid) << what << " level " << k << ": " << e.non_positive_faces << " flipped, "
                          << e.boundary_intersections << " boundary crossings";
   }
@@ -154,7 +148,7 @@ TEST(ChartHierarchy, RestrictedTensorsGiveTheChartsEnergiesAtTheUvsAndUnderAffin
     ChartProblem const coarse = restrictProblem(c.problem, c.uv, level);
     ASSERT_TRUE(validateChartProblem(coarse, ParamMetric::kLinear).isOk());
     ASSERT_TRUE(validateChartProblem(coarse, ParamMetric::kConstant).isOk());
-    MatrixX2d const cuv = restrictUv(c.uv, level);
+    MatrixX2d const cuv = levelUv(c.uv, level);
     MatrixX2d const fine_mapped = c.uv * A.transpose();
     MatrixX2d const coarse_mapped = cuv * A.transpose();
     for (ParamMetric m : {ParamMetric::kLinear, ParamMetric::kConstant, ParamMetric::kStretch}) {
@@ -195,7 +189,7 @@ TEST(ChartHierarchy, ProlongationReproducesTheUvsAndAffineMapsOfThem) {
   for (size_t k = 1; k < h->levels.size(); ++k) {
     ChartLevel const& fine = h->levels[k - 1];
     ChartLevel const& coarse = h->levels[k];
-    MatrixX2d const coarse_uv = restrictUv(c.uv, coarse), fine_uv = restrictUv(c.uv, fine);
+    MatrixX2d const coarse_uv = levelUv(c.uv, coarse), fine_uv = levelUv(c.uv, fine);
     auto coarse_loop = checkDiskTopology(coarse.F, static_cast<int>(coarse.vertex.size()));
     auto fine_loop = checkDiskTopology(fine.F, static_cast<int>(fine.vertex.size()));
     ASSERT_TRUE(coarse_loop.isOk() && fine_loop.isOk());

@@ -58,8 +58,11 @@ struct ChartHierarchy {
   std::vector<ChartLevel> levels;
 };
 
+// The rows of uv (#V by 2, the chart's) at a level's vertices.
+MatrixX2d levelUv(MatrixX2d const& uv, ChartLevel const& level);
+
 // Only the chart itself when it cannot be coarsened by at least √ratio. uv must be a valid embedding
-// of F (#V by 2) and F a disk. O(#F log #F). keep_going (may be empty) is asked before each level's
+// of F (#V by 2) and F a disk (else checkDiskTopology's error). O(#F log #F). keep_going (may be empty) is asked before each level's
 // first candidate collapse and after every 4096 candidates; kCancelled when it returns false.
 Result<ChartHierarchy> buildChartHierarchy(MatrixX3i const& F, MatrixX2d const& uv,
                                            HierarchyOptions const& options = {},
